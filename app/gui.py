@@ -1,0 +1,544 @@
+"""The viser front end: panels bound to a :class:`app.session.Session`.
+
+All tabs share one session and one set of widgets (``server.gui`` / ``server.scene``).
+Long work (new scene, scan, execute, rounds) runs on one worker thread; while it runs
+the buttons that would clash are disabled, and the sliders (post-processing only) stay
+live.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import viser
+
+from app.session import AppError, Session
+from vgn.detection import STRATEGIES
+from vgn.geometry import Rotation, Transform, xyzw_to_wxyz
+from vgn.sim.objects import REGISTRY
+from vgn.sim.scene import FAILURE_REASONS, Outcome
+from vgn.sim.visual import body_meshes, gripper_parts
+
+__all__ = ["GraspApp", "quality_colors"]
+
+HIGHLIGHT = (255, 0, 255)
+
+
+def quality_colors(q: np.ndarray) -> np.ndarray:
+    """Quality in [0, 1] -> RGB uint8, red (0) through yellow (0.5) to green (1)."""
+    q = np.clip(np.asarray(q, dtype=np.float64), 0.0, 1.0)
+    r = np.where(q < 0.5, 1.0, 2.0 * (1.0 - q))
+    g = np.where(q < 0.5, 2.0 * q, 1.0)
+    return (np.stack([r, g, np.zeros_like(q)], axis=-1) * 230).astype(np.uint8)
+
+
+def _wxyz(T: Transform) -> tuple:
+    return tuple(xyzw_to_wxyz(T.rotation.as_quat()))
+
+
+class GraspApp:
+    def __init__(self, server: viser.ViserServer, session: Session) -> None:
+        self.server = server
+        self.s = session
+        self.worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vgn-work")
+        self.stop_rounds = threading.Event()
+        self._drawn_objects: dict[int, viser.SceneNodeHandle] = {}
+        self._grasp_handles: list = []
+        self.last_slider_ms = 0.0
+        self.n_grippers_drawn = 0
+        self._build_gui()
+        self.server.scene.set_up_direction("+z")
+        self.server.initial_camera.position = (0.75, -0.45, 0.6)
+        self.server.initial_camera.look_at = (0.15, 0.15, 0.05)
+        self._draw_static()
+        self.redraw()
+
+    # notifications ---------------------------------------------------------------------------
+    def notify(self, title: str, body: str, *, error: bool = False) -> None:
+        for client in self.server.get_clients().values():
+            client.add_notification(title, body, color="red" if error else "blue", auto_close_seconds=None if error else 5.0)
+        self.last_notification = (title, body, error)
+
+    def _guard(self, fn, *args, title: str = "Error", **kw):
+        try:
+            return fn(*args, **kw)
+        except AppError as exc:
+            self.notify(title, str(exc), error=True)
+        except Exception as exc:  # never let a callback die silently
+            self.notify(title, f"{type(exc).__name__}: {exc}", error=True)
+        return None
+
+    def run_long(self, label: str, fn, *args, **kw):
+        """Run ``fn`` on the worker thread with the clashing buttons disabled."""
+        if self.s.busy:
+            self.notify("Busy", f"wait for '{self.s.busy}' to finish")
+            return None
+
+        def job():
+            self.s.busy = label
+            self._set_busy(True)
+            try:
+                out = self._guard(fn, *args, title=label, **kw)
+                return out
+            finally:
+                self.s.busy = None
+                self._set_busy(False)
+                self.redraw()
+
+        return self.worker.submit(job)
+
+    def _set_busy(self, busy: bool) -> None:
+        for b in self._long_buttons:
+            b.disabled = busy
+        self.status.content = self.s.status_markdown()
+
+    # GUI ----------------------------------------------------------------------------------------
+    def _build_gui(self) -> None:
+        gui = self.server.gui
+        gui.configure_theme(control_width="large", titlebar_content=None)
+        self.status = gui.add_markdown(self.s.status_markdown())
+        tabs = gui.add_tab_group()
+        self._long_buttons = []
+
+        with tabs.add_tab("Scene", viser.Icon.BOX):
+            self.kind = gui.add_dropdown("Scene kind", ("pile", "packed"), initial_value=self.s.kind)
+            sets = list(REGISTRY)
+            if self.s.objects_name not in sets:
+                sets.append(self.s.objects_name)
+            self.objects = gui.add_dropdown("Object set", tuple(sets), initial_value=self.s.objects_name)
+            self.n_objects = gui.add_slider("Objects", 1, 12, 1, self.s.n_objects)
+            self.seed = gui.add_number("Seed", self.s.seed, step=1)
+            self.btn_new = gui.add_button("New scene", icon=viser.Icon.REFRESH)
+            self.btn_new.on_click(lambda _: self.run_long("new scene", self.s.new_scene, kind=self.kind.value,
+                                                          objects=self.objects.value, n_objects=int(self.n_objects.value),
+                                                          seed=int(self.seed.value)))
+            self.up_scene = gui.add_upload_button("Load scene JSON", mime_type="application/json", icon=viser.Icon.UPLOAD)
+            self.up_scene.on_upload(lambda ev: self.run_long("load scene", self.s.load_scene, ev.target.value.content,
+                                                             name=ev.target.value.name))
+            self.up_obs = gui.add_upload_button("Load observation (.npz)", icon=viser.Icon.UPLOAD)
+            self.up_obs.on_upload(lambda ev: self.run_long("load observation", self.s.load_observation,
+                                                           ev.target.value.content, name=ev.target.value.name))
+            self.path = gui.add_text("Path (under --data-root / --run)", "")
+            self.btn_path_scene = gui.add_button("Open path as scene / observation / run")
+            self.btn_path_scene.on_click(lambda _: self.run_long("open path", self._open_path, self.path.value))
+            self._long_buttons += [self.btn_new, self.btn_path_scene]
+
+        with tabs.add_tab("Sensing", viser.Icon.CAMERA):
+            self.n_views = gui.add_slider("Views", 1, 12, 1, self.s.n_views)
+            self.btn_scan = gui.add_button("Scan", icon=viser.Icon.SCAN)
+            self.btn_scan.on_click(lambda _: self.run_long("scan", self.s.scan, int(self.n_views.value)))
+            self.show_cams = gui.add_checkbox("Show cameras", True)
+            self.show_cloud = gui.add_checkbox("Show TSDF surface", True)
+            self.show_cams.on_update(lambda _: self.redraw())
+            self.show_cloud.on_update(lambda _: self.redraw())
+            self.timings = gui.add_markdown("")
+            self._long_buttons.append(self.btn_scan)
+
+        with tabs.add_tab("Detection", viser.Icon.TARGET):
+            opts = tuple(str(c) for c in self.s.checkpoints) or ("(none)",)
+            init = str(self.s.checkpoint) if self.s.checkpoint else opts[0]
+            self.ckpt = gui.add_dropdown("Checkpoint", opts, initial_value=init)
+            self.ckpt.on_update(lambda _: self.run_long("load checkpoint", self.s.set_checkpoint, self.ckpt.value))
+            self.eps = gui.add_slider("Quality threshold ε", 0.5, 1.0, 0.01, self.s.params.threshold)
+            self.sigma = gui.add_slider("Smoothing σ (voxels)", 0.0, 3.0, 0.1, self.s.params.sigma)
+            self.nms = gui.add_slider("NMS size (voxels)", 1, 9, 1, self.s.params.nms_size)
+            self.strategy = gui.add_dropdown("Strategy", STRATEGIES, initial_value=self.s.params.strategy)
+            self.top_k = gui.add_slider("Top-k (0 = all)", 0, 100, 1, 0)
+            for h in (self.eps, self.sigma, self.nms, self.strategy, self.top_k):
+                h.on_update(lambda _: self._params_changed())
+            self.show_quality = gui.add_checkbox("Show quality volume", True)
+            self.quality_min = gui.add_slider("Show quality above", 0.0, 1.0, 0.05, 0.5)
+            self.show_quality.on_update(lambda _: self.redraw())
+            self.quality_min.on_update(lambda _: self.redraw())
+            self.show_frames = gui.add_checkbox("Show grasp frames", False)
+            self.show_frames.on_update(lambda _: self.redraw())
+            gui.add_markdown("Colour = quality: <span style='color:#e60000'>■</span> 0 → "
+                             "<span style='color:#e6e600'>■</span> 0.5 → <span style='color:#00e600'>■</span> 1")
+
+        with tabs.add_tab("Grasps", viser.Icon.HAND_GRAB):
+            self.grasp_list = gui.add_dropdown("Grasp", ("(none)",))
+            self.grasp_list.on_update(lambda _: self._pick_from_list())
+            self.grasp_info = gui.add_markdown("Click a gripper or pick one from the list.")
+
+        with tabs.add_tab("Execute", viser.Icon.PLAYER_PLAY):
+            self.btn_exec = gui.add_button("Execute selected grasp", icon=viser.Icon.PLAYER_PLAY)
+            self.btn_exec.on_click(lambda _: self.run_long("execute", self._execute_and_replay))
+            self.btn_reset = gui.add_button("Reset scene (undo last grasp)", icon=viser.Icon.ARROW_BACK)
+            self.btn_reset.on_click(lambda _: self.run_long("reset", self.s.reset_scene))
+            self.replay_speed = gui.add_slider("Replay speed", 0.25, 4.0, 0.25, 1.0)
+            self.outcome = gui.add_markdown("No grasp executed yet.")
+            self._long_buttons += [self.btn_exec, self.btn_reset]
+
+        with tabs.add_tab("Clutter removal", viser.Icon.CHART_BAR):
+            self.btn_step = gui.add_button("Step (execute the strategy's grasp)", icon=viser.Icon.PLAYER_TRACK_NEXT)
+            self.btn_step.on_click(lambda _: self.run_long("step", self._step))
+            self.n_rounds = gui.add_number("Rounds", 5, min=1, max=1000, step=1)
+            self.btn_rounds = gui.add_button("Run rounds", icon=viser.Icon.PLAYER_PLAY)
+            self.btn_rounds.on_click(lambda _: self._start_rounds())
+            self.btn_stop = gui.add_button("Stop", icon=viser.Icon.PLAYER_STOP)
+            self.btn_stop.on_click(lambda _: self.stop_rounds.set())
+            self.progress = gui.add_progress_bar(0.0)
+            self.metrics = gui.add_markdown("")
+            self.plot = gui.add_image(np.full((8, 8, 3), 255, np.uint8), label="Outcomes", format="png")
+            self._long_buttons += [self.btn_step, self.btn_rounds]
+
+        with tabs.add_tab("Failures", viser.Icon.BUG):
+            self.f_outcome = gui.add_dropdown("Outcome", ("all", "failure", "success"), initial_value="failure")
+            self.f_reason = gui.add_dropdown("Reason", ("all",) + FAILURE_REASONS + (Outcome.SUCCESS,), initial_value="all")
+            self.f_list = gui.add_dropdown("Attempt", ("(none)",))
+            for h in (self.f_outcome, self.f_reason):
+                h.on_update(lambda _: self._refresh_attempts())
+            self.btn_open = gui.add_button("Open attempt", icon=viser.Icon.EYE)
+            self.btn_open.on_click(lambda _: self.run_long("open attempt", self._open_attempt))
+            self.btn_replay = gui.add_button("Replay attempt (re-simulate)", icon=viser.Icon.PLAYER_PLAY)
+            self.btn_replay.on_click(lambda _: self.run_long("replay attempt", self._replay_attempt))
+            self.attempt_info = gui.add_markdown("")
+            self._long_buttons += [self.btn_open, self.btn_replay]
+
+        with tabs.add_tab("Export", viser.Icon.DOWNLOAD):
+            self.btn_export = gui.add_button("Download grasps (JSON)", icon=viser.Icon.DOWNLOAD)
+            self.btn_export.on_click(lambda ev: self._download(ev, "grasps.json", self.s.export_grasps))
+            self.btn_export_scene = gui.add_button("Download scene (JSON)", icon=viser.Icon.DOWNLOAD)
+            self.btn_export_scene.on_click(lambda ev: self._download(ev, "scene.json", self.s.export_scene))
+
+    # callbacks ------------------------------------------------------------------------------------
+    def _params_changed(self) -> None:
+        k = int(self.top_k.value)
+        ms = self._guard(self.s.set_params, threshold=float(self.eps.value), sigma=float(self.sigma.value),
+                         nms_size=int(self.nms.value), strategy=str(self.strategy.value), top_k=k or None)
+        if ms is not None:
+            self.last_slider_ms = ms
+        self.redraw()
+
+    def _pick_from_list(self) -> None:
+        v = self.grasp_list.value
+        if v.startswith("#"):
+            self._guard(self.s.select, int(v[1:].split(" ")[0]))
+            self.redraw()
+
+    def _grasp_clicked(self, ev) -> None:
+        if ev.instance_index is not None:
+            self._guard(self.s.select, int(ev.instance_index))
+            self.redraw()
+
+    def _open_path(self, path: str) -> None:
+        from pathlib import Path
+
+        p = self.s._check_path(path)
+        if p.is_dir():
+            n = self.s.load_run(p)
+            self.notify("Run loaded", f"{n} attempts from {p}")
+        elif p.suffix == ".json":
+            self.s.load_scene(p)
+        elif p.suffix == ".npz":
+            self.s.load_observation(p)
+        else:
+            raise AppError(f"{Path(path)}: expected a run directory, a scene .json or an observation .npz")
+
+    def _execute_and_replay(self) -> None:
+        self.replay(self.s.execute())
+
+    def _step(self) -> None:
+        res = self.s.step()
+        if res is None:
+            self.notify("Round over", "no object left, no grasp found, or two failures in a row: start a new scene")
+            return
+        self.replay(res)
+
+    def _start_rounds(self) -> None:
+        self.stop_rounds.clear()
+
+        def progress(done, total, m):
+            self.progress.value = 100.0 * done / total
+            self.metrics.content = (f"Rounds {m['rounds']}/{total} · attempts {m['attempts']} · "
+                                    f"success {m['success_rate']:.1f} % · cleared {m['percent_cleared']:.1f} %")
+            self._draw_plot()
+
+        def job():
+            m = self.s.run_rounds(int(self.n_rounds.value), progress=progress, stop=self.stop_rounds)
+            self.notify("Rounds done", f"success {m['success_rate']:.1f} %, cleared {m['percent_cleared']:.1f} %")
+
+        self.run_long("rounds", job)
+
+    def _selected_attempt(self) -> int:
+        v = self.f_list.value
+        if not v.startswith("#"):
+            raise AppError("no attempt chosen")
+        return int(v[1:].split(" ")[0])
+
+    def _open_attempt(self) -> None:
+        a = self.s.open_attempt(self._selected_attempt())
+        self.attempt_info.content = (f"Round {a.get('round')}, attempt {a.get('attempt')}: **{a['reason']}**, "
+                                     f"width {1000 * a['width']:.1f} mm, {a.get('n_detections')} detections. "
+                                     "The executed grasp is selected (magenta).")
+
+    def _replay_attempt(self) -> None:
+        res = self.s.replay_attempt(self._selected_attempt())
+        self.replay(res)
+
+    def _download(self, ev, name: str, fn) -> None:
+        data = self._guard(fn, title="Export")
+        if data is None:
+            return
+        target = ev.client if ev.client is not None else self.server
+        target.send_file_download(name, data, save_immediately=True)
+
+    # drawing ----------------------------------------------------------------------------------------
+    def _draw_static(self) -> None:
+        sc = self.server.scene
+        sc.add_box("/world/table", color=(200, 200, 200), dimensions=(0.6, 0.6, 0.01), position=(0.15, 0.15, 0.045))
+        side = 0.3
+        c = np.array([[x, y, z] for x in (0, side) for y in (0, side) for z in (0.05, 0.05 + side)])
+        edges = [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)]
+        sc.add_line_segments("/world/workspace", np.array([[c[a], c[b]] for a, b in edges]), (90, 90, 90),
+                             thickness=0.0015)
+
+    def redraw(self) -> None:
+        with self.s.lock:
+            self._draw_objects()
+            self._draw_sensing()
+            self._draw_quality()
+            self._draw_grasps()
+            self._update_panels()
+
+    def _draw_objects(self) -> None:
+        sc = self.server.scene
+        sim = self.s.sim
+        want = dict(sim.objects) if (sim is not None and self.s.mode == "sim") else {}
+        for uid in list(self._drawn_objects):
+            if uid not in want or self._drawn_objects[uid].name != f"/objects/o{uid}_{want[uid].name}":
+                self._drawn_objects.pop(uid).remove()
+        for uid, obj in want.items():
+            T = sim.world.get_pose(uid)
+            if uid in self._drawn_objects:
+                h = self._drawn_objects[uid]
+                h.position, h.wxyz = tuple(T.translation), _wxyz(T)
+                continue
+            name = f"/objects/o{uid}_{obj.name}"
+            h = sc.add_frame(name, show_axes=False, position=tuple(T.translation), wxyz=_wxyz(T))
+            for k, part in enumerate(body_meshes(sim.world, uid)):
+                rgb = tuple(int(255 * c) for c in part.rgba[:3])
+                if rgb == (255, 255, 255):
+                    rgb = (120, 160, 200)
+                sc.add_mesh_simple(f"{name}/p{k}", np.asarray(part.mesh.vertices, np.float32),
+                                   np.asarray(part.mesh.faces, np.uint32), color=rgb,
+                                   position=tuple(part.T_body_part.translation), wxyz=_wxyz(part.T_body_part))
+            self._drawn_objects[uid] = h
+
+    def _draw_sensing(self) -> None:
+        sc = self.server.scene
+        v = self.s.view
+        if v.cloud is not None and len(v.cloud) and self.show_cloud.value:
+            sc.add_point_cloud("/tsdf/surface", np.asarray(v.cloud, np.float32), (130, 130, 130), point_size=0.0015,
+                               precision="float32")
+        else:
+            sc.remove_by_name("/tsdf/surface")
+        sc.remove_by_name("/cameras")
+        if self.show_cams.value:
+            K = self.s.sim.intrinsic if self.s.sim is not None else None
+            for i, e in enumerate(v.extrinsics):
+                T = e.inverse()
+                fov = 2 * np.arctan(240 / 540) if K is None else 2 * np.arctan(K.height / 2 / K.fy)
+                sc.add_camera_frustum(f"/cameras/c{i}", fov=float(fov), aspect=4 / 3, scale=0.04,
+                                      position=tuple(T.translation), wxyz=_wxyz(T), color=(40, 90, 200))
+        t = self.s.detections.timings_ms
+        self.timings.content = (f"render {v.render_ms:.0f} ms · integration {v.integration_ms:.0f} ms · "
+                                f"network {t.get('network', 0):.0f} ms · post-processing {t.get('postprocess', 0):.1f} ms")
+
+    def _draw_quality(self) -> None:
+        sc = self.server.scene
+        d = self.s.detector
+        if d is None or d.volumes is None or not self.show_quality.value:
+            sc.remove_by_name("/quality")
+            return
+        q = getattr(d, "processed_quality", None)
+        if q is None:
+            return
+        idx = np.argwhere(q > float(self.quality_min.value))
+        if len(idx) == 0:
+            sc.remove_by_name("/quality")
+            return
+        vs = d.volumes.voxel_size
+        sc.add_point_cloud("/quality", (idx * vs).astype(np.float32), quality_colors(q[tuple(idx.T)]),
+                           point_size=vs * 0.5, point_shape="circle", precision="float32")
+
+    def _draw_grasps(self) -> None:
+        sc = self.server.scene
+        for h in self._grasp_handles:
+            h.remove()
+        self._grasp_handles = []
+        sc.remove_by_name("/selected")
+        det = self.s.detections
+        n = len(det)
+        self.n_grippers_drawn = n
+        if n == 0:
+            return
+        parts = gripper_parts("collision")
+        rots = Rotation.from_quat(np.array([g.pose.rotation.as_quat() for g in det]))
+        pos = np.array([g.pose.translation for g in det])
+        widths = np.array([g.width for g in det])
+        wxyz = xyzw_to_wxyz(rots.as_quat())
+        colors = quality_colors([g.quality for g in det])
+        if self.s.selected is not None:
+            colors[self.s.selected] = HIGHLIGHT
+        y = rots.apply(np.array([0.0, 1.0, 0.0]))
+        flip = rots * Rotation.from_euler("z", np.pi)
+        specs = [("hand", parts["hand"], wxyz, pos),
+                 ("finger_l", parts["finger"], wxyz, pos + y * widths[:, None] / 2),
+                 ("finger_r", parts["finger"], xyzw_to_wxyz(flip.as_quat()), pos - y * widths[:, None] / 2)]
+        for name, mesh, q, p in specs:
+            h = sc.add_batched_meshes_simple(
+                f"/grasps/{name}", np.asarray(mesh.vertices, np.float32), np.asarray(mesh.faces, np.uint32),
+                batched_wxyzs=np.asarray(q, np.float32), batched_positions=np.asarray(p, np.float32),
+                batched_colors=colors, lod="off")
+            h.on_click(self._grasp_clicked)
+            self._grasp_handles.append(h)
+        if self.show_frames.value:
+            self._grasp_handles.append(sc.add_batched_axes("/grasps/frames", batched_wxyzs=np.asarray(wxyz, np.float32),
+                                                           batched_positions=np.asarray(pos, np.float32),
+                                                           axes_length=0.02, axes_radius=0.001))
+        if self.s.selected is not None:
+            g = det[self.s.selected]
+            self._draw_hand("/selected", g.pose, g.width, color=HIGHLIGHT, opacity=0.6)
+
+    def _draw_hand(self, name: str, T: Transform, width: float, *, color, opacity=None):
+        """Draw the Panda hand at TCP pose T opened to ``width``; returns (frame, left, right)."""
+        sc = self.server.scene
+        parts = gripper_parts("visual")
+        frame = sc.add_frame(name, show_axes=True, axes_length=0.03, axes_radius=0.001,
+                             position=tuple(T.translation), wxyz=_wxyz(T))
+        sc.add_mesh_simple(f"{name}/hand", parts["hand"].vertices.astype(np.float32), parts["hand"].faces.astype(np.uint32),
+                           color=color, opacity=opacity)
+        left = sc.add_mesh_simple(f"{name}/finger_l", parts["finger"].vertices.astype(np.float32),
+                                  parts["finger"].faces.astype(np.uint32), color=color, opacity=opacity,
+                                  position=(0.0, width / 2, 0.0))
+        right = sc.add_mesh_simple(f"{name}/finger_r", parts["finger"].vertices.astype(np.float32),
+                                   parts["finger"].faces.astype(np.uint32), color=color, opacity=opacity,
+                                   position=(0.0, -width / 2, 0.0), wxyz=(0.0, 0.0, 0.0, 1.0))
+        return frame, left, right
+
+    def _update_panels(self) -> None:
+        s = self.s
+        self.status.content = s.status_markdown()
+        det = s.detections
+        labels = tuple(f"#{i} q={g.quality:.3f} z={g.pose.translation[2]:.3f}" for i, g in enumerate(det)) or ("(none)",)
+        self.grasp_list.options = labels
+        if s.selected is not None:
+            g = det[s.selected]
+            p = g.pose.translation
+            q = g.pose.rotation.as_quat()
+            self.grasp_info.content = (
+                f"**Grasp #{s.selected}** · quality {g.quality:.3f} · width {1000 * g.width:.1f} mm  \n"
+                f"position [{p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}] m  \n"
+                f"orientation xyzw [{q[0]:.3f}, {q[1]:.3f}, {q[2]:.3f}, {q[3]:.3f}]  \nvoxel {g.voxel_index}")
+            if self.grasp_list.value != labels[s.selected]:
+                self.grasp_list.value = labels[s.selected]
+        else:
+            self.grasp_info.content = f"{len(det)} grasps. Click a gripper or pick one from the list."
+        r = s.last_result
+        if r is not None:
+            colour = "green" if r.success else "red"
+            self.outcome.content = (f"<span style='color:{colour}'>**{r.reason}**</span> · width {1000 * r.width:.1f} mm"
+                                    + (f" · removed `{r.removed}`" if r.removed else ""))
+        can_exec = s.mode == "sim" and s.net is not None
+        self.btn_exec.disabled = bool(s.busy) or not can_exec or s.selected is None
+        self.btn_step.disabled = bool(s.busy) or not can_exec
+        rs = s.round_stats
+        if rs.get("attempts"):
+            self.metrics.content = (f"This scene: {rs['successes']}/{rs['attempts']} grasps succeeded, "
+                                    f"{s.sim.num_objects if s.sim else 0} of {rs.get('placed', 0)} objects left")
+        self._refresh_attempts()
+        self._draw_plot()
+
+    def _refresh_attempts(self) -> None:
+        idx = self.s.filter_attempts(outcome=self.f_outcome.value, reason=self.f_reason.value)
+        opts = tuple(f"#{i} r{self.s.attempts[i].get('round')} {self.s.attempts[i]['reason']}" for i in idx) or ("(none)",)
+        if tuple(self.f_list.options) != opts:
+            self.f_list.options = opts
+
+    _plot_key = None
+
+    def _draw_plot(self) -> None:
+        key = tuple(sorted(self.s.outcomes.items()))
+        if key == self._plot_key:
+            return
+        self._plot_key = key
+        import io
+
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import imageio.v3 as iio
+        import matplotlib.pyplot as plt
+
+        names = (Outcome.SUCCESS,) + FAILURE_REASONS
+        vals = [self.s.outcomes.get(n, 0) for n in names]
+        fig, ax = plt.subplots(figsize=(4, 2.2), dpi=80)
+        ax.barh([n.replace("_", " ") for n in names], vals, color=["#2a2"] + ["#c33"] * len(FAILURE_REASONS))
+        ax.set_xlabel("attempts")
+        fig.tight_layout()
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png")
+        plt.close(fig)
+        self.plot.image = iio.imread(buf.getvalue())[..., :3]
+
+    # replay --------------------------------------------------------------------------------------------
+    def replay(self, res) -> None:
+        """Animate a recorded execution: the hand and the objects move as simulated."""
+        rec = res.recording if res is not None else None
+        if rec is None or not rec.gripper:
+            return
+        a = rec.arrays()
+        sc = self.server.scene
+        names = rec.object_names
+        # draw the objects as they were at the start of the motion
+        for h in self._drawn_objects.values():
+            h.remove()
+        self._drawn_objects = {}
+        handles = []
+        scene_before = self.s.state_before_execute or {"objects": []}
+        from vgn.sim.world import World
+
+        tmp = World(egl=False)
+        try:
+            for k, o in enumerate(scene_before["objects"]):
+                if k >= len(names):
+                    break
+                from vgn.sim.scene import _resolve
+
+                body = tmp.load_urdf(_resolve(o["urdf"]), Transform(), scale=o["scale"])
+                h = sc.add_frame(f"/replay/o{k}", show_axes=False)
+                for j, part in enumerate(body_meshes(tmp, body.uid)):
+                    rgb = tuple(int(255 * c) for c in part.rgba[:3])
+                    sc.add_mesh_simple(f"/replay/o{k}/p{j}", part.mesh.vertices.astype(np.float32),
+                                       part.mesh.faces.astype(np.uint32),
+                                       color=(120, 160, 200) if rgb == (255, 255, 255) else rgb,
+                                       position=tuple(part.T_body_part.translation), wxyz=_wxyz(part.T_body_part))
+                handles.append(h)
+        finally:
+            tmp.close()
+        sc.remove_by_name("/grasps")
+        self._grasp_handles = []
+        dt = rec.dt / max(float(self.replay_speed.value), 1e-3)
+        frame, left, right = self._draw_hand("/replay/hand", Transform.from_list(a["gripper"][0]),
+                                             float(a["width"][0]), color=(240, 150, 40))
+        for f in range(len(a["gripper"])):
+            t0 = time.perf_counter()
+            T = Transform.from_list(a["gripper"][f])
+            w = float(a["width"][f])
+            with self.server.atomic():
+                frame.position, frame.wxyz = tuple(T.translation), _wxyz(T)
+                left.position, right.position = (0.0, w / 2, 0.0), (0.0, -w / 2, 0.0)
+                for k, h in enumerate(handles):
+                    p = a["objects"][f, k]
+                    if np.isnan(p[0]):
+                        h.visible = False
+                    else:
+                        h.visible = True
+                        h.position, h.wxyz = tuple(p[4:]), tuple(xyzw_to_wxyz(p[:4]))
+            time.sleep(max(0.0, dt - (time.perf_counter() - t0)))
+        time.sleep(0.3)
+        sc.remove_by_name("/replay")

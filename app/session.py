@@ -1,0 +1,522 @@
+"""The app's state, headless: what is on screen and what the buttons do.
+
+One :class:`Session` is shared by every browser tab connected to the server (they all
+see and drive the same scene). Every public method takes ``self.lock``; long operations
+(scans, executions, rounds) also set ``self.busy`` so that the GUI disables the buttons
+that would clash, while the sliders (which only redo post-processing) stay responsive.
+
+Everything here calls the library (vgn.*); nothing is computed that the library cannot
+compute headless.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import threading
+import time
+from collections import Counter, deque
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vgn.benchmark import BenchmarkConfig, load_attempts, run_round
+from vgn.camera import circle_views
+from vgn.detection import DetectionParams, Detector
+from vgn.geometry import Rotation, Transform
+from vgn.grasp import Detections, Grasp, detections_to_dict
+from vgn.network import CheckpointError, load_network
+from vgn.observation import Observation, ObservationError, load_observation
+from vgn.sim.objects import ObjectSetError, get_object_set
+from vgn.sim.scene import SCENE_KINDS, ClutterSim, ExecutionResult, SceneError, validate_scene
+from vgn.tsdf import fuse
+
+__all__ = ["Session", "AppError", "MAX_ATTEMPTS"]
+
+#: attempts kept in memory (oldest dropped), so a long session does not grow without bound
+MAX_ATTEMPTS = 300
+MAX_UPLOAD_BYTES = 64 * 1024 * 1024
+
+
+class AppError(ValueError):
+    """A user-facing error: the message is shown in a notification."""
+
+
+@dataclass
+class View:
+    """What the page shows of the current scan."""
+
+    grid: np.ndarray | None = None  # (1, 40, 40, 40)
+    cloud: np.ndarray | None = None  # (P, 3) surface points (120^3 fusion)
+    extrinsics: list[Transform] = field(default_factory=list)
+    size: float = 0.3
+    integration_ms: float = 0.0
+    render_ms: float = 0.0
+    source: str = ""
+
+
+class Session:
+    """Args:
+        checkpoints: checkpoint files offered in the picker (the first that loads is used).
+        scene, objects, n_objects, seed: the first simulated scene.
+        roots: folders the server may read (run directories, data root); uploads aside,
+            nothing outside them is read.
+        n_views: views per scan.
+    """
+
+    def __init__(self, *, checkpoints: list[str | Path] = (), scene: str = "pile", objects: str = "blocks",
+                 n_objects: int = 5, seed: int = 0, roots: list[str | Path] = (), n_views: int = 6) -> None:
+        self.lock = threading.RLock()  # the state the page shows
+        self.sim_lock = threading.RLock()  # the simulator; always taken before self.lock
+        self.busy: str | None = None
+        self.roots = [Path(r).resolve() for r in roots]
+        self.checkpoints = [Path(c) for c in checkpoints]
+        self.net = None
+        self.checkpoint: Path | None = None
+        self.checkpoint_error: str | None = None
+        self.params = DetectionParams()
+        self.detector: Detector | None = None
+        self.detections = Detections()
+        self.selected: int | None = None
+        self.view = View()
+        self.sim: ClutterSim | None = None
+        self.kind, self.objects_name, self.n_objects, self.seed = scene, str(objects), n_objects, seed
+        self.n_views = n_views
+        self.mode = "sim"  # or "observation"
+        self.last_result: ExecutionResult | None = None
+        self.state_before_execute: dict | None = None
+        self.attempts: deque[dict] = deque(maxlen=MAX_ATTEMPTS)
+        self.attempt_source = "session"
+        self.run_summary: dict | None = None
+        self.round_stats = Counter()
+        self.outcomes = Counter()
+        self._failures_in_row = 0
+        self._detect_rng_seed = 0
+        self.version = 0  # bumped on every change the page should redraw
+        for c in self.checkpoints:
+            try:
+                self.set_checkpoint(c)
+                break
+            except AppError as exc:
+                self.checkpoint_error = str(exc)
+
+    # helpers ------------------------------------------------------------------------------
+    @contextlib.contextmanager
+    def _both(self):
+        with self.sim_lock, self.lock:
+            yield
+
+    def _changed(self) -> None:
+        self.version += 1
+
+    def _check_path(self, path: str | Path) -> Path:
+        p = Path(path).expanduser().resolve()
+        if not any(p == r or r in p.parents for r in self.roots):
+            allowed = ", ".join(str(r) for r in self.roots) or "none (start vgn-app with --run or --data-root)"
+            raise AppError(f"{path}: outside the folders this server may read ({allowed})")
+        return p
+
+    # checkpoint ---------------------------------------------------------------------------
+    def set_checkpoint(self, path: str | Path) -> None:
+        with self.lock:
+            try:
+                net = load_network(path)
+            except CheckpointError as exc:
+                raise AppError(str(exc)) from None
+            self.net, self.checkpoint, self.checkpoint_error = net, Path(path), None
+            self.detector = Detector(net, self.params)
+            if self.view.grid is not None:
+                self._detect()
+            self._changed()
+
+    @property
+    def checkpoint_sha256(self) -> str | None:
+        return None if self.net is None else self.net.metadata.get("sha256")
+
+    # scenes -------------------------------------------------------------------------------
+    def _ensure_sim(self, kind: str, objects: str) -> None:
+        if kind not in SCENE_KINDS:
+            raise AppError(f"unknown scene kind {kind!r}")
+        try:
+            get_object_set(objects)
+        except ObjectSetError as exc:
+            raise AppError(str(exc)) from None
+        if self.sim is None or self.sim.kind != kind or self.sim.object_set.name != get_object_set(objects).name:
+            if self.sim is not None:
+                self.sim.close()
+            self.sim = ClutterSim(kind, objects)
+        self.kind, self.objects_name = kind, objects
+
+    def new_scene(self, *, kind: str | None = None, objects: str | None = None, n_objects: int | None = None,
+                  seed: int | None = None) -> None:
+        """Simulate a new scene, scan it and detect grasps."""
+        with self._both():
+            kind = kind or self.kind
+            objects = str(objects or self.objects_name)
+            n = int(n_objects or self.n_objects)
+            if n < 1 or n > 20:
+                raise AppError(f"object count must be between 1 and 20, got {n}")
+            self._ensure_sim(kind, objects)
+            self.n_objects = n
+            self.seed = int(self.seed + 1 if seed is None else seed)
+            self.sim.reset(n, np.random.default_rng(self.seed), seed=self.seed)
+            self.mode = "sim"
+            self.last_result = None
+            self.round_stats = Counter(placed=self.sim.num_objects)
+            self._failures_in_row = 0
+            self.scan()
+
+    def load_scene(self, data: bytes | str | Path, *, name: str = "upload") -> None:
+        """Load a saved scene (JSON bytes from an upload, or a path under the roots)."""
+        with self._both():
+            if isinstance(data, (str, Path)):
+                path = self._check_path(data)
+                try:
+                    data = path.read_bytes()
+                except OSError as exc:
+                    raise AppError(f"{path}: cannot read ({exc})") from None
+                name = str(path)
+            try:
+                state = json.loads(data.decode("utf-8"))
+                validate_scene(state)
+            except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+                raise AppError(f"{name}: not a JSON scene file ({exc})") from None
+            except SceneError as exc:
+                raise AppError(f"{name}: {exc}") from None
+            kind = state.get("kind", self.kind) if state.get("kind") in SCENE_KINDS else self.kind
+            objects = state.get("object_set") or self.objects_name
+            try:
+                get_object_set(objects)
+            except ObjectSetError:
+                objects = self.objects_name  # the scene lists its own URDF files; the set only names it
+            self._ensure_sim(kind, objects)
+            self.sim.set_state(state)
+            self.mode = "sim"
+            self.round_stats = Counter(placed=self.sim.num_objects)
+            self.scan()
+
+    def export_scene(self) -> bytes:
+        with self.lock:
+            if self.sim is None or self.mode != "sim":
+                raise AppError("no simulated scene to export")
+            return json.dumps(self.sim.get_state(), indent=2).encode()
+
+    # observations -----------------------------------------------------------------------------
+    def load_observation(self, data: bytes | str | Path, *, name: str = "upload.npz") -> None:
+        """Detect on a recorded observation (the ``vgn detect`` format or an original raw
+        scene). Execution is off for observations (there is nothing to simulate)."""
+        with self.lock:
+            if isinstance(data, (str, Path)):
+                path = self._check_path(data)
+            else:
+                if len(data) > MAX_UPLOAD_BYTES:
+                    raise AppError(f"{name}: upload too large ({len(data)} bytes)")
+                import tempfile
+
+                tmpdir = Path(tempfile.mkdtemp(prefix="vgn-upload-"))
+                path = tmpdir / "observation.npz"
+                path.write_bytes(data)
+            try:
+                obs = load_observation(path)
+            except ObservationError as exc:
+                raise AppError(str(exc).replace(str(path), name) if not isinstance(data, (str, Path)) else str(exc)) from None
+            self._show_observation(obs, name if not isinstance(data, (str, Path)) else str(path))
+
+    def _show_observation(self, obs: Observation, source: str) -> None:
+        t = time.perf_counter()
+        vol = fuse(obs.depth_imgs, obs.intrinsic, obs.extrinsics, size=obs.size, resolution=40)
+        grid = vol.grid()
+        ms = (time.perf_counter() - t) * 1000
+        fine = fuse(obs.depth_imgs, obs.intrinsic, obs.extrinsics, size=obs.size, resolution=120)
+        self.view = View(grid, fine.surface_points()[0], list(obs.extrinsics), obs.size, ms, 0.0, source)
+        self.mode = "observation"
+        self.last_result = None
+        self._detect()
+
+    # sensing --------------------------------------------------------------------------------
+    def scan(self, n_views: int | None = None) -> None:
+        """Render the views on the benchmark circle, fuse them, and detect."""
+        with self._both():
+            if self.sim is None or self.mode != "sim":
+                raise AppError("scanning needs a simulated scene")
+            if n_views is not None:
+                if not 1 <= int(n_views) <= 12:
+                    raise AppError(f"views must be between 1 and 12, got {n_views}")
+                self.n_views = int(n_views)
+            t = time.perf_counter()
+            views = circle_views(self.sim.size, self.n_views)
+            depth = self.sim.render(views)
+            render_ms = (time.perf_counter() - t) * 1000
+            t = time.perf_counter()
+            grid = fuse(depth, self.sim.intrinsic, views, size=self.sim.size, resolution=40).grid()
+            integration_ms = (time.perf_counter() - t) * 1000
+            fine = fuse(depth, self.sim.intrinsic, views, size=self.sim.size, resolution=120)
+            self.view = View(grid, fine.surface_points()[0], views, self.sim.size, integration_ms, render_ms,
+                             f"simulated {self.kind} / {self.objects_name}, seed {self.seed}")
+            self._detect_rng_seed += 1
+            self._detect()
+
+    # detection ----------------------------------------------------------------------------------
+    def _detect(self) -> None:
+        self.selected = None
+        if self.detector is None or self.view.grid is None:
+            self.detections = Detections()
+        else:
+            self.detections = self.detector.detect(
+                self.view.grid, self.view.size / 40, rng=np.random.default_rng(self._detect_rng_seed),
+                integration_ms=self.view.integration_ms, params=self.params)
+        self._changed()
+
+    def set_params(self, **changes: Any) -> float:
+        """Change detection parameters (threshold, sigma, nms_size, strategy, top_k); only the
+        post-processing runs again. Returns the server-side time in ms."""
+        t = time.perf_counter()
+        with self.lock:
+            try:
+                params = replace(self.params, **changes)
+            except (TypeError, ValueError) as exc:
+                raise AppError(f"bad detection parameter: {exc}") from None
+            self.params = params
+            if self.detector is not None and self.detector.volumes is not None:
+                self.detections = self.detector.redetect(params, rng=np.random.default_rng(self._detect_rng_seed))
+                self.selected = None
+                self._changed()
+        return (time.perf_counter() - t) * 1000
+
+    def select(self, index: int | None) -> Grasp | None:
+        with self.lock:
+            if index is None:
+                self.selected = None
+            elif not 0 <= index < len(self.detections):
+                raise AppError(f"no grasp {index} (there are {len(self.detections)})")
+            else:
+                self.selected = int(index)
+            self._changed()
+            return None if self.selected is None else self.detections[self.selected]
+
+    # execution ------------------------------------------------------------------------------------
+    def execute(self, index: int | None = None, *, record: bool = True) -> ExecutionResult:
+        """Execute a grasp (default: the selected one) in the current scene; the scene goes
+        on (the grasped object is gone) and is scanned again."""
+        with self._both():
+            if self.mode != "sim" or self.sim is None:
+                raise AppError("grasps can only be executed in a simulated scene")
+            index = self.selected if index is None else index
+            if index is None:
+                raise AppError("select a grasp first")
+            if not 0 <= index < len(self.detections):
+                raise AppError(f"no grasp {index}")
+            return self._execute(index, record=record)
+
+    def _execute(self, index: int, *, record: bool) -> ExecutionResult:
+        grasp = self.detections[index]
+        self.state_before_execute = self.sim.get_state()
+        before = self.state_before_execute
+        t = time.perf_counter()
+        res = self.sim.execute_grasp(grasp, allow_contact=True, remove=True, record=record)
+        exec_ms = (time.perf_counter() - t) * 1000
+        self.last_result = res
+        self.outcomes[res.reason] += 1
+        self.round_stats["attempts"] += 1
+        self.round_stats["successes"] += int(res.success)
+        self._failures_in_row = 0 if res.success else self._failures_in_row + 1
+        self._add_attempt({
+            "round": None, "attempt": len(self.attempts), "success": res.success, "reason": res.reason,
+            "width": res.width, "removed": res.removed, "grasp": grasp.to_dict(), "n_detections": len(self.detections),
+            "timings_ms": dict(self.detections.timings_ms, execution=exec_ms), "scene": before,
+            "_grid": self.view.grid.astype(np.float16), "_detections": self.detections,
+            "_extrinsics": [e.as_matrix() for e in self.view.extrinsics],
+        })
+        self.scan()
+        return res
+
+    def reset_scene(self) -> None:
+        """Put back the scene as it was before the last execution."""
+        with self._both():
+            if self.state_before_execute is None or self.sim is None:
+                raise AppError("nothing to reset: no grasp was executed yet")
+            self.sim.set_state(self.state_before_execute)
+            self.last_result = None
+            self.scan()
+
+    # clutter removal ---------------------------------------------------------------------------------
+    def step(self) -> ExecutionResult | None:
+        """One clutter-removal step: execute the first grasp of the current detections (the
+        strategy's choice). Returns None when the round is over (no object, no grasp, or
+        two failures in a row)."""
+        with self._both():
+            if self.mode != "sim" or self.sim is None:
+                raise AppError("clutter removal needs a simulated scene")
+            if self.round_over():
+                return None
+            return self._execute(0, record=True)
+
+    def round_over(self) -> bool:
+        return self.sim is None or self.sim.num_objects == 0 or len(self.detections) == 0 or self._failures_in_row >= 2
+
+    def run_rounds(self, n: int, *, progress=None, stop: threading.Event | None = None) -> dict:
+        """Play ``n`` full rounds of the benchmark on new scenes (library code:
+        :func:`vgn.benchmark.run_round`); returns the pooled metrics."""
+        if not 1 <= n <= 1000:
+            raise AppError(f"rounds must be between 1 and 1000, got {n}")
+        with self._both():
+            if self.detector is None:
+                raise AppError("no checkpoint loaded: detection is off")
+            self._ensure_sim(self.kind, self.objects_name)
+            cfg = BenchmarkConfig(checkpoint=str(self.checkpoint), out="", scene=self.kind, objects=self.objects_name,
+                                  rounds=n, seed=self.seed, objects_per_round=self.n_objects,
+                                  threshold=self.params.threshold, sigma=self.params.sigma,
+                                  strategy=self.params.strategy, views=self.n_views, progress=False)
+            detector = Detector(self.net, self.params)
+        totals = Counter()
+        for r in range(n):
+            if stop is not None and stop.is_set():
+                break
+            with self.sim_lock:
+                rd = run_round(self.sim, detector, cfg, r)
+            with self.lock:
+                for a in rd["attempts"]:
+                    payload = a.pop("_npz", None)
+                    a["_npz_bytes"] = payload
+                    self._add_attempt(a)
+                    self.outcomes[a["reason"]] += 1
+                totals["placed"] += rd["placed"]
+                totals["removed"] += rd["removed"]
+                totals["attempts"] += len(rd["attempts"])
+                totals["successes"] += sum(a["success"] for a in rd["attempts"])
+                totals["rounds"] += 1
+                self._changed()
+            if progress is not None:
+                progress(r + 1, n, self._metrics(totals))
+        self.scan()
+        return self._metrics(totals)
+
+    @staticmethod
+    def _metrics(c: Counter) -> dict:
+        return {"rounds": c["rounds"], "attempts": c["attempts"],
+                "success_rate": 100.0 * c["successes"] / max(c["attempts"], 1),
+                "percent_cleared": 100.0 * c["removed"] / max(c["placed"], 1)}
+
+    # attempts / failure inspection --------------------------------------------------------------------
+    def _add_attempt(self, rec: dict) -> None:
+        self.attempts.append(rec)
+        self._changed()
+
+    def load_run(self, run_dir: str | Path) -> int:
+        """Browse the attempts of a benchmark run directory (under the server's roots)."""
+        with self.lock:
+            path = self._check_path(run_dir)
+            try:
+                recs = load_attempts(path)
+            except ValueError as exc:
+                raise AppError(str(exc)) from None
+            for r in recs:
+                r["_run_dir"] = str(path)
+            self.attempts = deque(recs[-MAX_ATTEMPTS:], maxlen=MAX_ATTEMPTS)
+            self.attempt_source = str(path)
+            s = path / "summary.json"
+            self.run_summary = json.loads(s.read_text()) if s.is_file() else None
+            self._changed()
+            return len(recs)
+
+    def filter_attempts(self, *, outcome: str = "all", reason: str = "all") -> list[int]:
+        with self.lock:
+            out = []
+            for i, a in enumerate(self.attempts):
+                if outcome == "success" and not a["success"]:
+                    continue
+                if outcome == "failure" and a["success"]:
+                    continue
+                if reason != "all" and a["reason"] != reason:
+                    continue
+                out.append(i)
+            return out
+
+    def open_attempt(self, i: int) -> dict:
+        """Show attempt ``i``: its scene, TSDF, detections and executed grasp (selected)."""
+        with self._both():
+            if not 0 <= i < len(self.attempts):
+                raise AppError(f"no attempt {i}")
+            a = self.attempts[i]
+            try:
+                validate_scene(a["scene"])
+            except SceneError as exc:
+                raise AppError(f"attempt {i}: {exc}") from None
+            self._ensure_sim(a["scene"].get("kind", self.kind), self.objects_name)
+            self.sim.set_state(a["scene"])
+            self.mode = "sim"
+            det, grid, extr = self._attempt_payload(a)
+            self.scan()  # TSDF and volumes of the restored scene
+            if det is not None:
+                self.detections = det
+            # the executed grasp, highlighted
+            g = a["grasp"]
+            pose = Transform(Rotation.from_quat(g["orientation_xyzw"]), g["position"])
+            executed = Grasp(pose, g["width"], g["quality"], tuple(g["voxel_index"]) if g.get("voxel_index") else None)
+            idx = next((k for k, d in enumerate(self.detections)
+                        if np.allclose(d.pose.translation, pose.translation, atol=1e-5)), None)
+            if idx is None:
+                self.detections = Detections([executed] + list(self.detections), self.detections.timings_ms,
+                                             self.detections.params)
+                idx = 0
+            self.selected = idx
+            self.state_before_execute = a["scene"]
+            self._changed()
+            return a
+
+    def _attempt_payload(self, a: dict):
+        if "_detections" in a:
+            return a["_detections"], a["_grid"], a["_extrinsics"]
+        data = a.get("_npz_bytes")
+        if data is None and a.get("file") and a.get("_run_dir"):
+            p = Path(a["_run_dir"]) / a["file"]
+            if p.is_file():
+                data = p.read_bytes()
+        if data is None:
+            return None, None, None
+        try:
+            with np.load(io.BytesIO(data), allow_pickle=False) as z:
+                grasps = [Grasp(Transform(Rotation.from_quat(q), p), float(w), float(s))
+                          for p, q, w, s in zip(z["positions"], z["orientations_xyzw"], z["widths"], z["qualities"])]
+                return Detections(grasps, {}, {}), z["grid"], z["extrinsics"]
+        except Exception as exc:
+            raise AppError(f"attempt record {a.get('file')}: unreadable ({exc})") from None
+
+    def replay_attempt(self, i: int) -> ExecutionResult:
+        """Re-simulate attempt ``i``'s executed grasp from its saved scene, with motion."""
+        with self._both():
+            self.open_attempt(i)
+            return self._execute(self.selected, record=True)
+
+    # export --------------------------------------------------------------------------------------------
+    def export_grasps(self) -> bytes:
+        with self.lock:
+            scene = ({"seed": self.seed, "kind": self.kind, "object_set": self.objects_name}
+                     if self.mode == "sim" else {"observation": self.view.source})
+            doc = detections_to_dict(self.detections, checkpoint_sha256=self.checkpoint_sha256, scene=scene)
+            return json.dumps(doc, indent=2).encode()
+
+    # status ------------------------------------------------------------------------------------------------
+    def status_markdown(self) -> str:
+        with self.lock:
+            lines = []
+            if self.net is None:
+                lines.append("**No checkpoint loaded: detection is off.** " + (self.checkpoint_error or
+                             "Start with `--checkpoint FILE`."))
+            else:
+                meta = self.net.metadata
+                lines.append(f"Checkpoint `{self.checkpoint.name}` (sha256 {meta['sha256'][:12]}…)")
+            if self.mode == "sim" and self.sim is not None:
+                lines.append(f"Scene: {self.kind} / {self.objects_name}, seed {self.seed}, {self.sim.num_objects} objects")
+            else:
+                lines.append(f"Observation: {self.view.source}")
+            t = self.detections.timings_ms
+            if t:
+                lines.append(f"{len(self.detections)} grasps · integration {t.get('integration', 0):.0f} ms · "
+                             f"network {t.get('network', 0):.0f} ms · post-processing {t.get('postprocess', 0):.1f} ms")
+            if self.busy:
+                lines.append(f"*Working: {self.busy}…*")
+            return "  \n".join(lines)

@@ -1,0 +1,10 @@
+<?xml version="1.0"?>
+<robot name="block_slab">
+  <link name="base_link">
+    <contact><lateral_friction value="1.0"/><rolling_friction value="0.0"/>
+      <contact_cfm value="0.0"/><contact_erp value="1.0"/></contact>
+    <inertial><mass value="0.03"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+    <visual><geometry><box size="0.025 0.05 0.04"/></geometry><material name="c"><color rgba="0.9 0.7 0.2 1"/></material></visual>
+    <collision><geometry><box size="0.025 0.05 0.04"/></geometry></collision>
+  </link>
+</robot>

@@ -1,0 +1,11 @@
+<?xml version="1.0"?>
+<robot name="ev_bracket_train_01">
+  <link name="base_link">
+    <contact><lateral_friction value="1.0"/><rolling_friction value="0.0"/>
+      <contact_cfm value="0.0"/><contact_erp value="1.0"/></contact>
+    <inertial><mass value="0.0409"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+    <visual><geometry><mesh filename="ev_bracket_train_01.obj"/></geometry><material name="c"><color rgba="0.95 0.5 0.15 1"/></material></visual>
+    <collision><origin xyz="0.000000 -0.028302 0.000000" rpy="0.000000 0.000000 0.000000"/><geometry><box size="0.06620 0.01959 0.04247"/></geometry></collision>
+    <collision><origin xyz="-0.023307 0.009793 0.000000" rpy="0.000000 0.000000 0.000000"/><geometry><box size="0.01959 0.05660 0.04247"/></geometry></collision>
+  </link>
+</robot>

@@ -1,0 +1,11 @@
+<?xml version="1.0"?>
+<robot name="ev_tool_train_00">
+  <link name="base_link">
+    <contact><lateral_friction value="1.0"/><rolling_friction value="0.0"/>
+      <contact_cfm value="0.0"/><contact_erp value="1.0"/></contact>
+    <inertial><mass value="0.0478"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
+    <visual><geometry><mesh filename="ev_tool_train_00.obj"/></geometry><material name="c"><color rgba="0.95 0.5 0.15 1"/></material></visual>
+    <collision><origin xyz="0.000000 -0.013791 0.000000" rpy="0.000000 0.000000 0.000000"/><geometry><box size="0.02413 0.13705 0.01931"/></geometry></collision>
+    <collision><origin xyz="0.000000 0.066024 0.000000" rpy="0.000000 0.000000 1.570796"/><geometry><box size="0.03258 0.05059 0.03375"/></geometry></collision>
+  </link>
+</robot>

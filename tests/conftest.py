@@ -1,0 +1,60 @@
+"""Shared fixtures: real parts (Open3D, PyBullet, torch), small and seeded."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = REPO.parent / "shared"
+REFERENCE = SHARED / "reference" / "vgn_conv.pth"
+VGN_DATA = SHARED / "vgn-data" / "urdfs"
+SHIPPED = REPO / "checkpoints" / "vgn_ours.pt"
+
+
+@pytest.fixture(scope="session")
+def reference_ckpt() -> Path:
+    if not REFERENCE.is_file():
+        pytest.skip("../shared/reference/vgn_conv.pth is absent")
+    return REFERENCE
+
+
+@pytest.fixture(scope="session")
+def vgn_data() -> Path:
+    if not VGN_DATA.is_dir():
+        pytest.skip("../shared/vgn-data is absent")
+    return VGN_DATA
+
+
+@pytest.fixture(scope="session")
+def good_ckpt() -> Path:
+    """A trained checkpoint: the shipped one (always in the repo)."""
+    assert SHIPPED.is_file(), "the shipped checkpoint checkpoints/vgn_ours.pt is missing"
+    return SHIPPED
+
+
+@pytest.fixture
+def random_ckpt(tmp_path) -> Path:
+    """An untrained, seeded network saved in our checkpoint format."""
+    from vgn.network import ConvNet, save_checkpoint
+
+    torch.manual_seed(0)
+    path = tmp_path / "random.pt"
+    save_checkpoint(path, ConvNet(), {"note": "untrained, for tests"})
+    return path
+
+
+@pytest.fixture(scope="session")
+def blocks_scene():
+    """A rendered and fused pile of 4 blocks: (sim, depth, views, grid)."""
+    from vgn.sim.scene import ClutterSim
+    from vgn.tsdf import fuse
+
+    sim = ClutterSim("pile", "blocks")
+    sim.reset(4, np.random.default_rng(3), seed=3)
+    depth, views = sim.scan(6)
+    grid = fuse(depth, sim.intrinsic, views).grid()
+    return sim, depth, views, grid

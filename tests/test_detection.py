@@ -1,0 +1,131 @@
+import numpy as np
+import pytest
+
+from vgn.detection import DetectionParams, Detector, NetworkVolumes, process, select, surface_mask
+
+VS = 0.3 / 40
+
+
+def volumes(quality: np.ndarray, grid: np.ndarray | None = None, width: float = 4.0) -> NetworkVolumes:
+    n = quality.shape[0]
+    rot = np.zeros((4, n, n, n), np.float32)
+    rot[3] = 1.0
+    if grid is None:
+        grid = np.full((1, n, n, n), 0.75, np.float32)  # every voxel "outside": all valid
+    return NetworkVolumes(grid, quality.astype(np.float32), rot, np.full((n, n, n), width, np.float32), VS)
+
+
+def test_threshold_and_nms_by_hand():
+    q = np.zeros((40, 40, 40), np.float32)
+    q[10, 10, 10] = 0.95
+    q[11, 10, 10] = 0.93  # suppressed by its neighbour
+    q[30, 30, 30] = 0.92
+    q[20, 20, 20] = 0.85  # below epsilon
+    p = DetectionParams(threshold=0.9, sigma=0.0, strategy="quality")
+    g = select(volumes(q), process(volumes(q), p), p)
+    assert [x.voxel_index for x in g] == [(10, 10, 10), (30, 30, 30)]
+    assert g[0].quality == pytest.approx(0.95)
+    np.testing.assert_allclose(g[0].pose.translation, np.array([10, 10, 10]) * VS)
+    assert g[0].width == pytest.approx(4.0 * VS)
+    # a far enough neighbour is not suppressed (maximum filter of size 4)
+    q[14, 10, 10] = 0.94
+    g = select(volumes(q), process(volumes(q), p), p)
+    assert (14, 10, 10) in [x.voxel_index for x in g]
+    p2 = DetectionParams(threshold=0.8, sigma=0.0, strategy="quality")
+    assert (20, 20, 20) in [x.voxel_index for x in select(volumes(q), process(volumes(q), p2), p2)]
+
+
+def test_width_limits_drop_grasps():
+    q = np.zeros((40, 40, 40), np.float32)
+    q[10, 10, 10] = 0.99
+    p = DetectionParams(sigma=0.0)
+    assert len(select(volumes(q, width=1.0), process(volumes(q, width=1.0), p), p)) == 0
+    assert len(select(volumes(q, width=10.0), process(volumes(q, width=10.0), p), p)) == 0
+    assert len(select(volumes(q, width=5.0), process(volumes(q, width=5.0), p), p)) == 1
+
+
+def test_surface_mask_by_hand():
+    g = np.zeros((1, 10, 10, 10), np.float32)
+    g[0, :, :, 5] = 0.7  # outside, near the surface
+    g[0, :, :, 4] = 0.3  # inside
+    m = surface_mask(g)
+    assert m[:, :, 5].all() and m[:, :, 6].all() and m[:, :, 7].all()  # dilated twice into unknown space
+    assert not m[:, :, 8].any()
+    assert not m[:, :, 4].any()  # inside voxels are never valid
+    assert not m[:, :, 3].any()  # dilation does not pass through the inside
+
+
+def test_mask_removes_grasps_inside_objects():
+    grid = np.zeros((1, 40, 40, 40), np.float32)
+    grid[0, :, :, 10] = 0.3  # inside
+    grid[0, :, :, 11] = 0.7
+    q = np.zeros((40, 40, 40), np.float32)
+    q[5, 5, 10] = 0.99  # inside: dropped
+    q[20, 20, 12] = 0.99  # in the valid shell
+    p = DetectionParams(sigma=0.0)
+    vol = volumes(q, grid)
+    g = select(vol, process(vol, p), p)
+    assert [x.voxel_index for x in g] == [(20, 20, 12)]
+
+
+def test_smoothing_lowers_isolated_peaks():
+    q = np.zeros((40, 40, 40), np.float32)
+    q[10, 10, 10] = 0.99
+    q[25:30, 25:30, 25:30] = 0.97
+    p = DetectionParams(sigma=1.0, strategy="quality")
+    g = select(volumes(q), process(volumes(q), p), p)
+    assert [x.voxel_index for x in g] == [(27, 27, 27)]
+    assert q[10, 10, 10] == pytest.approx(0.99)  # the input was not changed
+
+
+def test_strategies():
+    q = np.zeros((40, 40, 40), np.float32)
+    q[5, 5, 30], q[15, 15, 5], q[30, 30, 15] = 0.91, 0.99, 0.95
+    vol = volumes(q)
+    by = {}
+    for s in ("quality", "highest", "random"):
+        p = DetectionParams(sigma=0.0, strategy=s)
+        by[s] = [x.voxel_index for x in select(vol, process(vol, p), p, np.random.default_rng(0))]
+    assert by["quality"] == [(15, 15, 5), (30, 30, 15), (5, 5, 30)]
+    assert by["highest"] == [(5, 5, 30), (30, 30, 15), (15, 15, 5)]
+    assert sorted(by["random"]) == sorted(by["quality"])
+    p = DetectionParams(sigma=0.0, strategy="random")
+    again = [x.voxel_index for x in select(vol, process(vol, p), p, np.random.default_rng(0))]
+    assert again == by["random"]  # the order is a function of the generator
+    p = DetectionParams(sigma=0.0, strategy="quality", top_k=1)
+    assert len(select(vol, process(vol, p), p)) == 1
+
+
+def test_bad_params():
+    with pytest.raises(ValueError, match="strategy"):
+        DetectionParams(strategy="best")
+    with pytest.raises(ValueError, match="threshold"):
+        DetectionParams(threshold=1.5)
+
+
+class CountingNet:
+    """A stand-in for the network that counts its calls (the post-processing is real)."""
+
+    def __init__(self, q):
+        self.q, self.calls = q, 0
+
+    def predict(self, grid, fast=True):
+        self.calls += 1
+        n = self.q.shape[0]
+        rot = np.zeros((4, n, n, n), np.float32)
+        rot[3] = 1
+        return self.q, rot, np.full((n, n, n), 4.0, np.float32)
+
+
+def test_redetect_does_not_run_the_network():
+    q = np.zeros((40, 40, 40), np.float32)
+    q[10, 10, 10], q[30, 30, 30] = 0.97, 0.92
+    net = CountingNet(q)
+    det = Detector(net, DetectionParams(sigma=0.0))
+    d1 = det.detect(np.full((1, 40, 40, 40), 0.75, np.float32), VS)
+    assert len(d1) == 2 and net.calls == 1
+    d2 = det.redetect(DetectionParams(threshold=0.95, sigma=0.0))
+    assert len(d2) == 1 and net.calls == 1
+    assert set(d2.timings_ms) == {"integration", "network", "postprocess"}
+    with pytest.raises(ValueError, match="shape"):
+        det.detect(np.zeros((40, 40, 40), np.float32), VS)

@@ -1,0 +1,214 @@
+import json
+
+import numpy as np
+import pytest
+
+from vgn.camera import DEFAULT_INTRINSIC
+from vgn.geometry import Rotation, Transform
+from vgn.sim.gripper import GRIPPER, Gripper
+from vgn.sim.objects import REGISTRY, ObjectSetError, get_object_set
+from vgn.sim.scene import TABLE_HEIGHT, ClutterSim, Outcome, SceneError
+from vgn.sim.world import Camera, World
+
+TOP_DOWN = Rotation.from_euler("x", np.pi)  # grasp z (approach) pointing down
+
+
+def single_block_sim(urdf="block_bar", yaw=0.0):
+    sim = ClutterSim("pile", "blocks")
+    sim._clear()
+    path = get_object_set("blocks").urdfs[[u.stem for u in get_object_set("blocks").urdfs].index(urdf)]
+    sim._add_object(path, Transform(Rotation.from_euler("z", yaw), [0.15, 0.15, TABLE_HEIGHT + 0.0155]), 1.0)
+    sim.wait_for_rest()
+    return sim
+
+
+def test_worlds_do_not_interfere():
+    a, b = World(egl=False), World(egl=False)
+    from vgn.paths import SCENES_DIR
+
+    ua = a.load_urdf(SCENES_DIR / "blocks" / "block_cube.urdf", Transform(translation=[0, 0, 1]))
+    b.load_urdf(SCENES_DIR / "blocks" / "block_cube.urdf", Transform(translation=[0, 0, 2]))
+    a.step(100)
+    assert b.get_pose(ua.uid).translation[2] == pytest.approx(2.0)  # b did not move
+    assert a.get_pose(ua.uid).translation[2] < 1.0
+    s = a.save_state()
+    z = a.get_pose(ua.uid).translation[2]
+    a.step(20)
+    a.restore_state(s)
+    assert a.get_pose(ua.uid).translation[2] == pytest.approx(z)
+    a.close()
+    b.close()
+
+
+def test_gripper_dimensions_measured_in_the_sim():
+    w = World(egl=False)
+    g = Gripper(w)
+    T = Transform(TOP_DOWN, [0.0, 0.0, 0.5])
+    g.reset(T)
+    assert g.read_width() == pytest.approx(0.08)
+    # finger link frames as the simulator places them (the finger meshes' inner faces lie at
+    # y = 0 of their link frames and their tips 0.0538 m along z, see pybullet_data's finger.obj)
+    frames = [np.asarray(w.p.getLinkState(g.uid, j, computeForwardKinematics=True)[4]) for j in (g.j1, g.j2)]
+    assert np.linalg.norm(frames[0] - frames[1]) == pytest.approx(0.08, abs=1e-4)
+    tip_z = frames[0][2] - 0.0538
+    assert 0.5 - tip_z == pytest.approx(GRIPPER.finger_depth, abs=1e-3)
+    assert GRIPPER.T_body_tcp.translation[2] == pytest.approx(0.022)
+    w.close()
+
+
+@pytest.mark.parametrize("name", sorted(REGISTRY))
+def test_every_registered_set_builds_a_scene(name):
+    s = get_object_set(name)
+    assert len(s) >= 5
+    sim = ClutterSim("pile", name)
+    sim.reset(3, np.random.default_rng(0))
+    assert 1 <= sim.num_objects <= 3
+    for uid in sim.objects:
+        p = sim.world.get_pose(uid).translation
+        assert np.all(p >= 0) and np.all(p <= 0.3)
+    sim.close()
+
+
+def test_unknown_or_empty_object_sets(tmp_path):
+    with pytest.raises(ObjectSetError, match="unknown object set 'nope'"):
+        get_object_set("nope")
+    (tmp_path / "readme.txt").write_text("x")
+    with pytest.raises(ObjectSetError, match="no loadable URDF"):
+        get_object_set(tmp_path)
+    (tmp_path / "bad.urdf").write_text("<robot><oops")
+    with pytest.raises(ObjectSetError, match="no loadable URDF"):
+        get_object_set(str(tmp_path) + "/")
+
+
+def test_original_folder_by_path(vgn_data):
+    s = get_object_set(vgn_data / "pile" / "train")
+    assert len(s) == 303
+    assert get_object_set(vgn_data / "blocks").global_scale == pytest.approx(1.67)
+
+
+@pytest.mark.parametrize("kind", ["pile", "packed"])
+def test_scene_json_round_trip(tmp_path, kind):
+    sim = ClutterSim(kind, "blocks", egl=False)
+    sim.reset(4, np.random.default_rng(5), seed=5)
+    path = tmp_path / "scene.json"
+    sim.save(path)
+    before = json.loads(path.read_text())["objects"]
+    other = ClutterSim(kind, "blocks", egl=False)
+    other.load(path)
+    assert other.num_objects == sim.num_objects == len(before)
+    for (uid, obj), ref in zip(other.objects.items(), before):
+        p = other.world.get_pose(uid)
+        assert obj.name == ref["name"]
+        np.testing.assert_allclose(p.translation, ref["position"], atol=1e-9)
+        np.testing.assert_allclose(abs(p.rotation.as_quat() @ ref["orientation_xyzw"]), 1.0, atol=1e-9)
+    d1, _ = sim.scan(2)
+    d2, _ = other.scan(2)
+    np.testing.assert_allclose(d1, d2, atol=1e-5)
+
+
+@pytest.mark.parametrize("bad,msg", [
+    ({"format": "x"}, "format"),
+    ({"format": "vgn-scene", "objects": [{"urdf": "nope.urdf", "scale": 1, "position": [0, 0, 0],
+                                          "orientation_xyzw": [0, 0, 0, 1]}]}, "not found"),
+    ({"format": "vgn-scene", "objects": [{"urdf": "scenes/blocks/block_cube.urdf", "scale": 1,
+                                          "position": [0, 0, "a"], "orientation_xyzw": [0, 0, 0, 1]}]}, "numbers"),
+    ({"format": "vgn-scene", "objects": [{"urdf": "scenes/blocks/block_cube.urdf", "scale": 1,
+                                          "position": [0, 0, 0], "orientation_xyzw": [0, 0, 0, 2]}]}, "unit quaternion"),
+    ({"format": "vgn-scene", "objects": [{"scale": 1}]}, "urdf: missing"),
+])
+def test_malformed_scenes_leave_the_scene_as_it_was(tmp_path, bad, msg):
+    sim = ClutterSim("pile", "blocks")
+    sim.reset(3, np.random.default_rng(1))
+    before = sim.get_state()
+    p = tmp_path / "bad.json"
+    p.write_text(json.dumps(bad))
+    with pytest.raises(SceneError, match=msg):
+        sim.load(p)
+    assert sim.get_state() == before
+    p.write_text("{not json")
+    with pytest.raises(SceneError, match="bad.json"):
+        sim.load(p)
+
+
+def test_depth_back_projects_onto_the_table():
+    sim = ClutterSim("pile", "blocks")
+    cam = Camera(sim.world, DEFAULT_INTRINSIC)
+    from vgn.camera import circle_views
+
+    view = circle_views(0.3, 6)[2]
+    d = cam.render(view)
+    K = DEFAULT_INTRINSIC
+    v, u = np.mgrid[0 : K.height, 0 : K.width]
+    m = d < 1.9
+    X = np.c_[(u[m] - K.cx) * d[m] / K.fx, (v[m] - K.cy) * d[m] / K.fy, d[m]]
+    P = view.inverse().apply(X)
+    np.testing.assert_allclose(P[:, 2], TABLE_HEIGHT, atol=1e-3)
+    # the image centre looks at the circle's centre (0.15, 0.15, 0)... which lies below the table top
+    c = view.inverse().apply([0, 0, 1.0]) - view.inverse().translation
+    assert c[2] < 0
+
+
+EGL_CHECK = """
+import numpy as np
+from vgn.sim.scene import ClutterSim
+from vgn.tsdf import fuse
+a = ClutterSim("pile", "blocks", egl=True)
+if a.world.renderer != "egl":
+    raise SystemExit(77)
+b = ClutterSim("pile", "blocks", egl=False)
+a.reset(3, np.random.default_rng(2))
+b.set_state(a.get_state())
+da, views = a.scan(6)
+db, _ = b.scan(6)
+ga = fuse(da, a.intrinsic, views).grid()
+gb = fuse(db, b.intrinsic, views).grid()
+print("RESULT", np.median(np.abs(da - db)), np.mean(np.abs(da - db) < 2e-3), np.mean(np.abs(ga - gb) > 0.05))
+"""
+
+
+def test_egl_and_tiny_renderer_give_the_same_depth():
+    # in a fresh process: only one world per process may hold the EGL plugin
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-c", EGL_CHECK], capture_output=True, text=True, timeout=120)
+    if r.returncode == 77:
+        pytest.skip("EGL renderer not available here")
+    assert r.returncode == 0, r.stderr[-2000:]
+    line = next(x for x in r.stdout.splitlines() if x.startswith("RESULT"))
+    median, within, grid_diff = map(float, line.split()[1:])
+    # the rasterisers differ by a fraction of a pixel: sub-millimetre depth, except at edges
+    assert median < 1e-3
+    assert within > 0.97
+    assert grid_diff < 0.01
+
+
+def test_top_down_grasp_lifts_a_block_and_records_motion():
+    sim = single_block_sim("block_bar")
+    # the bar is 3 cm wide along x and 6 cm along y: close across x (grasp y along world x)
+    T = Transform(TOP_DOWN * Rotation.from_euler("z", np.pi / 2), [0.15, 0.15, TABLE_HEIGHT + 0.02])
+    res = sim.execute_grasp(T, record=True)
+    assert res.success and res.reason == Outcome.SUCCESS
+    assert res.width == pytest.approx(0.03, abs=0.004)
+    assert res.removed == "block_bar" and sim.num_objects == 0
+    arr = res.recording.arrays()
+    assert arr["gripper"].shape[1] == 7 and arr["objects"].shape[1:] == (1, 7)
+    assert np.nanmax(arr["objects"][:, 0, 6]) > TABLE_HEIGHT + 0.08  # the block went up with the hand
+    assert np.isnan(arr["objects"][-1, 0, 0])  # and was removed
+
+
+def test_failure_reasons():
+    sim = single_block_sim("block_bar")
+    state = sim.get_state()
+    # closing along the bar's 6 cm length from above: fingers land on top of it -> approach contact
+    T = Transform(TOP_DOWN, [0.15, 0.15, TABLE_HEIGHT + 0.02])
+    r = sim.execute_grasp(T, allow_contact=False, remove=False)
+    assert not r.success and r.reason == Outcome.COLLISION_APPROACH
+    # a grasp far from everything closes on nothing
+    sim.set_state(state)
+    r = sim.execute_grasp(Transform(TOP_DOWN, [0.05, 0.05, 0.15]), allow_contact=False, remove=False)
+    assert r.reason == Outcome.NOTHING_GRASPED
+    # a hand that starts inside the table
+    sim.set_state(state)
+    r = sim.execute_grasp(Transform(TOP_DOWN, [0.05, 0.05, TABLE_HEIGHT - 0.02]), allow_contact=False)
+    assert r.reason == Outcome.COLLISION_PREGRASP and r.steps == 0

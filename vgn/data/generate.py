@@ -1,0 +1,324 @@
+"""Dataset generation in append-only shards.
+
+A dataset directory holds::
+
+    DIR/manifest.json          configuration and counts (rewritten after every shard)
+    DIR/shards/shard_000123.npz one shard: ``scenes_per_shard`` scenes and their labels
+
+A shard's content depends only on (seed, shard index): its generator is seeded from
+``SeedSequence([seed, index])``. Shards are written to a temp file and renamed, so a
+killed run loses at most the shards in progress, and the same command resumes where it
+stopped (it skips shards that exist).
+
+Shard arrays (npz, compressed):
+
+- ``grids`` (S, 40, 40, 40) float16: the fused 40^3 network inputs;
+- ``scene_index`` (L,) int32, ``positions`` (L, 3) float32 m, ``orientations`` (L, 4)
+  float32 xyzw, ``widths`` (L,) float32 m, ``labels`` (L,) uint8;
+- ``meta``: a JSON string with each scene's state (objects, scales, poses), camera
+  extrinsics (T_cam_world) and intrinsic, so it can be re-rendered or re-fused.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["GenerateConfig", "generate", "read_shard", "read_manifest", "shard_path", "DatasetError"]
+
+
+class DatasetError(ValueError):
+    """A dataset directory or shard that cannot be used."""
+
+
+@dataclass(frozen=True)
+class GenerateConfig:
+    """Configuration of ``vgn generate``.
+
+    Attributes:
+        out: dataset directory (created; resumed if it exists with the same settings).
+        scene: ``pile`` or ``packed``.
+        objects: object set name or folder of URDFs.
+        grasps: number of labels to reach (rounded up to whole shards).
+        seed: base seed; shard i uses SeedSequence([seed, i]).
+        workers: local worker processes (0 = all cores).
+        ray: None for local processes, ``auto`` to start a local Ray cluster, or an address.
+        grasps_per_scene: labels per scene (120 in the original).
+        scenes_per_shard: scenes in one shard file.
+    """
+
+    out: str
+    scene: str = "pile"
+    objects: str = "blocks"
+    grasps: int = 10_000
+    seed: int = 0
+    workers: int = 0
+    ray: str | None = None
+    grasps_per_scene: int = 120
+    scenes_per_shard: int = 4
+    progress: bool = True
+
+    def __post_init__(self) -> None:
+        from vgn.sim.scene import SCENE_KINDS
+
+        if self.scene not in SCENE_KINDS:
+            raise ValueError(f"unknown scene {self.scene!r}: expected one of {SCENE_KINDS}")
+        if self.grasps < 1 or self.grasps_per_scene < 1 or self.scenes_per_shard < 1:
+            raise ValueError("grasps, grasps_per_scene and scenes_per_shard must be positive")
+        if self.workers < 0:
+            raise ValueError("workers must be >= 0")
+
+    @property
+    def n_shards(self) -> int:
+        per = self.grasps_per_scene * self.scenes_per_shard
+        return -(-self.grasps // per)
+
+    def identity(self) -> dict:
+        """The settings that determine shard contents (must match to resume)."""
+        return {"scene": self.scene, "objects": self.objects, "seed": self.seed,
+                "grasps_per_scene": self.grasps_per_scene, "scenes_per_shard": self.scenes_per_shard}
+
+
+def shard_path(root: Path, index: int) -> Path:
+    return Path(root) / "shards" / f"shard_{index:06d}.npz"
+
+
+def _make_shard(cfg_dict: dict, index: int, write: bool = True):
+    """Generate shard ``index``; runs in a worker. With ``write`` it writes the shard and
+    returns its counts; else returns ``(counts, npz bytes)`` (Ray workers on other machines
+    send the shard back to the driver, which writes it)."""
+    import torch
+
+    torch.set_num_threads(1)
+    from vgn.data.labels import label_scene
+
+    cfg = GenerateConfig(**cfg_dict)
+    path = shard_path(Path(cfg.out), index)
+    if write and path.exists():
+        return _counts(path)
+    t0 = time.perf_counter()
+    ss = np.random.SeedSequence([cfg.seed, index])
+    rng = np.random.default_rng(ss)
+    sim = _worker_sim(cfg.scene, cfg.objects)
+    grids, metas, parts = [], [], []
+    trials = 0
+    attempts = 0
+    while len(grids) < cfg.scenes_per_shard and attempts < 4 * cfg.scenes_per_shard:
+        attempts += 1
+        scene_seed = int(rng.integers(1 << 31))
+        res = label_scene(sim, np.random.default_rng(scene_seed), cfg.grasps_per_scene, seed=scene_seed)
+        if res is None:
+            continue
+        trials += res.trials
+        parts.append((len(grids), res))
+        grids.append(res.grid[0].astype(np.float16))
+        metas.append({"scene": res.scene, "extrinsics": res.extrinsics.tolist(),
+                      "intrinsic": sim.intrinsic.to_list(), "seed": scene_seed})
+    if not grids:
+        raise DatasetError(f"shard {index}: no scene with visible objects in {attempts} attempts")
+    arrays = {
+        "grids": np.stack(grids),
+        "scene_index": np.concatenate([np.full(len(r.labels), i, np.int32) for i, r in parts]),
+        "positions": np.concatenate([r.positions for _, r in parts]),
+        "orientations": np.concatenate([r.orientations for _, r in parts]),
+        "widths": np.concatenate([r.widths for _, r in parts]),
+        "labels": np.concatenate([r.labels for _, r in parts]),
+        "meta": np.array(json.dumps({"scenes": metas, "index": index, "trials": trials,
+                                     "seconds": time.perf_counter() - t0})),
+    }
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    counts = {"index": index, "labels": int(len(arrays["labels"])), "positives": int(arrays["labels"].sum()),
+              "scenes": len(grids), "seconds": time.perf_counter() - t0}
+    if not write:
+        return counts, buf.getvalue()
+    _write_atomic(path, buf.getvalue())
+    return counts
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + f".{os.getpid()}.tmp")
+    tmp.write_bytes(data)
+    tmp.replace(path)
+
+
+_SIM_CACHE: dict = {}
+
+
+def _worker_sim(scene: str, objects: str):
+    from vgn.sim.scene import ClutterSim
+
+    key = (scene, objects)
+    if key not in _SIM_CACHE:
+        _SIM_CACHE.clear()
+        _SIM_CACHE[key] = ClutterSim(scene, objects)
+    return _SIM_CACHE[key]
+
+
+def read_shard(path: str | Path) -> dict:
+    """Load a shard's arrays (``meta`` parsed from JSON). Raises DatasetError naming the file."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            out = {k: z[k] for k in z.files}
+        out["meta"] = json.loads(str(out["meta"]))
+    except Exception as exc:
+        raise DatasetError(f"{path}: not a readable dataset shard ({type(exc).__name__}: {exc})") from None
+    for key in ("grids", "scene_index", "positions", "orientations", "widths", "labels"):
+        if key not in out:
+            raise DatasetError(f"{path}: shard has no {key!r} array")
+    return out
+
+
+def _counts(path: Path) -> dict:
+    with np.load(path, allow_pickle=False) as z:
+        labels = z["labels"]
+        meta = json.loads(str(z["meta"]))
+        return {"index": int(meta["index"]), "labels": int(len(labels)), "positives": int(labels.sum()),
+                "scenes": int(z["grids"].shape[0]), "seconds": float(meta.get("seconds", 0.0))}
+
+
+def read_manifest(root: str | Path) -> dict:
+    path = Path(root) / "manifest.json"
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise DatasetError(f"{root}: no manifest.json (not a dataset directory)") from None
+    except json.JSONDecodeError as exc:
+        raise DatasetError(f"{path}: corrupt manifest ({exc})") from None
+
+
+def _write_manifest(root: Path, cfg: GenerateConfig, shards: dict[int, dict], command: str) -> dict:
+    doc = {
+        "format": "vgn-dataset",
+        "version": 1,
+        "config": cfg.identity() | {"grasps_target": cfg.grasps},
+        "command": command,
+        "labels": sum(s["labels"] for s in shards.values()),
+        "positives": sum(s["positives"] for s in shards.values()),
+        "scenes": sum(s["scenes"] for s in shards.values()),
+        "generation_seconds": sum(s["seconds"] for s in shards.values()),
+        "shards": [shards[i] for i in sorted(shards)],
+    }
+    tmp = root / "manifest.json.tmp"
+    tmp.write_text(json.dumps(doc, indent=1))
+    tmp.replace(root / "manifest.json")
+    return doc
+
+
+@dataclass
+class _Progress:
+    total: int
+    enabled: bool
+    t0: float = field(default_factory=time.perf_counter)
+    bar: object = None
+
+    def __post_init__(self):
+        if self.enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=self.total, unit="label", dynamic_ncols=True)
+
+    def update(self, done: dict, shards: dict):
+        if self.bar is None:
+            return
+        labels = sum(s["labels"] for s in shards.values())
+        pos = sum(s["positives"] for s in shards.values())
+        self.bar.n = min(labels, self.total)
+        rate = done.get("labels", 0)
+        self.bar.set_postfix(positive=f"{100 * pos / max(labels, 1):.1f}%", last_shard_lps=f"{rate / max(done.get('seconds', 1e-9), 1e-9):.1f}")
+        self.bar.refresh()
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def generate(cfg: GenerateConfig, *, command: str = "") -> dict:
+    """Generate (or resume) a dataset; returns the manifest."""
+    root = Path(cfg.out).expanduser()
+    root.mkdir(parents=True, exist_ok=True)
+    (root / "shards").mkdir(exist_ok=True)
+    mpath = root / "manifest.json"
+    if mpath.exists():
+        old = read_manifest(root)
+        old_id = {k: v for k, v in old.get("config", {}).items() if k != "grasps_target"}
+        if old_id != cfg.identity():
+            raise DatasetError(f"{root}: holds a dataset made with other settings {old_id}; "
+                               f"use another --out to make {cfg.identity()}")
+    # what exists already
+    shards: dict[int, dict] = {}
+    for p in sorted((root / "shards").glob("shard_*.npz")):
+        try:
+            c = _counts(p)
+            shards[c["index"]] = c
+        except Exception:
+            p.rename(p.with_suffix(".corrupt"))  # keep it for inspection, redo the shard
+    for tmp in (root / "shards").glob("*.tmp"):
+        tmp.unlink()
+    todo = [i for i in range(cfg.n_shards) if i not in shards]
+    _write_manifest(root, cfg, shards, command)
+    progress = _Progress(cfg.n_shards * cfg.scenes_per_shard * cfg.grasps_per_scene, cfg.progress)
+    progress.update({}, shards)
+    cfg_dict = asdict(cfg)
+    try:
+        if cfg.ray:
+            _run_ray(cfg, cfg_dict, todo, shards, root, command, progress)
+        else:
+            workers = cfg.workers or os.cpu_count() or 1
+            if workers == 1 or len(todo) <= 1:
+                for i in todo:
+                    done = _make_shard(cfg_dict, i)
+                    shards[i] = done
+                    _write_manifest(root, cfg, shards, command)
+                    progress.update(done, shards)
+            else:
+                import multiprocessing as mp
+
+                ctx = mp.get_context("spawn")
+                with ctx.Pool(workers, maxtasksperchild=50) as pool:
+                    for done in pool.imap_unordered(_star_make_shard, [(cfg_dict, i) for i in todo]):
+                        shards[done["index"]] = done
+                        _write_manifest(root, cfg, shards, command)
+                        progress.update(done, shards)
+    finally:
+        progress.close()
+    return _write_manifest(root, cfg, shards, command)
+
+
+def _star_make_shard(args):
+    return _make_shard(*args)
+
+
+def _run_ray(cfg, cfg_dict, todo, shards, root, command, progress) -> None:
+    try:
+        import ray
+    except ImportError:
+        raise DatasetError("--ray needs the 'cluster' extra: pip install 'vgn-inspect[cluster]'") from None
+    started = False
+    if not ray.is_initialized():
+        if cfg.ray == "auto":
+            ray.init(num_cpus=cfg.workers or None, include_dashboard=False, log_to_driver=False)
+        else:
+            ray.init(address=cfg.ray, log_to_driver=False)
+        started = True
+    try:
+        task = ray.remote(num_cpus=1)(_make_shard)
+        pending = [task.remote(cfg_dict, i, False) for i in todo]
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            done, data = ray.get(ready[0])
+            _write_atomic(shard_path(root, done["index"]), data)
+            shards[done["index"]] = done
+            _write_manifest(root, cfg, shards, command)
+            progress.update(done, shards)
+    finally:
+        if started:
+            ray.shutdown()

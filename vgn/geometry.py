@@ -1,0 +1,134 @@
+"""Rigid transforms.
+
+A :class:`Transform` is a rotation (``scipy.spatial.transform.Rotation``) plus a
+translation in metres. ``T_a_b`` maps coordinates in frame ``b`` to frame ``a``:
+``p_a = T_a_b.apply(p_b)`` and ``T_a_c = T_a_b * T_b_c``.
+
+Quaternion order: everything in this project stores quaternions as **xyzw** (scipy,
+checkpoints, JSON files). viser wants **wxyz**; :func:`xyzw_to_wxyz` and
+:func:`wxyz_to_xyzw` here are the only place that converts.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+__all__ = ["Transform", "Rotation", "xyzw_to_wxyz", "wxyz_to_xyzw"]
+
+
+def xyzw_to_wxyz(q: np.ndarray) -> np.ndarray:
+    """Reorder quaternions (..., 4) from xyzw to wxyz."""
+    q = np.asarray(q, dtype=np.float64)
+    return q[..., [3, 0, 1, 2]]
+
+
+def wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
+    """Reorder quaternions (..., 4) from wxyz to xyzw."""
+    q = np.asarray(q, dtype=np.float64)
+    return q[..., [1, 2, 3, 0]]
+
+
+@dataclass
+class Transform:
+    """A rigid transform: ``x -> R x + t`` (metres)."""
+
+    rotation: Rotation = field(default_factory=Rotation.identity)
+    translation: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def __post_init__(self) -> None:
+        self.translation = np.asarray(self.translation, dtype=np.float64).reshape(3).copy()
+        if not isinstance(self.rotation, Rotation):
+            raise TypeError("rotation must be a scipy Rotation")
+
+    # construction -----------------------------------------------------------------
+    @classmethod
+    def identity(cls) -> Transform:
+        return cls(Rotation.identity(), np.zeros(3))
+
+    @classmethod
+    def from_matrix(cls, m: np.ndarray) -> Transform:
+        """From a 4x4 homogeneous matrix."""
+        m = np.asarray(m, dtype=np.float64)
+        if m.shape != (4, 4):
+            raise ValueError(f"expected a 4x4 matrix, got shape {m.shape}")
+        return cls(Rotation.from_matrix(m[:3, :3]), m[:3, 3])
+
+    @classmethod
+    def from_list(cls, v) -> Transform:
+        """From a 7-vector ``[qx, qy, qz, qw, x, y, z]``."""
+        v = np.asarray(v, dtype=np.float64)
+        if v.shape != (7,):
+            raise ValueError(f"expected a 7-vector [qx, qy, qz, qw, x, y, z], got shape {v.shape}")
+        return cls(Rotation.from_quat(v[:4]), v[4:])
+
+    @classmethod
+    def look_at(cls, eye, center, up=(0.0, 0.0, 1.0)) -> Transform:
+        """The extrinsic ``T_cam_world`` of a camera at ``eye`` looking at ``center``.
+
+        Camera axes follow OpenCV: +z forward, +x right, +y down in the image.
+        """
+        eye = np.asarray(eye, dtype=np.float64)
+        center = np.asarray(center, dtype=np.float64)
+        up = np.asarray(up, dtype=np.float64)
+        forward = center - eye
+        forward /= np.linalg.norm(forward)
+        right = np.cross(forward, up)
+        if np.linalg.norm(right) < 1e-9:
+            raise ValueError("look_at: 'up' is parallel to the viewing direction")
+        right /= np.linalg.norm(right)
+        down = np.cross(forward, right)
+        m = np.eye(4)
+        m[:3, 0] = right
+        m[:3, 1] = down
+        m[:3, 2] = forward
+        m[:3, 3] = eye
+        return cls.from_matrix(m).inverse()
+
+    # conversion ---------------------------------------------------------------------
+    def as_matrix(self) -> np.ndarray:
+        m = np.eye(4)
+        m[:3, :3] = self.rotation.as_matrix()
+        m[:3, 3] = self.translation
+        return m
+
+    def to_list(self) -> np.ndarray:
+        """As a 7-vector ``[qx, qy, qz, qw, x, y, z]``."""
+        return np.r_[self.rotation.as_quat(), self.translation]
+
+    @property
+    def quat_xyzw(self) -> np.ndarray:
+        return self.rotation.as_quat()
+
+    @property
+    def quat_wxyz(self) -> np.ndarray:
+        return xyzw_to_wxyz(self.rotation.as_quat())
+
+    # algebra ---------------------------------------------------------------------------
+    def __mul__(self, other: Transform) -> Transform:
+        if not isinstance(other, Transform):
+            return NotImplemented
+        rotation = self.rotation * other.rotation
+        translation = self.rotation.apply(other.translation) + self.translation
+        return Transform(rotation, translation)
+
+    def inverse(self) -> Transform:
+        rotation = self.rotation.inv()
+        return Transform(rotation, -rotation.apply(self.translation))
+
+    def apply(self, points: np.ndarray) -> np.ndarray:
+        """Transform points of shape (3,) or (N, 3)."""
+        return self.rotation.apply(points) + self.translation
+
+    def apply_vector(self, vectors: np.ndarray) -> np.ndarray:
+        return self.rotation.apply(vectors)
+
+    def copy(self) -> Transform:
+        return Transform(Rotation.from_quat(self.rotation.as_quat()), self.translation.copy())
+
+    def __repr__(self) -> str:
+        q = np.round(self.rotation.as_quat(), 4).tolist()
+        t = np.round(self.translation, 4).tolist()
+        return f"Transform(xyzw={q}, t={t})"

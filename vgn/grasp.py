@@ -1,0 +1,210 @@
+"""Grasps, detections and their JSON files.
+
+A grasp pose is the gripper's TCP pose in the world frame: z is the approach direction,
+y the closing direction, positions in metres, widths in metres. JSON stores quaternions
+as xyzw. The schema lives at ``vgn/schemas/grasps.schema.json``.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vgn.geometry import Rotation, Transform
+from vgn.paths import SCHEMAS_DIR
+
+__all__ = [
+    "Grasp",
+    "Detections",
+    "GraspFileError",
+    "export_grasps",
+    "load_grasps",
+    "detections_to_dict",
+    "detections_from_dict",
+    "GRASP_FORMAT",
+    "SCHEMA_PATH",
+]
+
+GRASP_FORMAT = "vgn-grasps"
+GRASP_FORMAT_VERSION = 1
+SCHEMA_PATH = SCHEMAS_DIR / "grasps.schema.json"
+
+
+class GraspFileError(ValueError):
+    """A grasp file is malformed; the message names the offending field."""
+
+
+@dataclass
+class Grasp:
+    """One grasp: TCP pose ``T_world_grasp``, opening ``width`` (m), ``quality`` in [0, 1]
+    and the voxel it came from (or None)."""
+
+    pose: Transform
+    width: float
+    quality: float = 0.0
+    voxel_index: tuple[int, int, int] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "position": [float(v) for v in self.pose.translation],
+            "orientation_xyzw": [float(v) for v in self.pose.rotation.as_quat()],
+            "width": float(self.width),
+            "quality": float(self.quality),
+            "voxel_index": None if self.voxel_index is None else [int(v) for v in self.voxel_index],
+        }
+
+
+@dataclass
+class Detections:
+    """The output of detection: grasps in selection order, and timings in ms."""
+
+    grasps: list[Grasp] = field(default_factory=list)
+    timings_ms: dict[str, float] = field(default_factory=dict)
+    params: dict[str, Any] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.grasps)
+
+    def __iter__(self):
+        return iter(self.grasps)
+
+    def __getitem__(self, i: int) -> Grasp:
+        return self.grasps[i]
+
+    @property
+    def positions(self) -> np.ndarray:
+        return np.array([g.pose.translation for g in self.grasps]).reshape(-1, 3)
+
+    @property
+    def qualities(self) -> np.ndarray:
+        return np.array([g.quality for g in self.grasps], dtype=np.float64)
+
+
+# JSON -----------------------------------------------------------------------------------
+
+
+def detections_to_dict(
+    det: Detections,
+    *,
+    checkpoint_sha256: str | None = None,
+    scene: Any = None,
+    timestamp: str | None = None,
+) -> dict[str, Any]:
+    """The JSON document for ``det`` (see the schema)."""
+    timings = {k: float(det.timings_ms.get(k, 0.0)) for k in ("integration", "network", "postprocess")}
+    return {
+        "format": GRASP_FORMAT,
+        "version": GRASP_FORMAT_VERSION,
+        "frame": "world",
+        "units": {"position": "m", "width": "m", "orientation": "quaternion xyzw"},
+        "grasps": [g.to_dict() for g in det.grasps],
+        "detection": dict(det.params),
+        "checkpoint_sha256": checkpoint_sha256,
+        "scene": scene,
+        "timestamp": timestamp or _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "timings_ms": timings,
+    }
+
+
+def _require(d: dict, key: str, where: str):
+    if not isinstance(d, dict):
+        raise GraspFileError(f"{where}: expected an object")
+    if key not in d:
+        raise GraspFileError(f"{where}.{key}: missing")
+    return d[key]
+
+
+def _numbers(v, n: int, where: str) -> np.ndarray:
+    if not isinstance(v, list) or len(v) != n:
+        raise GraspFileError(f"{where}: expected a list of {n} numbers")
+    if not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+        raise GraspFileError(f"{where}: expected numbers")
+    a = np.asarray(v, dtype=np.float64)
+    if not np.all(np.isfinite(a)):
+        raise GraspFileError(f"{where}: NaN or infinite value")
+    return a
+
+
+def _number(v, where: str, lo: float = -math.inf, hi: float = math.inf) -> float:
+    if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+        raise GraspFileError(f"{where}: expected a finite number, got {v!r}")
+    if not lo <= v <= hi:
+        raise GraspFileError(f"{where}: {v} is outside [{lo}, {hi}]")
+    return float(v)
+
+
+def detections_from_dict(doc: Any) -> tuple[Detections, dict[str, Any]]:
+    """Parse a grasp document; returns ``(detections, the document's other fields)``.
+
+    Raises :class:`GraspFileError` naming the first malformed field.
+    """
+    if not isinstance(doc, dict):
+        raise GraspFileError("document: expected a JSON object")
+    fmt = _require(doc, "format", "document")
+    if fmt != GRASP_FORMAT:
+        raise GraspFileError(f"format: expected {GRASP_FORMAT!r}, got {fmt!r}")
+    version = _require(doc, "version", "document")
+    if version != GRASP_FORMAT_VERSION:
+        raise GraspFileError(f"version: {version!r} is not supported (expected {GRASP_FORMAT_VERSION})")
+    frame = _require(doc, "frame", "document")
+    if frame != "world":
+        raise GraspFileError(f"frame: expected 'world', got {frame!r}")
+    grasps_raw = _require(doc, "grasps", "document")
+    if not isinstance(grasps_raw, list):
+        raise GraspFileError("grasps: expected a list")
+    grasps = []
+    for i, g in enumerate(grasps_raw):
+        where = f"grasps[{i}]"
+        pos = _numbers(_require(g, "position", where), 3, f"{where}.position")
+        q = _numbers(_require(g, "orientation_xyzw", where), 4, f"{where}.orientation_xyzw")
+        nq = np.linalg.norm(q)
+        if abs(nq - 1.0) > 1e-3:
+            raise GraspFileError(f"{where}.orientation_xyzw: not a unit quaternion (norm {nq:.4f})")
+        width = _number(_require(g, "width", where), f"{where}.width", 0.0, 1.0)
+        quality = _number(_require(g, "quality", where), f"{where}.quality", 0.0, 1.0)
+        vi = g.get("voxel_index")
+        if vi is not None:
+            if not isinstance(vi, list) or len(vi) != 3 or not all(isinstance(x, int) and not isinstance(x, bool) for x in vi):
+                raise GraspFileError(f"{where}.voxel_index: expected 3 integers or null")
+            vi = tuple(vi)
+        grasps.append(Grasp(Transform(Rotation.from_quat(q / nq), pos), width, quality, vi))
+    timings = _require(doc, "timings_ms", "document")
+    if not isinstance(timings, dict):
+        raise GraspFileError("timings_ms: expected an object")
+    for k in ("integration", "network", "postprocess"):
+        _number(_require(timings, k, "timings_ms"), f"timings_ms.{k}", 0.0)
+    det = Detections(grasps, {k: float(v) for k, v in timings.items()}, dict(doc.get("detection") or {}))
+    rest = {k: v for k, v in doc.items() if k not in ("grasps", "timings_ms", "detection")}
+    return det, rest
+
+
+def export_grasps(path: str | Path, det: Detections, **kwargs) -> dict[str, Any]:
+    """Write ``det`` as JSON (atomically: a temp file, then a rename). Returns the document."""
+    doc = detections_to_dict(det, **kwargs)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(doc, indent=2))
+    tmp.replace(path)
+    return doc
+
+
+def load_grasps(path: str | Path) -> tuple[Detections, dict[str, Any]]:
+    """Read a grasp file; a malformed file raises :class:`GraspFileError` naming the file and field."""
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise GraspFileError(f"{path}: file not found") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise GraspFileError(f"{path}: not valid JSON ({exc})") from None
+    try:
+        return detections_from_dict(doc)
+    except GraspFileError as exc:
+        raise GraspFileError(f"{path}: {exc}") from None

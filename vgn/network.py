@@ -1,0 +1,276 @@
+"""The VGN network and its checkpoints.
+
+The module layout and parameter names match the original release key for key, so its
+``vgn_conv.pth`` loads unchanged. ``forward(x)`` takes a (B, 1, 40, 40, 40) grid and
+returns ``(quality, rotation, width)``: quality in [0, 1] (B, 1, 40, 40, 40), unit
+quaternions xyzw (B, 4, 40, 40, 40), widths in voxel units (B, 1, 40, 40, 40).
+
+Two faster paths compute the same numbers:
+
+- :meth:`ConvNet.heads_at` evaluates the three 5x5x5 heads only at chosen voxels, by
+  gathering 5x5x5 patches of the 16-channel features (training: one forward pass per
+  scene, heads only at its labelled voxels);
+- :meth:`ConvNet.predict` runs everything in bf16 autocast with channels_last_3d on CPU.
+  (Masking the heads to the surface voxels at inference was measured slower here than the
+  dense bf16 heads: the patch gather costs more than the 10 ms the heads take.)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+__all__ = [
+    "ConvNet",
+    "CheckpointError",
+    "load_network",
+    "save_checkpoint",
+    "read_checkpoint",
+    "file_sha256",
+    "CHECKPOINT_FORMAT",
+]
+
+CHECKPOINT_FORMAT = "vgn-checkpoint"
+CHECKPOINT_VERSION = 1
+ARCHITECTURE = "conv"
+
+
+class CheckpointError(ValueError):
+    """A checkpoint file is missing, corrupt or does not fit the network."""
+
+
+def _conv(cin: int, cout: int, k: int, stride: int = 1) -> nn.Conv3d:
+    return nn.Conv3d(cin, cout, k, stride=stride, padding=k // 2)
+
+
+class Encoder(nn.Module):
+    def __init__(self) -> None:
+        super().__init__()
+        self.conv1 = _conv(1, 16, 5, 2)
+        self.conv2 = _conv(16, 32, 3, 2)
+        self.conv3 = _conv(32, 64, 3, 2)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        x = F.relu(self.conv1(x))
+        x = F.relu(self.conv2(x))
+        return F.relu(self.conv3(x))
+
+
+class Decoder(nn.Module):
+    def __init__(self) -> None:
+        super().__init__()
+        self.conv1 = _conv(64, 64, 3)
+        self.conv2 = _conv(64, 32, 3)
+        self.conv3 = _conv(32, 16, 5)
+
+    def forward(self, x: torch.Tensor, n: int) -> torch.Tensor:
+        x = F.interpolate(F.relu(self.conv1(x)), n // 4)
+        x = F.interpolate(F.relu(self.conv2(x)), n // 2)
+        return F.interpolate(F.relu(self.conv3(x)), n)
+
+
+class ConvNet(nn.Module):
+    """VGN's fully convolutional network (313,238 parameters)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.encoder = Encoder()
+        self.decoder = Decoder()
+        self.conv_qual = _conv(16, 1, 5)
+        self.conv_rot = _conv(16, 4, 5)
+        self.conv_width = _conv(16, 1, 5)
+
+    # dense reference path ------------------------------------------------------------
+    def features(self, x: torch.Tensor) -> torch.Tensor:
+        """The 16-channel feature volume (B, 16, N, N, N) before the heads."""
+        if x.dim() != 5 or x.shape[1] != 1:
+            raise ValueError(f"expected input of shape (B, 1, N, N, N), got {tuple(x.shape)}")
+        return self.decoder(self.encoder(x), x.shape[-1])
+
+    def forward(self, x: torch.Tensor):
+        f = self.features(x)
+        qual = torch.sigmoid(self.conv_qual(f))
+        rot = F.normalize(self.conv_rot(f), dim=1)
+        width = self.conv_width(f)
+        return qual, rot, width
+
+    # sparse heads ------------------------------------------------------------------------
+    def heads_at(
+        self,
+        f: torch.Tensor,
+        index: torch.Tensor,
+        batch: torch.Tensor | None = None,
+        *,
+        heads: tuple[str, ...] = ("qual", "rot", "width"),
+    ) -> dict[str, torch.Tensor]:
+        """Evaluate the heads at voxels ``index`` (M, 3) of scenes ``batch`` (M,).
+
+        Returns a dict with ``qual`` (M,), ``rot`` (M, 4) and ``width`` (M,), equal to the
+        dense heads at those voxels.
+        """
+        b, c, n = f.shape[0], f.shape[1], f.shape[-1]
+        if batch is None:
+            batch = torch.zeros(index.shape[0], dtype=torch.long, device=f.device)
+        k = self.conv_qual.kernel_size[0]
+        p = k // 2
+        m = n + 2 * p
+        fp = F.pad(f, (p, p, p, p, p, p)).permute(0, 2, 3, 4, 1).reshape(b * m * m * m, c)
+        ar = torch.arange(k, device=f.device)
+        offs = (ar[:, None, None] * m * m + ar[None, :, None] * m + ar[None, None, :]).reshape(-1)
+        index = index.long()
+        base = ((batch.long() * m + index[:, 0]) * m + index[:, 1]) * m + index[:, 2]
+        patches = fp[base[:, None] + offs[None, :]].reshape(index.shape[0], -1)  # (M, k^3 * C)
+        convs = {"qual": self.conv_qual, "rot": self.conv_rot, "width": self.conv_width}
+        w = torch.cat([convs[h].weight for h in heads], 0)  # (O, C, k, k, k)
+        bias = torch.cat([convs[h].bias for h in heads], 0)
+        w = w.permute(0, 2, 3, 4, 1).reshape(w.shape[0], -1).to(patches.dtype)
+        out = (patches @ w.t() + bias.to(patches.dtype)).float()
+        res, i = {}, 0
+        for h in heads:
+            o = convs[h].out_channels
+            v = out[:, i : i + o]
+            i += o
+            if h == "qual":
+                res[h] = torch.sigmoid(v[:, 0])
+            elif h == "rot":
+                res[h] = F.normalize(v, dim=1)
+            else:
+                res[h] = v[:, 0]
+        return res
+
+    # fast inference ---------------------------------------------------------------------
+    @torch.no_grad()
+    def predict(self, grid: np.ndarray, *, fast: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Network volumes for one (1, N, N, N) grid as numpy arrays:
+        quality (N, N, N), rotation (4, N, N, N) unit quaternions xyzw, width (N, N, N)
+        in voxels.
+
+        ``fast`` runs the convolutions in bf16 autocast with channels_last_3d on CPU
+        (about 2x faster; see ``bench/bench_planning.py`` for the measured difference).
+        """
+        grid = np.asarray(grid, dtype=np.float32)
+        if grid.ndim == 3:
+            grid = grid[None]
+        if grid.ndim != 4 or grid.shape[0] != 1:
+            raise ValueError(f"expected a grid of shape (1, N, N, N), got {grid.shape}")
+        if not np.all(np.isfinite(grid)):
+            raise ValueError("the grid contains NaN or inf values")
+        device = next(self.parameters()).device
+        x = torch.from_numpy(grid[None]).to(device)
+        use_bf16 = fast and device.type == "cpu"
+        if use_bf16:
+            x = x.contiguous(memory_format=torch.channels_last_3d)
+        with torch.autocast(device.type, dtype=torch.bfloat16, enabled=use_bf16):
+            f = self.features(x)
+            qual = self.conv_qual(f)
+            rot = self.conv_rot(f)
+            width = self.conv_width(f)
+        qual = torch.sigmoid(qual.float())[0, 0]
+        rot = rot.float()[0]
+        # (F.normalize over the channel dim is 10x slower here than this)
+        rot = rot / torch.sqrt((rot * rot).sum(0, keepdim=True)).clamp_min(1e-12)
+        width = width.float()[0, 0]
+        return qual.cpu().numpy(), rot.cpu().numpy(), width.cpu().numpy()
+
+
+# checkpoints ------------------------------------------------------------------------------
+
+
+def file_sha256(path: str | Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _check_state_dict(sd: Any, path: Path) -> dict[str, torch.Tensor]:
+    if not isinstance(sd, dict) or not all(isinstance(v, torch.Tensor) for v in sd.values()):
+        raise CheckpointError(f"{path}: not a VGN checkpoint (no state_dict of tensors found)")
+    ref = ConvNet().state_dict()
+    missing = sorted(set(ref) - set(sd))
+    extra = sorted(set(sd) - set(ref))
+    if missing or extra:
+        raise CheckpointError(
+            f"{path}: the weights do not fit VGN's ConvNet (missing keys {missing[:4]}, "
+            f"unexpected keys {extra[:4]})"
+        )
+    for key, value in ref.items():
+        if tuple(sd[key].shape) != tuple(value.shape):
+            raise CheckpointError(
+                f"{path}: parameter {key} has shape {tuple(sd[key].shape)}, "
+                f"expected {tuple(value.shape)}"
+            )
+        if not torch.all(torch.isfinite(sd[key])):
+            raise CheckpointError(f"{path}: parameter {key} holds NaN or inf values")
+    return sd
+
+
+def read_checkpoint(path: str | Path) -> tuple[dict[str, torch.Tensor], dict]:
+    """Read a checkpoint file: ``(state_dict, metadata)``.
+
+    Accepts this project's format (a dict with ``format == "vgn-checkpoint"``) and a bare
+    state_dict of the original release. Raises :class:`CheckpointError` naming the file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"{path}: checkpoint file not found")
+    try:
+        obj = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # truncated, not a torch file, unsafe pickle ...
+        raise CheckpointError(f"{path}: cannot be read as a checkpoint ({type(exc).__name__}: {exc})") from None
+    if isinstance(obj, dict) and obj.get("format") == CHECKPOINT_FORMAT:
+        version = obj.get("version")
+        if version != CHECKPOINT_VERSION:
+            raise CheckpointError(f"{path}: checkpoint format version {version} is not supported")
+        if obj.get("architecture") != ARCHITECTURE:
+            raise CheckpointError(f"{path}: architecture {obj.get('architecture')!r} is not {ARCHITECTURE!r}")
+        sd = _check_state_dict(obj.get("state_dict"), path)
+        meta = dict(obj.get("metadata") or {})
+    else:
+        sd = _check_state_dict(obj, path)
+        meta = {"note": "bare state_dict (original release format)"}
+    meta["sha256"] = file_sha256(path)
+    meta["path"] = str(path)
+    return sd, meta
+
+
+def load_network(path: str | Path, device: str | torch.device = "cpu") -> ConvNet:
+    """Load a checkpoint into a :class:`ConvNet` in eval mode; ``net.metadata`` holds its
+    metadata (including ``sha256``)."""
+    sd, meta = read_checkpoint(path)
+    net = ConvNet()
+    net.load_state_dict(sd, strict=True)
+    net.eval()
+    net.to(device)
+    net.metadata = meta
+    return net
+
+
+def save_checkpoint(path: str | Path, net: ConvNet, metadata: dict | None = None, *, extra: dict | None = None) -> None:
+    """Write a checkpoint atomically (temp file + rename): the weights and ``metadata``
+    (plain JSON-like values). ``extra`` (optimizer state etc.) is stored alongside."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    obj = {
+        "format": CHECKPOINT_FORMAT,
+        "version": CHECKPOINT_VERSION,
+        "architecture": ARCHITECTURE,
+        "state_dict": {k: v.detach().cpu().clone() for k, v in net.state_dict().items()},
+        "metadata": dict(metadata or {}, saved_at=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())),
+    }
+    if extra:
+        obj.update(extra)
+    buf = io.BytesIO()
+    torch.save(obj, buf)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_bytes(buf.getvalue())
+    tmp.replace(path)

@@ -1,0 +1,155 @@
+"""Recorded observations: depth images with their cameras, and detection from them.
+
+Two layouts are read:
+
+1. an ``.npz`` observation: ``depth_imgs`` (n, H, W) float32 metres, ``intrinsic``
+   [width, height, fx, fy, cx, cy], ``extrinsics`` (n, 4, 4) T_cam_world (OpenCV axes),
+   and optionally ``size`` (workspace side, default 0.3 m);
+2. the original VGN release's raw scenes: ``ROOT/setup.json`` ({size, intrinsic: {width,
+   height, K}}) and ``ROOT/scenes/<id>.npz`` holding ``depth_imgs`` and ``extrinsics`` as
+   (n, 7) [qx, qy, qz, qw, x, y, z] (world -> camera).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from vgn.camera import CameraIntrinsic
+from vgn.geometry import Transform
+
+__all__ = ["Observation", "ObservationError", "load_observation", "save_observation", "detect_observation", "detect_file"]
+
+
+class ObservationError(ValueError):
+    """A malformed observation file; the message names the file and the problem."""
+
+
+@dataclass
+class Observation:
+    depth_imgs: np.ndarray  # (n, H, W) float32 metres
+    intrinsic: CameraIntrinsic
+    extrinsics: list[Transform]  # T_cam_world
+    size: float = 0.3
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        d = np.asarray(self.depth_imgs)
+        if d.ndim != 3:
+            raise ObservationError(f"{self.source or 'observation'}: depth_imgs must be (n, H, W), got shape {d.shape}")
+        if len(self.extrinsics) != d.shape[0]:
+            raise ObservationError(f"{self.source or 'observation'}: {d.shape[0]} depth images but "
+                                   f"{len(self.extrinsics)} extrinsics")
+        if d.shape[1:] != (self.intrinsic.height, self.intrinsic.width):
+            raise ObservationError(f"{self.source or 'observation'}: depth images are {d.shape[2]}x{d.shape[1]} "
+                                   f"but the intrinsic says {self.intrinsic.width}x{self.intrinsic.height}")
+        if not (np.isfinite(self.size) and self.size > 0):
+            raise ObservationError(f"{self.source or 'observation'}: size must be a positive number, got {self.size}")
+        self.depth_imgs = d.astype(np.float32, copy=False)
+
+
+def _arr(z, key: str, src: str) -> np.ndarray:
+    if key not in z.files:
+        raise ObservationError(f"{src}: missing array {key!r} (has {sorted(z.files)})")
+    return z[key]
+
+
+def _extrinsics(ex: np.ndarray, src: str) -> list[Transform]:
+    ex = np.asarray(ex, dtype=np.float64)
+    if ex.ndim == 3 and ex.shape[1:] == (4, 4):
+        if not np.all(np.isfinite(ex)):
+            raise ObservationError(f"{src}: extrinsics hold NaN or inf")
+        out = []
+        for i, m in enumerate(ex):
+            r = m[:3, :3]
+            if not np.allclose(r @ r.T, np.eye(3), atol=1e-4) or not np.allclose(m[3], [0, 0, 0, 1]):
+                raise ObservationError(f"{src}: extrinsics[{i}] is not a rigid transform")
+            out.append(Transform.from_matrix(m))
+        return out
+    if ex.ndim == 2 and ex.shape[1] == 7:
+        if not np.all(np.isfinite(ex)):
+            raise ObservationError(f"{src}: extrinsics hold NaN or inf")
+        for i, v in enumerate(ex):
+            if abs(np.linalg.norm(v[:4]) - 1.0) > 1e-3:
+                raise ObservationError(f"{src}: extrinsics[{i}] quaternion is not unit length")
+        return [Transform.from_list(v) for v in ex]
+    raise ObservationError(f"{src}: extrinsics must be (n, 4, 4) matrices or (n, 7) [qx qy qz qw x y z], got {ex.shape}")
+
+
+def _open_npz(path: Path):
+    try:
+        return np.load(path, allow_pickle=False)
+    except FileNotFoundError:
+        raise ObservationError(f"{path}: file not found") from None
+    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
+        raise ObservationError(f"{path}: not a readable .npz file ({exc})") from None
+
+
+def load_observation(path: str | Path) -> Observation:
+    """Read either layout (see the module docstring)."""
+    path = Path(path)
+    src = str(path)
+    setup = path.parent.parent / "setup.json"
+    with _open_npz(path) as z:
+        depth = _arr(z, "depth_imgs", src)
+        ex = _arr(z, "extrinsics", src)
+        if "intrinsic" in z.files:
+            try:
+                intrinsic = CameraIntrinsic.from_list(z["intrinsic"])
+            except ValueError as exc:
+                raise ObservationError(f"{src}: bad intrinsic ({exc})") from None
+            size = float(z["size"]) if "size" in z.files else 0.3
+        elif setup.is_file():
+            try:
+                s = json.loads(setup.read_text())
+                intrinsic = CameraIntrinsic.from_dict(s["intrinsic"])
+                size = float(s["size"])
+            except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+                raise ObservationError(f"{setup}: not a VGN setup.json ({type(exc).__name__}: {exc})") from None
+            src = f"{src} (with {setup})"
+        else:
+            raise ObservationError(f"{src}: no 'intrinsic' array and no setup.json at {setup}")
+    depth = np.asarray(depth)
+    if depth.dtype.kind not in "fiu":
+        raise ObservationError(f"{src}: depth_imgs must be numeric, got {depth.dtype}")
+    return Observation(depth.astype(np.float32), intrinsic, _extrinsics(ex, src), size, src)
+
+
+def save_observation(path: str | Path, obs: Observation) -> None:
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez_compressed(tmp, depth_imgs=obs.depth_imgs, intrinsic=np.asarray(obs.intrinsic.to_list()),
+                        extrinsics=np.stack([e.as_matrix() for e in obs.extrinsics]), size=np.float64(obs.size))
+    tmp.replace(path)
+
+
+def detect_observation(obs: Observation, detector, *, rng=None):
+    """Fuse an observation at 40^3 and detect; returns (Detections, grid)."""
+    from vgn.tsdf import fuse
+
+    t = time.perf_counter()
+    grid = fuse(obs.depth_imgs, obs.intrinsic, obs.extrinsics, size=obs.size, resolution=40).grid()
+    integration_ms = (time.perf_counter() - t) * 1000
+    det = detector.detect(grid, obs.size / 40, rng=rng, integration_ms=integration_ms)
+    return det, grid
+
+
+def detect_file(args) -> None:
+    """``vgn detect``: observation file -> grasp JSON."""
+    from vgn.detection import DetectionParams, Detector
+    from vgn.grasp import export_grasps
+    from vgn.network import load_network
+
+    obs = load_observation(args.observation)
+    net = load_network(args.checkpoint)
+    params = DetectionParams(threshold=args.threshold, sigma=args.sigma, strategy=args.strategy)
+    det, _ = detect_observation(obs, Detector(net, params), rng=np.random.default_rng(args.seed))
+    export_grasps(args.out, det, checkpoint_sha256=net.metadata["sha256"],
+                  scene={"observation": str(Path(args.observation).resolve())})
+    print(f"{args.out}: {len(det)} grasps (network {det.timings_ms['network']:.1f} ms, "
+          f"post-processing {det.timings_ms['postprocess']:.1f} ms)")

@@ -1,0 +1,237 @@
+"""The Panda hand, with the geometry the original VGN labels were made with.
+
+Frames: ``body`` is the hand's base frame in PyBullet (its centre of mass, as in the
+original, where the hand was driven by its COM frame); ``tcp`` is 0.022 m along the body's
+z axis; the fingertips reach ``finger_depth`` = 0.05 m past the TCP; the opening is at most
+``max_opening_width`` = 0.08 m. A grasp pose is a TCP pose: z is the approach direction,
+y the closing direction.
+
+The product ships its own hand description (below) and takes the Panda hand and finger
+meshes from the installed ``pybullet_data`` package.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pybullet
+import pybullet_data
+
+from vgn.geometry import Rotation, Transform
+from vgn.sim.world import World
+
+__all__ = ["Gripper", "hand_urdf_path", "GRIPPER", "hand_mesh_paths"]
+
+MAX_OPENING_WIDTH = 0.08
+FINGER_DEPTH = 0.05
+TCP_OFFSET = 0.022
+# The hand link's frame sits 0.04 m above the mesh origin (the original's inertial origin).
+_MESH_Z = -0.04
+_FINGER_JOINT_Z = 0.0584 + _MESH_Z
+
+PARK = Transform(Rotation.identity(), [10.0, 10.0, 10.0])
+
+_TEMPLATE = """<?xml version="1.0" ?>
+<robot name="vgn_panda_hand">
+  <link name="panda_hand">
+    <inertial><origin rpy="0 0 0" xyz="0 0 0"/><mass value="0.81"/>
+      <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>
+    <visual><origin rpy="0 0 0" xyz="0 0 {mz}"/><geometry><mesh filename="{vis}/hand.obj"/></geometry></visual>
+    <collision><origin rpy="0 0 0" xyz="0 0 {mz}"/><geometry><mesh filename="{col}/hand.obj"/></geometry></collision>
+  </link>
+  <joint name="panda_finger_joint1" type="prismatic">
+    <parent link="panda_hand"/><child link="panda_leftfinger"/>
+    <origin rpy="0 0 0" xyz="0 0 {fz}"/><axis xyz="0 1 0"/>
+    <limit effort="20" lower="0.0" upper="0.04" velocity="0.2"/>
+  </joint>
+  <link name="panda_leftfinger">
+    <contact><friction_anchor/><stiffness value="30000.0"/><damping value="1000.0"/>
+      <spinning_friction value="0.1"/><lateral_friction value="1.0"/></contact>
+    <inertial><origin rpy="0 0 0" xyz="0 0.01 0.02"/><mass value="0.1"/>
+      <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>
+    <visual><geometry><mesh filename="{vis}/finger.obj"/></geometry></visual>
+    <collision><geometry><mesh filename="{col}/finger.obj"/></geometry></collision>
+  </link>
+  <joint name="panda_finger_joint2" type="prismatic">
+    <parent link="panda_hand"/><child link="panda_rightfinger"/>
+    <origin rpy="0 0 0" xyz="0 0 {fz}"/><axis xyz="0 -1 0"/>
+    <limit effort="20" lower="0.0" upper="0.04" velocity="0.2"/>
+  </joint>
+  <link name="panda_rightfinger">
+    <contact><friction_anchor/><stiffness value="30000.0"/><damping value="1000.0"/>
+      <spinning_friction value="0.1"/><lateral_friction value="1.0"/></contact>
+    <inertial><origin rpy="0 0 0" xyz="0 -0.01 0.02"/><mass value="0.1"/>
+      <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>
+    <visual><origin rpy="0 0 3.14159265359" xyz="0 0 0"/><geometry><mesh filename="{vis}/finger.obj"/></geometry></visual>
+    <collision><origin rpy="0 0 3.14159265359" xyz="0 0 0"/><geometry><mesh filename="{col}/finger.obj"/></geometry></collision>
+  </link>
+</robot>
+"""
+
+
+def hand_mesh_paths() -> dict[str, Path]:
+    root = Path(pybullet_data.getDataPath()) / "franka_panda" / "meshes"
+    return {"hand": root / "visual" / "hand.obj", "finger": root / "visual" / "finger.obj",
+            "hand_collision": root / "collision" / "hand.obj", "finger_collision": root / "collision" / "finger.obj"}
+
+
+def hand_urdf_path() -> Path:
+    """Write (once) and return the hand's URDF, pointing at pybullet_data's meshes."""
+    root = Path(pybullet_data.getDataPath()) / "franka_panda" / "meshes"
+    text = _TEMPLATE.format(vis=root / "visual", col=root / "collision", mz=_MESH_Z, fz=_FINGER_JOINT_Z)
+    digest = hashlib.sha1(text.encode()).hexdigest()[:12]
+    path = Path(tempfile.gettempdir()) / f"vgn_panda_hand_{digest}.urdf"
+    if not path.exists():
+        tmp = path.with_suffix(f".{np.random.default_rng().integers(1 << 30)}.tmp")
+        tmp.write_text(text)
+        tmp.replace(path)
+    return path
+
+
+class GripperGeometry:
+    """Dimensions of the hand (metres)."""
+
+    max_opening_width = MAX_OPENING_WIDTH
+    finger_depth = FINGER_DEPTH
+    T_body_tcp = Transform(Rotation.identity(), [0.0, 0.0, TCP_OFFSET])
+    T_tcp_body = T_body_tcp.inverse()
+    #: the finger joint origins in the body frame (z), for drawing
+    finger_joint_z = _FINGER_JOINT_Z
+    mesh_z = _MESH_Z
+
+
+GRIPPER = GripperGeometry()
+
+
+class Gripper:
+    """The simulated hand: loaded once per world and parked out of sight between trials.
+
+    It is held by a fixed constraint (max force 300 N) at its body frame; the fingers are
+    tied by a gear constraint (ratio -1) and position-controlled.
+    """
+
+    max_opening_width = MAX_OPENING_WIDTH
+    finger_depth = FINGER_DEPTH
+    T_body_tcp = GRIPPER.T_body_tcp
+    T_tcp_body = GRIPPER.T_tcp_body
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        p = world.p
+        self.body = world.load_urdf(hand_urdf_path(), PARK, track=False, name="panda_hand")
+        self.uid = self.body.uid
+        self.joints = {}
+        for j in range(p.getNumJoints(self.uid)):
+            info = p.getJointInfo(self.uid, j)
+            self.joints[info[1].decode()] = j
+        self.j1 = self.joints["panda_finger_joint1"]
+        self.j2 = self.joints["panda_finger_joint2"]
+        self.constraint = p.createConstraint(
+            parentBodyUniqueId=self.uid, parentLinkIndex=-1, childBodyUniqueId=-1, childLinkIndex=-1,
+            jointType=pybullet.JOINT_FIXED, jointAxis=[0, 0, 0],
+            parentFramePosition=[0, 0, 0], childFramePosition=PARK.translation.tolist(),
+            parentFrameOrientation=[0, 0, 0, 1], childFrameOrientation=[0, 0, 0, 1],
+        )
+        p.changeConstraint(self.constraint, maxForce=300)
+        gear = p.createConstraint(
+            parentBodyUniqueId=self.uid, parentLinkIndex=self.j1, childBodyUniqueId=self.uid, childLinkIndex=self.j2,
+            jointType=pybullet.JOINT_GEAR, jointAxis=[1, 0, 0],
+            parentFramePosition=[0, 0, 0], childFramePosition=[0, 0, 0],
+        )
+        p.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=50)
+        self.T_world_tcp = PARK * self.T_body_tcp
+        self._set_fingers(0.5 * self.max_opening_width, kinematic=True)
+
+    # low level --------------------------------------------------------------------------
+    def _set_fingers(self, half_width: float, *, kinematic: bool = False) -> None:
+        p = self.world.p
+        for j in (self.j1, self.j2):
+            if kinematic:
+                p.resetJointState(self.uid, j, half_width)
+            p.setJointMotorControl2(self.uid, j, pybullet.POSITION_CONTROL, targetPosition=half_width, force=20)
+
+    def _hold(self, T_world_body: Transform) -> None:
+        self.world.p.changeConstraint(
+            self.constraint,
+            jointChildPivot=T_world_body.translation.tolist(),
+            jointChildFrameOrientation=T_world_body.rotation.as_quat().tolist(),
+            maxForce=300,
+        )
+
+    # API ------------------------------------------------------------------------------------
+    def reset(self, T_world_tcp: Transform, width: float | None = None) -> None:
+        """Teleport the open hand to a TCP pose (no stepping)."""
+        width = self.max_opening_width if width is None else width
+        T_world_body = T_world_tcp * self.T_tcp_body
+        self.world.set_pose(self.uid, T_world_body)
+        self.world.p.resetBaseVelocity(self.uid, [0, 0, 0], [0, 0, 0])
+        self._hold(T_world_body)
+        self._set_fingers(0.5 * width, kinematic=True)
+        self.T_world_tcp = T_world_tcp.copy()
+
+    def park(self) -> None:
+        self.reset(PARK * self.T_body_tcp)
+
+    def contacts(self):
+        return self.world.get_contacts(self.uid)
+
+    def in_contact(self) -> bool:
+        return len(self.world.p.getContactPoints(self.uid)) > 0
+
+    def tcp_pose(self) -> Transform:
+        return self.world.get_pose(self.uid) * self.T_body_tcp
+
+    def read_width(self) -> float:
+        p = self.world.p
+        return float(p.getJointState(self.uid, self.j1)[0] + p.getJointState(self.uid, self.j2)[0])
+
+    def move_tcp_xyz(self, target: Transform, *, eef_step: float = 0.002, vel: float = 0.10,
+                     abort_on_contact: bool = True, on_step=None, abort_if=None) -> bool:
+        """Move the TCP in a straight line to ``target``'s position in ``eef_step`` steps at
+        ``vel`` m/s. Returns True if it stopped early, on a contact (``abort_on_contact``) or
+        because ``abort_if()`` said so after a step."""
+        T = self.tcp_pose()  # start from where the hand really is, as the original did
+        diff = target.translation - T.translation
+        n_steps = int(np.linalg.norm(diff) / eef_step)
+        if n_steps == 0:
+            return False
+        dist_step = diff / n_steps
+        sub = int((np.linalg.norm(dist_step) / vel) / self.world.dt)
+        for _ in range(n_steps):
+            T.translation = T.translation + dist_step
+            self._hold(T * self.T_tcp_body)
+            for _ in range(sub):
+                self.world.step()
+                if on_step is not None:
+                    on_step()
+            self.T_world_tcp = T.copy()
+            if abort_on_contact and self.in_contact():
+                return True
+            if abort_if is not None and abort_if():
+                return True
+        return False
+
+    def sweep_tcp_xyz(self, target: Transform, *, eef_step: float = 0.002) -> bool:
+        """Kinematic version of :meth:`move_tcp_xyz` for a hand that must not touch anything:
+        place the hand at each 2 mm waypoint and test for contacts without stepping. Returns
+        True on the first contact; else leaves the hand at ``target``, at rest."""
+        start = self.T_world_tcp.copy()
+        diff = target.translation - start.translation
+        n_steps = int(np.linalg.norm(diff) / eef_step)
+        for i in range(1, n_steps + 1):
+            T = Transform(start.rotation, start.translation + diff * (i / n_steps))
+            self.reset(T)
+            self.world.update_contacts()
+            if self.in_contact():
+                return True
+        return False
+
+    def close(self, *, duration: float = 0.5, on_step=None) -> None:
+        self._set_fingers(0.0)
+        for _ in range(int(duration / self.world.dt)):
+            self.world.step()
+            if on_step is not None:
+                on_step()

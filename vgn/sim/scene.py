@@ -1,0 +1,459 @@
+"""Cluttered scenes, depth scans and grasp execution (the simulator of the original VGN).
+
+World frame: z up, metres; the workspace is the cube [0, size]^3; the table top is at
+z = 0.05 (the finger depth). Scenes are ``pile`` (objects dropped into a box that is then
+removed) or ``packed`` (objects stood upright). Semantics follow ../shared/docs/FACTS.md.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vgn.camera import DEFAULT_INTRINSIC, CameraIntrinsic, circle_views
+from vgn.geometry import Rotation, Transform
+from vgn.grasp import Grasp
+from vgn.paths import ASSETS_DIR, REPO_DIR
+from vgn.sim.gripper import Gripper
+from vgn.sim.objects import ObjectSet, get_object_set
+from vgn.sim.world import Camera, World
+
+__all__ = [
+    "ClutterSim",
+    "ExecutionResult",
+    "Recording",
+    "SceneError",
+    "SCENE_KINDS",
+    "Outcome",
+    "FAILURE_REASONS",
+]
+
+SCENE_KINDS = ("pile", "packed")
+TABLE_HEIGHT = 0.05
+SCENE_FORMAT = "vgn-scene"
+
+
+class SceneError(ValueError):
+    """A malformed scene file or an impossible scene request."""
+
+
+class Outcome:
+    """The fixed taxonomy of grasp outcomes. A failure names the first thing that went
+    wrong: a contact at the pre-grasp pose, then a contact on the approach, then the
+    fingers closing on nothing, then the object slipping while lifting."""
+
+    SUCCESS = "success"
+    COLLISION_PREGRASP = "collision_pregrasp"  # the open hand already touches something 5 cm back
+    COLLISION_APPROACH = "collision_approach"  # contact while moving in (a failure when generating data)
+    NOTHING_GRASPED = "nothing_grasped"  # the fingers closed on nothing
+    SLIPPED = "slipped"  # something was between the fingers, but not after lifting
+
+
+FAILURE_REASONS = (Outcome.COLLISION_PREGRASP, Outcome.COLLISION_APPROACH, Outcome.NOTHING_GRASPED, Outcome.SLIPPED)
+
+
+@dataclass
+class Recording:
+    """Motion of one grasp trial, sampled every ``every`` physics steps.
+
+    ``gripper`` (F, 7) TCP poses [qx, qy, qz, qw, x, y, z]; ``width`` (F,) finger opening in
+    metres; ``objects`` (F, K, 7) base poses of the bodies named ``object_names``.
+    """
+
+    dt: float
+    object_names: list[str]
+    gripper: list[np.ndarray] = field(default_factory=list, repr=False)
+    width: list[float] = field(default_factory=list, repr=False)
+    objects: list[np.ndarray] = field(default_factory=list, repr=False)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {
+            "gripper": np.asarray(self.gripper, dtype=np.float32).reshape(-1, 7),
+            "width": np.asarray(self.width, dtype=np.float32),
+            "objects": np.asarray(self.objects, dtype=np.float32).reshape(len(self.gripper), len(self.object_names), 7),
+        }
+
+
+@dataclass
+class ExecutionResult:
+    success: bool
+    reason: str
+    width: float
+    removed: str | None = None
+    recording: Recording | None = None
+    steps: int = 0
+
+
+@dataclass
+class SceneObject:
+    uid: int
+    urdf: str
+    scale: float
+    name: str
+
+
+def _portable(path: str) -> str:
+    p = Path(path).resolve()
+    try:
+        return str(p.relative_to(REPO_DIR))
+    except ValueError:
+        return str(p)
+
+
+def _resolve(path: str) -> Path:
+    p = Path(path)
+    return p if p.is_absolute() else REPO_DIR / p
+
+
+class ClutterSim:
+    """A simulated workspace with a table, objects of one set, the hand and a camera.
+
+    Args:
+        scene: ``pile`` or ``packed``.
+        objects: an object set name or a folder of URDFs (see :mod:`vgn.sim.objects`).
+        size: workspace side (m).
+        gui: show PyBullet's GUI.
+        egl: use the EGL renderer when it loads.
+    """
+
+    def __init__(
+        self,
+        scene: str = "pile",
+        objects: str | ObjectSet = "blocks",
+        *,
+        size: float = 0.3,
+        gui: bool = False,
+        egl: bool = True,
+        intrinsic: CameraIntrinsic = DEFAULT_INTRINSIC,
+    ) -> None:
+        if scene not in SCENE_KINDS:
+            raise SceneError(f"unknown scene kind {scene!r}: expected one of {SCENE_KINDS}")
+        self.kind = scene
+        self.object_set = objects if isinstance(objects, ObjectSet) else get_object_set(objects)
+        self.size = float(size)
+        self.world = World(gui=gui, egl=egl)
+        self.camera = Camera(self.world, intrinsic)
+        self.intrinsic = intrinsic
+        self.objects: dict[int, SceneObject] = {}
+        self.seed: int | None = None
+        self.table = None
+        self.gripper: Gripper | None = None
+        self._clear()
+
+    # set-up -----------------------------------------------------------------------------------
+    def _clear(self) -> None:
+        self.world.reset()
+        self.objects = {}
+        self.table = self.world.load_urdf(
+            ASSETS_DIR / "table.urdf", Transform(Rotation.identity(), [0.15, 0.15, TABLE_HEIGHT]),
+            fixed=True, track=False, name="table",
+        )
+        self.gripper = Gripper(self.world)
+
+    def close(self) -> None:
+        self.world.close()
+
+    @property
+    def num_objects(self) -> int:
+        return len(self.objects)
+
+    def _add_object(self, urdf: Path | str, pose: Transform, scale: float) -> SceneObject:
+        body = self.world.load_urdf(urdf, pose, scale=scale)
+        obj = SceneObject(body.uid, str(urdf), float(scale), Path(urdf).stem)
+        self.objects[body.uid] = obj
+        return obj
+
+    def _remove_object(self, uid: int) -> None:
+        self.world.remove_body(uid)
+        self.objects.pop(uid, None)
+
+    def reset(self, n_objects: int, rng: np.random.Generator, *, seed: int | None = None) -> None:
+        """A new scene of ``n_objects`` objects drawn with ``rng``."""
+        if n_objects < 1:
+            raise SceneError(f"a scene needs at least one object, got {n_objects}")
+        self._clear()
+        self.seed = seed
+        if self.kind == "pile":
+            self._generate_pile(n_objects, rng)
+        else:
+            self._generate_packed(n_objects, rng)
+
+    def _generate_pile(self, n: int, rng: np.random.Generator) -> None:
+        box = self.world.load_urdf(ASSETS_DIR / "pile_box.urdf",
+                                   Transform(Rotation.identity(), [0.02, 0.02, TABLE_HEIGHT]), fixed=True, track=False)
+        for urdf in self.object_set.choose(rng, n):
+            rotation = Rotation.from_quat(_random_quat(rng))
+            xy = rng.uniform(self.size / 3, 2 * self.size / 3, 2)
+            scale = rng.uniform(0.8, 1.0)
+            self._add_object(urdf, Transform(rotation, np.r_[xy, TABLE_HEIGHT + 0.2]), self.object_set.global_scale * scale)
+            self.wait_for_rest(timeout=1.0)
+        self.world.p.removeBody(box.uid)
+        self.remove_and_wait()
+
+    def _generate_packed(self, n: int, rng: np.random.Generator) -> None:
+        attempts = 0
+        while self.num_objects < n and attempts < 12:
+            state = self.world.save_state()
+            urdf = self.object_set.choose(rng, 1)[0]
+            x, y = rng.uniform(0.08, 0.22), rng.uniform(0.08, 0.22)
+            angle = rng.uniform(0.0, 2 * np.pi)
+            rotation = Rotation.from_rotvec([0.0, 0.0, angle])
+            scale = rng.uniform(0.7, 0.9)
+            obj = self._add_object(urdf, Transform(rotation, [x, y, 1.0]), self.object_set.global_scale * scale)
+            lo, hi = self.world.get_aabb(obj.uid)
+            z = TABLE_HEIGHT + 0.5 * (hi[2] - lo[2]) + 0.002
+            self.world.set_pose(obj.uid, Transform(rotation, [x, y, z]))
+            self.world.step()
+            if self.world.p.getContactPoints(obj.uid):
+                self._remove_object(obj.uid)
+                self.world.restore_state(state)
+            else:
+                self.remove_and_wait()
+            self.world.remove_state(state)
+            attempts += 1
+
+    # settling -----------------------------------------------------------------------------------
+    def wait_for_rest(self, timeout: float = 2.0, tol: float = 0.01) -> None:
+        """Step until every object's |(v, w)| < tol, checked every 60 steps, at most ``timeout`` s."""
+        end = self.world.sim_time + timeout
+        while self.world.sim_time < end:
+            self.world.step(60)
+            resting = True
+            for uid in self.objects:
+                lin, ang = self.world.get_velocity(uid)
+                if np.sqrt(lin @ lin + ang @ ang) > tol:
+                    resting = False
+                    break
+            if resting:
+                return
+
+    def remove_outside(self) -> bool:
+        removed = False
+        for uid in list(self.objects):
+            xyz = self.world.get_pose(uid).translation
+            if np.any(xyz < 0.0) or np.any(xyz > self.size):
+                self._remove_object(uid)
+                removed = True
+        return removed
+
+    def remove_and_wait(self) -> None:
+        while True:
+            self.wait_for_rest()
+            if not self.remove_outside():
+                return
+
+    # scene files ------------------------------------------------------------------------------------
+    def get_state(self) -> dict[str, Any]:
+        """The scene as a JSON-ready dict: object files, scales and base poses."""
+        objs = []
+        for uid, o in self.objects.items():
+            pose = self.world.get_pose(uid)
+            objs.append({
+                "name": o.name,
+                "urdf": _portable(o.urdf),
+                "scale": o.scale,
+                "position": pose.translation.tolist(),
+                "orientation_xyzw": pose.rotation.as_quat().tolist(),
+            })
+        return {
+            "format": SCENE_FORMAT,
+            "version": 1,
+            "kind": self.kind,
+            "object_set": self.object_set.name,
+            "seed": self.seed,
+            "size": self.size,
+            "table_height": TABLE_HEIGHT,
+            "objects": objs,
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Rebuild a scene from :meth:`get_state`'s dict. Validates everything first, so a
+        malformed scene raises :class:`SceneError` and leaves the current scene as it was."""
+        objs = validate_scene(state)
+        self._clear()
+        self.seed = state.get("seed")
+        for o in objs:
+            obj = self._add_object(o["path"], o["pose"], o["scale"])
+            obj.name = o["name"]
+
+    def save(self, path: str | Path) -> None:
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(json.dumps(self.get_state(), indent=2))
+        tmp.replace(path)
+
+    def load(self, path: str | Path) -> None:
+        path = Path(path)
+        try:
+            state = json.loads(Path(path).read_text())
+        except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise SceneError(f"{path}: not a readable scene JSON file ({exc})") from None
+        try:
+            self.set_state(state)
+        except SceneError as exc:
+            raise SceneError(f"{path}: {exc}") from None
+
+    # sensing -------------------------------------------------------------------------------------
+    def render(self, extrinsics: list[Transform]) -> np.ndarray:
+        """Depth images (n, H, W) float32 for extrinsics T_cam_world (hand parked out of view)."""
+        return np.stack([self.camera.render(e) for e in extrinsics])
+
+    def scan(self, n_views: int = 6) -> tuple[np.ndarray, list[Transform]]:
+        """The benchmark scan: ``n_views`` views on a circle (FACTS.md)."""
+        views = circle_views(self.size, n_views)
+        return self.render(views), views
+
+    # grasping ------------------------------------------------------------------------------------
+    def execute_grasp(
+        self,
+        grasp: Grasp | Transform,
+        *,
+        allow_contact: bool = True,
+        remove: bool = True,
+        record: bool = False,
+        record_every: int = 8,
+        early_exit: bool = False,
+        sweep_approach: bool = False,
+    ) -> ExecutionResult:
+        """Execute a grasp (a TCP pose) as the original did.
+
+        The hand appears 5 cm back along the approach axis and moves in at 0.1 m/s in 2 mm
+        steps, stopping on contact. With ``allow_contact`` (the benchmark) contacts there are
+        allowed, as in the original; without it (data generation) a contact at the
+        pre-grasp pose or on the approach fails at once. Then it closes for
+        0.5 s, then lifts 10 cm along world z if the approach is more than 60 degrees from
+        straight down, else retreats 10 cm along the approach. It succeeded if the fingers
+        still touch something and are more than 10 % open. With ``remove`` the grasped
+        object is removed and the scene settles (objects that left the workspace go too).
+
+        ``early_exit`` (data generation) stops a trial as soon as its failure is certain:
+        fingers closed on nothing, or closed below 10 % while lifting. ``sweep_approach``
+        (only with ``allow_contact=False``) tests the approach for contacts kinematically, at
+        the same 2 mm waypoints, instead of stepping the physics: with nothing touched the
+        objects stay at rest either way (tests/test_labels.py measures the agreement).
+        """
+        T_world_grasp = grasp.pose if isinstance(grasp, Grasp) else grasp
+        g = self.gripper
+        T_world_pregrasp = T_world_grasp * Transform(Rotation.identity(), [0.0, 0.0, -0.05])
+        approach = T_world_grasp.rotation.as_matrix()[:, 2]
+        angle = np.arccos(np.clip(np.dot(approach, [0.0, 0.0, -1.0]), -1.0, 1.0))
+        if angle > np.pi / 3:
+            T_world_retreat = Transform(Rotation.identity(), [0.0, 0.0, 0.1]) * T_world_grasp
+        else:
+            T_world_retreat = T_world_grasp * Transform(Rotation.identity(), [0.0, 0.0, -0.1])
+
+        rec = None
+        on_step = None
+        t0 = self.world.sim_time
+        if record:
+            uids = list(self.objects)
+            rec = Recording(self.world.dt * record_every, [self.objects[u].name for u in uids])
+            counter = [0]
+
+            def snap() -> None:
+                T = g.tcp_pose()
+                rec.gripper.append(T.to_list())
+                rec.width.append(g.read_width())
+                # a removed object (the one grasped, or one that fell off) is recorded as NaN
+                rec.objects.append(np.array([self.world.get_pose(u).to_list() if u in self.objects
+                                             else np.full(7, np.nan) for u in uids]).reshape(-1, 7))
+
+            def on_step() -> None:
+                counter[0] += 1
+                if counter[0] % record_every == 0:
+                    snap()
+
+        g.reset(T_world_pregrasp)
+        self.world.update_contacts()
+        if record:
+            snap()
+
+        def finish(success: bool, reason: str, width: float, removed: str | None = None) -> ExecutionResult:
+            steps = int(round((self.world.sim_time - t0) / self.world.dt))
+            if record:
+                snap()
+            g.park()
+            if remove:
+                self.remove_and_wait()
+            return ExecutionResult(success, reason, width, removed, rec, steps)
+
+        pregrasp_contact = g.in_contact()
+        if pregrasp_contact and not allow_contact:
+            return finish(False, Outcome.COLLISION_PREGRASP, g.max_opening_width)
+        if sweep_approach and not allow_contact and not record:
+            touched = g.sweep_tcp_xyz(T_world_grasp)
+        else:
+            touched = g.move_tcp_xyz(T_world_grasp, abort_on_contact=True, on_step=on_step)
+        if touched and not allow_contact:
+            return finish(False, Outcome.COLLISION_APPROACH, g.max_opening_width)
+        g.close(on_step=on_step)
+        min_width = 0.1 * g.max_opening_width
+        closed_on_something = g.read_width() > min_width
+        if early_exit and not closed_on_something:
+            return finish(False, Outcome.NOTHING_GRASPED, g.max_opening_width)
+        abort_if = (lambda: g.read_width() <= min_width) if early_exit else None
+        g.move_tcp_xyz(T_world_retreat, abort_on_contact=False, on_step=on_step, abort_if=abort_if)
+        contacts = g.contacts()
+        width = g.read_width()
+        if contacts and width > min_width:
+            removed = None
+            if remove:
+                for c in contacts:
+                    if c.body_b in self.objects:
+                        removed = self.objects[c.body_b].name
+                        self._remove_object(c.body_b)
+                        break
+            return finish(True, Outcome.SUCCESS, width, removed)
+        if pregrasp_contact:
+            return finish(False, Outcome.COLLISION_PREGRASP, g.max_opening_width)
+        if touched:
+            return finish(False, Outcome.COLLISION_APPROACH, g.max_opening_width)
+        reason = Outcome.SLIPPED if closed_on_something else Outcome.NOTHING_GRASPED
+        return finish(False, reason, g.max_opening_width)
+
+
+def _random_quat(rng: np.random.Generator) -> np.ndarray:
+    """A uniformly random unit quaternion (xyzw) drawn from ``rng``."""
+    q = rng.normal(size=4)
+    return q / np.linalg.norm(q)
+
+
+def validate_scene(state: Any) -> list[dict[str, Any]]:
+    """Check a scene dict; returns its objects with resolved paths and poses."""
+    if not isinstance(state, dict):
+        raise SceneError("a scene must be a JSON object")
+    if state.get("format") != SCENE_FORMAT:
+        raise SceneError(f"format: expected {SCENE_FORMAT!r}, got {state.get('format')!r}")
+    objs = state.get("objects")
+    if not isinstance(objs, list):
+        raise SceneError("objects: expected a list")
+    out = []
+    for i, o in enumerate(objs):
+        where = f"objects[{i}]"
+        if not isinstance(o, dict):
+            raise SceneError(f"{where}: expected an object")
+        for key in ("urdf", "scale", "position", "orientation_xyzw"):
+            if key not in o:
+                raise SceneError(f"{where}.{key}: missing")
+        path = _resolve(str(o["urdf"]))
+        if not path.is_file():
+            raise SceneError(f"{where}.urdf: file {path} not found")
+        try:
+            pos = np.asarray(o["position"], dtype=np.float64).reshape(3)
+            q = np.asarray(o["orientation_xyzw"], dtype=np.float64).reshape(4)
+            scale = float(o["scale"])
+        except (TypeError, ValueError):
+            raise SceneError(f"{where}: position, orientation_xyzw and scale must be numbers") from None
+        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(q)) and np.isfinite(scale)):
+            raise SceneError(f"{where}: NaN or infinite value")
+        if scale <= 0:
+            raise SceneError(f"{where}.scale: must be positive")
+        if abs(np.linalg.norm(q) - 1.0) > 1e-3:
+            raise SceneError(f"{where}.orientation_xyzw: not a unit quaternion")
+        out.append({"path": path, "scale": scale, "name": str(o.get("name", path.stem)),
+                    "pose": Transform(Rotation.from_quat(q), pos)})
+    return out

@@ -1,0 +1,349 @@
+"""Scene-batched training.
+
+One sample is one scene: its 40^3 grid and all of its labelled grasps. The network runs
+once per scene and the three heads only at the labelled voxels
+(:meth:`vgn.network.ConvNet.heads_at`), which gives the same loss and gradients as dense
+heads at a fraction of the cost.
+
+Loss (as the original): BCE(quality, label) + label * (rotation loss + w * MSE(width)),
+with the rotation loss 1 - |<q_pred, q>| taken as the minimum over the grasp's two
+symmetric quaternions (q, and q turned by pi about the grasp's z axis) and widths in
+voxel units. Class balance: positives are weighted by n_negative / n_positive (no data
+thrown away), which makes the optimum the same as training on a balanced set, so a
+threshold of 0.9 means what it meant for the original checkpoint.
+
+Augmentation per scene (grid and all its grasps together): a rotation by k x 90 degrees
+about the vertical axis through the volume centre and an integer z shift that puts one
+of its grasps at a height of U(6, 34) voxels; grasps pushed out of the volume are dropped
+from that sample.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from vgn.data.generate import DatasetError, read_shard
+from vgn.geometry import Rotation
+from vgn.network import ConvNet, read_checkpoint, save_checkpoint
+
+__all__ = ["TrainConfig", "train", "Scene", "load_scenes", "augment_scene", "scene_loss", "collate"]
+
+N = 40
+SIZE = 0.3
+VOXEL = SIZE / N
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Configuration of ``vgn train``.
+
+    Attributes:
+        data: dataset directories (made by ``vgn generate``).
+        out: checkpoint file to write (also written after every epoch; a .csv log and a
+            .png plot of the curves are written next to it).
+        epochs: passes over the training scenes.
+        batch_size: scenes per batch.
+        lr: Adam learning rate.
+        val_fraction: fraction of scenes held out for validation (split by scene).
+        seed: seed of the split, the shuffling, augmentation and initialisation.
+        width_weight: weight of the width MSE (voxel units) in the loss.
+        augment: rotate and shift scenes.
+        resume: checkpoint to resume from (weights, optimiser, epoch).
+        device: auto, cpu or cuda.
+        threads: torch CPU threads (0 = torch's default).
+        max_scenes: use at most this many scenes (0 = all).
+    """
+
+    data: list[str]
+    out: str
+    epochs: int = 10
+    batch_size: int = 32
+    lr: float = 3e-4
+    val_fraction: float = 0.1
+    seed: int = 0
+    width_weight: float = 0.01
+    augment: bool = True
+    resume: str | None = None
+    device: str = "auto"
+    threads: int = 0
+    max_scenes: int = 0
+
+    def __post_init__(self) -> None:
+        if not self.data:
+            raise ValueError("train needs at least one --data directory")
+        if self.epochs < 1 or self.batch_size < 1 or self.lr <= 0:
+            raise ValueError("epochs, batch_size and lr must be positive")
+        if not 0.0 <= self.val_fraction < 1.0:
+            raise ValueError("val_fraction must be in [0, 1)")
+        if self.device not in ("auto", "cpu", "cuda"):
+            raise ValueError(f"device must be auto, cpu or cuda, got {self.device!r}")
+
+
+@dataclass
+class Scene:
+    grid: np.ndarray  # (40, 40, 40) float16
+    index: np.ndarray  # (L, 3) int voxel indices
+    quat: np.ndarray  # (L, 4) xyzw
+    width: np.ndarray  # (L,) voxels
+    label: np.ndarray  # (L,) float32
+    key: str
+
+
+def load_scenes(dirs: list[str | Path], *, max_scenes: int = 0) -> list[Scene]:
+    """All scenes of the datasets, cleaned: grasps whose position lies outside
+    [0.02, 0.28] m on any axis are dropped (as the original did)."""
+    scenes: list[Scene] = []
+    for d in dirs:
+        d = Path(d)
+        files = sorted((d / "shards").glob("shard_*.npz"))
+        if not files:
+            raise DatasetError(f"{d}: no shards (expected {d}/shards/shard_*.npz)")
+        for f in files:
+            s = read_shard(f)
+            pos = s["positions"].astype(np.float64)
+            ok = np.all((pos >= 0.02) & (pos <= 0.28), axis=1)
+            for i in range(s["grids"].shape[0]):
+                m = ok & (s["scene_index"] == i)
+                if not m.any():
+                    continue
+                idx = np.clip(np.round(pos[m] / VOXEL).astype(np.int64), 0, N - 1)
+                scenes.append(Scene(s["grids"][i], idx, s["orientations"][m].astype(np.float32),
+                                    (s["widths"][m] / VOXEL).astype(np.float32),
+                                    s["labels"][m].astype(np.float32), f"{d.name}/{f.stem}/{i}"))
+                if max_scenes and len(scenes) >= max_scenes:
+                    return scenes
+    return scenes
+
+
+_ROT90 = [Rotation.from_rotvec([0.0, 0.0, k * np.pi / 2]) for k in range(4)]
+
+
+def augment_scene(sc: Scene, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Rotate (k x 90 deg about z through the centre) and z-shift a scene and its grasps.
+
+    Returns grid (40, 40, 40) float32, voxel indices (L', 3), quats (L', 4), widths, labels.
+    """
+    k = int(rng.integers(4))
+    grid = np.rot90(sc.grid.astype(np.float32), k, axes=(0, 1))
+    idx = sc.index.copy()
+    for _ in range(k):  # np.rot90 with axes (0, 1): new[i, j] = old[j, N-1-i]
+        idx = np.stack([N - 1 - idx[:, 1], idx[:, 0], idx[:, 2]], axis=1)
+    quat = (_ROT90[k] * Rotation.from_quat(sc.quat)).as_quat().astype(np.float32)
+    ref = idx[rng.integers(len(idx)), 2]
+    shift = int(round(rng.uniform(6, 34) - ref))
+    out = np.zeros_like(grid)
+    if shift >= 0:
+        out[:, :, shift:] = grid[:, :, : N - shift]
+    else:
+        out[:, :, :shift] = grid[:, :, -shift:]
+    idx[:, 2] += shift
+    keep = (idx[:, 2] >= 0) & (idx[:, 2] < N)
+    return out, idx[keep], quat[keep], sc.width[keep], sc.label[keep]
+
+
+def collate(samples, device) -> dict[str, torch.Tensor]:
+    grids = torch.from_numpy(np.stack([s[0] for s in samples])[:, None].copy())
+    batch = torch.from_numpy(np.concatenate([np.full(len(s[1]), b, np.int64) for b, s in enumerate(samples)]))
+    return {
+        "grid": grids.to(device),
+        "batch": batch.to(device),
+        "index": torch.from_numpy(np.concatenate([s[1] for s in samples])).to(device),
+        "quat": torch.from_numpy(np.concatenate([s[2] for s in samples])).to(device),
+        "width": torch.from_numpy(np.concatenate([s[3] for s in samples])).to(device),
+        "label": torch.from_numpy(np.concatenate([s[4] for s in samples])).to(device),
+    }
+
+
+def _flip_quat(q: torch.Tensor) -> torch.Tensor:
+    """q * (rotation by pi about z): (x, y, z, w) -> (y, -x, w, -z)... as xyzw."""
+    x, y, z, w = q.unbind(-1)
+    # q * (0, 0, 1, 0): Hamilton product with r = (0, 0, 1, 0) in xyzw
+    return torch.stack([y, -x, w, -z], dim=-1)
+
+
+def scene_loss(net: ConvNet, b: dict, *, pos_weight: float, width_weight: float,
+               channels_last: bool = False, bf16: bool = False) -> tuple[torch.Tensor, dict]:
+    x = b["grid"]
+    if channels_last:
+        x = x.contiguous(memory_format=torch.channels_last_3d)
+    with torch.autocast(x.device.type, dtype=torch.bfloat16, enabled=bf16):
+        f = net.features(x)
+        out = net.heads_at(f.contiguous(), b["index"], b["batch"])
+    label = b["label"]
+    qual = out["qual"].clamp(1e-6, 1 - 1e-6)
+    w = torch.where(label > 0.5, torch.full_like(label, pos_weight), torch.ones_like(label))
+    loss_qual = F.binary_cross_entropy(qual, label, weight=w, reduction="none")
+    q = b["quat"]
+    rot = out["rot"]
+    l_rot = torch.minimum(1 - (rot * q).sum(-1).abs(), 1 - (rot * _flip_quat(q)).sum(-1).abs())
+    l_width = (out["width"] - b["width"]) ** 2
+    per = loss_qual + label * (l_rot + width_weight * l_width)
+    loss = per.sum() / w.sum()
+    return loss, {"qual": out["qual"].detach(), "label": label.detach()}
+
+
+def _metrics(qual: np.ndarray, label: np.ndarray) -> dict:
+    m = {}
+    for t in (0.5, 0.9):
+        pred = qual >= t
+        pos = label > 0.5
+        tp = float(np.sum(pred & pos))
+        m[f"accuracy@{t}"] = float(np.mean(pred == pos)) if len(pos) else math.nan
+        m[f"precision@{t}"] = tp / max(float(pred.sum()), 1.0)
+        m[f"recall@{t}"] = tp / max(float(pos.sum()), 1.0)
+    return m
+
+
+def _split(scenes: list[Scene], fraction: float, seed: int) -> tuple[list[Scene], list[Scene]]:
+    rng = np.random.default_rng(seed)
+    order = rng.permutation(len(scenes))
+    n_val = int(round(fraction * len(scenes)))
+    if fraction > 0 and len(scenes) > 1:
+        n_val = max(n_val, 1)
+    val = [scenes[i] for i in order[:n_val]]
+    tr = [scenes[i] for i in order[n_val:]]
+    return tr, val
+
+
+def _plot(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ep = [r["epoch"] for r in rows]
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    ax[0].plot(ep, [r["train_loss"] for r in rows], label="train")
+    ax[0].plot(ep, [r["val_loss"] for r in rows], label="validation")
+    ax[0].set_xlabel("epoch")
+    ax[0].set_ylabel("loss")
+    ax[0].legend()
+    for key in ("val_accuracy@0.5", "val_precision@0.9", "val_recall@0.9"):
+        ax[1].plot(ep, [r[key] for r in rows], label=key.replace("val_", ""))
+    ax[1].set_xlabel("epoch")
+    ax[1].set_ylim(0, 1)
+    ax[1].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
+    """Train and write ``cfg.out``; returns the final metrics row."""
+    if cfg.threads:
+        torch.set_num_threads(cfg.threads)
+    device = torch.device("cuda" if (cfg.device == "auto" and torch.cuda.is_available()) or cfg.device == "cuda" else "cpu")
+    torch.manual_seed(cfg.seed)
+    rng = np.random.default_rng(cfg.seed)
+    scenes = load_scenes(cfg.data, max_scenes=cfg.max_scenes)
+    if len(scenes) < 2:
+        raise DatasetError(f"need at least 2 scenes to train, found {len(scenes)} in {cfg.data}")
+    tr, val = _split(scenes, cfg.val_fraction, cfg.seed)
+    n_pos = sum(float(s.label.sum()) for s in tr)
+    n_all = sum(len(s.label) for s in tr)
+    pos_weight = (n_all - n_pos) / max(n_pos, 1.0)
+    net = ConvNet().to(device)
+    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
+    start_epoch = 0
+    rows: list[dict] = []
+    if cfg.resume:
+        sd, meta = read_checkpoint(cfg.resume)
+        net.load_state_dict(sd)
+        raw = torch.load(cfg.resume, map_location="cpu", weights_only=True)
+        if "optimizer" in raw:
+            opt.load_state_dict(raw["optimizer"])
+        start_epoch = int(meta.get("epoch", 0))
+        rows = list(meta.get("history", []))
+    bf16 = device.type == "cpu"
+    out = Path(cfg.out)
+    log(f"train: {len(tr)} scenes ({n_all} labels, {100 * n_pos / max(n_all, 1):.1f} % positive), "
+        f"validation: {len(val)} scenes; device {device}; positive weight {pos_weight:.2f}")
+    for epoch in range(start_epoch, cfg.epochs):
+        net.train()
+        t0 = time.perf_counter()
+        order = rng.permutation(len(tr))
+        tot, n_labels = 0.0, 0
+        for s in range(0, len(order), cfg.batch_size):
+            samples = []
+            for i in order[s : s + cfg.batch_size]:
+                sc = tr[i]
+                samples.append(augment_scene(sc, rng) if cfg.augment else
+                               (sc.grid.astype(np.float32), sc.index, sc.quat, sc.width, sc.label))
+            samples = [x for x in samples if len(x[1])]
+            if not samples:
+                continue
+            b = collate(samples, device)
+            loss, _ = scene_loss(net, b, pos_weight=pos_weight, width_weight=cfg.width_weight,
+                                 channels_last=bf16, bf16=bf16)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            tot += float(loss.detach()) * len(b["label"])
+            n_labels += len(b["label"])
+        train_s = time.perf_counter() - t0
+        row = {"epoch": epoch + 1, "train_loss": tot / max(n_labels, 1), "train_labels_per_s": n_labels / train_s,
+               "epoch_s": train_s}
+        row.update(evaluate(net, val, device, pos_weight=pos_weight, width_weight=cfg.width_weight, bf16=bf16))
+        rows.append(row)
+        log(f"epoch {epoch + 1}/{cfg.epochs}: train loss {row['train_loss']:.4f}, val loss {row['val_loss']:.4f}, "
+            f"val acc@0.5 {row['val_accuracy@0.5']:.3f}, prec@0.9 {row['val_precision@0.9']:.3f}, "
+            f"rec@0.9 {row['val_recall@0.9']:.3f}; {row['train_labels_per_s']:.0f} labels/s")
+        meta = {
+            "epoch": epoch + 1,
+            "history": rows,
+            "training": {"data": [str(Path(d).resolve()) for d in cfg.data], "command": command,
+                         "config": asdict(cfg), "train_scenes": len(tr), "val_scenes": len(val),
+                         "train_labels": n_all, "train_positives": int(n_pos)},
+            "metrics": {k: v for k, v in row.items() if k.startswith("val_")},
+        }
+        save_checkpoint(out, net, meta, extra={"optimizer": opt.state_dict()})
+        _write_log(rows, out)
+    return rows[-1] if rows else {}
+
+
+def _write_log(rows: list[dict], out: Path) -> None:
+    keys = list(rows[0].keys())
+    with open(out.with_suffix(".csv"), "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    _plot(rows, out.with_suffix(".png"))
+
+
+@torch.no_grad()
+def evaluate(net: ConvNet, scenes: list[Scene], device, *, pos_weight: float, width_weight: float,
+             bf16: bool = False, batch_size: int = 32) -> dict:
+    net.eval()
+    quals, labels, tot, wsum = [], [], 0.0, 0.0
+    for s in range(0, len(scenes), batch_size):
+        samples = [(sc.grid.astype(np.float32), sc.index, sc.quat, sc.width, sc.label) for sc in scenes[s : s + batch_size]]
+        b = collate(samples, device)
+        loss, aux = scene_loss(net, b, pos_weight=pos_weight, width_weight=width_weight, channels_last=bf16, bf16=bf16)
+        w = float(torch.where(b["label"] > 0.5, pos_weight, 1.0).sum())
+        tot += float(loss) * w
+        wsum += w
+        quals.append(aux["qual"].float().cpu().numpy())
+        labels.append(aux["label"].cpu().numpy())
+    if not quals:
+        return {"val_loss": math.nan, **{f"val_{k}": math.nan for k in _metrics(np.zeros(1), np.zeros(1))}}
+    m = _metrics(np.concatenate(quals), np.concatenate(labels))
+    return {"val_loss": tot / max(wsum, 1e-9), **{f"val_{k}": v for k, v in m.items()}}
+
+
+def dataset_summary(dirs: list[str]) -> dict:
+    from vgn.data.generate import read_manifest
+
+    return {str(d): {k: read_manifest(d).get(k) for k in ("labels", "positives", "scenes", "config")} for d in dirs}
+
+
+def _json(x) -> str:
+    return json.dumps(x, indent=1)

@@ -1,0 +1,125 @@
+"""TSDF fusion with Open3D and the network's input grid.
+
+The volume frame is the workspace frame: a cube of side ``size`` (metres) with its corner
+at the origin, indexed ``[x, y, z]``. Depth images are float32 metres; NaN, inf and
+non-positive pixels are missing data.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import open3d as o3d
+
+from vgn.camera import CameraIntrinsic
+from vgn.geometry import Transform
+
+__all__ = ["TSDFVolume", "fuse", "grid_from_tsdf_weight", "sanitize_depth"]
+
+_DEPTH_TRUNC = 2.0
+
+
+def sanitize_depth(depth: np.ndarray) -> np.ndarray:
+    """A float32 copy of ``depth`` with NaN, inf and non-positive pixels set to 0 (missing)."""
+    depth = np.asarray(depth)
+    if depth.ndim != 2:
+        raise ValueError(f"a depth image must be 2-D (H, W), got shape {depth.shape}")
+    out = np.array(depth, dtype=np.float32, copy=True)
+    out[~np.isfinite(out) | (out <= 0.0)] = 0.0
+    return out
+
+
+def grid_from_tsdf_weight(tsdf_weight: np.ndarray, resolution: int) -> np.ndarray:
+    """Network input from Open3D's ``extract_volume_tsdf()`` array of (tsdf, weight).
+
+    The grid holds ``(tsdf + 1) / 2`` where the voxel was observed (weight > 0) and lies in
+    the truncation band (|tsdf| < 0.98), and 0 elsewhere: exactly the values that Open3D's
+    ``extract_voxel_point_cloud()`` colours hold, which is what the original checkpoint
+    was trained on. Returns float32 of shape (1, N, N, N).
+    """
+    tw = np.asarray(tsdf_weight).reshape(resolution, resolution, resolution, 2)
+    tsdf, weight = tw[..., 0], tw[..., 1]
+    keep = (weight != 0.0) & (tsdf < 0.98) & (tsdf >= -0.98)
+    grid = np.where(keep, (tsdf + 1.0) * 0.5, 0.0).astype(np.float32)
+    return grid[None]
+
+
+class TSDFVolume:
+    """A uniform TSDF volume of side ``size`` metres and ``resolution`` voxels per side.
+
+    The truncation distance is 4 voxels, as in the original release.
+    """
+
+    def __init__(self, size: float = 0.3, resolution: int = 40) -> None:
+        if size <= 0:
+            raise ValueError(f"volume size must be positive, got {size}")
+        if resolution < 2:
+            raise ValueError(f"resolution must be at least 2, got {resolution}")
+        self.size = float(size)
+        self.resolution = int(resolution)
+        self.voxel_size = self.size / self.resolution
+        self.sdf_trunc = 4 * self.voxel_size
+        self._volume = o3d.pipelines.integration.UniformTSDFVolume(
+            length=self.size,
+            resolution=self.resolution,
+            sdf_trunc=self.sdf_trunc,
+            color_type=o3d.pipelines.integration.TSDFVolumeColorType.NoColor,
+        )
+        self.n_images = 0
+
+    def integrate(self, depth: np.ndarray, intrinsic: CameraIntrinsic, extrinsic: Transform) -> None:
+        """Fuse one depth image taken by a camera with pose ``extrinsic`` (T_cam_world)."""
+        depth = sanitize_depth(depth)
+        if depth.shape != (intrinsic.height, intrinsic.width):
+            raise ValueError(
+                f"depth image shape {depth.shape} does not match the camera "
+                f"({intrinsic.height}, {intrinsic.width})"
+            )
+        rgbd = o3d.geometry.RGBDImage.create_from_color_and_depth(
+            o3d.geometry.Image(np.zeros_like(depth)),
+            o3d.geometry.Image(depth),
+            depth_scale=1.0,
+            depth_trunc=_DEPTH_TRUNC,
+            convert_rgb_to_intensity=False,
+        )
+        intr = o3d.camera.PinholeCameraIntrinsic(
+            intrinsic.width, intrinsic.height, intrinsic.fx, intrinsic.fy, intrinsic.cx, intrinsic.cy
+        )
+        m = extrinsic.as_matrix() if isinstance(extrinsic, Transform) else np.asarray(extrinsic)
+        self._volume.integrate(rgbd, intr, m)
+        self.n_images += 1
+
+    def grid(self) -> np.ndarray:
+        """The (1, N, N, N) float32 network input (see :func:`grid_from_tsdf_weight`)."""
+        return grid_from_tsdf_weight(np.asarray(self._volume.extract_volume_tsdf()), self.resolution)
+
+    def point_cloud(self) -> o3d.geometry.PointCloud:
+        """Surface points with normals (zero crossings of the TSDF), world frame."""
+        return self._volume.extract_point_cloud()
+
+    def triangle_mesh(self) -> o3d.geometry.TriangleMesh:
+        """The zero level set as a triangle mesh (marching cubes), world frame."""
+        return self._volume.extract_triangle_mesh()
+
+    def surface_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(points, normals)`` as float64 (N, 3) arrays."""
+        pc = self.point_cloud()
+        return np.asarray(pc.points), np.asarray(pc.normals)
+
+
+def fuse(
+    depth_imgs: Sequence[np.ndarray] | np.ndarray,
+    intrinsic: CameraIntrinsic,
+    extrinsics: Sequence[Transform],
+    *,
+    size: float = 0.3,
+    resolution: int = 40,
+) -> TSDFVolume:
+    """Fuse ``n`` depth images with their extrinsics (T_cam_world) into a new volume."""
+    if len(depth_imgs) != len(extrinsics):
+        raise ValueError(f"{len(depth_imgs)} depth images but {len(extrinsics)} extrinsics")
+    vol = TSDFVolume(size, resolution)
+    for depth, extrinsic in zip(depth_imgs, extrinsics):
+        vol.integrate(depth, intrinsic, extrinsic)
+    return vol
