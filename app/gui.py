@@ -47,12 +47,13 @@ class GraspApp:
         self.stop_rounds = threading.Event()
         self._drawn_objects: dict[int, viser.SceneNodeHandle] = {}
         self._grasp_handles: list = []
+        self._updating_panels = False
         self.last_slider_ms = 0.0
         self.n_grippers_drawn = 0
         self._build_gui()
         self.server.scene.set_up_direction("+z")
-        self.server.initial_camera.position = (0.75, -0.45, 0.6)
-        self.server.initial_camera.look_at = (0.15, 0.15, 0.05)
+        self.server.initial_camera.position = (0.42, -0.22, 0.42)
+        self.server.initial_camera.look_at = (0.15, 0.15, 0.07)
         self._draw_static()
         self.redraw()
 
@@ -159,7 +160,7 @@ class GraspApp:
                              "<span style='color:#e6e600'>■</span> 0.5 → <span style='color:#00e600'>■</span> 1")
 
         with tabs.add_tab("Grasps", viser.Icon.HAND_GRAB):
-            self.grasp_list = gui.add_dropdown("Grasp", ("(none)",))
+            self.grasp_list = gui.add_dropdown("Grasp", ("(pick a grasp)",))
             self.grasp_list.on_update(lambda _: self._pick_from_list())
             self.grasp_info = gui.add_markdown("Click a gripper or pick one from the list.")
 
@@ -214,6 +215,8 @@ class GraspApp:
         self.redraw()
 
     def _pick_from_list(self) -> None:
+        if self._updating_panels:
+            return  # a programmatic change of the options, not the user's pick
         v = self.grasp_list.value
         if v.startswith("#"):
             self._guard(self.s.select, int(v[1:].split(" ")[0]))
@@ -342,7 +345,7 @@ class GraspApp:
             for i, e in enumerate(v.extrinsics):
                 T = e.inverse()
                 fov = 2 * np.arctan(240 / 540) if K is None else 2 * np.arctan(K.height / 2 / K.fy)
-                sc.add_camera_frustum(f"/cameras/c{i}", fov=float(fov), aspect=4 / 3, scale=0.04,
+                sc.add_camera_frustum(f"/cameras/c{i}", fov=float(fov), aspect=4 / 3, scale=0.04, thickness=0.0015,
                                       position=tuple(T.translation), wxyz=_wxyz(T), color=(40, 90, 200))
         t = self.s.detections.timings_ms
         self.timings.content = (f"render {v.render_ms:.0f} ms · integration {v.integration_ms:.0f} ms · "
@@ -421,11 +424,20 @@ class GraspApp:
         return frame, left, right
 
     def _update_panels(self) -> None:
+        self._updating_panels = True
+        try:
+            self._fill_panels()
+        finally:
+            self._updating_panels = False
+
+    def _fill_panels(self) -> None:
         s = self.s
         self.status.content = s.status_markdown()
         det = s.detections
-        labels = tuple(f"#{i} q={g.quality:.3f} z={g.pose.translation[2]:.3f}" for i, g in enumerate(det)) or ("(none)",)
-        self.grasp_list.options = labels
+        labels = tuple(f"#{i} q={g.quality:.3f} z={g.pose.translation[2]:.3f}" for i, g in enumerate(det))
+        self.grasp_list.options = ("(pick a grasp)",) + labels
+        if s.selected is None:
+            self.grasp_list.value = "(pick a grasp)"
         if s.selected is not None:
             g = det[s.selected]
             p = g.pose.translation

@@ -2,11 +2,17 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
+
+# One renderer for the whole test session and its worker processes: EGL and TinyRenderer
+# differ by a fraction of a pixel, and only one world per process may hold EGL. The EGL
+# path has its own test (test_sim.py), in a fresh process.
+os.environ["VGN_RENDERER"] = "tiny"
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"

@@ -168,10 +168,12 @@ print("RESULT", np.median(np.abs(da - db)), np.mean(np.abs(da - db) < 2e-3), np.
 
 def test_egl_and_tiny_renderer_give_the_same_depth():
     # in a fresh process: only one world per process may hold the EGL plugin
+    import os
     import subprocess
     import sys
 
-    r = subprocess.run([sys.executable, "-c", EGL_CHECK], capture_output=True, text=True, timeout=120)
+    env = dict(os.environ, VGN_RENDERER="auto")
+    r = subprocess.run([sys.executable, "-c", EGL_CHECK], capture_output=True, text=True, timeout=120, env=env)
     if r.returncode == 77:
         pytest.skip("EGL renderer not available here")
     assert r.returncode == 0, r.stderr[-2000:]

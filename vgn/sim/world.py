@@ -9,6 +9,7 @@ gravity -9.81 m/s^2 along z.
 
 from __future__ import annotations
 
+import os
 import pkgutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,6 +49,14 @@ class Body:
 _EGL_OWNER: list = []  # the one World of this process that holds the EGL plugin
 
 
+def _renderer_choice() -> str:
+    """``VGN_RENDERER`` = auto (default: EGL when it loads), egl, or tiny (TinyRenderer)."""
+    v = os.environ.get("VGN_RENDERER", "auto").lower()
+    if v not in ("auto", "egl", "tiny"):
+        raise ValueError(f"VGN_RENDERER must be auto, egl or tiny, got {v!r}")
+    return v
+
+
 class World:
     """One PyBullet simulation.
 
@@ -57,7 +66,9 @@ class World:
             loaded before any body, and the world falls back to TinyRenderer when it fails.
             Only one world per process can hold it (a second plugin in the same process
             corrupts the first one's images, measured here), so later worlds render with
-            TinyRenderer until the owner is closed.
+            TinyRenderer until the owner is closed. The two renderers differ by a fraction
+            of a pixel, so results compared across processes should use one renderer:
+            ``VGN_RENDERER=tiny`` (or ``egl``) forces it everywhere.
     """
 
     dt = 1.0 / 240.0
@@ -67,6 +78,9 @@ class World:
         mode = pybullet.GUI if gui else pybullet.DIRECT
         self.p = bullet_client.BulletClient(connection_mode=mode)
         self.egl_plugin = -1
+        choice = _renderer_choice()
+        if choice == "tiny":
+            egl = False
         if egl and not gui and not _EGL_OWNER:
             loader = pkgutil.get_loader("eglRenderer")
             if loader is not None:

@@ -1,0 +1,78 @@
+"""Planning time (network + post-processing), the slider path, and fusion, at batch 1 on 40^3.
+
+    .venv/bin/python bench/bench_planning.py [--checkpoint CKPT] [--scenes 5] [--threads 2]
+
+Baseline, measured in the same run: fp32 dense network + the same scipy post-processing
+(the original's implementation), and the original's Python loop for grid extraction.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+import torch
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import table, timeit  # noqa: E402
+
+from vgn.detection import DetectionParams, Detector  # noqa: E402
+from vgn.network import load_network  # noqa: E402
+from vgn.paths import DEFAULT_CHECKPOINT  # noqa: E402
+from vgn.sim.scene import ClutterSim  # noqa: E402
+from vgn.tsdf import TSDFVolume, fuse  # noqa: E402
+
+
+def loop_grid(vol: TSDFVolume) -> np.ndarray:
+    """The original's grid extraction: a Python loop over the voxel point cloud."""
+    cloud = vol._volume.extract_voxel_point_cloud()
+    pts, d = np.asarray(cloud.points), np.asarray(cloud.colors)[:, 0]
+    g = np.zeros((1, 40, 40, 40), np.float32)
+    for p, v in zip(pts, d):
+        i, j, k = np.floor(p / vol.voxel_size).astype(int)
+        g[0, i, j, k] = v
+    return g
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--checkpoint", default=str(DEFAULT_CHECKPOINT))
+    ap.add_argument("--scenes", type=int, default=5)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--repeats", type=int, default=15)
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    net = load_network(args.checkpoint)
+    sim = ClutterSim("pile", "blocks")
+    fast = Detector(net, DetectionParams(), fast=True)
+    slow = Detector(net, DetectionParams(), fast=False)
+    plan_fast, plan_slow, post, fus, fus_loop, qdiff = [], [], [], [], [], []
+    for s in range(args.scenes):
+        sim.reset(5, np.random.default_rng(100 + s))
+        depth, views = sim.scan(6)
+        grid = fuse(depth, sim.intrinsic, views).grid()
+        plan_fast.append(np.median(timeit(lambda: fast.detect(grid, 0.3 / 40), args.repeats)))
+        plan_slow.append(np.median(timeit(lambda: slow.detect(grid, 0.3 / 40), args.repeats)))
+        post.append(np.median(timeit(lambda: fast.redetect(DetectionParams(threshold=0.85, sigma=1.5)), args.repeats)))
+        fus.append(np.median(timeit(lambda: fuse(depth, sim.intrinsic, views).grid(), args.repeats)))
+        fus_loop.append(np.median(timeit(lambda: loop_grid(fuse(depth, sim.intrinsic, views)), max(3, args.repeats // 3))))
+        from vgn.detection import surface_mask
+
+        m = surface_mask(grid)
+        qdiff.append(float(np.abs(fast.volumes.quality - slow.volumes.quality)[m].max()))
+    pf, ps = np.median(plan_fast), np.median(plan_slow)
+    table(f"planning at batch 1, 40^3, {args.threads} threads, median over {args.scenes} scenes x {args.repeats}", [
+        ("ours (bf16 + channels_last_3d, scipy post)", f"{pf:7.1f} ms"),
+        ("baseline (fp32 dense, scipy post)", f"{ps:7.1f} ms"),
+        ("speed-up", f"{ps / pf:7.2f} x"),
+        ("max |quality fast - fp32| on the surface mask", f"{max(qdiff):.4f}"),
+        ("post-processing alone (slider path)", f"{np.median(post):7.2f} ms"),
+        ("fuse 6 x 640x480 at 40^3 + grid (vectorised)", f"{np.median(fus):7.1f} ms"),
+        ("fuse + grid with the original's Python loop", f"{np.median(fus_loop):7.1f} ms"),
+    ])
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,126 @@
+"""End to end: the real viser server, driven in Debian's headless Chromium with Playwright."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import tempfile
+import time
+
+import jsonschema
+import pytest
+
+from vgn.grasp import SCHEMA_PATH
+
+pytestmark = pytest.mark.browser
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+def wait_for(cond, timeout=30.0, what="condition"):
+    t = time.time()
+    while time.time() - t < timeout:
+        if cond():
+            return
+        time.sleep(0.1)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def app_server(good_ckpt):
+    from app.main import start
+
+    server, session, app = start(["--port", "0", "--checkpoint", str(good_ckpt), "--n-objects", "4", "--seed", "10"])
+    session.set_params(threshold=0.5)
+    app.eps.value = 0.5
+    app.redraw()
+    yield server, session, app
+    server.stop()
+
+
+@pytest.fixture(scope="module")
+def page(app_server):
+    sync_api = pytest.importorskip("playwright.sync_api")
+    if not shutil.which("chromium") and not shutil.os.path.exists(CHROMIUM):
+        pytest.skip("Debian chromium is not installed")
+    server, session, app = app_server
+    with sync_api.sync_playwright() as p:
+        ctx = p.chromium.launch_persistent_context(user_data_dir=tempfile.mkdtemp(), executable_path=CHROMIUM,
+                                                   headless=True, args=ARGS, viewport={"width": 1280, "height": 800},
+                                                   accept_downloads=True)
+        pg = ctx.pages[0]
+        pg.goto(f"http://127.0.0.1:{server.get_port()}/")
+        pg.wait_for_function("() => !document.body.innerText.includes('Connecting...')", timeout=30000)
+        wait_for(lambda: len(server.get_clients()) > 0, what="a connected client")
+        yield pg
+        ctx.close()
+
+
+def has_node(page, name: str) -> bool:
+    return page.evaluate("(n) => !!(window.__viserMutable && window.__viserMutable.nodeRefFromName[n])", name)
+
+
+def test_page_shows_scene_and_grasps(page, app_server):
+    _, session, app = app_server
+    wait_for(lambda: has_node(page, "/grasps/hand"), what="grippers in the page")
+    assert app.n_grippers_drawn == len(session.detections) > 0
+    assert any(has_node(page, f"/objects/o{uid}_{o.name}") for uid, o in session.sim.objects.items())
+    assert has_node(page, "/tsdf/surface") and has_node(page, "/world/table")
+    page.screenshot(path=str(tempfile.gettempdir() + "/vgn_app.png"))
+
+
+def slider_input(page, label: str):
+    return (page.locator("label", has_text=label).first
+            .locator("xpath=ancestor::div[contains(@class,'Flex-root')][1]").locator("input:not([type='hidden'])"))
+
+
+def test_epsilon_slider_changes_the_grippers_drawn(page, app_server):
+    _, session, app = app_server
+    page.get_by_role("tab", name="Detection").click()
+    before = app.n_grippers_drawn
+    box = slider_input(page, "Quality threshold")
+    box.fill("0.99")
+    box.press("Enter")
+    wait_for(lambda: abs(session.params.threshold - 0.99) < 1e-6, what="the threshold to reach the server")
+    wait_for(lambda: app.n_grippers_drawn < before or before == 0, what="fewer grippers")
+    assert app.n_grippers_drawn == len(session.detections)
+    assert app.last_slider_ms < 50.0 * 10  # measured properly in bench/bench_app.py
+    box.fill("0.5")
+    box.press("Enter")
+    wait_for(lambda: app.n_grippers_drawn == before, what="the grippers to come back")
+
+
+def test_execute_shows_an_outcome(page, app_server):
+    _, session, app = app_server
+    page.get_by_role("tab", name="Grasps").click()
+    page.locator(f"[id='{app.grasp_list._impl.uuid}']").click()
+    page.get_by_role("option").nth(1).click()
+    wait_for(lambda: session.selected is not None, what="a selected grasp")
+    page.get_by_role("tab", name="Execute").click()
+    page.get_by_role("button", name="Execute selected grasp").click()
+    reasons = ("success", "collision_pregrasp", "collision_approach", "nothing_grasped", "slipped")
+    page.wait_for_function("(rs) => rs.some(r => document.body.innerText.includes(r))", arg=list(reasons),
+                           timeout=60000)
+    wait_for(lambda: session.busy is None, timeout=60, what="the execution to finish")
+    assert session.last_result is not None and session.last_result.reason in reasons
+
+
+def test_export_downloads_valid_json(page, app_server):
+    page.get_by_role("tab", name="Export").click()
+    with page.expect_download(timeout=30000) as dl:
+        page.get_by_role("button", name="Download grasps (JSON)").click()
+    doc = json.loads(open(dl.value.path()).read())
+    jsonschema.validate(doc, json.loads(SCHEMA_PATH.read_text()))
+    assert doc["format"] == "vgn-grasps"
+
+
+def test_malformed_upload_shows_an_error(page, app_server):
+    _, session, app = app_server
+    before = session.sim.get_state()["objects"]
+    page.get_by_role("tab", name="Scene").click()
+    page.locator(f"[id='file_upload_{app.up_scene._impl.uuid}']").set_input_files(
+        files=[{"name": "broken.json", "mimeType": "application/json", "buffer": b"{this is not json"}])
+    page.wait_for_function("() => document.body.innerText.includes('not a JSON scene file')", timeout=30000)
+    assert len(session.sim.get_state()["objects"]) == len(before)

@@ -1,0 +1,158 @@
+"""The app's state, driven headless (no browser): the same calls the buttons make."""
+
+import json
+
+import jsonschema
+import numpy as np
+import pytest
+
+from app.session import MAX_ATTEMPTS, AppError, Session
+from vgn.grasp import SCHEMA_PATH
+from vgn.observation import Observation, save_observation
+
+
+def same_scene(a: dict, b: dict) -> bool:
+    oa, ob = a["objects"], b["objects"]
+    return len(oa) == len(ob) and all(
+        x["name"] == y["name"] and np.allclose(x["position"], y["position"], atol=1e-9)
+        and np.allclose(x["orientation_xyzw"], y["orientation_xyzw"], atol=1e-9) for x, y in zip(oa, ob))
+
+
+@pytest.fixture(scope="module")
+def session(good_ckpt, tmp_path_factory):
+    root = tmp_path_factory.mktemp("root")
+    s = Session(checkpoints=[good_ckpt], scene="pile", objects="blocks", n_objects=4, seed=10, roots=[root])
+    s.root = root
+    s.new_scene(seed=10)
+    s.set_params(threshold=0.5)
+    return s
+
+
+def test_new_scene_scans_and_detects(session):
+    assert session.sim.num_objects >= 1
+    assert session.view.grid.shape == (1, 40, 40, 40)
+    assert len(session.view.extrinsics) == 6 and len(session.view.cloud) > 100
+    assert len(session.detections) > 0
+    assert set(session.detections.timings_ms) >= {"integration", "network", "postprocess"}
+
+
+def test_sliders_redo_only_the_post_processing(session):
+    calls = []
+    real = session.net.predict
+    session.net.predict = lambda *a, **k: calls.append(1) or real(*a, **k)
+    try:
+        n_low = len(session.detections)
+        session.set_params(threshold=0.99)
+        n_high = len(session.detections)
+        session.set_params(sigma=2.0)
+        session.set_params(threshold=0.5, sigma=1.0)
+    finally:
+        session.net.predict = real
+    assert calls == []
+    assert n_high <= n_low
+    assert len(session.detections) == n_low
+    with pytest.raises(AppError, match="strategy"):
+        session.set_params(strategy="nope")
+    assert session.params.strategy == "random"
+
+
+def test_select_execute_reset_and_export(session):
+    n_before = session.sim.num_objects
+    state = session.sim.get_state()
+    session.select(0)
+    res = session.execute()
+    assert res.reason in ("success", "collision_pregrasp", "collision_approach", "nothing_grasped", "slipped")
+    assert res.recording is not None and len(res.recording.gripper) > 5
+    assert session.sim.num_objects == n_before - int(res.success)
+    assert session.attempts[-1]["reason"] == res.reason
+    session.reset_scene()
+    assert same_scene(session.sim.get_state(), state)
+    doc = json.loads(session.export_grasps())
+    jsonschema.validate(doc, json.loads(SCHEMA_PATH.read_text()))
+    assert len(doc["grasps"]) == len(session.detections)
+    scene = json.loads(session.export_scene())
+    assert scene["format"] == "vgn-scene" and len(scene["objects"]) == n_before
+    with pytest.raises(AppError, match="no grasp 999"):
+        session.select(999)
+
+
+def test_clutter_removal_step_and_rounds(session):
+    session.new_scene(seed=11)
+    r = session.step()
+    assert r is None or r.reason
+    seen = []
+    m = session.run_rounds(1, progress=lambda d, n, m: seen.append((d, n)))
+    assert seen == [(1, 1)] and m["rounds"] == 1
+    assert 0 <= m["success_rate"] <= 100
+    assert session.filter_attempts(outcome="all") == list(range(len(session.attempts)))
+
+
+def test_failure_inspection_opens_an_attempt(session):
+    session.new_scene(seed=12)
+    session.select(0)
+    session.execute()
+    i = len(session.attempts) - 1
+    a = session.open_attempt(i)
+    assert session.selected is not None
+    g = session.detections[session.selected]
+    np.testing.assert_allclose(g.pose.translation, a["grasp"]["position"], atol=1e-6)
+    res = session.replay_attempt(i)
+    assert res.reason == a["reason"]  # re-simulating the saved scene gives the same outcome
+
+
+def test_bad_inputs_leave_the_state_alone(session, tmp_path):
+    before = session.sim.get_state()
+    n_det = len(session.detections)
+    for data, msg in [(b"{nope", "not a JSON scene"), (b'{"format": "x"}', "format"),
+                      ("\u00ff".encode("latin-1"), "not a JSON scene")]:
+        with pytest.raises(AppError, match=msg):
+            session.load_scene(data, name="bad.json")
+        assert same_scene(session.sim.get_state(), before) and len(session.detections) == n_det
+    with pytest.raises(AppError, match="upload.npz"):
+        session.load_observation(b"not an npz", name="upload.npz")
+    with pytest.raises(AppError, match="outside the folders"):
+        session.load_scene(tmp_path / "x.json")
+    with pytest.raises(AppError, match="outside the folders"):
+        session.load_run("/etc")
+    bad = session.root / "bad.pt"
+    bad.write_text("x")
+    with pytest.raises(AppError, match="bad.pt"):
+        session.set_checkpoint(bad)
+    assert session.net is not None and session.mode == "sim"
+    assert same_scene(session.sim.get_state(), before)
+
+
+def test_observation_upload(session, blocks_scene, tmp_path):
+    sim, depth, views, _ = blocks_scene
+    p = tmp_path / "o.npz"
+    save_observation(p, Observation(depth, sim.intrinsic, views))
+    session.load_observation(p.read_bytes(), name="o.npz")
+    assert session.mode == "observation" and session.view.grid is not None
+    with pytest.raises(AppError, match="simulated scene"):
+        session.execute(0)
+    session.new_scene(seed=13)
+    assert session.mode == "sim"
+
+
+def test_benchmark_run_directory(session, good_ckpt):
+    from vgn.benchmark import BenchmarkConfig, run_benchmark
+
+    out = session.root / "run"
+    run_benchmark(BenchmarkConfig(checkpoint=str(good_ckpt), out=str(out), rounds=1, seed=5, objects_per_round=3,
+                                  threshold=0.5, progress=False), print_table=False)
+    n = session.load_run(out)
+    assert n == len(session.attempts) and session.run_summary["rounds"] == 1
+    if n:
+        session.open_attempt(0)
+        assert session.selected is not None
+
+
+def test_no_checkpoint_runs_without_detection(tmp_path):
+    s = Session(checkpoints=[tmp_path / "missing.pt"], n_objects=2)
+    assert s.net is None and "not found" in s.checkpoint_error
+    s.new_scene(seed=1)
+    assert len(s.detections) == 0 and "No checkpoint" in s.status_markdown()
+
+
+def test_attempts_are_bounded():
+    assert MAX_ATTEMPTS <= 1000

@@ -1,0 +1,50 @@
+import json
+
+import numpy as np
+import pytest
+
+from vgn.benchmark import BenchmarkConfig, load_attempts, run_benchmark
+
+
+def cfg(out, ckpt, **kw):
+    base = dict(checkpoint=str(ckpt), out=str(out), scene="pile", objects="blocks", rounds=2, seed=3,
+                objects_per_round=3, threshold=0.5, strategy="quality", progress=False)
+    base.update(kw)
+    return BenchmarkConfig(**base)
+
+
+def test_toy_benchmark_output_and_determinism(tmp_path, good_ckpt):
+    s1 = run_benchmark(cfg(tmp_path / "w1", good_ckpt), print_table=False)
+    for key in ("success_rate", "percent_cleared", "planning_time_ms", "integration_time_ms", "rounds", "attempts",
+                "outcomes", "config", "mean_ms_per_round"):
+        assert key in s1
+    assert s1["rounds"] == 2 and s1["config"]["seed"] == 3
+    assert 0 <= s1["success_rate"] <= 100 and 0 <= s1["percent_cleared"] <= 100
+    assert sum(s1["outcomes"].values()) == s1["attempts"]
+    recs = load_attempts(tmp_path / "w1")
+    assert len(recs) == s1["attempts"]
+    if recs:
+        with np.load(tmp_path / "w1" / recs[0]["file"]) as z:
+            assert z["grid"].shape == (1, 40, 40, 40) and z["positions"].shape[1] == 3
+        assert recs[0]["scene"]["format"] == "vgn-scene"
+    rounds = [json.loads(x) for x in (tmp_path / "w1" / "rounds.jsonl").read_text().splitlines()]
+    assert [r["round"] for r in rounds] == [0, 1]
+    # the same seed and a deterministic strategy give the same results with 2 workers
+    s2 = run_benchmark(cfg(tmp_path / "w2", good_ckpt, workers=2), print_table=False)
+    assert s2["success_rate"] == s1["success_rate"] and s2["percent_cleared"] == s1["percent_cleared"]
+    assert [(a["round"], a["reason"]) for a in load_attempts(tmp_path / "w2")] == [(a["round"], a["reason"]) for a in recs]
+
+
+def test_bad_checkpoint_fails_before_any_work(tmp_path):
+    bad = tmp_path / "bad.pt"
+    bad.write_text("nope")
+    with pytest.raises(ValueError, match="bad.pt"):
+        run_benchmark(cfg(tmp_path / "out", bad), print_table=False)
+    assert not (tmp_path / "out").exists()
+
+
+def test_config_validation():
+    with pytest.raises(ValueError, match="scene"):
+        BenchmarkConfig(checkpoint="x", out="y", scene="tower")
+    with pytest.raises(ValueError, match="strategy"):
+        BenchmarkConfig(checkpoint="x", out="y", strategy="best")

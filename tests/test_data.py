@@ -1,0 +1,74 @@
+"""Data generation: labels mean what execution says; shards are seeded, resumable, parallel."""
+
+import json
+
+import numpy as np
+import pytest
+
+from vgn.data.generate import GenerateConfig, generate, read_manifest, read_shard, shard_path
+from vgn.data.labels import label_scene
+from vgn.geometry import Rotation, Transform
+from vgn.sim.scene import ClutterSim
+
+
+def test_labels_mean_what_the_execution_says():
+    sim = ClutterSim("pile", "blocks", egl=False)
+    res = label_scene(sim, np.random.default_rng(4), 30)
+    assert res is not None and len(res.labels) == 30
+    assert res.grid.shape == (1, 40, 40, 40) and len(res.extrinsics) >= 1
+    state = sim.world.save_state()
+    agree = 0
+    for p, q, label in zip(res.positions, res.orientations, res.labels):
+        sim.world.restore_state(state)
+        # the benchmark's execution path: dynamic approach, no early exit (contact rule of data generation)
+        out = sim.execute_grasp(Transform(Rotation.from_quat(q), p), allow_contact=False, remove=False)
+        agree += int(out.success) == int(label)
+    assert res.labels.sum() >= 1
+    assert agree >= 27  # the fast paths (sweep, early exit) agree with full execution
+
+
+def small_cfg(out, **kw):
+    return GenerateConfig(out=str(out), scene="pile", objects="blocks", grasps=kw.pop("grasps", 16), seed=7,
+                          workers=1, grasps_per_scene=8, scenes_per_shard=1, progress=False, **kw)
+
+
+def test_shards_manifest_resume_and_determinism(tmp_path):
+    a = tmp_path / "a"
+    m = generate(small_cfg(a))
+    assert m["labels"] == 16 and len(m["shards"]) == 2
+    assert m["positives"] == sum(int(read_shard(shard_path(a, i))["labels"].sum()) for i in range(2))
+    s1 = read_shard(shard_path(a, 1))
+    assert s1["grids"].dtype == np.float16 and s1["grids"].shape == (1, 40, 40, 40)
+    assert s1["meta"]["scenes"][0]["scene"]["format"] == "vgn-scene"
+    # a killed run: one shard lost, a temp file left behind; the same command resumes
+    shard_path(a, 1).unlink()
+    (a / "shards" / "shard_000001.npz.123.tmp").write_bytes(b"partial")
+    m2 = generate(small_cfg(a))
+    assert m2["labels"] == 16 and not list((a / "shards").glob("*.tmp"))
+    s1b = read_shard(shard_path(a, 1))
+    for k in ("grids", "positions", "orientations", "widths", "labels"):
+        np.testing.assert_array_equal(s1[k], s1b[k])  # a shard depends only on its seed
+    # growing the target appends shards
+    m3 = generate(small_cfg(a, grasps=24))
+    assert m3["labels"] == 24 and read_manifest(a)["labels"] == 24
+
+
+def test_resume_with_other_settings_is_refused(tmp_path):
+    generate(small_cfg(tmp_path / "a", grasps=8))
+    bad = GenerateConfig(out=str(tmp_path / "a"), scene="pile", objects="blocks", grasps=8, seed=8, workers=1,
+                         grasps_per_scene=8, scenes_per_shard=1, progress=False)
+    with pytest.raises(ValueError, match="other settings"):
+        generate(bad)
+
+
+def test_ray_local_cluster_makes_the_same_shards(tmp_path):
+    pytest.importorskip("ray")
+    ref = generate(small_cfg(tmp_path / "local", grasps=8))
+    cfg = GenerateConfig(out=str(tmp_path / "ray"), scene="pile", objects="blocks", grasps=8, seed=7, workers=1,
+                         ray="auto", grasps_per_scene=8, scenes_per_shard=1, progress=False)
+    m = generate(cfg)
+    assert m["labels"] == ref["labels"] == 8
+    a, b = read_shard(shard_path(tmp_path / "local", 0)), read_shard(shard_path(tmp_path / "ray", 0))
+    np.testing.assert_array_equal(a["labels"], b["labels"])
+    np.testing.assert_array_equal(a["positions"], b["positions"])
+    assert json.loads((tmp_path / "ray" / "manifest.json").read_text())["labels"] == 8

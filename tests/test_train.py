@@ -1,0 +1,121 @@
+import io
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from vgn.geometry import Rotation
+from vgn.network import ConvNet, read_checkpoint
+from vgn.train import VOXEL, N, Scene, TrainConfig, augment_scene, collate, load_scenes, scene_loss, train
+
+
+def synthetic_dataset(root, n_scenes=12, seed=0):
+    """Scenes where a grasp is good exactly when it sits on a raised slab: learnable."""
+    rng = np.random.default_rng(seed)
+    (root / "shards").mkdir(parents=True)
+    grids, pos, ori, wid, lab, sidx = [], [], [], [], [], []
+    for s in range(n_scenes):
+        g = np.zeros((40, 40, 40), np.float32)
+        x0, y0 = rng.integers(5, 25, 2)
+        g[x0 : x0 + 10, y0 : y0 + 10, 8:12] = 0.3
+        g[x0 : x0 + 10, y0 : y0 + 10, 12:14] = 0.75
+        grids.append(g.astype(np.float16))
+        for _ in range(20):
+            good = rng.random() < 0.3
+            if good:
+                v = np.array([x0 + rng.integers(10), y0 + rng.integers(10), 12])
+            else:
+                v = np.array([rng.integers(3, 37), rng.integers(3, 37), 30])
+            pos.append((v * VOXEL).astype(np.float32))
+            ori.append(Rotation.from_euler("x", np.pi).as_quat().astype(np.float32))
+            wid.append(np.float32(0.03))
+            lab.append(np.uint8(good))
+            sidx.append(s)
+    buf = io.BytesIO()
+    np.savez_compressed(buf, grids=np.stack(grids), scene_index=np.array(sidx, np.int32), positions=np.stack(pos),
+                        orientations=np.stack(ori), widths=np.array(wid), labels=np.array(lab),
+                        meta=np.array(json.dumps({"scenes": [], "index": 0})))
+    (root / "shards" / "shard_000000.npz").write_bytes(buf.getvalue())
+    return root
+
+
+def test_augmentation_moves_grid_and_grasps_together():
+    rng = np.random.default_rng(0)
+    grid = rng.random((40, 40, 40)).astype(np.float16)
+    idx = rng.integers(0, 40, (30, 3))
+    idx[:, 2] = rng.integers(10, 30, 30)
+    q = Rotation.random(30, random_state=1).as_quat().astype(np.float32)
+    sc = Scene(grid, idx, q, np.ones(30, np.float32), np.ones(30, np.float32), "t")
+    for _ in range(8):
+        g2, i2, q2, _, _ = augment_scene(sc, rng)
+        assert len(i2) > 0
+        assert np.all((i2 >= 0) & (i2 < N))
+        # every kept grasp sees the same grid value as before
+        vals = g2[i2[:, 0], i2[:, 1], i2[:, 2]]
+        assert np.all(np.isin(vals.astype(np.float16), grid[idx[:, 0], idx[:, 1], idx[:, 2]]))
+        # rotations are multiples of 90 degrees about z: each approach keeps its z component
+        z_before = np.round(Rotation.from_quat(q).apply([0, 0, 1])[:, 2], 5)
+        z_after = np.round(Rotation.from_quat(q2).apply([0, 0, 1])[:, 2], 5)
+        assert np.all(np.isin(z_after, z_before))
+
+
+def test_sparse_head_loss_equals_dense_heads():
+    torch.manual_seed(0)
+    net = ConvNet()
+    rng = np.random.default_rng(1)
+    samples = []
+    for _ in range(2):
+        idx = rng.integers(0, 40, (5, 3))
+        samples.append((rng.random((40, 40, 40)).astype(np.float32), idx,
+                        Rotation.random(5, random_state=2).as_quat().astype(np.float32),
+                        rng.uniform(1, 8, 5).astype(np.float32), (rng.random(5) < 0.5).astype(np.float32)))
+    b = collate(samples, "cpu")
+    loss, _ = scene_loss(net, b, pos_weight=2.0, width_weight=0.01)
+    loss.backward()
+    g_sparse = net.conv_rot.weight.grad.clone()
+    net.zero_grad()
+    q, r, w = net(b["grid"])
+    bi, (i, j, k) = b["batch"], b["index"].T
+    qual, rot, width = q[bi, 0, i, j, k], r[bi, :, i, j, k], w[bi, 0, i, j, k]
+    lab = b["label"]
+    wt = torch.where(lab > 0.5, 2.0, 1.0)
+    bce = torch.nn.functional.binary_cross_entropy(qual, lab, weight=wt, reduction="none")
+    qq = b["quat"]
+    flipped = torch.tensor((Rotation.from_quat(qq.numpy()) * Rotation.from_euler("z", np.pi)).as_quat(), dtype=torch.float32)
+    lr = torch.minimum(1 - (rot * qq).sum(1).abs(), 1 - (rot * flipped).sum(1).abs())
+    dense = ((bce + lab * (lr + 0.01 * (width - b["width"]) ** 2)).sum() / wt.sum())
+    assert float(dense) == pytest.approx(float(loss), rel=1e-5)
+    dense.backward()
+    assert torch.allclose(net.conv_rot.weight.grad, g_sparse, atol=1e-6)
+
+
+def test_train_learns_logs_and_resumes(tmp_path):
+    data = synthetic_dataset(tmp_path / "d")
+    assert len(load_scenes([data])) == 12
+    out = tmp_path / "ck" / "net.pt"
+    cfg = TrainConfig(data=[str(data)], out=str(out), epochs=6, batch_size=4, lr=3e-3, val_fraction=0.2, threads=1)
+    train(cfg, log=lambda *_: None)
+    _, meta = read_checkpoint(out)
+    hist = meta["history"]
+    assert len(hist) == 6 and hist[-1]["train_loss"] < hist[0]["train_loss"]
+    assert out.with_suffix(".csv").read_text().startswith("epoch,")
+    assert out.with_suffix(".png").stat().st_size > 1000
+    assert {"val_precision@0.9", "val_recall@0.5", "val_accuracy@0.9"} <= set(hist[-1])
+    more = TrainConfig(data=[str(data)], out=str(out), epochs=7, batch_size=4, lr=3e-3, val_fraction=0.2,
+                       threads=1, resume=str(out))
+    train(more, log=lambda *_: None)
+    _, meta2 = read_checkpoint(out)
+    assert [h["epoch"] for h in meta2["history"]] == list(range(1, 8))
+
+
+def test_train_errors(tmp_path):
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ValueError, match="no shards"):
+        train(TrainConfig(data=[str(tmp_path / "empty")], out=str(tmp_path / "x.pt")), log=lambda *_: None)
+    bad = tmp_path / "bad"
+    (bad / "shards").mkdir(parents=True)
+    (bad / "shards" / "shard_000000.npz").write_bytes(b"nope")
+    with pytest.raises(ValueError, match="not a readable dataset shard"):
+        train(TrainConfig(data=[str(bad)], out=str(tmp_path / "x.pt")), log=lambda *_: None)
+    assert not (tmp_path / "x.pt").exists()
