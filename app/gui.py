@@ -13,11 +13,13 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
+import trimesh
 import viser
 
 from app.session import AppError, Session
 from vgn.detection import STRATEGIES
 from vgn.geometry import Rotation, Transform, xyzw_to_wxyz
+from vgn.sim.gripper import GRIPPER
 from vgn.sim.objects import REGISTRY
 from vgn.sim.scene import FAILURE_REASONS, Outcome
 from vgn.sim.visual import body_meshes, gripper_parts
@@ -151,7 +153,7 @@ class GraspApp:
             for h in (self.eps, self.sigma, self.nms, self.strategy, self.top_k):
                 h.on_update(lambda _: self._params_changed())
             self.show_quality = gui.add_checkbox("Show quality volume", True)
-            self.quality_min = gui.add_slider("Show quality above", 0.0, 1.0, 0.05, 0.5)
+            self.quality_min = gui.add_slider("Show quality above", 0.0, 1.0, 0.05, 0.7)
             self.show_quality.on_update(lambda _: self.redraw())
             self.quality_min.on_update(lambda _: self.redraw())
             self.show_frames = gui.add_checkbox("Show grasp frames", False)
@@ -366,7 +368,7 @@ class GraspApp:
             return
         vs = d.volumes.voxel_size
         sc.add_point_cloud("/quality", (idx * vs).astype(np.float32), quality_colors(q[tuple(idx.T)]),
-                           point_size=vs * 0.5, point_shape="circle", precision="float32")
+                           point_size=vs * 0.35, point_shape="circle", precision="float32")
 
     def _draw_grasps(self) -> None:
         sc = self.server.scene
@@ -379,23 +381,30 @@ class GraspApp:
         self.n_grippers_drawn = n
         if n == 0:
             return
-        parts = gripper_parts("collision")
         rots = Rotation.from_quat(np.array([g.pose.rotation.as_quat() for g in det]))
         pos = np.array([g.pose.translation for g in det])
         widths = np.array([g.width for g in det])
-        wxyz = xyzw_to_wxyz(rots.as_quat())
+        wxyz = np.asarray(xyzw_to_wxyz(rots.as_quat()), np.float32)
         colors = quality_colors([g.quality for g in det])
         if self.s.selected is not None:
             colors[self.s.selected] = HIGHLIGHT
         y = rots.apply(np.array([0.0, 1.0, 0.0]))
-        flip = rots * Rotation.from_euler("z", np.pi)
-        specs = [("hand", parts["hand"], wxyz, pos),
-                 ("finger_l", parts["finger"], wxyz, pos + y * widths[:, None] / 2),
-                 ("finger_r", parts["finger"], xyzw_to_wxyz(flip.as_quat()), pos - y * widths[:, None] / 2)]
-        for name, mesh, q, p in specs:
+        # a schematic hand per grasp (fingers, palm, stem), so that many grasps stay readable;
+        # the selected grasp also gets the real Panda hand below
+        fd = GRIPPER.finger_depth
+        finger = trimesh.creation.box(extents=(0.008, 0.004, fd)).apply_translation((0, 0.002, fd / 2))
+        palm = trimesh.creation.box(extents=(0.008, 1.0, 0.004)).apply_translation((0, 0, -0.002))
+        stem = trimesh.creation.box(extents=(0.004, 0.004, 0.04)).apply_translation((0, 0, -0.024))
+        flip = np.asarray(xyzw_to_wxyz((rots * Rotation.from_euler("z", np.pi)).as_quat()), np.float32)
+        scales = np.ones((n, 3), np.float32)
+        scales[:, 1] = widths + 0.008
+        specs = [("palm", palm, wxyz, pos, scales), ("stem", stem, wxyz, pos, None),
+                 ("finger_l", finger, wxyz, pos + y * widths[:, None] / 2, None),
+                 ("finger_r", finger, flip, pos - y * widths[:, None] / 2, None)]
+        for name, mesh, q, p, sc_ in specs:
             h = sc.add_batched_meshes_simple(
                 f"/grasps/{name}", np.asarray(mesh.vertices, np.float32), np.asarray(mesh.faces, np.uint32),
-                batched_wxyzs=np.asarray(q, np.float32), batched_positions=np.asarray(p, np.float32),
+                batched_wxyzs=q, batched_positions=np.asarray(p, np.float32), batched_scales=sc_,
                 batched_colors=colors, lod="off")
             h.on_click(self._grasp_clicked)
             self._grasp_handles.append(h)
@@ -532,7 +541,9 @@ class GraspApp:
                 handles.append(h)
         finally:
             tmp.close()
-        sc.remove_by_name("/grasps")
+        # only the motion on screen: the detections belong to the scene before the grasp
+        for name in ("/grasps", "/selected", "/quality", "/tsdf"):
+            sc.remove_by_name(name)
         self._grasp_handles = []
         dt = rec.dt / max(float(self.replay_speed.value), 1e-3)
         frame, left, right = self._draw_hand("/replay/hand", Transform.from_list(a["gripper"][0]),

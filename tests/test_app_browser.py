@@ -64,7 +64,7 @@ def has_node(page, name: str) -> bool:
 
 def test_page_shows_scene_and_grasps(page, app_server):
     _, session, app = app_server
-    wait_for(lambda: has_node(page, "/grasps/hand"), what="grippers in the page")
+    wait_for(lambda: has_node(page, "/grasps/finger_l"), what="grippers in the page")
     assert app.n_grippers_drawn == len(session.detections) > 0
     assert any(has_node(page, f"/objects/o{uid}_{o.name}") for uid, o in session.sim.objects.items())
     assert has_node(page, "/tsdf/surface") and has_node(page, "/world/table")

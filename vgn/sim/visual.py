@@ -40,8 +40,10 @@ def body_meshes(world, uid: int) -> list[VisualPart]:
     for v in world.p.getVisualShapeData(uid):
         if v[1] != -1:  # only the base link (objects are single-link)
             continue
-        kind, dims, fname = v[2], v[3], v[4].decode() if isinstance(v[4], bytes) else v[4]
+        kind, dims = v[2], v[3]
         if kind == pybullet.GEOM_MESH:
+            # (the file name field holds garbage for primitive shapes: read it for meshes only)
+            fname = v[4].decode("utf-8", errors="replace") if isinstance(v[4], bytes) else v[4]
             path = Path(fname)
             if not path.is_absolute():
                 path = path.resolve()
