@@ -211,19 +211,24 @@ class Session:
         with self.lock:
             if isinstance(data, (str, Path)):
                 path = self._check_path(data)
-            else:
-                if len(data) > MAX_UPLOAD_BYTES:
-                    raise AppError(f"{name}: upload too large ({len(data)} bytes)")
-                import tempfile
+                try:
+                    obs = load_observation(path)
+                except ObservationError as exc:
+                    raise AppError(str(exc)) from None
+                self._show_observation(obs, str(path))
+                return
+            if len(data) > MAX_UPLOAD_BYTES:
+                raise AppError(f"{name}: upload too large ({len(data)} bytes)")
+            import tempfile
 
-                tmpdir = Path(tempfile.mkdtemp(prefix="vgn-upload-"))
-                path = tmpdir / "observation.npz"
+            with tempfile.TemporaryDirectory(prefix="vgn-upload-") as tmpdir:
+                path = Path(tmpdir) / "observation.npz"
                 path.write_bytes(data)
-            try:
-                obs = load_observation(path)
-            except ObservationError as exc:
-                raise AppError(str(exc).replace(str(path), name) if not isinstance(data, (str, Path)) else str(exc)) from None
-            self._show_observation(obs, name if not isinstance(data, (str, Path)) else str(path))
+                try:
+                    obs = load_observation(path)
+                except ObservationError as exc:
+                    raise AppError(str(exc).replace(str(path), name)) from None
+            self._show_observation(obs, name)
 
     def _show_observation(self, obs: Observation, source: str) -> None:
         t = time.perf_counter()

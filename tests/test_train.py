@@ -119,3 +119,14 @@ def test_train_errors(tmp_path):
     with pytest.raises(ValueError, match="not a readable dataset shard"):
         train(TrainConfig(data=[str(bad)], out=str(tmp_path / "x.pt")), log=lambda *_: None)
     assert not (tmp_path / "x.pt").exists()
+
+
+def test_mirrored_grasps_stay_right_handed_and_mirror_the_axes():
+    from vgn.train import mirror_grasps
+
+    r = Rotation.random(50, random_state=3)
+    m, o = mirror_grasps(r).as_matrix(), r.as_matrix()
+    M = np.diag([-1.0, 1.0, 1.0])
+    np.testing.assert_allclose(np.linalg.det(m), 1.0, atol=1e-9)
+    np.testing.assert_allclose(m[:, :, 2], (M @ o)[:, :, 2], atol=1e-9)  # approach mirrored
+    np.testing.assert_allclose(m[:, :, 1], (M @ o)[:, :, 1], atol=1e-9)  # closing axis mirrored

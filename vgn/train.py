@@ -127,8 +127,22 @@ def load_scenes(dirs: list[str | Path], *, max_scenes: int = 0) -> list[Scene]:
 _ROT90 = [Rotation.from_rotvec([0.0, 0.0, k * np.pi / 2]) for k in range(4)]
 
 
-def augment_scene(sc: Scene, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Rotate (k x 90 deg about z through the centre) and z-shift a scene and its grasps.
+_MIRROR = np.diag([-1.0, 1.0, 1.0])
+
+
+def mirror_grasps(rot: Rotation) -> Rotation:
+    """Grasp frames of the scene mirrored in x (x -> -x): the approach z and the closing
+    axis y are mirrored, and x is rebuilt as y cross z, which keeps a right-handed frame
+    (R' = M R diag(-1, 1, 1)). The parallel-jaw hand is symmetric in its closing axis, so a
+    mirrored grasp on the mirrored scene has the same outcome."""
+    m = rot.as_matrix()
+    return Rotation.from_matrix(_MIRROR @ m @ _MIRROR)
+
+
+def augment_scene(sc: Scene, rng: np.random.Generator, *, mirror: bool = True
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Rotate (k x 90 deg about z through the centre), mirror in x (half the time) and
+    z-shift a scene and its grasps.
 
     Returns grid (40, 40, 40) float32, voxel indices (L', 3), quats (L', 4), widths, labels.
     """
@@ -137,7 +151,12 @@ def augment_scene(sc: Scene, rng: np.random.Generator) -> tuple[np.ndarray, np.n
     idx = sc.index.copy()
     for _ in range(k):  # np.rot90 with axes (0, 1): new[i, j] = old[j, N-1-i]
         idx = np.stack([N - 1 - idx[:, 1], idx[:, 0], idx[:, 2]], axis=1)
-    quat = (_ROT90[k] * Rotation.from_quat(sc.quat)).as_quat().astype(np.float32)
+    rot = _ROT90[k] * Rotation.from_quat(sc.quat)
+    if mirror and rng.random() < 0.5:
+        grid = grid[::-1]
+        idx = np.stack([N - 1 - idx[:, 0], idx[:, 1], idx[:, 2]], axis=1)
+        rot = mirror_grasps(rot)
+    quat = rot.as_quat().astype(np.float32)
     ref = idx[rng.integers(len(idx)), 2]
     shift = int(round(rng.uniform(6, 34) - ref))
     out = np.zeros_like(grid)
