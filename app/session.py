@@ -123,7 +123,7 @@ class Session:
     def set_checkpoint(self, path: str | Path) -> None:
         with self.lock:
             try:
-                net = load_network(path)
+                net = load_network(path, device="auto")
             except CheckpointError as exc:
                 raise AppError(str(exc)) from None
             self.net, self.checkpoint, self.checkpoint_error = net, Path(path), None

@@ -101,7 +101,7 @@ class _Runner:
         torch.set_num_threads(cfg.threads)
         self.cfg = cfg
         self.sim = ClutterSim(cfg.scene, cfg.objects)
-        self.net = load_network(cfg.checkpoint)
+        self.net = load_network(cfg.checkpoint, device="auto")
         self.detector = Detector(self.net, DetectionParams(threshold=cfg.threshold, sigma=cfg.sigma,
                                                            strategy=cfg.strategy))
 

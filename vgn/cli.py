@@ -97,11 +97,16 @@ def _config(cls, args: argparse.Namespace, **extra):
 
 
 def _cmd_objects(args) -> int:
+    import numpy as np
+
     from vgn.sim.objects import list_object_sets
 
-    print(f"{'name':<16} {'objects':>7}  {'scale':>5}  description")
+    print(f"{'name':<16} {'objects':>7}  {'scale':>5}  {'size cm (min / median / max)':>28}  description")
     for s in list_object_sets():
-        print(f"{s.name:<16} {len(s):>7}  {s.global_scale:>5.2f}  {s.description}")
+        z = 100 * s.sizes()
+        size = f"{z.min():.1f} / {np.median(z):.1f} / {z.max():.1f}"
+        print(f"{s.name:<16} {len(s):>7}  {s.global_scale:>5.2f}  {size:>28}  {s.description}")
+    print("(sizes: largest extent of the collision shapes, of up to 24 objects, at 0.9 x the set's scale)")
     print("\nAny folder of URDFs can be passed by path, e.g. --objects ../shared/vgn-data/urdfs/pile/train")
     return 0
 

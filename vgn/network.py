@@ -35,6 +35,7 @@ __all__ = [
     "save_checkpoint",
     "read_checkpoint",
     "file_sha256",
+    "default_device",
     "CHECKPOINT_FORMAT",
 ]
 
@@ -243,9 +244,16 @@ def read_checkpoint(path: str | Path) -> tuple[dict[str, torch.Tensor], dict]:
     return sd, meta
 
 
+def default_device() -> str:
+    """``cuda`` when a GPU is present, else ``cpu``."""
+    return "cuda" if torch.cuda.is_available() else "cpu"
+
+
 def load_network(path: str | Path, device: str | torch.device = "cpu") -> ConvNet:
     """Load a checkpoint into a :class:`ConvNet` in eval mode; ``net.metadata`` holds its
-    metadata (including ``sha256``)."""
+    metadata (including ``sha256``). ``device="auto"`` picks CUDA when present."""
+    if device == "auto":
+        device = default_device()
     sd, meta = read_checkpoint(path)
     net = ConvNet()
     net.load_state_dict(sd, strict=True)

@@ -146,7 +146,7 @@ def detect_file(args) -> None:
     from vgn.network import load_network
 
     obs = load_observation(args.observation)
-    net = load_network(args.checkpoint)
+    net = load_network(args.checkpoint, device="auto")
     params = DetectionParams(threshold=args.threshold, sigma=args.sigma, strategy=args.strategy)
     det, _ = detect_observation(obs, Detector(net, params), rng=np.random.default_rng(args.seed))
     export_grasps(args.out, det, checkpoint_sha256=net.metadata["sha256"],

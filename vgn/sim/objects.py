@@ -54,6 +54,24 @@ class ObjectSet:
     def __len__(self) -> int:
         return len(self.urdfs)
 
+    def sizes(self, max_objects: int = 24) -> np.ndarray:
+        """Largest extents (m) of up to ``max_objects`` of the set (evenly picked), at the
+        set's global scale times the middle of the scene scale range (0.9)."""
+        from vgn.geometry import Transform
+        from vgn.sim.world import World
+
+        w = World(egl=False)
+        try:
+            pick = self.urdfs[:: max(1, len(self.urdfs) // max_objects)][:max_objects]
+            out = []
+            for u in pick:
+                b = w.load_urdf(u, Transform(), scale=0.9 * self.global_scale)
+                lo, hi = w.get_aabb(b.uid)
+                out.append(float(np.max(hi - lo)))
+            return np.asarray(out)
+        finally:
+            w.close()
+
     def choose(self, rng: np.random.Generator, n: int) -> list[Path]:
         idx = rng.integers(0, len(self.urdfs), size=n)
         return [self.urdfs[i] for i in idx]
