@@ -52,7 +52,8 @@ class TrainConfig:
             .png plot of the curves are written next to it).
         epochs: passes over the training scenes.
         batch_size: scenes per batch.
-        lr: Adam learning rate.
+        lr: Adam learning rate (the peak of the schedule).
+        schedule: ``cosine`` (decay to 0 over the epochs, per step) or ``constant``.
         val_fraction: fraction of scenes held out for validation (split by scene).
         seed: seed of the split, the shuffling, augmentation and initialisation.
         width_weight: weight of the width MSE (voxel units) in the loss.
@@ -68,6 +69,7 @@ class TrainConfig:
     epochs: int = 10
     batch_size: int = 32
     lr: float = 3e-4
+    schedule: str = "cosine"
     val_fraction: float = 0.1
     seed: int = 0
     width_weight: float = 0.01
@@ -84,6 +86,8 @@ class TrainConfig:
             raise ValueError("epochs, batch_size and lr must be positive")
         if not 0.0 <= self.val_fraction < 1.0:
             raise ValueError("val_fraction must be in [0, 1)")
+        if self.schedule not in ("cosine", "constant"):
+            raise ValueError(f"schedule must be cosine or constant, got {self.schedule!r}")
         if self.device not in ("auto", "cpu", "cuda"):
             raise ValueError(f"device must be auto, cpu or cuda, got {self.device!r}")
 
@@ -291,7 +295,12 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
         t0 = time.perf_counter()
         order = rng.permutation(len(tr))
         tot, n_labels = 0.0, 0
-        for s in range(0, len(order), cfg.batch_size):
+        n_steps = -(-len(order) // cfg.batch_size)
+        for step, s in enumerate(range(0, len(order), cfg.batch_size)):
+            if cfg.schedule == "cosine":
+                progress = (epoch + step / n_steps) / cfg.epochs
+                for group in opt.param_groups:
+                    group["lr"] = cfg.lr * 0.5 * (1.0 + math.cos(math.pi * progress))
             samples = []
             for i in order[s : s + cfg.batch_size]:
                 sc = tr[i]
