@@ -37,7 +37,7 @@ def main() -> None:
     print(f"\nclutter removal, pile / {args.objects}, 5 objects, {args.rounds} rounds, one worker")
     for renderer, s in rows:
         parts = ", ".join(f"{k} {v:.0f} ms" for k, v in s["mean_ms_per_round"].items())
-        print(f"  {'ours (EGL)' if renderer == 'auto' else 'TinyRenderer':<13} {s['mean_round_s']:.2f} s/round "
+        print(f"  {'ours (egl)' if renderer == 'auto' else 'tiny renderer':<13} {s['mean_round_s']:.2f} s/round "
               f"({s['attempts'] / s['rounds']:.1f} attempts/round): {parts}")
 
 
