@@ -102,10 +102,13 @@ def test_train_learns_logs_and_resumes(tmp_path):
     assert out.with_suffix(".csv").read_text().startswith("epoch,")
     assert out.with_suffix(".png").stat().st_size > 1000
     assert {"val_precision@0.9", "val_recall@0.5", "val_accuracy@0.9"} <= set(hist[-1])
+    best = min(hist, key=lambda h: h["val_loss"])
+    assert meta["epoch"] == best["epoch"]  # `out` holds the epoch with the lowest validation loss
+    last = out.with_name("net.last.pt")
     more = TrainConfig(data=[str(data)], out=str(out), epochs=7, batch_size=4, lr=3e-3, val_fraction=0.2,
-                       threads=1, resume=str(out))
+                       threads=1, resume=str(last))
     train(more, log=lambda *_: None)
-    _, meta2 = read_checkpoint(out)
+    _, meta2 = read_checkpoint(last)
     assert [h["epoch"] for h in meta2["history"]] == list(range(1, 8))
 
 

@@ -48,8 +48,9 @@ class TrainConfig:
 
     Attributes:
         data: dataset directories (made by ``vgn generate``).
-        out: checkpoint file to write (also written after every epoch; a .csv log and a
-            .png plot of the curves are written next to it).
+        out: checkpoint file to write: the epoch with the lowest validation loss (the
+            latest epoch goes to ``<out>.last.pt`` after every epoch, for --resume; a .csv
+            log and a .png plot of the curves are written next to it).
         epochs: passes over the training scenes.
         batch_size: scenes per batch.
         lr: Adam learning rate (the peak of the schedule).
@@ -333,7 +334,12 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
                          "train_labels": n_all, "train_positives": int(n_pos)},
             "metrics": {k: v for k, v in row.items() if k.startswith("val_")},
         }
-        save_checkpoint(out, net, meta, extra={"optimizer": opt.state_dict()})
+        last = out.with_name(out.stem + ".last.pt")
+        save_checkpoint(last, net, meta, extra={"optimizer": opt.state_dict()})
+        best = min(r["val_loss"] for r in rows if not math.isnan(r["val_loss"])) if any(
+            not math.isnan(r["val_loss"]) for r in rows) else math.nan
+        if math.isnan(row["val_loss"]) or row["val_loss"] <= best or not out.exists():
+            save_checkpoint(out, net, dict(meta, selected="lowest validation loss"))
         _write_log(rows, out)
     return rows[-1] if rows else {}
 
