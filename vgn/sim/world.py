@@ -74,7 +74,19 @@ class World:
     dt = 1.0 / 240.0
     solver_iterations = 150
 
+    #: with EGL, reconnect (a fresh client and plugin) every this many resets: the plugin
+    #: keeps about 5 MB per resetSimulation that only a reconnect frees (measured here)
+    EGL_RECONNECT_EVERY = 16
+
     def __init__(self, *, gui: bool = False, egl: bool = True) -> None:
+        self._gui, self._want_egl, self._resets = gui, egl, 0
+        self._connect()
+        self.sim_time = 0.0
+        self.bodies: dict[int, Body] = {}
+        self._configure()
+
+    def _connect(self) -> None:
+        gui, egl = self._gui, self._want_egl
         mode = pybullet.GUI if gui else pybullet.DIRECT
         self.p = bullet_client.BulletClient(connection_mode=mode)
         self.egl_plugin = -1
@@ -90,9 +102,6 @@ class World:
                     self.egl_plugin = -1
             if self.egl_plugin >= 0:
                 _EGL_OWNER.append(self)
-        self.sim_time = 0.0
-        self.bodies: dict[int, Body] = {}
-        self._configure()
 
     def _configure(self) -> None:
         self.p.setPhysicsEngineParameter(fixedTimeStep=self.dt, numSolverIterations=self.solver_iterations)
@@ -104,6 +113,12 @@ class World:
 
     def reset(self) -> None:
         """Remove everything (bodies, constraints) and restart the clock."""
+        if self.egl_plugin >= 0:
+            self._resets += 1
+            if self._resets >= self.EGL_RECONNECT_EVERY:
+                self._resets = 0
+                self.close()
+                self._connect()
         self.p.resetSimulation()
         self._configure()
         self.bodies = {}
