@@ -28,8 +28,6 @@ def main() -> None:
     server, session, app = start(["--port", "0", "--seed", str(args.seed), "--objects", args.objects])
     session.set_params(threshold=args.threshold)
     app.eps.value = args.threshold
-    if len(session.detections):
-        session.select(0)
     app.redraw()
     with sync_playwright() as p:
         ctx = p.chromium.launch_persistent_context(user_data_dir=tempfile.mkdtemp(), executable_path="/usr/bin/chromium",
@@ -41,7 +39,7 @@ def main() -> None:
         note = page.locator(".mantine-Notification-root", has_text="Software WebGL")
         if note.count():
             note.locator("button").click()
-        page.get_by_role("tab", name="Grasps").click()
+        page.get_by_role("tab", name="Detection").click()
         time.sleep(4)
         page.screenshot(path=args.out)
         ctx.close()
