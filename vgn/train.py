@@ -21,7 +21,6 @@ from that sample.
 from __future__ import annotations
 
 import csv
-import json
 import math
 import time
 from dataclasses import asdict, dataclass
@@ -371,13 +370,3 @@ def evaluate(net: ConvNet, scenes: list[Scene], device, *, pos_weight: float, wi
         return {"val_loss": math.nan, **{f"val_{k}": math.nan for k in _metrics(np.zeros(1), np.zeros(1))}}
     m = _metrics(np.concatenate(quals), np.concatenate(labels))
     return {"val_loss": tot / max(wsum, 1e-9), **{f"val_{k}": v for k, v in m.items()}}
-
-
-def dataset_summary(dirs: list[str]) -> dict:
-    from vgn.data.generate import read_manifest
-
-    return {str(d): {k: read_manifest(d).get(k) for k in ("labels", "positives", "scenes", "config")} for d in dirs}
-
-
-def _json(x) -> str:
-    return json.dumps(x, indent=1)

@@ -51,6 +51,7 @@ class GenerateConfig:
         ray: None for local processes, ``auto`` to start a local Ray cluster, or an address.
         grasps_per_scene: labels per scene (120 in the original).
         scenes_per_shard: scenes in one shard file.
+        progress: show a progress bar (labels, positive rate, labels per second).
     """
 
     out: str
