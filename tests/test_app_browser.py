@@ -86,7 +86,6 @@ def test_epsilon_slider_changes_the_grippers_drawn(page, app_server):
     wait_for(lambda: abs(session.params.threshold - 0.99) < 1e-6, what="the threshold to reach the server")
     wait_for(lambda: app.n_grippers_drawn < before or before == 0, what="fewer grippers")
     assert app.n_grippers_drawn == len(session.detections)
-    assert app.last_slider_ms < 50.0 * 10  # measured properly in bench/bench_app.py
     box.fill("0.5")
     box.press("Enter")
     wait_for(lambda: app.n_grippers_drawn == before, what="the grippers to come back")
