@@ -8,6 +8,7 @@ live.
 
 from __future__ import annotations
 
+import functools
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -35,6 +36,17 @@ def quality_colors(q: np.ndarray) -> np.ndarray:
     r = np.where(q < 0.5, 1.0, 2.0 * (1.0 - q))
     g = np.where(q < 0.5, 2.0 * q, 1.0)
     return (np.stack([r, g, np.zeros_like(q)], axis=-1) * 230).astype(np.uint8)
+
+
+@functools.lru_cache(maxsize=1)
+def _schematic_hand() -> tuple[trimesh.Trimesh, trimesh.Trimesh, trimesh.Trimesh]:
+    """Palm (1 m long in y, scaled per grasp to its width), stem and one finger, in the
+    grasp (TCP) frame; built once, not on every redraw."""
+    fd = GRIPPER.finger_depth
+    palm = trimesh.creation.box(extents=(0.008, 1.0, 0.004)).apply_translation((0, 0, -0.002))
+    stem = trimesh.creation.box(extents=(0.004, 0.004, 0.04)).apply_translation((0, 0, -0.024))
+    finger = trimesh.creation.box(extents=(0.008, 0.004, fd)).apply_translation((0, 0.002, fd / 2))
+    return palm, stem, finger
 
 
 def _wxyz(T: Transform) -> tuple:
@@ -391,10 +403,7 @@ class GraspApp:
         y = rots.apply(np.array([0.0, 1.0, 0.0]))
         # a schematic hand per grasp (fingers, palm, stem), so that many grasps stay readable;
         # the selected grasp also gets the real Panda hand below
-        fd = GRIPPER.finger_depth
-        finger = trimesh.creation.box(extents=(0.008, 0.004, fd)).apply_translation((0, 0.002, fd / 2))
-        palm = trimesh.creation.box(extents=(0.008, 1.0, 0.004)).apply_translation((0, 0, -0.002))
-        stem = trimesh.creation.box(extents=(0.004, 0.004, 0.04)).apply_translation((0, 0, -0.024))
+        palm, stem, finger = _schematic_hand()
         flip = np.asarray(xyzw_to_wxyz((rots * Rotation.from_euler("z", np.pi)).as_quat()), np.float32)
         scales = np.ones((n, 3), np.float32)
         scales[:, 1] = widths + 0.008

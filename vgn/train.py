@@ -335,9 +335,8 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
         }
         last = out.with_name(out.stem + ".last.pt")
         save_checkpoint(last, net, meta, extra={"optimizer": opt.state_dict()})
-        best = min(r["val_loss"] for r in rows if not math.isnan(r["val_loss"])) if any(
-            not math.isnan(r["val_loss"]) for r in rows) else math.nan
-        if math.isnan(row["val_loss"]) or row["val_loss"] <= best or not out.exists():
+        known = [r["val_loss"] for r in rows if not math.isnan(r["val_loss"])]
+        if math.isnan(row["val_loss"]) or row["val_loss"] <= min(known) or not out.exists():
             save_checkpoint(out, net, dict(meta, selected="lowest validation loss"))
         _write_log(rows, out)
     return rows[-1] if rows else {}
