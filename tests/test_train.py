@@ -80,14 +80,39 @@ def test_sparse_head_loss_equals_dense_heads():
     qual, rot, width = q[bi, 0, i, j, k], r[bi, :, i, j, k], w[bi, 0, i, j, k]
     lab = b["label"]
     wt = torch.where(lab > 0.5, 2.0, 1.0)
-    bce = torch.nn.functional.binary_cross_entropy(qual, lab, weight=wt, reduction="none")
+    bce = torch.nn.functional.binary_cross_entropy(qual, lab, reduction="none")
     qq = b["quat"]
     flipped = torch.tensor((Rotation.from_quat(qq.numpy()) * Rotation.from_euler("z", np.pi)).as_quat(), dtype=torch.float32)
     lr = torch.minimum(1 - (rot * qq).sum(1).abs(), 1 - (rot * flipped).sum(1).abs())
-    dense = ((bce + lab * (lr + 0.01 * (width - b["width"]) ** 2)).sum() / wt.sum())
+    dense = ((wt * (bce + lab * (lr + 0.01 * (width - b["width"]) ** 2))).sum() / wt.sum())
     assert float(dense) == pytest.approx(float(loss), rel=1e-5)
     dense.backward()
     assert torch.allclose(net.conv_rot.weight.grad, g_sparse, atol=1e-6)
+
+
+def test_positive_weight_equals_repeating_positives():
+    """Weighting positives by k gives the loss (and gradients) of the same labels with every
+    positive repeated k times: the class balance the original got from a balanced set,
+    for the rotation and width terms as well as the quality."""
+    torch.manual_seed(0)
+    net = ConvNet()
+    rng = np.random.default_rng(3)
+    idx = rng.integers(0, 40, (8, 3))
+    quat = Rotation.random(8, random_state=4).as_quat().astype(np.float32)
+    width = rng.uniform(1, 8, 8).astype(np.float32)
+    label = np.array([1, 0, 0, 1, 0, 0, 0, 1], np.float32)
+    grid = rng.random((40, 40, 40)).astype(np.float32)
+    loss_w, _ = scene_loss(net, collate([(grid, idx, quat, width, label)], "cpu"), pos_weight=3.0, width_weight=0.01)
+    rep = np.where(label > 0.5, 3, 1)
+    dup = (grid, np.repeat(idx, rep, 0), np.repeat(quat, rep, 0), np.repeat(width, rep), np.repeat(label, rep))
+    loss_d, _ = scene_loss(net, collate([dup], "cpu"), pos_weight=1.0, width_weight=0.01)
+    assert float(loss_w) == pytest.approx(float(loss_d), rel=1e-5)
+    # the gradients agree too, the rotation head's included
+    loss_w.backward()
+    g_w = net.conv_rot.weight.grad.clone()
+    net.zero_grad()
+    loss_d.backward()
+    assert torch.allclose(net.conv_rot.weight.grad, g_w, atol=1e-6)
 
 
 def test_train_learns_logs_and_resumes(tmp_path):
@@ -96,15 +121,16 @@ def test_train_learns_logs_and_resumes(tmp_path):
     out = tmp_path / "ck" / "net.pt"
     cfg = TrainConfig(data=[str(data)], out=str(out), epochs=6, batch_size=4, lr=3e-3, val_fraction=0.2, threads=1)
     train(cfg, log=lambda *_: None)
-    _, meta = read_checkpoint(out)
-    hist = meta["history"]
+    last = out.with_name("net.last.pt")
+    _, meta_last = read_checkpoint(last)
+    hist = meta_last["history"]
     assert len(hist) == 6 and hist[-1]["train_loss"] < hist[0]["train_loss"]
     assert out.with_suffix(".csv").read_text().startswith("epoch,")
     assert out.with_suffix(".png").stat().st_size > 1000
-    assert {"val_precision@0.9", "val_recall@0.5", "val_accuracy@0.9"} <= set(hist[-1])
+    assert {"val_precision@0.9", "val_recall@0.5", "val_accuracy@0.9", "val_rot_err_deg"} <= set(hist[-1])
+    _, meta = read_checkpoint(out)
     best = min(hist, key=lambda h: h["val_loss"])
     assert meta["epoch"] == best["epoch"]  # `out` holds the epoch with the lowest validation loss
-    last = out.with_name("net.last.pt")
     more = TrainConfig(data=[str(data)], out=str(out), epochs=7, batch_size=4, lr=3e-3, val_fraction=0.2,
                        threads=1, resume=str(last))
     train(more, log=lambda *_: None)

@@ -8,9 +8,10 @@ heads at a fraction of the cost.
 Loss (as the original): BCE(quality, label) + label * (rotation loss + w * MSE(width)),
 with the rotation loss 1 - |<q_pred, q>| taken as the minimum over the grasp's two
 symmetric quaternions (q, and q turned by pi about the grasp's z axis) and widths in
-voxel units. Class balance: positives are weighted by n_negative / n_positive (no data
-thrown away), which makes the optimum the same as training on a balanced set, so a
-threshold of 0.9 means what it meant for the original checkpoint.
+voxel units. Class balance: every loss term of a positive is weighted by
+n_negative / n_positive (no data thrown away), which makes the loss that of a balanced set
+in which each positive appears that many times, so a threshold of 0.9 means what it meant
+for the original checkpoint.
 
 Augmentation per scene (grid and all its grasps together): a rotation by k x 90 degrees
 about the vertical axis through the volume centre and an integer z shift that puts one
@@ -203,15 +204,18 @@ def scene_loss(net: ConvNet, b: dict, *, pos_weight: float, width_weight: float,
         out = net.heads_at(f.contiguous(), b["index"], b["batch"])
     label = b["label"]
     qual = out["qual"].clamp(1e-6, 1 - 1e-6)
+    # every term of a positive is weighted, so the loss is exactly the mean loss of a set in
+    # which each positive appears pos_weight times (weighting only the BCE would leave the
+    # rotation and width terms pos_weight times weaker than in balanced training)
     w = torch.where(label > 0.5, torch.full_like(label, pos_weight), torch.ones_like(label))
-    loss_qual = F.binary_cross_entropy(qual, label, weight=w, reduction="none")
+    loss_qual = F.binary_cross_entropy(qual, label, reduction="none")
     q = b["quat"]
     rot = out["rot"]
     l_rot = torch.minimum(1 - (rot * q).sum(-1).abs(), 1 - (rot * _flip_quat(q)).sum(-1).abs())
     l_width = (out["width"] - b["width"]) ** 2
-    per = loss_qual + label * (l_rot + width_weight * l_width)
+    per = w * (loss_qual + label * (l_rot + width_weight * l_width))
     loss = per.sum() / w.sum()
-    return loss, {"qual": out["qual"].detach(), "label": label.detach()}
+    return loss, {"qual": out["qual"].detach(), "label": label.detach(), "rot_err": l_rot.detach()}
 
 
 def _metrics(qual: np.ndarray, label: np.ndarray) -> dict:
@@ -244,7 +248,7 @@ def _plot(rows: list[dict], path: Path) -> None:
     import matplotlib.pyplot as plt
 
     ep = [r["epoch"] for r in rows]
-    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    fig, ax = plt.subplots(1, 3, figsize=(14, 4))
     ax[0].plot(ep, [r["train_loss"] for r in rows], label="train")
     ax[0].plot(ep, [r["val_loss"] for r in rows], label="validation")
     ax[0].set_xlabel("epoch")
@@ -255,6 +259,9 @@ def _plot(rows: list[dict], path: Path) -> None:
     ax[1].set_xlabel("epoch")
     ax[1].set_ylim(0, 1)
     ax[1].legend()
+    ax[2].plot(ep, [r.get("val_rot_err_deg", math.nan) for r in rows])
+    ax[2].set_xlabel("epoch")
+    ax[2].set_ylabel("median rotation error of positives (deg)")
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
@@ -324,7 +331,8 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
         rows.append(row)
         log(f"epoch {epoch + 1}/{cfg.epochs}: train loss {row['train_loss']:.4f}, val loss {row['val_loss']:.4f}, "
             f"val acc@0.5 {row['val_accuracy@0.5']:.3f}, prec@0.9 {row['val_precision@0.9']:.3f}, "
-            f"rec@0.9 {row['val_recall@0.9']:.3f}; {row['train_labels_per_s']:.0f} labels/s")
+            f"rec@0.9 {row['val_recall@0.9']:.3f}, rot err {row['val_rot_err_deg']:.1f} deg; "
+            f"{row['train_labels_per_s']:.0f} labels/s")
         meta = {
             "epoch": epoch + 1,
             "history": rows,
@@ -343,7 +351,7 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
 
 
 def _write_log(rows: list[dict], out: Path) -> None:
-    keys = list(rows[0].keys())
+    keys = list(dict.fromkeys(k for r in rows for k in r))  # rows resumed from older logs may lack a column
     with open(out.with_suffix(".csv"), "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
@@ -355,7 +363,7 @@ def _write_log(rows: list[dict], out: Path) -> None:
 def evaluate(net: ConvNet, scenes: list[Scene], device, *, pos_weight: float, width_weight: float,
              bf16: bool = False, batch_size: int = 32) -> dict:
     net.eval()
-    quals, labels, tot, wsum = [], [], 0.0, 0.0
+    quals, labels, rot_errs, tot, wsum = [], [], [], 0.0, 0.0
     for s in range(0, len(scenes), batch_size):
         samples = [(sc.grid.astype(np.float32), sc.index, sc.quat, sc.width, sc.label) for sc in scenes[s : s + batch_size]]
         b = collate(samples, device)
@@ -365,7 +373,13 @@ def evaluate(net: ConvNet, scenes: list[Scene], device, *, pos_weight: float, wi
         wsum += w
         quals.append(aux["qual"].float().cpu().numpy())
         labels.append(aux["label"].cpu().numpy())
+        rot_errs.append(aux["rot_err"][aux["label"] > 0.5].float().cpu().numpy())
     if not quals:
-        return {"val_loss": math.nan, **{f"val_{k}": math.nan for k in _metrics(np.zeros(1), np.zeros(1))}}
+        return {"val_loss": math.nan, "val_rot_err_deg": math.nan,
+                **{f"val_{k}": math.nan for k in _metrics(np.zeros(1), np.zeros(1))}}
     m = _metrics(np.concatenate(quals), np.concatenate(labels))
-    return {"val_loss": tot / max(wsum, 1e-9), **{f"val_{k}": v for k, v in m.items()}}
+    # the median angle between the predicted and the labelled grasp orientation (the nearer of
+    # its two symmetric quaternions) over the positives: 1 - |<q, q'>| = 1 - cos(angle / 2)
+    rot = np.concatenate(rot_errs)
+    rot_deg = float(np.degrees(2 * np.arccos(np.clip(1 - np.median(rot), -1, 1)))) if len(rot) else math.nan
+    return {"val_loss": tot / max(wsum, 1e-9), "val_rot_err_deg": rot_deg, **{f"val_{k}": v for k, v in m.items()}}
