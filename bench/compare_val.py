@@ -19,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import table  # noqa: E402
 
 from vgn.network import load_network  # noqa: E402
-from vgn.train import _split, evaluate, load_scenes  # noqa: E402
+from vgn.train import class_balance, evaluate, load_scenes, split_scenes  # noqa: E402
 
 
 def main() -> None:
@@ -33,10 +33,8 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    tr, val = _split(load_scenes(args.data), args.val_fraction, args.seed)
-    n_pos = sum(float(s.label.sum()) for s in tr)
-    n_all = sum(len(s.label) for s in tr)
-    pos_weight = (n_all - n_pos) / max(n_pos, 1.0)
+    tr, val = split_scenes(load_scenes(args.data), args.val_fraction, args.seed)
+    _, _, pos_weight = class_balance(tr)
     n_val = sum(len(s.label) for s in val)
     rows = [("checkpoint", "loss", "acc@0.5", "prec@0.9", "rec@0.9", "rot err (deg)")]
     for ck in args.checkpoint:

@@ -230,7 +230,15 @@ def _metrics(qual: np.ndarray, label: np.ndarray) -> dict:
     return m
 
 
-def _split(scenes: list[Scene], fraction: float, seed: int) -> tuple[list[Scene], list[Scene]]:
+def class_balance(scenes: list[Scene]) -> tuple[int, float, float]:
+    """(labels, positives, positive weight n_neg / n_pos) of the training scenes."""
+    n_pos = sum(float(s.label.sum()) for s in scenes)
+    n_all = sum(len(s.label) for s in scenes)
+    return n_all, n_pos, (n_all - n_pos) / max(n_pos, 1.0)
+
+
+def split_scenes(scenes: list[Scene], fraction: float, seed: int) -> tuple[list[Scene], list[Scene]]:
+    """(train, validation): the split by scene that ``vgn train`` uses."""
     rng = np.random.default_rng(seed)
     order = rng.permutation(len(scenes))
     n_val = int(round(fraction * len(scenes)))
@@ -277,10 +285,8 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
     scenes = load_scenes(cfg.data, max_scenes=cfg.max_scenes)
     if len(scenes) < 2:
         raise DatasetError(f"need at least 2 scenes to train, found {len(scenes)} in {cfg.data}")
-    tr, val = _split(scenes, cfg.val_fraction, cfg.seed)
-    n_pos = sum(float(s.label.sum()) for s in tr)
-    n_all = sum(len(s.label) for s in tr)
-    pos_weight = (n_all - n_pos) / max(n_pos, 1.0)
+    tr, val = split_scenes(scenes, cfg.val_fraction, cfg.seed)
+    n_all, n_pos, pos_weight = class_balance(tr)
     net = ConvNet().to(device)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
     start_epoch = 0
