@@ -2,8 +2,9 @@
 
     .venv/bin/python bench/bench_round.py [--checkpoint CKPT] [--rounds 10] [--objects blocks]
 
-Ours (EGL depth renderer when it loads) beside the same harness with PyBullet's
-TinyRenderer (what the original used), in the same run, in separate processes.
+Ours (the default ray-casting depth renderer, casting only the pixels that see the
+workspace) beside the same harness with PyBullet's EGL plugin and with its TinyRenderer
+(what the original used), in the same run, in separate processes.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ def main() -> None:
     ap.add_argument("--objects", default="blocks")
     args = ap.parse_args()
     rows = []
-    for renderer in ("auto", "tiny"):
+    for renderer in ("raycast", "egl", "tiny"):
         out = Path(tempfile.mkdtemp()) / renderer
         cmd = [sys.executable, "-m", "vgn.cli", "benchmark", "--checkpoint", args.checkpoint, "--out", str(out),
                "--rounds", str(args.rounds), "--seed", "1", "--objects", args.objects, "--no-progress",
@@ -37,7 +38,8 @@ def main() -> None:
     print(f"\nclutter removal, pile / {args.objects}, 5 objects, {args.rounds} rounds, one worker")
     for renderer, s in rows:
         parts = ", ".join(f"{k} {v:.0f} ms" for k, v in s["mean_ms_per_round"].items())
-        print(f"  {'ours (egl)' if renderer == 'auto' else 'tiny renderer':<13} {s['mean_round_s']:.2f} s/round "
+        name = {"raycast": "ours (raycast)", "egl": "EGL plugin", "tiny": "TinyRenderer"}[renderer]
+        print(f"  {name:<15} {s['mean_round_s']:.2f} s/round "
               f"({s['attempts'] / s['rounds']:.1f} attempts/round): {parts}")
 
 

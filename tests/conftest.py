@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 import torch
 
-# One renderer for the whole test session and its worker processes: EGL and TinyRenderer
-# differ by a fraction of a pixel, and only one world per process may hold EGL. The EGL
-# path has its own test (test_sim.py), in a fresh process.
-os.environ["VGN_RENDERER"] = "tiny"
+# One renderer for the whole test session and its worker processes: the default (ray
+# casting), whatever VGN_RENDERER the caller has set. EGL and TinyRenderer differ from it by
+# a fraction of a pixel and have their own tests (test_sim.py; EGL in a fresh process).
+os.environ["VGN_RENDERER"] = "raycast"
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
@@ -61,6 +61,6 @@ def blocks_scene():
 
     sim = ClutterSim("pile", "blocks")
     sim.reset(4, np.random.default_rng(3), seed=3)
-    depth, views = sim.scan(6)
+    depth, views = sim.scan(6, grid_resolution=None)  # whole images, as a camera records them
     grid = fuse(depth, sim.intrinsic, views).grid()
     return sim, depth, views, grid

@@ -152,21 +152,25 @@ EGL_CHECK = """
 import numpy as np
 from vgn.sim.scene import ClutterSim
 from vgn.tsdf import fuse
-a = ClutterSim("pile", "blocks", egl=True)
-if a.world.renderer != "egl":
+a = ClutterSim("pile", "blocks", renderer="egl")
+if a.renderer != "egl":
     raise SystemExit(77)
-b = ClutterSim("pile", "blocks", egl=False)
+b = ClutterSim("pile", "blocks", renderer="tiny")
 a.reset(3, np.random.default_rng(2))
 b.set_state(a.get_state())
 da, views = a.scan(6)
 db, _ = b.scan(6)
 ga = fuse(da, a.intrinsic, views).grid()
 gb = fuse(db, b.intrinsic, views).grid()
-print("RESULT", np.median(np.abs(da - db)), np.mean(np.abs(da - db) < 2e-3), np.mean(np.abs(ga - gb) > 0.05))
+c = ClutterSim("pile", "blocks", renderer="raycast")
+c.set_state(a.get_state())
+dc, _ = c.scan(6, grid_resolution=None)
+print("RESULT", np.median(np.abs(da - db)), np.mean(np.abs(da - db) < 2e-3), np.mean(np.abs(ga - gb) > 0.05),
+      np.median(np.abs(da - dc)), np.mean(np.abs(da - dc) < 1e-3))
 """
 
 
-def test_egl_and_tiny_renderer_give_the_same_depth():
+def test_egl_tiny_and_raycast_renderers_give_the_same_depth():
     # in a fresh process: only one world per process may hold the EGL plugin
     import os
     import subprocess
@@ -178,11 +182,65 @@ def test_egl_and_tiny_renderer_give_the_same_depth():
         pytest.skip("EGL renderer not available here")
     assert r.returncode == 0, r.stderr[-2000:]
     line = next(x for x in r.stdout.splitlines() if x.startswith("RESULT"))
-    median, within, grid_diff = map(float, line.split()[1:])
+    median, within, grid_diff, median_rc, within_rc = map(float, line.split()[1:])
     # the rasterisers differ by a fraction of a pixel: sub-millimetre depth, except at edges
     assert median < 1e-3
     assert within > 0.97
     assert grid_diff < 0.01
+    # ray casting (the default) gives EGL's depth
+    assert median_rc < 1e-4
+    assert within_rc > 0.99
+
+
+def _compare_renderers(kind, objects, seed):
+    from vgn.tsdf import fuse
+
+    a = ClutterSim(kind, objects, renderer="raycast")
+    b = ClutterSim(kind, objects, renderer="tiny")
+    assert (a.renderer, b.renderer) == ("raycast", "tiny")
+    a.reset(4, np.random.default_rng(seed))
+    b.set_state(a.get_state())
+    da, views = a.scan(6, grid_resolution=None)
+    db, _ = b.scan(6)
+    ga = fuse(da, a.intrinsic, views).grid()
+    gb = fuse(db, b.intrinsic, views).grid()
+    err = np.abs(da - db)
+    return err, np.abs(ga - gb)
+
+
+def test_raycast_renderer_gives_pybullets_depth():
+    # the default renderer casts rays at the visual meshes; TinyRenderer is what the original used
+    err, grid_err = _compare_renderers("pile", "blocks", 2)
+    # as close as EGL and TinyRenderer are to each other (TinyRenderer's depth is 0.3 mm off
+    # both on flat faces; EGL and ray casting agree to 0.01 mm, test below)
+    assert np.median(err) < 1e-3
+    assert np.mean(err < 2e-3) > 0.97
+    assert np.mean(grid_err > 0.05) < 0.01
+
+
+def test_raycast_renderer_on_mesh_objects(vgn_data):
+    err, grid_err = _compare_renderers("packed", str(vgn_data / "packed" / "train"), 5)
+    assert np.median(err) < 1e-3
+    assert np.mean(err < 2e-3) > 0.97
+    assert np.mean(grid_err > 0.05) < 0.01
+
+
+def test_casting_only_the_pixels_a_grid_reads_gives_the_same_grid():
+    from vgn.camera import circle_views, random_views
+    from vgn.tsdf import fuse
+
+    sim = ClutterSim("pile", "blocks", renderer="raycast")
+    sim.reset(4, np.random.default_rng(7))
+    rng = np.random.default_rng(0)
+    for views in (circle_views(sim.size, 6), random_views(sim.size, rng), random_views(sim.size, rng)):
+        full = sim.render(views)
+        for res in (40, 120):
+            part = sim.render(views, grid_resolution=res)
+            if res == 40:
+                assert np.mean(part == full) < 0.6  # most pixels were not cast...
+            g_full = fuse(full, sim.intrinsic, views, resolution=res).grid()
+            g_part = fuse(part, sim.intrinsic, views, resolution=res).grid()
+            np.testing.assert_array_equal(g_part, g_full)  # ...and no voxel reads them
 
 
 def test_top_down_grasp_lifts_a_block_and_records_motion():

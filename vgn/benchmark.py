@@ -37,6 +37,7 @@ import numpy as np
 
 from vgn.detection import STRATEGIES, DetectionParams, Detector
 from vgn.sim.scene import FAILURE_REASONS, SCENE_KINDS, ClutterSim, Outcome
+from vgn.sim.world import renderer_choice
 from vgn.tsdf import fuse
 
 __all__ = ["BenchmarkConfig", "run_benchmark", "run_round", "load_attempts", "summarize"]
@@ -279,6 +280,7 @@ def run_benchmark(cfg: BenchmarkConfig, *, print_table: bool = True) -> dict:
     os.replace(out / "rounds.jsonl.tmp", out / "rounds.jsonl")
     summary = summarize(rounds, cfg)
     summary["checkpoint_sha256"] = meta["sha256"]
+    summary["renderer"] = renderer_choice()
     summary["wall_time_s"] = time.perf_counter() - t0
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     if print_table:

@@ -8,6 +8,7 @@ non-positive pixels are missing data.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import lru_cache
 
 import numpy as np
 import open3d as o3d
@@ -18,6 +19,11 @@ from vgn.geometry import Transform
 __all__ = ["TSDFVolume", "fuse", "grid_from_tsdf_weight", "sanitize_depth"]
 
 _DEPTH_TRUNC = 2.0
+
+
+@lru_cache(maxsize=8)
+def _o3d_intrinsic(k: CameraIntrinsic) -> o3d.camera.PinholeCameraIntrinsic:
+    return o3d.camera.PinholeCameraIntrinsic(k.width, k.height, k.fx, k.fy, k.cx, k.cy)
 
 
 def sanitize_depth(depth: np.ndarray) -> np.ndarray:
@@ -76,18 +82,13 @@ class TSDFVolume:
                 f"depth image shape {depth.shape} does not match the camera "
                 f"({intrinsic.height}, {intrinsic.width})"
             )
-        rgbd = o3d.geometry.RGBDImage.create_from_color_and_depth(
-            o3d.geometry.Image(np.zeros_like(depth)),
-            o3d.geometry.Image(depth),
-            depth_scale=1.0,
-            depth_trunc=_DEPTH_TRUNC,
-            convert_rgb_to_intensity=False,
-        )
-        intr = o3d.camera.PinholeCameraIntrinsic(
-            intrinsic.width, intrinsic.height, intrinsic.fx, intrinsic.fy, intrinsic.cx, intrinsic.cy
-        )
+        # what RGBDImage.create_from_color_and_depth(depth_scale=1, depth_trunc) did to the
+        # depth, without building the colour image that a NoColor volume never reads
+        depth[depth > _DEPTH_TRUNC] = 0.0
+        rgbd = o3d.geometry.RGBDImage()
+        rgbd.depth = o3d.geometry.Image(depth)
         m = extrinsic.as_matrix() if isinstance(extrinsic, Transform) else np.asarray(extrinsic)
-        self._volume.integrate(rgbd, intr, m)
+        self._volume.integrate(rgbd, _o3d_intrinsic(intrinsic), m)
         self.n_images += 1
 
     def grid(self) -> np.ndarray:

@@ -20,7 +20,8 @@ from vgn.grasp import Grasp
 from vgn.paths import ASSETS_DIR, REPO_DIR
 from vgn.sim.gripper import Gripper
 from vgn.sim.objects import ObjectSet, get_object_set
-from vgn.sim.world import Camera, World
+from vgn.sim.raycast import RaycastCamera
+from vgn.sim.world import Camera, World, renderer_choice
 
 __all__ = [
     "ClutterSim",
@@ -117,7 +118,10 @@ class ClutterSim:
         objects: an object set name or a folder of URDFs (see :mod:`vgn.sim.objects`).
         size: workspace side (m).
         gui: show PyBullet's GUI.
-        egl: use the EGL renderer when it loads.
+        egl: allow PyBullet's EGL plugin when ``renderer`` asks for it (False: TinyRenderer
+            instead).
+        renderer: the depth renderer, ``raycast`` (default), ``egl`` or ``tiny``; None
+            reads ``VGN_RENDERER`` (see :func:`vgn.sim.world.renderer_choice`).
     """
 
     def __init__(
@@ -129,14 +133,18 @@ class ClutterSim:
         gui: bool = False,
         egl: bool = True,
         intrinsic: CameraIntrinsic = DEFAULT_INTRINSIC,
+        renderer: str | None = None,
     ) -> None:
         if scene not in SCENE_KINDS:
             raise SceneError(f"unknown scene kind {scene!r}: expected one of {SCENE_KINDS}")
         self.kind = scene
         self.object_set = objects if isinstance(objects, ObjectSet) else get_object_set(objects)
         self.size = float(size)
-        self.world = World(gui=gui, egl=egl)
-        self.camera = Camera(self.world, intrinsic)
+        choice = renderer_choice(renderer)
+        if choice == "egl" and not egl:
+            choice = "tiny"
+        self.world = World(gui=gui, egl=choice == "egl")
+        self.camera = RaycastCamera(self.world, intrinsic) if choice == "raycast" else Camera(self.world, intrinsic)
         self.intrinsic = intrinsic
         self.objects: dict[int, SceneObject] = {}
         self.seed: int | None = None
@@ -298,14 +306,33 @@ class ClutterSim:
             raise SceneError(f"{path}: {exc}") from None
 
     # sensing -------------------------------------------------------------------------------------
-    def render(self, extrinsics: list[Transform]) -> np.ndarray:
-        """Depth images (n, H, W) float32 for extrinsics T_cam_world (hand parked out of view)."""
+    @property
+    def renderer(self) -> str:
+        """The depth renderer in use: raycast, egl or tiny."""
+        return "raycast" if isinstance(self.camera, RaycastCamera) else self.world.renderer
+
+    def render(self, extrinsics: list[Transform], *, grid_resolution: int | None = None) -> np.ndarray:
+        """Depth images (n, H, W) float32 for extrinsics T_cam_world, of the table and the
+        objects (the hand is parked out of view).
+
+        ``grid_resolution``: with the ray-casting renderer, cast only the pixels that a TSDF
+        of the workspace at that resolution reads (the others hold the far plane): the
+        fused grid is the same, at a fraction of the cost. PyBullet's renderers always draw
+        whole images."""
+        extrinsics = list(extrinsics)
+        if isinstance(self.camera, RaycastCamera):
+            uids = [self.table.uid, *self.objects]
+            pixels = None
+            if grid_resolution is not None:
+                pixels = [self.camera.grid_pixels(e, self.size, grid_resolution) for e in extrinsics]
+            return self.camera.render_many(extrinsics, uids, pixels=pixels)
         return np.stack([self.camera.render(e) for e in extrinsics])
 
-    def scan(self, n_views: int = 6) -> tuple[np.ndarray, list[Transform]]:
-        """The benchmark scan: ``n_views`` views on a circle (FACTS.md)."""
+    def scan(self, n_views: int = 6, *, grid_resolution: int | None = 40) -> tuple[np.ndarray, list[Transform]]:
+        """The benchmark scan: ``n_views`` views on a circle (FACTS.md), rendered for a
+        TSDF at ``grid_resolution`` (None: whole images; see :meth:`render`)."""
         views = circle_views(self.size, n_views)
-        return self.render(views), views
+        return self.render(views, grid_resolution=grid_resolution), views
 
     # grasping ------------------------------------------------------------------------------------
     def execute_grasp(

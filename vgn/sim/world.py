@@ -49,11 +49,18 @@ class Body:
 _EGL_OWNER: list = []  # the one World of this process that holds the EGL plugin
 
 
-def _renderer_choice() -> str:
-    """``VGN_RENDERER`` = auto (default: EGL when it loads), egl, or tiny (TinyRenderer)."""
-    v = os.environ.get("VGN_RENDERER", "auto").lower()
-    if v not in ("auto", "egl", "tiny"):
-        raise ValueError(f"VGN_RENDERER must be auto, egl or tiny, got {v!r}")
+RENDERERS = ("raycast", "egl", "tiny")
+
+
+def renderer_choice(name: str | None = None) -> str:
+    """The depth renderer to use: ``name``, else ``VGN_RENDERER``; one of raycast (Open3D
+    ray casting of the visual meshes, the default; ``auto`` means it too), egl (PyBullet's
+    EGL plugin) or tiny (PyBullet's TinyRenderer, what the original used)."""
+    v = (name or os.environ.get("VGN_RENDERER") or "auto").lower()
+    if v == "auto":
+        v = "raycast"
+    if v not in RENDERERS:
+        raise ValueError(f"VGN_RENDERER must be auto, raycast, egl or tiny, got {v!r}")
     return v
 
 
@@ -62,8 +69,10 @@ class World:
 
     Args:
         gui: open a GUI window instead of DIRECT mode.
-        egl: try the EGL renderer plugin (faster depth images, identical depth); it is
-            loaded before any body, and the world falls back to TinyRenderer when it fails.
+        egl: load PyBullet's EGL renderer plugin, for :class:`Camera` (off by default: the
+            default depth renderer is :class:`vgn.sim.raycast.RaycastCamera`, which needs no
+            plugin). It is loaded before any body, and the world falls back to TinyRenderer
+            when it fails.
             Only one world per process can hold it (a second plugin in the same process
             corrupts the first one's images, measured here), so later worlds render with
             TinyRenderer until the owner is closed. The two renderers differ by a fraction
@@ -78,7 +87,7 @@ class World:
     #: keeps about 5 MB per resetSimulation that only a reconnect frees (measured here)
     EGL_RECONNECT_EVERY = 16
 
-    def __init__(self, *, gui: bool = False, egl: bool = True) -> None:
+    def __init__(self, *, gui: bool = False, egl: bool = False) -> None:
         self._gui, self._want_egl, self._resets = gui, egl, 0
         self._connect()
         self.sim_time = 0.0
@@ -90,9 +99,6 @@ class World:
         mode = pybullet.GUI if gui else pybullet.DIRECT
         self.p = bullet_client.BulletClient(connection_mode=mode)
         self.egl_plugin = -1
-        choice = _renderer_choice()
-        if choice == "tiny":
-            egl = False
         if egl and not gui and not _EGL_OWNER:
             loader = pkgutil.get_loader("eglRenderer")
             if loader is not None:
