@@ -3,7 +3,7 @@
 #   ./run.sh app [vgn-app options]   start the web app on the shipped checkpoint (http://127.0.0.1:8080)
 #   ./run.sh test [pytest options]   run the test suite (browser tests included)
 #   ./run.sh setup                   only install
-# Set-up: Debian packages (libusb-1.0-0 for Open3D, EGL/Mesa for the fast depth renderer,
+# Set-up: Debian packages (libusb-1.0-0 for Open3D, EGL/Mesa for the optional EGL renderer,
 # chromium for the browser tests, python3-venv), a virtualenv in .venv, torch==2.13.0 first
 # (the CPU wheel on disk here), then the project with its dev and cluster extras.
 set -euo pipefail
