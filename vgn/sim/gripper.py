@@ -221,12 +221,21 @@ class Gripper:
         start = self.T_world_tcp.copy()
         diff = target.translation - start.translation
         n_steps = int(np.linalg.norm(diff) / eef_step)
+        # The waypoints' body poses, computed with the same arithmetic as reset() (so the
+        # same bits), but only the base pose is set per waypoint: the fingers, velocity
+        # and constraint do not change what collision detection reports.
+        p = self.world.p
+        quat = (start.rotation * self.T_tcp_body.rotation).as_quat().tolist()
+        offset = start.rotation.apply(self.T_tcp_body.translation)
         for i in range(1, n_steps + 1):
-            T = Transform(start.rotation, start.translation + diff * (i / n_steps))
-            self.reset(T)
-            self.world.update_contacts()
-            if self.in_contact():
+            tcp = start.translation + diff * (i / n_steps)
+            p.resetBasePositionAndOrientation(self.uid, (offset + tcp).tolist(), quat)
+            p.performCollisionDetection()
+            if p.getContactPoints(self.uid):
+                self.reset(Transform(start.rotation, tcp))
                 return True
+        if n_steps:
+            self.reset(Transform(start.rotation, start.translation + diff))
         return False
 
     def close(self, *, duration: float = 0.5, on_step=None) -> None:
