@@ -11,6 +11,9 @@ ROUNDS=${3:-100}
 WORKERS=${4:-1}
 SHARED=$(cd "$(dirname "$0")/../.." && pwd)/shared/vgn-data/urdfs
 VGN=${VGN:-vgn}
+# The shipped data was rendered with PyBullet's EGL plugin (the default renderer until the
+# ray-casting one): keep it, so that resumed runs append shards made the same way.
+export VGN_RENDERER=${VGN_RENDERER:-egl}
 for k in $(seq 1 "$ROUNDS"); do
   n=$((k * CHUNK))
   $VGN generate --out "$ROOT/pile_train" --scene pile --objects "$SHARED/pile/train" --grasps $((2 * n)) --seed 11 --workers "$WORKERS" --no-progress

@@ -8,6 +8,9 @@ CHUNK=${2:-2400}
 ROUNDS=${3:-100}
 SHARED=$(cd "$(dirname "$0")/../.." && pwd)/shared/vgn-data/urdfs
 VGN=${VGN:-vgn}
+# The shipped data was rendered with PyBullet's EGL plugin (the default renderer until the
+# ray-casting one): keep it, so that resumed runs append shards made the same way.
+export VGN_RENDERER=${VGN_RENDERER:-egl}
 for k in $(seq 1 "$ROUNDS"); do
   n=$((k * CHUNK))
   $VGN generate --out "$ROOT/pile_train_b" --scene pile --objects "$SHARED/pile/train" --grasps $((2 * n)) --seed 21 --workers 1 --no-progress

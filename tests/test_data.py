@@ -1,5 +1,6 @@
 """Data generation: labels mean what execution says; shards are seeded, resumable, parallel."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -59,6 +60,16 @@ def test_resume_with_other_settings_is_refused(tmp_path):
                          grasps_per_scene=8, scenes_per_shard=1, progress=False)
     with pytest.raises(ValueError, match="other settings"):
         generate(bad)
+
+
+def test_a_dataset_keeps_one_renderer(tmp_path):
+    m = generate(small_cfg(tmp_path / "a", grasps=8))
+    assert m["config"]["renderer"] == "raycast"  # the test session's renderer (conftest)
+    assert read_shard(shard_path(tmp_path / "a", 0))["meta"]["renderer"] == "raycast"
+    other = dataclasses.replace(small_cfg(tmp_path / "a", grasps=16), renderer="tiny")
+    with pytest.raises(ValueError, match="rendered with 'raycast'"):
+        generate(other)
+    assert json.loads((tmp_path / "a" / "manifest.json").read_text())["labels"] == 8  # untouched
 
 
 def test_ray_local_cluster_makes_the_same_shards(tmp_path):

@@ -52,6 +52,8 @@ class GenerateConfig:
         grasps_per_scene: labels per scene (120 in the original).
         scenes_per_shard: scenes in one shard file.
         progress: show a progress bar (labels, positive rate, labels per second).
+        renderer: depth renderer, ``raycast``, ``egl`` or ``tiny`` (default: VGN_RENDERER,
+            else raycast). It is part of what a shard holds, so a dataset keeps one.
     """
 
     out: str
@@ -64,9 +66,13 @@ class GenerateConfig:
     grasps_per_scene: int = 120
     scenes_per_shard: int = 4
     progress: bool = True
+    renderer: str | None = None
 
     def __post_init__(self) -> None:
         from vgn.sim.scene import SCENE_KINDS
+        from vgn.sim.world import renderer_choice
+
+        object.__setattr__(self, "renderer", renderer_choice(self.renderer))
 
         if self.scene not in SCENE_KINDS:
             raise ValueError(f"unknown scene {self.scene!r}: expected one of {SCENE_KINDS}")
@@ -106,7 +112,7 @@ def _make_shard(cfg_dict: dict, index: int, write: bool = True):
     t0 = time.perf_counter()
     ss = np.random.SeedSequence([cfg.seed, index])
     rng = np.random.default_rng(ss)
-    sim = _worker_sim(cfg.scene, cfg.objects)
+    sim = _worker_sim(cfg.scene, cfg.objects, cfg.renderer)
     grids, metas, parts = [], [], []
     trials = 0
     attempts = 0
@@ -131,7 +137,7 @@ def _make_shard(cfg_dict: dict, index: int, write: bool = True):
         "widths": np.concatenate([r.widths for _, r in parts]),
         "labels": np.concatenate([r.labels for _, r in parts]),
         "meta": np.array(json.dumps({"scenes": metas, "index": index, "trials": trials,
-                                     "seconds": time.perf_counter() - t0})),
+                                     "renderer": cfg.renderer, "seconds": time.perf_counter() - t0})),
     }
     buf = io.BytesIO()
     np.savez_compressed(buf, **arrays)
@@ -153,13 +159,13 @@ def _write_atomic(path: Path, data: bytes) -> None:
 _SIM_CACHE: dict = {}
 
 
-def _worker_sim(scene: str, objects: str):
+def _worker_sim(scene: str, objects: str, renderer: str):
     from vgn.sim.scene import ClutterSim
 
-    key = (scene, objects)
+    key = (scene, objects, renderer)
     if key not in _SIM_CACHE:
         _SIM_CACHE.clear()
-        _SIM_CACHE[key] = ClutterSim(scene, objects)
+        _SIM_CACHE[key] = ClutterSim(scene, objects, renderer=renderer)
     return _SIM_CACHE[key]
 
 
@@ -200,7 +206,7 @@ def _write_manifest(root: Path, cfg: GenerateConfig, shards: dict[int, dict], co
     doc = {
         "format": "vgn-dataset",
         "version": 1,
-        "config": cfg.identity() | {"grasps_target": cfg.grasps},
+        "config": cfg.identity() | {"grasps_target": cfg.grasps, "renderer": cfg.renderer},
         "command": command,
         "labels": sum(s["labels"] for s in shards.values()),
         "positives": sum(s["positives"] for s in shards.values()),
@@ -250,10 +256,16 @@ def generate(cfg: GenerateConfig, *, command: str = "") -> dict:
     mpath = root / "manifest.json"
     if mpath.exists():
         old = read_manifest(root)
-        old_id = {k: v for k, v in old.get("config", {}).items() if k != "grasps_target"}
+        old_cfg = old.get("config", {})
+        old_id = {k: v for k, v in old_cfg.items() if k not in ("grasps_target", "renderer")}
         if old_id != cfg.identity():
             raise DatasetError(f"{root}: holds a dataset made with other settings {old_id}; "
                                f"use another --out to make {cfg.identity()}")
+        # datasets made before the renderer was recorded do not say which one they used
+        if old_cfg.get("renderer", cfg.renderer) != cfg.renderer:
+            raise DatasetError(f"{root}: its shards were rendered with {old_cfg['renderer']!r}, not "
+                               f"{cfg.renderer!r}; resume with --renderer {old_cfg['renderer']} "
+                               f"(or VGN_RENDERER) or use another --out")
     # what exists already
     shards: dict[int, dict] = {}
     for p in sorted((root / "shards").glob("shard_*.npz")):
