@@ -168,7 +168,9 @@ def build_parser() -> argparse.ArgumentParser:
     from vgn.data.generate import GenerateConfig
 
     p = sub.add_parser("generate", help="generate a labelled dataset")
-    add_dataclass_args(p, GenerateConfig, skip=(), choices={"scene": SCENE_KINDS, "renderer": ("raycast", "egl", "tiny")})
+    from vgn.sim.world import RENDERERS
+
+    add_dataclass_args(p, GenerateConfig, skip=(), choices={"scene": SCENE_KINDS, "renderer": RENDERERS})
     p.set_defaults(func=_cmd_generate)
 
     from vgn.train import TrainConfig

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import open3d as o3d
 
-from vgn.camera import CameraIntrinsic
+from vgn.camera import FAR, CameraIntrinsic
 from vgn.geometry import Transform
 from vgn.sim.visual import body_meshes
 
@@ -26,12 +26,10 @@ class RaycastCamera:
     """Renders depth from a :class:`~vgn.sim.world.World` by casting one ray per pixel
     centre against the visual meshes of the given bodies at their current poses."""
 
-    name = "raycast"
-
-    def __init__(self, world, intrinsic: CameraIntrinsic, near: float = 0.1, far: float = 2.0) -> None:
+    def __init__(self, world, intrinsic: CameraIntrinsic, far: float = FAR) -> None:
         self.world = world
         self.intrinsic = intrinsic
-        self.near, self.far = near, far
+        self.far = far
         k = intrinsic
         # ray directions with unit z in the camera frame: the hit distance is the depth
         self._xs = ((np.arange(k.width) + 0.5 - k.cx) / k.fx).astype(np.float32)
