@@ -19,6 +19,7 @@ def test_toy_benchmark_output_and_determinism(tmp_path, good_ckpt):
                 "outcomes", "config", "mean_ms_per_round"):
         assert key in s1
     assert s1["rounds"] == 2 and s1["config"]["seed"] == 3
+    assert s1["renderer"] == "raycast"  # what rendered (the test session's renderer)
     assert 0 <= s1["success_rate"] <= 100 and 0 <= s1["percent_cleared"] <= 100
     assert sum(s1["outcomes"].values()) == s1["attempts"]
     recs = load_attempts(tmp_path / "w1")

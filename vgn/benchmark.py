@@ -8,7 +8,8 @@ is found, or two grasps in a row failed.
 Output directory (an open format: JSON lines plus compressed npz)::
 
     DIR/summary.json     metrics, counts per outcome, timings, the full configuration
-    DIR/rounds.jsonl     one line per round: round, seed, objects placed, removed, attempts
+    DIR/rounds.jsonl     one line per round: round, seed, objects placed, removed, attempts,
+                         the depth renderer
     DIR/attempts.jsonl   one line per attempt: round, attempt, outcome, reason, width,
                          the executed grasp, number of detections, timings (ms), the scene
                          state before the attempt (objects, scales, poses) and its npz file
@@ -37,7 +38,6 @@ import numpy as np
 
 from vgn.detection import STRATEGIES, DetectionParams, Detector
 from vgn.sim.scene import FAILURE_REASONS, SCENE_KINDS, ClutterSim, Outcome
-from vgn.sim.world import renderer_choice
 from vgn.tsdf import fuse
 
 __all__ = ["BenchmarkConfig", "run_benchmark", "run_round", "load_attempts", "summarize"]
@@ -178,7 +178,7 @@ def run_round(sim: ClutterSim, detector: Detector, cfg: BenchmarkConfig, r: int)
         attempts.append(rec)
     removed = sum(a["success"] for a in attempts)
     return {"round": r, "seed": scene_seed, "placed": placed, "removed": removed,
-            "attempts": attempts, "scene_ms": t_scene * 1000}
+            "attempts": attempts, "scene_ms": t_scene * 1000, "renderer": sim.renderer}
 
 
 _RUNNER: _Runner | None = None
@@ -280,7 +280,8 @@ def run_benchmark(cfg: BenchmarkConfig, *, print_table: bool = True) -> dict:
     os.replace(out / "rounds.jsonl.tmp", out / "rounds.jsonl")
     summary = summarize(rounds, cfg)
     summary["checkpoint_sha256"] = meta["sha256"]
-    summary["renderer"] = renderer_choice()
+    # what rendered (EGL falls back to TinyRenderer where it does not load)
+    summary["renderer"] = ",".join(sorted({rd["renderer"] for rd in rounds}))
     summary["wall_time_s"] = time.perf_counter() - t0
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     if print_table:
