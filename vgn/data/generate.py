@@ -137,7 +137,7 @@ def _make_shard(cfg_dict: dict, index: int, write: bool = True):
         "widths": np.concatenate([r.widths for _, r in parts]),
         "labels": np.concatenate([r.labels for _, r in parts]),
         "meta": np.array(json.dumps({"scenes": metas, "index": index, "trials": trials,
-                                     "renderer": cfg.renderer, "seconds": time.perf_counter() - t0})),
+                                     "renderer": sim.renderer, "seconds": time.perf_counter() - t0})),
     }
     buf = io.BytesIO()
     np.savez_compressed(buf, **arrays)
