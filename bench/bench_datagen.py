@@ -2,9 +2,11 @@
 
     .venv/bin/python bench/bench_datagen.py [--objects DIR] [--scenes 4]
 
-Ours: label_scene as `vgn generate` runs it (kinematic approach check, early exit of
-certain failures). Baseline in the same run: the original's procedure with every trial
-simulated to the end (dynamic approach, full close and lift), on the same scenes.
+Ours: label_scene as `vgn generate` runs it (kinematic approach checks, early exit of
+certain failures, only the yaws that can change the result simulated). Baseline in the
+same run: the original's procedure, all six yaws of every grasp simulated to the end
+(dynamic approach, full close and lift), on the same scenes and grasp points; the table
+also says how many of the labels agree.
 """
 
 from __future__ import annotations
@@ -16,38 +18,52 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from scipy import signal
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import table  # noqa: E402
 
 import vgn.data.labels as labels  # noqa: E402
+from vgn.geometry import Rotation, Transform  # noqa: E402
 from vgn.sim.scene import ClutterSim  # noqa: E402
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "vgn-data" / "urdfs" / "pile" / "train"
 
 
+def original_evaluate(sim, state, position, normal, n_yaws=labels.N_YAWS, **_):
+    """The original's evaluation of a grasp point: every yaw simulated to the end."""
+    R = labels.grasp_frame(normal)
+    yaws = np.linspace(0.0, np.pi, n_yaws)
+    outcomes, widths = [], []
+    for yaw in yaws:
+        sim.world.restore_state(state)
+        res = sim.execute_grasp(Transform(R * Rotation.from_euler("z", yaw), position), allow_contact=False, remove=False)
+        outcomes.append(res.success)
+        widths.append(res.width)
+    s = np.asarray(outcomes, dtype=float)
+    if s.sum() == 0:
+        return R * Rotation.from_euler("z", yaws[-1]), sim.gripper.max_opening_width, 0, n_yaws
+    peaks, props = signal.find_peaks(np.r_[0.0, s, 0.0], height=1, width=1)
+    i = peaks[np.argmax(props["widths"])] - 1
+    return R * Rotation.from_euler("z", yaws[i]), float(widths[i]), 1, n_yaws
+
+
 def run(sim, seeds, fast: bool):
-    real = sim.execute_grasp
-
-    def slow(*a, **k):
-        k["early_exit"] = False
-        k["sweep_approach"] = False
-        return real(*a, **k)
-
+    real = labels.evaluate_grasp_point
     if not fast:
-        sim.execute_grasp = slow
-    n = pos = 0
+        labels.evaluate_grasp_point = original_evaluate
+    out = []
     t = time.process_time()
     try:
         for s in seeds:
             r = labels.label_scene(sim, np.random.default_rng(s), 120)
             if r is not None:
-                n += len(r.labels)
-                pos += int(r.labels.sum())
+                out.append(r.labels)
     finally:
-        sim.execute_grasp = real
+        labels.evaluate_grasp_point = real
     dt = time.process_time() - t
-    return n, pos, dt
+    lab = np.concatenate(out) if out else np.zeros(0, np.uint8)
+    return lab, dt
 
 
 def main() -> None:
@@ -58,14 +74,17 @@ def main() -> None:
     torch.set_num_threads(1)
     sim = ClutterSim("pile", args.objects)
     seeds = list(range(1000, 1000 + args.scenes))
-    n1, p1, t1 = run(sim, seeds, True)
-    n0, p0, t0 = run(sim, seeds, False)
+    l1, t1 = run(sim, seeds, True)
+    l0, t0 = run(sim, seeds, False)
+    n1, p1, n0, p0 = len(l1), int(l1.sum()), len(l0), int(l0.sum())
+    same = len(l1) == len(l0)
+    agree = f"labels agree: {np.mean(l1 == l0) * 100:.1f} % ({int(np.sum(l1 != l0))} differ)" if same else "n/a"
     table(f"data generation, pile / {Path(args.objects).name}, {args.scenes} scenes x 120 grasps, one process, CPU time", [
         ("ours", f"{n1 / t1 * 3600:10,.0f} labels/core-hour", f"{p1 / t1 * 3600:8,.0f} positives/core-hour",
          f"({n1} labels, {p1} positive, {t1:.1f} s)"),
         ("baseline: every trial simulated to the end", f"{n0 / t0 * 3600:10,.0f} labels/core-hour",
          f"{p0 / t0 * 3600:8,.0f} positives/core-hour", f"({n0} labels, {p0} positive, {t0:.1f} s)"),
-        ("speed-up", f"{(n1 / t1) / (n0 / t0):.2f} x", f"labels agree: {'same scenes' if n1 == n0 else 'n/a'}"),
+        ("speed-up", f"{(n1 / t1) / (n0 / t0):.2f} x", agree),
     ])
 
 

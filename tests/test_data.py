@@ -1,6 +1,7 @@
 """Data generation: labels mean what execution says; shards are seeded, resumable, parallel."""
 
 import dataclasses
+import itertools
 import json
 
 import numpy as np
@@ -26,6 +27,42 @@ def test_labels_mean_what_the_execution_says():
         agree += int(out.success) == int(label)
     assert res.labels.sum() >= 1
     assert agree >= 27  # the fast paths (sweep, early exit) agree with full execution
+
+
+def test_the_approach_test_without_stepping_the_scene_answers_as_the_dynamic_approach():
+    from vgn.data.labels import grasp_frame
+    from vgn.sim.scene import SceneMotion
+
+    sim = ClutterSim("pile", "blocks")
+    rng = np.random.default_rng(3)
+    sim.reset(5, rng)
+    # toss one block up, so that it moves during the approach
+    uid = next(iter(sim.objects))
+    sim.world.p.resetBaseVelocity(uid, [0.0, 0.0, 1.2], [0.0, 0.0, 0.0])
+    state = sim.world.save_state()
+    motion = SceneMotion(sim, state)
+    centre = sim.world.get_pose(uid).translation
+    outcomes = {}
+    for k in range(60):
+        normal = rng.normal(size=3)
+        normal[2] = abs(normal[2]) + 0.3
+        normal /= np.linalg.norm(normal)
+        pose = Transform(grasp_frame(normal) * Rotation.from_euler("z", rng.uniform(0, np.pi)),
+                         centre + rng.uniform(-0.04, 0.04, 3) + normal * rng.uniform(0.0, 0.08))
+        sim.world.restore_state(state)
+        fast = sim.approach_collision(pose, motion)
+        sim.world.restore_state(state)
+        g = sim.gripper
+        g.reset(sim.pregrasp_pose(pose))
+        sim.world.update_contacts()
+        if g.in_contact():
+            slow = "collision_pregrasp"
+        else:
+            slow = "collision_approach" if g.move_tcp_xyz(pose, abort_on_contact=True) else None
+        outcomes[k] = (fast, slow)
+    kinds = {slow for _, slow in outcomes.values()}
+    assert {None, "collision_approach", "collision_pregrasp"} <= kinds  # all three cases occur
+    assert sum(fast != slow for fast, slow in outcomes.values()) <= 1
 
 
 def small_cfg(out, **kw):
@@ -62,6 +99,18 @@ def test_resume_with_other_settings_is_refused(tmp_path):
         generate(bad)
 
 
+def test_a_dataset_of_the_older_labelling_procedure_is_not_resumed(tmp_path):
+    generate(small_cfg(tmp_path / "a", grasps=8))
+    mpath = tmp_path / "a" / "manifest.json"
+    doc = json.loads(mpath.read_text())
+    del doc["config"]["generator"]  # what datasets of version 1 look like
+    mpath.write_text(json.dumps(doc))
+    with pytest.raises(ValueError, match="labelling procedure version 1"):
+        generate(small_cfg(tmp_path / "a", grasps=16))
+    assert json.loads(mpath.read_text()) == doc  # untouched
+    assert sorted(p.name for p in (tmp_path / "a" / "shards").iterdir()) == ["shard_000000.npz"]
+
+
 def test_a_dataset_keeps_one_renderer(tmp_path):
     m = generate(small_cfg(tmp_path / "a", grasps=8))
     assert m["config"]["renderer"] == "raycast"  # the test session's renderer (conftest)
@@ -83,3 +132,44 @@ def test_ray_local_cluster_makes_the_same_shards(tmp_path):
     np.testing.assert_array_equal(a["labels"], b["labels"])
     np.testing.assert_array_equal(a["positions"], b["positions"])
     assert json.loads((tmp_path / "ray" / "manifest.json").read_text())["labels"] == 8
+
+
+def test_widest_run_is_what_find_peaks_picks():
+    from scipy import signal
+
+    from vgn.data.labels import widest_run
+
+    for bits in itertools.product((False, True), repeat=6):
+        s = np.asarray(bits, dtype=float)
+        run = widest_run(bits)
+        if s.sum() == 0:
+            assert run is None
+            continue
+        peaks, props = signal.find_peaks(np.r_[0.0, s, 0.0], height=1, width=1)
+        assert run[0] + (run[1] - 1) // 2 == peaks[np.argmax(props["widths"])] - 1
+
+
+def test_stopping_early_gives_the_result_of_trying_every_yaw():
+    from vgn.data.labels import decided, widest_run
+
+    # every outcome pattern, with every set of yaws already known to fail at the approach
+    for bits in itertools.product((False, True), repeat=6):
+        for blocked in itertools.product((False, True), repeat=6):
+            if any(b and s for b, s in zip(blocked, bits)):
+                continue
+            known = [False if b else None for b in blocked]
+            tried = 0
+            for i in range(6):
+                if known[i] is not None:
+                    continue
+                if decided(known):
+                    break
+                known[i] = bits[i]
+                tried += 1
+            assert widest_run(known) == widest_run(bits)
+            if widest_run(bits) is not None:
+                start, length = widest_run(bits)
+                assert all(known[k] for k in range(start, start + length))
+    # and it does save trials: three successes, then a failure, leave nothing to try
+    assert decided([True, True, True, False, None, None])
+    assert not decided([True, True, False, None, None, None])

@@ -30,7 +30,14 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["GenerateConfig", "generate", "read_shard", "read_manifest", "shard_path", "DatasetError"]
+__all__ = ["GenerateConfig", "generate", "read_shard", "read_manifest", "shard_path", "DatasetError", "GENERATOR"]
+
+#: The version of the labelling procedure (vgn.data.labels), recorded in the manifest; a
+#: dataset is resumed only by the version that began it. 1: approaches swept through the
+#: grasp's waypoints kinematically, every yaw simulated (datasets that record no version).
+#: 2: approaches tested at the poses of the hand's simulated motion, the close stopped when
+#: the fingers shut, only the yaws that can change the result simulated.
+GENERATOR = 2
 
 
 class DatasetError(ValueError):
@@ -89,7 +96,8 @@ class GenerateConfig:
     def identity(self) -> dict:
         """The settings that determine shard contents (must match to resume)."""
         return {"scene": self.scene, "objects": self.objects, "seed": self.seed,
-                "grasps_per_scene": self.grasps_per_scene, "scenes_per_shard": self.scenes_per_shard}
+                "grasps_per_scene": self.grasps_per_scene, "scenes_per_shard": self.scenes_per_shard,
+                "generator": GENERATOR}
 
 
 def shard_path(root: Path, index: int) -> Path:
@@ -257,7 +265,11 @@ def generate(cfg: GenerateConfig, *, command: str = "") -> dict:
     if mpath.exists():
         old = read_manifest(root)
         old_cfg = old.get("config", {})
-        old_id = {k: v for k, v in old_cfg.items() if k not in ("grasps_target", "renderer")}
+        old_id = {"generator": 1} | {k: v for k, v in old_cfg.items() if k not in ("grasps_target", "renderer")}
+        if old_id["generator"] != GENERATOR:
+            raise DatasetError(f"{root}: was made by labelling procedure version {old_id['generator']}, and this "
+                               f"is version {GENERATOR} (see vgn.data.generate.GENERATOR); use another --out "
+                               f"(its shards stay valid for training)")
         if old_id != cfg.identity():
             raise DatasetError(f"{root}: holds a dataset made with other settings {old_id}; "
                                f"use another --out to make {cfg.identity()}")

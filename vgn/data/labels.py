@@ -7,21 +7,28 @@ approach to -normal and try 6 yaws in linspace(0, pi, 6) from the saved scene st
 the data-generation rule (a contact on the approach is a failure). The label is 1 if any
 yaw lifted the object; the stored yaw is the middle of the widest run of successes, with
 its measured width.
+
+Not every yaw needs the physics. The approaches are tested first, without stepping the
+scene: the hand's motion is simulated alone and the objects' once per scene, and their
+poses are tested for contacts. Then the simulated trials stop once the outcomes known fix
+the label, yaw and width (the same result as trying all six; tests/test_data.py checks
+this for every outcome pattern).
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
 
 from vgn.camera import random_views
 from vgn.geometry import Rotation, Transform
-from vgn.sim.scene import ClutterSim
+from vgn.sim.scene import ClutterSim, SceneMotion
 from vgn.tsdf import fuse
 
-__all__ = ["SceneLabels", "label_scene", "grasp_frame", "evaluate_grasp_point", "CROP_LOWER", "CROP_UPPER"]
+__all__ = ["SceneLabels", "label_scene", "grasp_frame", "evaluate_grasp_point", "widest_run", "decided",
+           "CROP_LOWER", "CROP_UPPER"]
 
 CROP_LOWER = np.array([0.02, 0.02, 0.055])
 CROP_UPPER = np.array([0.28, 0.28, 0.30])
@@ -37,7 +44,7 @@ class SceneLabels:
     orientations: np.ndarray  # (L, 4) xyzw
     widths: np.ndarray  # (L,) metres
     labels: np.ndarray  # (L,) uint8
-    trials: int = 0
+    trials: int = 0  # grasp trials that stepped the physics
 
 
 def grasp_frame(normal: np.ndarray) -> Rotation:
@@ -53,25 +60,80 @@ def grasp_frame(normal: np.ndarray) -> Rotation:
     return Rotation.from_matrix(np.column_stack([x, y, z]))
 
 
+def widest_run(successes) -> tuple[int, int] | None:
+    """(start, length) of the first longest run of successes, or None if there is none.
+    The stored yaw is its middle, ``start + (length - 1) // 2``: what the original's
+    ``scipy.signal.find_peaks`` on the zero-padded outcomes picks."""
+    best, i, n = None, 0, len(successes)
+    while i < n:
+        if successes[i]:
+            j = i
+            while j < n and successes[j]:
+                j += 1
+            if best is None or j - i > best[1]:
+                best = (i, j - i)
+            i = j
+        else:
+            i += 1
+    return best
+
+
+def decided(known: list[bool | None]) -> bool:
+    """Whether the outcomes known so far (None: not tried yet) fix the label, the stored
+    yaw and its width: every way of filling in the others gives the same widest run, and
+    all of that run is known."""
+    unknown = [i for i, k in enumerate(known) if k is None]
+    runs = set()
+    for fill in itertools.product((False, True), repeat=len(unknown)):
+        s = list(known)
+        for i, v in zip(unknown, fill):
+            s[i] = v
+        run = widest_run(s)
+        if run is not None and any(known[k] is None for k in range(run[0], run[0] + run[1])):
+            return False
+        runs.add(run)
+        if len(runs) > 1:
+            return False
+    return True
+
+
 def evaluate_grasp_point(sim: ClutterSim, state: int, position: np.ndarray, normal: np.ndarray,
-                         n_yaws: int = N_YAWS) -> tuple[Rotation, float, int]:
-    """Try ``n_yaws`` yaws about the approach axis; returns (orientation, width, label)."""
+                         n_yaws: int = N_YAWS, *, motion: SceneMotion | None = None) -> tuple[Rotation, float, int, int]:
+    """Try ``n_yaws`` yaws about the approach axis; returns (orientation, width, label,
+    trials that stepped the scene).
+
+    The result is the original's (label 1 if any yaw succeeds; the middle of the widest
+    run of successes and its width), but not every yaw is simulated to the end. First
+    every yaw's approach is tested without stepping the scene
+    (:meth:`ClutterSim.approach_collision`, with the scene's ``motion`` from ``state``; a
+    contact there is a failure). Then the others run in order until the outcomes known fix
+    the result (:func:`decided`)."""
     R = grasp_frame(normal)
     yaws = np.linspace(0.0, np.pi, n_yaws)
-    outcomes, widths = [], []
-    for yaw in yaws:
+    poses = [Transform(R * Rotation.from_euler("z", yaw), position) for yaw in yaws]
+    known: list[bool | None] = [None] * n_yaws
+    widths = [sim.gripper.max_opening_width] * n_yaws
+    for i, pose in enumerate(poses):
         sim.world.restore_state(state)
-        ori = R * Rotation.from_euler("z", yaw)
-        res = sim.execute_grasp(Transform(ori, position), allow_contact=False, remove=False,
-                                early_exit=True, sweep_approach=True)
-        outcomes.append(res.success)
-        widths.append(res.width)
-    successes = np.asarray(outcomes, dtype=float)
-    if successes.sum() == 0:
-        return R * Rotation.from_euler("z", yaws[-1]), sim.gripper.max_opening_width, 0
-    peaks, props = signal.find_peaks(np.r_[0.0, successes, 0.0], height=1, width=1)
-    i = peaks[np.argmax(props["widths"])] - 1
-    return R * Rotation.from_euler("z", yaws[i]), float(widths[i]), 1
+        if sim.approach_collision(pose, motion) is not None:
+            known[i] = False
+    stepped = 0
+    for i, pose in enumerate(poses):
+        if known[i] is not None:
+            continue
+        if decided(known):
+            break
+        sim.world.restore_state(state)
+        res = sim.execute_grasp(pose, allow_contact=False, remove=False, early_exit=True,
+                                kinematic_approach=True, motion=motion)
+        known[i], widths[i] = res.success, res.width
+        stepped += 1
+    sim.gripper.park()
+    run = widest_run(known)
+    if run is None:
+        return R * Rotation.from_euler("z", yaws[-1]), sim.gripper.max_opening_width, 0, stepped
+    i = run[0] + (run[1] - 1) // 2
+    return R * Rotation.from_euler("z", yaws[i]), float(widths[i]), 1, stepped
 
 
 def label_scene(sim: ClutterSim, rng: np.random.Generator, n_grasps: int = 120, *,
@@ -93,13 +155,16 @@ def label_scene(sim: ClutterSim, rng: np.random.Generator, n_grasps: int = 120, 
     if len(points) == 0:
         return None
     state = sim.world.save_state()
+    motion = SceneMotion(sim, state)
     fd = sim.gripper.finger_depth
     pos, ori, wid, lab = [], [], [], []
+    trials = 0
     for _ in range(n_grasps):
         i = int(rng.integers(len(points)))
         point, normal = points[i], normals[i] / np.linalg.norm(normals[i])
         p = point + normal * rng.uniform(-0.1 * fd, 1.1 * fd)
-        R, w, label = evaluate_grasp_point(sim, state, p, normal)
+        R, w, label, n = evaluate_grasp_point(sim, state, p, normal, motion=motion)
+        trials += n
         pos.append(p)
         ori.append(R.as_quat())
         wid.append(w)
@@ -114,5 +179,5 @@ def label_scene(sim: ClutterSim, rng: np.random.Generator, n_grasps: int = 120, 
         orientations=np.asarray(ori, dtype=np.float32),
         widths=np.asarray(wid, dtype=np.float32),
         labels=np.asarray(lab, dtype=np.uint8),
-        trials=n_grasps * N_YAWS,
+        trials=trials,
     )

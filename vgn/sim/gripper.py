@@ -214,33 +214,55 @@ class Gripper:
                 return True
         return False
 
-    def sweep_tcp_xyz(self, target: Transform, *, eef_step: float = 0.002) -> bool:
-        """Kinematic version of :meth:`move_tcp_xyz` for a hand that must not touch anything:
-        place the hand at each 2 mm waypoint and test for contacts without stepping. Returns
-        True on the first contact; else leaves the hand at ``target``, at rest."""
-        start = self.T_world_tcp.copy()
-        diff = target.translation - start.translation
-        n_steps = int(np.linalg.norm(diff) / eef_step)
-        # The waypoints' body poses, computed with the same arithmetic as reset() (so the
-        # same bits), but only the base pose is set per waypoint: the fingers, velocity
-        # and constraint do not change what collision detection reports.
+    def get_state(self) -> tuple:
+        """The hand's motion state: base pose and velocity, each finger's position and velocity."""
         p = self.world.p
-        quat = (start.rotation * self.T_tcp_body.rotation).as_quat().tolist()
-        offset = start.rotation.apply(self.T_tcp_body.translation)
-        for i in range(1, n_steps + 1):
-            tcp = start.translation + diff * (i / n_steps)
-            p.resetBasePositionAndOrientation(self.uid, (offset + tcp).tolist(), quat)
-            p.performCollisionDetection()
-            if p.getContactPoints(self.uid):
-                self.reset(Transform(start.rotation, tcp))
-                return True
-        if n_steps:
-            self.reset(Transform(start.rotation, start.translation + diff))
-        return False
+        pos, orn = p.getBasePositionAndOrientation(self.uid)
+        lin, ang = p.getBaseVelocity(self.uid)
+        fingers = tuple(p.getJointState(self.uid, j)[:2] for j in (self.j1, self.j2))
+        return pos, orn, lin, ang, fingers
 
-    def close(self, *, duration: float = 0.5, on_step=None) -> None:
+    def set_state(self, state: tuple, *, pose_only: bool = False) -> None:
+        """Put the hand in a state from :meth:`get_state` (``pose_only``: at rest)."""
+        p = self.world.p
+        pos, orn, lin, ang, fingers = state
+        p.resetBasePositionAndOrientation(self.uid, pos, orn)
+        if pose_only:
+            lin = ang = (0.0, 0.0, 0.0)
+        p.resetBaseVelocity(self.uid, lin, ang)
+        for j, (q, dq) in zip((self.j1, self.j2), fingers):
+            p.resetJointState(self.uid, j, q, 0.0 if pose_only else dq)
+
+    def free_approach(self, T_pregrasp: Transform, T_grasp: Transform) -> tuple[list[tuple[int, tuple]], tuple, int, Transform]:
+        """Simulate :meth:`move_tcp_xyz` from ``T_pregrasp`` to ``T_grasp`` in this hand's
+        world, which must hold nothing else. Returns ``(checks, final, steps, T_world_tcp)``:
+        for each waypoint's contact test the number of physics steps before it and the
+        hand's state then (what the collision detection of the waypoint's last step saw);
+        the state at the end, the number of steps taken, and the final TCP target."""
+        self.reset(T_pregrasp)
+        latest = [self.get_state(), None]
+        checks = []
+        count = [0]
+
+        def on_step() -> None:
+            latest[1], latest[0] = latest[0], self.get_state()
+            count[0] += 1
+
+        def at_waypoint() -> bool:
+            checks.append((count[0] - 1, latest[1]))
+            return False
+
+        self.move_tcp_xyz(T_grasp, abort_on_contact=False, on_step=on_step, abort_if=at_waypoint)
+        return checks, latest[0], count[0], self.T_world_tcp.copy()
+
+    def close(self, *, duration: float = 0.5, on_step=None, abort_if=None) -> bool:
+        """Close the fingers for ``duration`` s. Returns True if ``abort_if()`` stopped it
+        early (it is asked after every step)."""
         self._set_fingers(0.0)
         for _ in range(int(duration / self.world.dt)):
             self.world.step()
             if on_step is not None:
                 on_step()
+            if abort_if is not None and abort_if():
+                return True
+        return False

@@ -25,6 +25,7 @@ from vgn.sim.world import Camera, World, renderer_choice
 
 __all__ = [
     "ClutterSim",
+    "SceneMotion",
     "ExecutionResult",
     "Recording",
     "SceneError",
@@ -110,6 +111,39 @@ def _resolve(path: str) -> Path:
     return p if p.is_absolute() else REPO_DIR / p
 
 
+class SceneMotion:
+    """The objects' motion from a saved state with the hand parked: their poses and
+    velocities after each of the first ``steps`` physics steps, recorded once, so that every
+    trial started from that state can put the objects where they would be so many steps
+    later without stepping the scene (:meth:`ClutterSim.approach_collision`). The default
+    covers the 5 cm approach (at most 125 steps)."""
+
+    def __init__(self, sim: ClutterSim, state: int, steps: int = 130) -> None:
+        self.sim = sim
+        self.uids = list(sim.objects)
+        p = sim.world.p
+        sim.world.restore_state(state)
+        sim.gripper.park()
+        self.frames = [self._frame(p)]
+        for _ in range(steps):
+            sim.world.step()
+            self.frames.append(self._frame(p))
+        sim.world.restore_state(state)
+
+    def _frame(self, p) -> list[tuple]:
+        return [(*p.getBasePositionAndOrientation(u), *p.getBaseVelocity(u)) for u in self.uids]
+
+    def place(self, step: int, *, poses_only: bool = False) -> None:
+        """Put every object where it is ``step`` steps after the saved state."""
+        if step >= len(self.frames):
+            raise ValueError(f"the scene's motion was recorded for {len(self.frames) - 1} steps, not {step}")
+        p = self.sim.world.p
+        for u, (pos, orn, lin, ang) in zip(self.uids, self.frames[step]):
+            p.resetBasePositionAndOrientation(u, pos, orn)
+            if not poses_only:
+                p.resetBaseVelocity(u, lin, ang)
+
+
 class ClutterSim:
     """A simulated workspace with a table, objects of one set, the hand and a camera.
 
@@ -150,6 +184,7 @@ class ClutterSim:
         self.seed: int | None = None
         self.table = None
         self.gripper: Gripper | None = None
+        self._free_hand: Gripper | None = None  # the hand alone in a world of its own (approach_collision)
         self._clear()
 
     # set-up -----------------------------------------------------------------------------------
@@ -164,6 +199,8 @@ class ClutterSim:
 
     def close(self) -> None:
         self.world.close()
+        if self._free_hand is not None:
+            self._free_hand.world.close()
 
     @property
     def num_objects(self) -> int:
@@ -335,6 +372,50 @@ class ClutterSim:
         return self.render(views, grid_resolution=grid_resolution), views
 
     # grasping ------------------------------------------------------------------------------------
+    @staticmethod
+    def pregrasp_pose(T_world_grasp: Transform) -> Transform:
+        """Where the open hand appears: 5 cm back along the grasp's approach axis."""
+        return T_world_grasp * Transform(Rotation.identity(), [0.0, 0.0, -0.05])
+
+    def approach_collision(self, grasp: Grasp | Transform, motion: SceneMotion | None = None) -> str | None:
+        """Data generation's approach test, without stepping the scene: the reason
+        (:attr:`Outcome.COLLISION_PREGRASP` or :attr:`Outcome.COLLISION_APPROACH`) if the
+        open hand touches anything at the pre-grasp pose or at a contact test of the move
+        in, else None, with the hand and the objects where and as the move in leaves them.
+
+        Until the hand touches something, its motion does not depend on the scene and the
+        scene's does not depend on it. So the move in (:meth:`Gripper.move_tcp_xyz`) is
+        simulated with the hand alone in a world of its own, and the objects' motion meanwhile
+        is ``motion``, recorded once from the state the trial starts from (see
+        :class:`SceneMotion`; None: the objects stay where they are). At each waypoint's
+        contact test both are put where that step's collision detection saw them, and only
+        the collision detection runs. The answers are the dynamic approach's
+        (tests/test_data.py measures the agreement)."""
+        T_world_grasp = grasp.pose if isinstance(grasp, Grasp) else grasp
+        g = self.gripper
+        T_world_pregrasp = self.pregrasp_pose(T_world_grasp)
+        g.reset(T_world_pregrasp)
+        self.world.update_contacts()
+        if g.in_contact():
+            return Outcome.COLLISION_PREGRASP
+        if self._free_hand is None:
+            self._free_hand = Gripper(World())
+        checks, final, steps, T_world_tcp = self._free_hand.free_approach(T_world_pregrasp, T_world_grasp)
+        p = self.world.p
+        for step, state in checks:
+            g.set_state(state, pose_only=True)
+            if motion is not None:
+                motion.place(step, poses_only=True)
+            p.performCollisionDetection()
+            if p.getContactPoints(g.uid):
+                return Outcome.COLLISION_APPROACH
+        g.set_state(final)
+        if motion is not None:
+            motion.place(steps)
+        g._hold(T_world_tcp * g.T_tcp_body)
+        g.T_world_tcp = T_world_tcp
+        return None
+
     def execute_grasp(
         self,
         grasp: Grasp | Transform,
@@ -344,7 +425,8 @@ class ClutterSim:
         record: bool = False,
         record_every: int = 8,
         early_exit: bool = False,
-        sweep_approach: bool = False,
+        kinematic_approach: bool = False,
+        motion: SceneMotion | None = None,
     ) -> ExecutionResult:
         """Execute a grasp (a TCP pose) as the original did.
 
@@ -358,14 +440,14 @@ class ClutterSim:
         object is removed and the scene settles (objects that left the workspace go too).
 
         ``early_exit`` (data generation) stops a trial as soon as its failure is certain:
-        fingers closed on nothing, or closed below 10 % while lifting. ``sweep_approach``
-        (only with ``allow_contact=False``) tests the approach for contacts kinematically, at
-        the same 2 mm waypoints, instead of stepping the physics: with nothing touched the
-        objects stay at rest either way (tests/test_labels.py measures the agreement).
+        the fingers closed below 10 % of the opening, while closing or while lifting (they
+        never open again). ``kinematic_approach`` (only with ``allow_contact=False``) tests
+        the approach with :meth:`approach_collision` (with the scene's ``motion``) instead of
+        stepping the scene: the same answer at a fraction of the cost.
         """
         T_world_grasp = grasp.pose if isinstance(grasp, Grasp) else grasp
         g = self.gripper
-        T_world_pregrasp = T_world_grasp * Transform(Rotation.identity(), [0.0, 0.0, -0.05])
+        T_world_pregrasp = self.pregrasp_pose(T_world_grasp)
         approach = T_world_grasp.rotation.as_matrix()[:, 2]
         angle = np.arccos(np.clip(np.dot(approach, [0.0, 0.0, -1.0]), -1.0, 1.0))
         if angle > np.pi / 3:
@@ -394,11 +476,6 @@ class ClutterSim:
                 if counter[0] % record_every == 0:
                     snap()
 
-        g.reset(T_world_pregrasp)
-        self.world.update_contacts()
-        if record:
-            snap()
-
         def finish(success: bool, reason: str, width: float, removed: str | None = None) -> ExecutionResult:
             steps = int(round((self.world.sim_time - t0) / self.world.dt))
             if record:
@@ -408,21 +485,28 @@ class ClutterSim:
                 self.remove_and_wait()
             return ExecutionResult(success, reason, width, removed, rec, steps)
 
-        pregrasp_contact = g.in_contact()
-        if pregrasp_contact and not allow_contact:
-            return finish(False, Outcome.COLLISION_PREGRASP, g.max_opening_width)
-        if sweep_approach and not allow_contact and not record:
-            touched = g.sweep_tcp_xyz(T_world_grasp)
+        if kinematic_approach and not allow_contact and not record:
+            blocked = self.approach_collision(T_world_grasp, motion)
+            if blocked is not None:
+                return finish(False, blocked, g.max_opening_width)
+            pregrasp_contact = touched = False
         else:
+            g.reset(T_world_pregrasp)
+            self.world.update_contacts()
+            if record:
+                snap()
+            pregrasp_contact = g.in_contact()
+            if pregrasp_contact and not allow_contact:
+                return finish(False, Outcome.COLLISION_PREGRASP, g.max_opening_width)
             touched = g.move_tcp_xyz(T_world_grasp, abort_on_contact=True, on_step=on_step)
-        if touched and not allow_contact:
-            return finish(False, Outcome.COLLISION_APPROACH, g.max_opening_width)
-        g.close(on_step=on_step)
+            if touched and not allow_contact:
+                return finish(False, Outcome.COLLISION_APPROACH, g.max_opening_width)
         min_width = 0.1 * g.max_opening_width
+        abort_if = (lambda: g.read_width() <= min_width) if early_exit else None
+        g.close(on_step=on_step, abort_if=abort_if)
         closed_on_something = g.read_width() > min_width
         if early_exit and not closed_on_something:
             return finish(False, Outcome.NOTHING_GRASPED, g.max_opening_width)
-        abort_if = (lambda: g.read_width() <= min_width) if early_exit else None
         g.move_tcp_xyz(T_world_retreat, abort_on_contact=False, on_step=on_step, abort_if=abort_if)
         contacts = g.contacts()
         width = g.read_width()
