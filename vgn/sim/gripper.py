@@ -233,27 +233,39 @@ class Gripper:
         for j, (q, dq) in zip((self.j1, self.j2), fingers):
             p.resetJointState(self.uid, j, q, 0.0 if pose_only else dq)
 
-    def free_approach(self, T_pregrasp: Transform, T_grasp: Transform) -> tuple[list[tuple[int, tuple]], tuple, int, Transform]:
-        """Simulate :meth:`move_tcp_xyz` from ``T_pregrasp`` to ``T_grasp`` in this hand's
-        world, which must hold nothing else. Returns ``(checks, final, steps, T_world_tcp)``:
-        for each waypoint's contact test the number of physics steps before it and the
-        hand's state then (what the collision detection of the waypoint's last step saw);
-        the state at the end, the number of steps taken, and the final TCP target."""
+    def free_approach(self, T_pregrasp: Transform, T_grasp: Transform, *, eef_step: float = 0.002,
+                      vel: float = 0.10) -> tuple[list[tuple[int, tuple]], tuple, int, Transform]:
+        """Simulate :meth:`move_tcp_xyz` from ``T_pregrasp`` to ``T_grasp`` (the same
+        waypoints, steps and hold) in this hand's world, which must hold nothing else.
+        Returns ``(checks, final, steps, T_world_tcp)``: for each waypoint's contact test
+        the number of physics steps before it and the hand's state then (what the collision
+        detection of the waypoint's last step saw); the state at the end, the number of
+        steps taken, and the final TCP target."""
         self.reset(T_pregrasp)
-        latest = [self.get_state(), None]
-        checks = []
-        count = [0]
-
-        def on_step() -> None:
-            latest[1], latest[0] = latest[0], self.get_state()
-            count[0] += 1
-
-        def at_waypoint() -> bool:
-            checks.append((count[0] - 1, latest[1]))
-            return False
-
-        self.move_tcp_xyz(T_grasp, abort_on_contact=False, on_step=on_step, abort_if=at_waypoint)
-        return checks, latest[0], count[0], self.T_world_tcp.copy()
+        p = self.world.p
+        T = self.tcp_pose()
+        diff = T_grasp.translation - T.translation
+        n_steps = int(np.linalg.norm(diff) / eef_step)
+        if n_steps == 0:
+            return [], self.get_state(), 0, T
+        dist_step = diff / n_steps
+        sub = int((np.linalg.norm(dist_step) / vel) / self.world.dt)
+        quat = (T.rotation * self.T_tcp_body.rotation).as_quat().tolist()
+        offset = T.rotation.apply(self.T_tcp_body.translation)
+        position = T.translation
+        checks, steps = [], 0
+        for _ in range(n_steps):
+            position = position + dist_step
+            p.changeConstraint(self.constraint, jointChildPivot=(position + offset).tolist(),
+                               jointChildFrameOrientation=quat, maxForce=300)
+            for k in range(sub):
+                if k == sub - 1:
+                    checks.append((steps, self.get_state()))
+                p.stepSimulation()
+                steps += 1
+        self.world.sim_time += steps * self.world.dt
+        self.T_world_tcp = Transform(T.rotation, position)
+        return checks, self.get_state(), steps, self.T_world_tcp.copy()
 
     def close(self, *, duration: float = 0.5, on_step=None, abort_if=None) -> bool:
         """Close the fingers for ``duration`` s. Returns True if ``abort_if()`` stopped it

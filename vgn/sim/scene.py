@@ -185,6 +185,7 @@ class ClutterSim:
         self.table = None
         self.gripper: Gripper | None = None
         self._free_hand: Gripper | None = None  # the hand alone in a world of its own (approach_collision)
+        self._free_cache: dict = {}  # its latest motions, by grasp pose
         self._clear()
 
     # set-up -----------------------------------------------------------------------------------
@@ -398,9 +399,14 @@ class ClutterSim:
         self.world.update_contacts()
         if g.in_contact():
             return Outcome.COLLISION_PREGRASP
-        if self._free_hand is None:
-            self._free_hand = Gripper(World())
-        checks, final, steps, T_world_tcp = self._free_hand.free_approach(T_world_pregrasp, T_world_grasp)
+        key = (T_world_grasp.translation.tobytes(), T_world_grasp.rotation.as_quat().tobytes())
+        if key not in self._free_cache:
+            if self._free_hand is None:
+                self._free_hand = Gripper(World())
+            if len(self._free_cache) >= 12:  # the yaws of a grasp point are tried together
+                self._free_cache.clear()
+            self._free_cache[key] = self._free_hand.free_approach(T_world_pregrasp, T_world_grasp)
+        checks, final, steps, T_world_tcp = self._free_cache[key]
         p = self.world.p
         for step, state in checks:
             g.set_state(state, pose_only=True)
@@ -413,7 +419,7 @@ class ClutterSim:
         if motion is not None:
             motion.place(steps)
         g._hold(T_world_tcp * g.T_tcp_body)
-        g.T_world_tcp = T_world_tcp
+        g.T_world_tcp = T_world_tcp.copy()
         return None
 
     def execute_grasp(
