@@ -188,18 +188,23 @@ class Gripper:
         p = self.world.p
         return float(p.getJointState(self.uid, self.j1)[0] + p.getJointState(self.uid, self.j2)[0])
 
+    def _line(self, T: Transform, target: Transform, eef_step: float, vel: float) -> tuple[int, np.ndarray, int]:
+        """The straight move from ``T`` to ``target``'s position: (waypoints, step between
+        them, physics steps per waypoint)."""
+        diff = target.translation - T.translation
+        n_steps = int(np.linalg.norm(diff) / eef_step)
+        if n_steps == 0:
+            return 0, np.zeros(3), 0
+        dist_step = diff / n_steps
+        return n_steps, dist_step, int((np.linalg.norm(dist_step) / vel) / self.world.dt)
+
     def move_tcp_xyz(self, target: Transform, *, eef_step: float = 0.002, vel: float = 0.10,
                      abort_on_contact: bool = True, on_step=None, abort_if=None) -> bool:
         """Move the TCP in a straight line to ``target``'s position in ``eef_step`` steps at
         ``vel`` m/s. Returns True if it stopped early, on a contact (``abort_on_contact``) or
         because ``abort_if()`` said so after a step."""
         T = self.tcp_pose()  # start from where the hand really is, as the original did
-        diff = target.translation - T.translation
-        n_steps = int(np.linalg.norm(diff) / eef_step)
-        if n_steps == 0:
-            return False
-        dist_step = diff / n_steps
-        sub = int((np.linalg.norm(dist_step) / vel) / self.world.dt)
+        n_steps, dist_step, sub = self._line(T, target, eef_step, vel)
         for _ in range(n_steps):
             T.translation = T.translation + dist_step
             self._hold(T * self.T_tcp_body)
@@ -244,12 +249,7 @@ class Gripper:
         self.reset(T_pregrasp)
         p = self.world.p
         T = self.tcp_pose()
-        diff = T_grasp.translation - T.translation
-        n_steps = int(np.linalg.norm(diff) / eef_step)
-        if n_steps == 0:
-            return [], self.get_state(), 0, T
-        dist_step = diff / n_steps
-        sub = int((np.linalg.norm(dist_step) / vel) / self.world.dt)
+        n_steps, dist_step, sub = self._line(T, T_grasp, eef_step, vel)
         quat = (T.rotation * self.T_tcp_body.rotation).as_quat().tolist()
         offset = T.rotation.apply(self.T_tcp_body.translation)
         position = T.translation
