@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from vgn.geometry import Rotation
-from vgn.network import ConvNet, read_checkpoint
+from vgn.network import ConvNet, file_sha256, read_checkpoint
 from vgn.train import VOXEL, N, Scene, TrainConfig, augment_scene, collate, load_scenes, scene_loss, train
 
 
@@ -136,6 +136,24 @@ def test_train_learns_logs_and_resumes(tmp_path):
     train(more, log=lambda *_: None)
     _, meta2 = read_checkpoint(last)
     assert [h["epoch"] for h in meta2["history"]] == list(range(1, 8))
+
+
+def test_fine_tuning_starts_from_the_given_weights(tmp_path):
+    data = synthetic_dataset(tmp_path / "d")
+    first = tmp_path / "a.pt"
+    train(TrainConfig(data=[str(data)], out=str(first), epochs=3, batch_size=4, lr=3e-3, val_fraction=0.2, threads=1),
+          log=lambda *_: None)
+    start, _ = read_checkpoint(first.with_name("a.last.pt"))
+    tuned = tmp_path / "b.pt"
+    train(TrainConfig(data=[str(data)], out=str(tuned), epochs=1, batch_size=4, lr=1e-9, val_fraction=0.2, threads=1,
+                      init=str(first.with_name("a.last.pt"))), log=lambda *_: None)
+    sd, meta = read_checkpoint(tuned.with_name("b.last.pt"))
+    assert meta["epoch"] == 1 and len(meta["history"]) == 1  # a fresh run, not a resumed one
+    assert meta["training"]["init_sha256"] == file_sha256(first.with_name("a.last.pt"))
+    for k in start:  # a step of lr 1e-9 leaves the weights where they started
+        assert torch.allclose(sd[k], start[k], atol=1e-6), k
+    with pytest.raises(ValueError, match="not both"):
+        TrainConfig(data=[str(data)], out=str(tuned), resume=str(first), init=str(first))
 
 
 def test_train_errors(tmp_path):

@@ -33,7 +33,7 @@ import torch.nn.functional as F
 
 from vgn.data.generate import DatasetError, read_shard
 from vgn.geometry import Rotation
-from vgn.network import ConvNet, read_checkpoint, save_checkpoint
+from vgn.network import ConvNet, file_sha256, read_checkpoint, save_checkpoint
 
 __all__ = ["TrainConfig", "train", "Scene", "load_scenes", "augment_scene", "scene_loss", "collate"]
 
@@ -60,6 +60,8 @@ class TrainConfig:
         width_weight: weight of the width MSE (voxel units) in the loss.
         augment: rotate and shift scenes.
         resume: checkpoint to resume from (weights, optimiser, epoch).
+        init: checkpoint whose weights to start from (ours or the original release's), with
+            a fresh optimiser and schedule: fine-tuning on new data. Not with --resume.
         device: auto, cpu or cuda.
         threads: torch CPU threads (0 = torch's default).
         max_scenes: use at most this many scenes (0 = all).
@@ -76,6 +78,7 @@ class TrainConfig:
     width_weight: float = 0.01
     augment: bool = True
     resume: str | None = None
+    init: str | None = None
     device: str = "auto"
     threads: int = 0
     max_scenes: int = 0
@@ -89,6 +92,8 @@ class TrainConfig:
             raise ValueError("val_fraction must be in [0, 1)")
         if self.schedule not in ("cosine", "constant"):
             raise ValueError(f"schedule must be cosine or constant, got {self.schedule!r}")
+        if self.resume and self.init:
+            raise ValueError("use --resume (go on with a run) or --init (start from its weights), not both")
         if self.device not in ("auto", "cpu", "cuda"):
             raise ValueError(f"device must be auto, cpu or cuda, got {self.device!r}")
 
@@ -291,6 +296,8 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
     start_epoch = 0
     rows: list[dict] = []
+    if cfg.init:
+        net.load_state_dict(read_checkpoint(cfg.init)[0])
     if cfg.resume:
         sd, meta = read_checkpoint(cfg.resume)
         net.load_state_dict(sd)
@@ -344,7 +351,8 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
             "history": rows,
             "training": {"data": [str(Path(d).resolve()) for d in cfg.data], "command": command,
                          "config": asdict(cfg), "train_scenes": len(tr), "val_scenes": len(val),
-                         "train_labels": n_all, "train_positives": int(n_pos)},
+                         "train_labels": n_all, "train_positives": int(n_pos),
+                         "init_sha256": file_sha256(cfg.init) if cfg.init else None},
             "metrics": {k: v for k, v in row.items() if k.startswith("val_")},
         }
         last = out.with_name(out.stem + ".last.pt")
