@@ -3,8 +3,9 @@
 For piles of 1, 2 and 5 objects (benchmark scans: 6 views on the circle), the share of
 scenes where no grasp reaches ε, the median number of detections, the median of the
 highest post-processed quality (with σ and without smoothing) and the median number of
-voxels above ε. A checkpoint that clears fewer objects than another at the same ε
-usually shows it here first, in seconds instead of a benchmark's minutes.
+voxels above ε. It takes about a minute. On the checkpoints benchmarked so far it put those
+that clear clearly fewer objects than the original checkpoint below it, but it did not
+separate checkpoints whose mean cleared differ by 3-4 points: a screen, not a benchmark.
 
     python bench/sparse_scenes.py --checkpoint checkpoints/vgn_ours.pt ../shared/reference/vgn_conv.pth
 """
