@@ -37,6 +37,8 @@ def main() -> None:
     ap.add_argument("--scenes", type=int, default=20, help="scenes per pile size")
     ap.add_argument("--sizes", type=int, nargs="+", default=[1, 2, 5])
     ap.add_argument("--threshold", type=float, default=0.9)
+    ap.add_argument("--execute", action="store_true",
+                    help="also execute each checkpoint's best grasp (any quality) in the benchmark's way")
     args = ap.parse_args()
     torch.set_num_threads(1)
     names = [Path(c).name for c in args.checkpoint]
@@ -45,18 +47,30 @@ def main() -> None:
     nets = {name: load_network(c) for name, c in zip(names, args.checkpoint)}
     sim = ClutterSim("pile", args.objects)
     smoothed, raw = DetectionParams(threshold=args.threshold), DetectionParams(threshold=args.threshold, sigma=0.0)
+    best_params = DetectionParams(threshold=0.0, strategy="quality", top_k=1)
     rows: dict[str, list] = {k: [] for k in nets}
+    tried: dict[str, list] = {k: [] for k in nets}
     for n in args.sizes:
         for s in range(args.scenes):
             sim.reset(n, np.random.default_rng(7000 + 100 * n + s))
             depth, views = sim.scan(6)
             grid = fuse(depth, sim.intrinsic, views, size=sim.size, resolution=40).grid()
             mask = surface_mask(grid)
+            state = sim.world.save_state() if args.execute else None
             for name, net in nets.items():
                 vol = predict(net, grid, sim.size / 40)
                 q, q0 = process(vol, smoothed, mask=mask), process(vol, raw, mask=mask)
                 found = len(select(vol, q, smoothed, np.random.default_rng(0)))
                 rows[name].append((n, found, q.max(), q0.max(), int((q >= args.threshold).sum())))
+                if args.execute:
+                    best = select(vol, q, best_params)
+                    if best:
+                        sim.world.restore_state(state)
+                        res = sim.execute_grasp(best[0], allow_contact=True, remove=False)
+                        tried[name].append((n, best[0].quality, res.success, res.reason))
+            if state is not None:
+                sim.world.restore_state(state)
+                sim.world.remove_state(state)
     for n in args.sizes:
         out = []
         for name in nets:
@@ -66,6 +80,21 @@ def main() -> None:
                         f"median max quality {np.median(r[:, 2]):.3f} (unsmoothed {np.median(r[:, 3]):.3f})",
                         f"median voxels >= ε {np.median(r[:, 4]):6.1f}"))
         table(f"piles of {n} object(s) from {Path(args.objects).name}, ε {args.threshold}, {args.scenes} scans", out)
+    if args.execute:
+        out = []
+        for name in nets:
+            t = tried[name]
+            for lo, hi in ((0.0, args.threshold), (args.threshold, 1.01)):
+                sel = [x for x in t if lo <= x[1] < hi]
+                ok = sum(bool(x[2]) for x in sel)
+                why = {}
+                for x in sel:
+                    if not x[2]:
+                        why[str(x[3])] = why.get(str(x[3]), 0) + 1
+                out.append((name, f"best grasp q in [{lo:.2f}, {min(hi, 1.0):.2f})",
+                            f"{ok}/{len(sel)} succeeded" + (f" ({ok / len(sel) * 100:.0f} %)" if sel else ""),
+                            ", ".join(f"{k} {v}" for k, v in sorted(why.items()))))
+        table("each scan's best grasp (any quality), executed as the benchmark does, all pile sizes", out)
 
 
 if __name__ == "__main__":

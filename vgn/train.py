@@ -375,7 +375,9 @@ def _write_log(rows: list[dict], out: Path) -> None:
 
 @torch.no_grad()
 def evaluate(net: ConvNet, scenes: list[Scene], device, *, pos_weight: float, width_weight: float,
-             bf16: bool = False, batch_size: int = 32) -> dict:
+             bf16: bool = False, batch_size: int = 32, keep_predictions: bool = False) -> dict:
+    """Validation loss and metrics; with ``keep_predictions`` also ``"predictions"``: the
+    predicted quality and the label of every validation grasp."""
     net.eval()
     quals, labels, rot_errs, tot, wsum = [], [], [], 0.0, 0.0
     for s in range(0, len(scenes), batch_size):
@@ -392,8 +394,9 @@ def evaluate(net: ConvNet, scenes: list[Scene], device, *, pos_weight: float, wi
         return {"val_loss": math.nan, "val_rot_err_deg": math.nan,
                 **{f"val_{k}": math.nan for k in _metrics(np.zeros(1), np.zeros(1))}}
     m = _metrics(np.concatenate(quals), np.concatenate(labels))
+    extra = {"predictions": (np.concatenate(quals), np.concatenate(labels))} if keep_predictions else {}
     # the median angle between the predicted and the labelled grasp orientation (the nearer of
     # its two symmetric quaternions) over the positives: 1 - |<q, q'>| = 1 - cos(angle / 2)
     rot = np.concatenate(rot_errs)
     rot_deg = float(np.degrees(2 * np.arccos(np.clip(1 - np.median(rot), -1, 1)))) if len(rot) else math.nan
-    return {"val_loss": tot / max(wsum, 1e-9), "val_rot_err_deg": rot_deg, **{f"val_{k}": v for k, v in m.items()}}
+    return {"val_loss": tot / max(wsum, 1e-9), "val_rot_err_deg": rot_deg, **{f"val_{k}": v for k, v in m.items()}, **extra}
