@@ -1,8 +1,8 @@
 """Compare checkpoints on the validation scenes that ``vgn train`` holds out.
 
 Same split (by scene, ``--val-fraction``, ``--seed``) and the same loss as training, so the
-rows are comparable with the logged curves; fp32 unless ``--bf16``. The positive weight is
-that of the training split.
+rows are comparable with the logged curves; fp32 unless ``--bf16``. The positive weights are
+those of the training split (``--balance`` as in ``vgn train``).
 
     python bench/compare_val.py --data DIR [DIR ...] --checkpoint A.pt [B.pt ...]
 """
@@ -21,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import table  # noqa: E402
 
 from vgn.network import load_network  # noqa: E402
-from vgn.train import class_balance, evaluate, load_scenes, split_scenes  # noqa: E402
+from vgn.train import BALANCE_MODES, dataset_weights, evaluate, load_scenes, split_scenes  # noqa: E402
 
 RECALLS = (0.4, 0.5, 0.6, 0.7)
 
@@ -54,6 +54,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--width-weight", type=float, default=0.01)
     ap.add_argument("--bf16", action="store_true")
+    ap.add_argument("--balance", choices=BALANCE_MODES, default="dataset",
+                    help="positive weights of the loss, as vgn train --balance (from the training split)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--reliability", action="store_true",
                     help="also tabulate, per band of predicted quality, the positive share of the "
@@ -61,7 +63,7 @@ def main() -> None:
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     tr, val = split_scenes(load_scenes(args.data), args.val_fraction, args.seed)
-    _, _, pos_weight = class_balance(tr)
+    pos_weight = dataset_weights(tr, args.balance)
     n_val = sum(len(s.label) for s in val)
     rows = [("checkpoint", "loss", "acc@0.5", "prec@0.9", "rec@0.9", "rot err (deg)")]
     bands = [0.0, 0.5, 0.7, 0.8, 0.85, 0.9, 0.95, 1.0001]
@@ -83,7 +85,8 @@ def main() -> None:
             rel.append((ck, *cells))
         rows.append((ck, f"{m['val_loss']:.3f}", f"{m['val_accuracy@0.5']:.3f}", f"{m['val_precision@0.9']:.3f}",
                      f"{m['val_recall@0.9']:.3f}", f"{m['val_rot_err_deg']:.1f}"))
-    table(f"validation: {len(val)} scenes, {n_val} labels (positive weight {pos_weight:.2f})", rows)
+    weights = ", ".join(f"{Path(k).name} {v:.2f}" for k, v in pos_weight.items())
+    table(f"validation: {len(val)} scenes, {n_val} labels (positive weights {weights})", rows)
     if args.reliability:
         table("positive share of the labels per band of predicted quality, positives weighted by "
               "n_neg / n_pos of these labels (a quality calibrated to a balanced set equals it)", rel)

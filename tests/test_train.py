@@ -7,7 +7,18 @@ import torch
 
 from vgn.geometry import Rotation
 from vgn.network import ConvNet, file_sha256, read_checkpoint
-from vgn.train import VOXEL, N, Scene, TrainConfig, augment_scene, collate, load_scenes, scene_loss, train
+from vgn.train import (
+    VOXEL,
+    N,
+    Scene,
+    TrainConfig,
+    augment_scene,
+    collate,
+    dataset_weights,
+    load_scenes,
+    scene_loss,
+    train,
+)
 
 
 def synthetic_dataset(root, n_scenes=12, seed=0):
@@ -113,6 +124,44 @@ def test_positive_weight_equals_repeating_positives():
     net.zero_grad()
     loss_d.backward()
     assert torch.allclose(net.conv_rot.weight.grad, g_w, atol=1e-6)
+
+
+def test_each_dataset_is_balanced_on_its_own():
+    """With --balance dataset, each dataset's positives get that dataset's n_neg / n_pos, and a
+    batch mixing datasets has the loss of each scene's positives repeated that many times."""
+    def scene(source, labels):
+        lab = np.asarray(labels, np.float32)
+        return Scene(np.zeros((40, 40, 40), np.float16), np.zeros((len(lab), 3), np.int64),
+                     np.tile([0, 0, 0, 1.0], (len(lab), 1)).astype(np.float32), np.ones(len(lab), np.float32),
+                     lab, source, source)
+    scenes = [scene("pile", [1, 0, 0, 0, 0, 0, 0, 0]), scene("pile", [1, 0, 0, 0]),
+              scene("packed", [1, 1, 0, 0, 0, 0])]
+    assert dataset_weights(scenes) == {"pile": 5.0, "packed": 2.0}
+    assert dataset_weights(scenes, "global") == {"pile": 3.5, "packed": 3.5}
+    with pytest.raises(ValueError, match="balance"):
+        dataset_weights(scenes, "per-class")
+    with pytest.raises(ValueError, match="balance"):
+        TrainConfig(data=["x"], out="y", balance="per-class")
+
+    torch.manual_seed(0)
+    net = ConvNet()
+    rng = np.random.default_rng(5)
+    samples, dup = [], []
+    for k in (5, 2):
+        idx = rng.integers(0, 40, (6, 3))
+        quat = Rotation.random(6, random_state=k).as_quat().astype(np.float32)
+        width = rng.uniform(1, 8, 6).astype(np.float32)
+        label = np.array([1, 0, 1, 0, 0, 0], np.float32)
+        grid = rng.random((40, 40, 40)).astype(np.float32)
+        samples.append((grid, idx, quat, width, label, float(k)))
+        rep = np.where(label > 0.5, k, 1)
+        dup.append((grid, np.repeat(idx, rep, 0), np.repeat(quat, rep, 0), np.repeat(width, rep), np.repeat(label, rep)))
+    loss_w, _ = scene_loss(net, collate(samples, "cpu"), pos_weight=1.0, width_weight=0.01)
+    loss_d, _ = scene_loss(net, collate(dup, "cpu"), pos_weight=1.0, width_weight=0.01)
+    assert float(loss_w) == pytest.approx(float(loss_d), rel=1e-5)
+    # and it is not the loss of one weight for both
+    loss_one, _ = scene_loss(net, collate([x[:5] for x in samples], "cpu"), pos_weight=3.5, width_weight=0.01)
+    assert float(loss_one) != pytest.approx(float(loss_w), rel=1e-3)
 
 
 def test_train_learns_logs_and_resumes(tmp_path):

@@ -173,10 +173,10 @@ def build_parser() -> argparse.ArgumentParser:
     add_dataclass_args(p, GenerateConfig, skip=(), choices={"scene": SCENE_KINDS, "renderer": RENDERERS})
     p.set_defaults(func=_cmd_generate)
 
-    from vgn.train import TrainConfig
+    from vgn.train import BALANCE_MODES, TrainConfig
 
     p = sub.add_parser("train", help="train a network on datasets")
-    add_dataclass_args(p, TrainConfig)
+    add_dataclass_args(p, TrainConfig, choices={"balance": BALANCE_MODES})
     p.set_defaults(func=_cmd_train)
 
     from vgn.benchmark import BenchmarkConfig

@@ -42,6 +42,9 @@ SIZE = 0.3
 VOXEL = SIZE / N
 
 
+BALANCE_MODES = ("dataset", "global")
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """Configuration of ``vgn train``.
@@ -62,6 +65,11 @@ class TrainConfig:
         resume: checkpoint to resume from (weights, optimiser, epoch).
         init: checkpoint whose weights to start from (ours or the original release's), with
             a fresh optimiser and schedule: fine-tuning on new data. Not with --resume.
+        balance: class balance of the loss. ``dataset``: the positives of each ``--data``
+            directory are weighted by that directory's n_neg / n_pos (each dataset balanced on
+            its own, as the original balanced each dataset by dropping negatives), so that a
+            quality of 0.9 means the same in scene types with different positive rates;
+            ``global``: one weight, n_neg / n_pos of all training labels.
         device: auto, cpu or cuda.
         threads: torch CPU threads (0 = torch's default).
         max_scenes: use at most this many scenes (0 = all).
@@ -79,6 +87,7 @@ class TrainConfig:
     augment: bool = True
     resume: str | None = None
     init: str | None = None
+    balance: str = "dataset"
     device: str = "auto"
     threads: int = 0
     max_scenes: int = 0
@@ -94,6 +103,8 @@ class TrainConfig:
             raise ValueError(f"schedule must be cosine or constant, got {self.schedule!r}")
         if self.resume and self.init:
             raise ValueError("use --resume (go on with a run) or --init (start from its weights), not both")
+        if self.balance not in BALANCE_MODES:
+            raise ValueError(f"balance must be one of {', '.join(BALANCE_MODES)}, got {self.balance!r}")
         if self.device not in ("auto", "cpu", "cuda"):
             raise ValueError(f"device must be auto, cpu or cuda, got {self.device!r}")
 
@@ -106,6 +117,7 @@ class Scene:
     width: np.ndarray  # (L,) voxels
     label: np.ndarray  # (L,) float32
     key: str
+    source: str = ""  # the dataset directory it came from
 
 
 def load_scenes(dirs: list[str | Path], *, max_scenes: int = 0) -> list[Scene]:
@@ -128,7 +140,7 @@ def load_scenes(dirs: list[str | Path], *, max_scenes: int = 0) -> list[Scene]:
                 idx = np.clip(np.round(pos[m] / VOXEL).astype(np.int64), 0, N - 1)
                 scenes.append(Scene(s["grids"][i], idx, s["orientations"][m].astype(np.float32),
                                     (s["widths"][m] / VOXEL).astype(np.float32),
-                                    s["labels"][m].astype(np.float32), f"{d.name}/{f.stem}/{i}"))
+                                    s["labels"][m].astype(np.float32), f"{d.name}/{f.stem}/{i}", str(d.resolve())))
                 if max_scenes and len(scenes) >= max_scenes:
                     return scenes
     return scenes
@@ -180,9 +192,11 @@ def augment_scene(sc: Scene, rng: np.random.Generator, *, mirror: bool = True
 
 
 def collate(samples, device) -> dict[str, torch.Tensor]:
+    """Batch ``(grid, index, quat, width, label[, positive weight])`` samples; a sixth
+    element (a float) gives the positives of that scene their own weight in the loss."""
     grids = torch.from_numpy(np.stack([s[0] for s in samples])[:, None].copy())
     batch = torch.from_numpy(np.concatenate([np.full(len(s[1]), b, np.int64) for b, s in enumerate(samples)]))
-    return {
+    out = {
         "grid": grids.to(device),
         "batch": batch.to(device),
         "index": torch.from_numpy(np.concatenate([s[1] for s in samples])).to(device),
@@ -190,6 +204,10 @@ def collate(samples, device) -> dict[str, torch.Tensor]:
         "width": torch.from_numpy(np.concatenate([s[3] for s in samples])).to(device),
         "label": torch.from_numpy(np.concatenate([s[4] for s in samples])).to(device),
     }
+    if all(len(s) > 5 for s in samples):
+        out["pos_weight"] = torch.from_numpy(
+            np.concatenate([np.full(len(s[4]), s[5], np.float32) for s in samples])).to(device)
+    return out
 
 
 def _flip_quat(q: torch.Tensor) -> torch.Tensor:
@@ -201,6 +219,8 @@ def _flip_quat(q: torch.Tensor) -> torch.Tensor:
 
 def scene_loss(net: ConvNet, b: dict, *, pos_weight: float, width_weight: float,
                channels_last: bool = False, bf16: bool = False) -> tuple[torch.Tensor, dict]:
+    """The training loss of a batch; its positives are weighted by ``b["pos_weight"]`` (per
+    label) when the batch has one, else by ``pos_weight``."""
     x = b["grid"]
     if channels_last:
         x = x.contiguous(memory_format=torch.channels_last_3d)
@@ -212,7 +232,8 @@ def scene_loss(net: ConvNet, b: dict, *, pos_weight: float, width_weight: float,
     # every term of a positive is weighted, so the loss is exactly the mean loss of a set in
     # which each positive appears pos_weight times (weighting only the BCE would leave the
     # rotation and width terms pos_weight times weaker than in balanced training)
-    w = torch.where(label > 0.5, torch.full_like(label, pos_weight), torch.ones_like(label))
+    pw = b["pos_weight"] if "pos_weight" in b else torch.full_like(label, pos_weight)
+    w = torch.where(label > 0.5, pw, torch.ones_like(label))
     loss_qual = F.binary_cross_entropy(qual, label, reduction="none")
     q = b["quat"]
     rot = out["rot"]
@@ -220,7 +241,7 @@ def scene_loss(net: ConvNet, b: dict, *, pos_weight: float, width_weight: float,
     l_width = (out["width"] - b["width"]) ** 2
     per = w * (loss_qual + label * (l_rot + width_weight * l_width))
     loss = per.sum() / w.sum()
-    return loss, {"qual": out["qual"].detach(), "label": label.detach(), "rot_err": l_rot.detach()}
+    return loss, {"qual": out["qual"].detach(), "label": label.detach(), "rot_err": l_rot.detach(), "w": w.detach()}
 
 
 def _metrics(qual: np.ndarray, label: np.ndarray) -> dict:
@@ -240,6 +261,27 @@ def class_balance(scenes: list[Scene]) -> tuple[int, float, float]:
     n_pos = sum(float(s.label.sum()) for s in scenes)
     n_all = sum(len(s.label) for s in scenes)
     return n_all, n_pos, (n_all - n_pos) / max(n_pos, 1.0)
+
+
+def dataset_weights(scenes: list[Scene], mode: str = "dataset") -> dict[str, float]:
+    """The positive weight of each dataset (``Scene.source``) from these (training) scenes:
+    its own n_neg / n_pos (``dataset``) or that of all of them (``global``)."""
+    if mode not in BALANCE_MODES:
+        raise ValueError(f"balance must be one of {', '.join(BALANCE_MODES)}, got {mode!r}")
+    overall = class_balance(scenes)[2]
+    if mode == "global":
+        return {s.source: overall for s in scenes}
+    out = {}
+    for src in dict.fromkeys(s.source for s in scenes):
+        n_all, n_pos, w = class_balance([s for s in scenes if s.source == src])
+        out[src] = w if n_pos > 0 else overall
+    return out
+
+
+def _weight_of(weights: dict[str, float] | float, sc: Scene, default: float) -> float:
+    if isinstance(weights, dict):
+        return float(weights.get(sc.source, default))
+    return float(weights)
 
 
 def split_scenes(scenes: list[Scene], fraction: float, seed: int) -> tuple[list[Scene], list[Scene]]:
@@ -292,6 +334,7 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
         raise DatasetError(f"need at least 2 scenes to train, found {len(scenes)} in {cfg.data}")
     tr, val = split_scenes(scenes, cfg.val_fraction, cfg.seed)
     n_all, n_pos, pos_weight = class_balance(tr)
+    weights = dataset_weights(tr, cfg.balance)
     net = ConvNet().to(device)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
     start_epoch = 0
@@ -309,7 +352,9 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
     bf16 = device.type == "cpu"
     out = Path(cfg.out)
     log(f"train: {len(tr)} scenes ({n_all} labels, {100 * n_pos / max(n_all, 1):.1f} % positive), "
-        f"validation: {len(val)} scenes; device {device}; positive weight {pos_weight:.2f}")
+        f"validation: {len(val)} scenes; device {device}; positive weight {pos_weight:.2f} overall"
+        + ("" if cfg.balance == "global" else
+           "; per dataset " + ", ".join(f"{Path(k).name} {v:.2f}" for k, v in weights.items())))
     for epoch in range(start_epoch, cfg.epochs):
         net.train()
         t0 = time.perf_counter()
@@ -324,8 +369,9 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
             samples = []
             for i in order[s : s + cfg.batch_size]:
                 sc = tr[i]
-                samples.append(augment_scene(sc, rng) if cfg.augment else
-                               (sc.grid.astype(np.float32), sc.index, sc.quat, sc.width, sc.label))
+                x = (augment_scene(sc, rng) if cfg.augment else
+                     (sc.grid.astype(np.float32), sc.index, sc.quat, sc.width, sc.label))
+                samples.append((*x, _weight_of(weights, sc, pos_weight)))
             samples = [x for x in samples if len(x[1])]
             if not samples:
                 continue
@@ -340,7 +386,7 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
         train_s = time.perf_counter() - t0
         row = {"epoch": epoch + 1, "train_loss": tot / max(n_labels, 1), "train_labels_per_s": n_labels / train_s,
                "epoch_s": train_s}
-        row.update(evaluate(net, val, device, pos_weight=pos_weight, width_weight=cfg.width_weight, bf16=bf16))
+        row.update(evaluate(net, val, device, pos_weight=weights, width_weight=cfg.width_weight, bf16=bf16))
         rows.append(row)
         log(f"epoch {epoch + 1}/{cfg.epochs}: train loss {row['train_loss']:.4f}, val loss {row['val_loss']:.4f}, "
             f"val acc@0.5 {row['val_accuracy@0.5']:.3f}, prec@0.9 {row['val_precision@0.9']:.3f}, "
@@ -352,6 +398,7 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
             "training": {"data": [str(Path(d).resolve()) for d in cfg.data], "command": command,
                          "config": asdict(cfg), "train_scenes": len(tr), "val_scenes": len(val),
                          "train_labels": n_all, "train_positives": int(n_pos),
+                         "balance": cfg.balance, "positive_weights": weights,
                          "init_sha256": file_sha256(cfg.init) if cfg.init else None},
             "metrics": {k: v for k, v in row.items() if k.startswith("val_")},
         }
@@ -374,17 +421,20 @@ def _write_log(rows: list[dict], out: Path) -> None:
 
 
 @torch.no_grad()
-def evaluate(net: ConvNet, scenes: list[Scene], device, *, pos_weight: float, width_weight: float,
+def evaluate(net: ConvNet, scenes: list[Scene], device, *, pos_weight: float | dict[str, float], width_weight: float,
              bf16: bool = False, batch_size: int = 32, keep_predictions: bool = False) -> dict:
     """Validation loss and metrics; with ``keep_predictions`` also ``"predictions"``: the
-    predicted quality and the label of every validation grasp."""
+    predicted quality and the label of every validation grasp. ``pos_weight``: one weight,
+    or one per dataset (:func:`dataset_weights`; a dataset without one gets their mean)."""
     net.eval()
+    default = float(np.mean(list(pos_weight.values()))) if isinstance(pos_weight, dict) and pos_weight else 1.0
     quals, labels, rot_errs, tot, wsum = [], [], [], 0.0, 0.0
     for s in range(0, len(scenes), batch_size):
-        samples = [(sc.grid.astype(np.float32), sc.index, sc.quat, sc.width, sc.label) for sc in scenes[s : s + batch_size]]
+        samples = [(sc.grid.astype(np.float32), sc.index, sc.quat, sc.width, sc.label, _weight_of(pos_weight, sc, default))
+                   for sc in scenes[s : s + batch_size]]
         b = collate(samples, device)
-        loss, aux = scene_loss(net, b, pos_weight=pos_weight, width_weight=width_weight, channels_last=bf16, bf16=bf16)
-        w = float(torch.where(b["label"] > 0.5, pos_weight, 1.0).sum())
+        loss, aux = scene_loss(net, b, pos_weight=1.0, width_weight=width_weight, channels_last=bf16, bf16=bf16)
+        w = float(aux["w"].sum())
         tot += float(loss) * w
         wsum += w
         quals.append(aux["qual"].float().cpu().numpy())
