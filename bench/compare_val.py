@@ -2,7 +2,9 @@
 
 Same split (by scene, ``--val-fraction``, ``--seed``) and the same loss as training, so the
 rows are comparable with the logged curves; fp32 unless ``--bf16``. The positive weights are
-those of the training split (``--balance`` as in ``vgn train``).
+those of the training split (``--balance`` as in ``vgn train``), so with a ``--val-fraction``
+near 1 the loss column rests on a few scenes' weights; the ``--reliability`` tables use the
+validation labels' own ratio and do not depend on it.
 
     python bench/compare_val.py --data DIR [DIR ...] --checkpoint A.pt [B.pt ...]
 """
@@ -54,7 +56,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--width-weight", type=float, default=0.01)
     ap.add_argument("--bf16", action="store_true")
-    ap.add_argument("--balance", choices=BALANCE_MODES, default="dataset",
+    ap.add_argument("--balance", choices=BALANCE_MODES, default="global",
                     help="positive weights of the loss, as vgn train --balance (from the training split)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--reliability", action="store_true",

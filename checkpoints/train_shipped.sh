@@ -10,4 +10,4 @@ dirs=()
 for d in pile_train packed_train blocks pile_train_b packed_train_b everyday_pile; do
   [ -d "$ROOT/$d/shards" ] && dirs+=("$ROOT/$d")
 done
-.venv/bin/vgn train --data "${dirs[@]}" --out checkpoints/vgn_ours.pt --epochs "$EPOCHS" --lr 1e-3 --batch-size 4 --seed 0
+.venv/bin/vgn train --data "${dirs[@]}" --out checkpoints/vgn_ours.pt --epochs "$EPOCHS" --lr 1e-3 --batch-size 4 --seed 0 --balance global
