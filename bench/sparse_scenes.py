@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -87,10 +88,7 @@ def main() -> None:
             for lo, hi in ((0.0, args.threshold), (args.threshold, 1.01)):
                 sel = [x for x in t if lo <= x[1] < hi]
                 ok = sum(bool(x[2]) for x in sel)
-                why = {}
-                for x in sel:
-                    if not x[2]:
-                        why[str(x[3])] = why.get(str(x[3]), 0) + 1
+                why = Counter(str(x[3]) for x in sel if not x[2])
                 out.append((name, f"best grasp q in [{lo:.2f}, {min(hi, 1.0):.2f})",
                             f"{ok}/{len(sel)} succeeded" + (f" ({ok / len(sel) * 100:.0f} %)" if sel else ""),
                             ", ".join(f"{k} {v}" for k, v in sorted(why.items()))))

@@ -275,7 +275,7 @@ def dataset_weights(scenes: list[Scene], mode: str = "dataset") -> dict[str, flo
         return {s.source: overall for s in scenes}
     out = {}
     for src in dict.fromkeys(s.source for s in scenes):
-        n_all, n_pos, w = class_balance([s for s in scenes if s.source == src])
+        _, n_pos, w = class_balance([s for s in scenes if s.source == src])
         out[src] = w if n_pos > 0 else overall
     return out
 
