@@ -56,7 +56,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--width-weight", type=float, default=0.01)
     ap.add_argument("--bf16", action="store_true")
-    ap.add_argument("--balance", choices=BALANCE_MODES, default="global",
+    ap.add_argument("--balance", choices=BALANCE_MODES, default="dataset",
                     help="positive weights of the loss, as vgn train --balance (from the training split)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--reliability", action="store_true",

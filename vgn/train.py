@@ -65,13 +65,14 @@ class TrainConfig:
         resume: checkpoint to resume from (weights, optimiser, epoch).
         init: checkpoint whose weights to start from (ours or the original release's), with
             a fresh optimiser and schedule: fine-tuning on new data. Not with --resume.
-        balance: class balance of the loss. ``global`` (the shipped checkpoint's): one
-            weight for every positive, n_neg / n_pos of all training labels. ``dataset``: the
-            positives of each ``--data`` directory are weighted by that directory's own
-            n_neg / n_pos (each dataset balanced on its own, as the original balanced each
-            dataset by dropping negatives), so that a quality of 0.9 means the same in scene
-            types with different positive rates (packed scenes have about twice the positive
-            rate of piles).
+        balance: class balance of the loss. ``dataset`` (default): the positives of each
+            ``--data`` directory are weighted by that directory's own n_neg / n_pos (each
+            dataset balanced on its own, as the original balanced each dataset by dropping
+            negatives), so that a quality of 0.9 means the same in scene types with different
+            positive rates (packed scenes have about twice the positive rate of piles).
+            ``global`` (the shipped checkpoint's recipe): one weight for every positive,
+            n_neg / n_pos of all training labels. On the same data and settings, ``dataset``
+            cleared 2.9 points more at the same success rate (checkpoints/README.md).
         device: auto, cpu or cuda.
         threads: torch CPU threads (0 = torch's default).
         max_scenes: use at most this many scenes (0 = all).
@@ -89,7 +90,7 @@ class TrainConfig:
     augment: bool = True
     resume: str | None = None
     init: str | None = None
-    balance: str = "global"
+    balance: str = "dataset"
     device: str = "auto"
     threads: int = 0
     max_scenes: int = 0
