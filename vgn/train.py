@@ -374,7 +374,7 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
                 sc = tr[i]
                 x = (augment_scene(sc, rng) if cfg.augment else
                      (sc.grid.astype(np.float32), sc.index, sc.quat, sc.width, sc.label))
-                samples.append((*x, _weight_of(weights, sc, pos_weight)))
+                samples.append((*x, weights[sc.source]))  # every training scene's dataset has a weight
             samples = [x for x in samples if len(x[1])]
             if not samples:
                 continue
