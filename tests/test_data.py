@@ -173,3 +173,27 @@ def test_stopping_early_gives_the_result_of_trying_every_yaw():
     # and it does save trials: three successes, then a failure, leave nothing to try
     assert decided([True, True, True, False, None, None])
     assert not decided([True, True, False, None, None, None])
+
+
+def test_object_count_option_sets_the_scene_size_and_is_part_of_the_dataset(tmp_path):
+    from vgn.data.labels import draw_object_count
+
+    rng = np.random.default_rng(0)
+    assert {draw_object_count("1-3", rng) for _ in range(200)} == {1, 2, 3}
+    assert {draw_object_count("2", rng) for _ in range(20)} == {2}
+    # the default is the original's Poisson(4) + 1, drawn with the same call as before the option
+    assert draw_object_count("poisson", np.random.default_rng(7)) == int(np.random.default_rng(7).poisson(4)) + 1
+    for bad in ("0", "3-1", "many", "1-30"):
+        with pytest.raises(ValueError, match="object count"):
+            GenerateConfig(out=str(tmp_path / "x"), object_count=bad)
+    assert not (tmp_path / "x").exists()
+
+    one = dataclasses.replace(small_cfg(tmp_path / "one", grasps=8), object_count="1")
+    m = generate(one)
+    assert m["config"]["object_count"] == "1"
+    meta = read_shard(shard_path(tmp_path / "one", 0))["meta"]
+    assert all(len(s["scene"]["objects"]) == 1 for s in meta["scenes"])
+    # resuming it with the default object count is refused; a default dataset records no key
+    with pytest.raises(ValueError, match="other settings"):
+        generate(dataclasses.replace(one, grasps=16, object_count="poisson"))
+    assert "object_count" not in small_cfg(tmp_path / "d", grasps=8).identity()

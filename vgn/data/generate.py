@@ -61,6 +61,8 @@ class GenerateConfig:
         progress: show a progress bar (labels, positive rate, labels per second).
         renderer: depth renderer, ``raycast``, ``egl`` or ``tiny`` (default: VGN_RENDERER,
             else raycast). It is part of what a shard holds, so a dataset keeps one.
+        object_count: objects per scene: ``poisson`` (the original's Poisson(4) + 1), N, or
+            A-B (uniform), e.g. 1-3 for the sparse scenes a clutter-removal round ends in.
     """
 
     out: str
@@ -74,8 +76,10 @@ class GenerateConfig:
     scenes_per_shard: int = 4
     progress: bool = True
     renderer: str | None = None
+    object_count: str = "poisson"
 
     def __post_init__(self) -> None:
+        from vgn.data.labels import parse_object_count
         from vgn.sim.scene import SCENE_KINDS
         from vgn.sim.world import renderer_choice
 
@@ -87,6 +91,7 @@ class GenerateConfig:
             raise ValueError("grasps, grasps_per_scene and scenes_per_shard must be positive")
         if self.workers < 0:
             raise ValueError("workers must be >= 0")
+        parse_object_count(self.object_count)
 
     @property
     def n_shards(self) -> int:
@@ -95,9 +100,12 @@ class GenerateConfig:
 
     def identity(self) -> dict:
         """The settings that determine shard contents (must match to resume)."""
-        return {"scene": self.scene, "objects": self.objects, "seed": self.seed,
-                "grasps_per_scene": self.grasps_per_scene, "scenes_per_shard": self.scenes_per_shard,
-                "generator": GENERATOR}
+        ident = {"scene": self.scene, "objects": self.objects, "seed": self.seed,
+                 "grasps_per_scene": self.grasps_per_scene, "scenes_per_shard": self.scenes_per_shard,
+                 "generator": GENERATOR}
+        if self.object_count != "poisson":  # datasets made before the option record none
+            ident["object_count"] = self.object_count
+        return ident
 
 
 def shard_path(root: Path, index: int) -> Path:
@@ -127,7 +135,8 @@ def _make_shard(cfg_dict: dict, index: int, write: bool = True):
     while len(grids) < cfg.scenes_per_shard and attempts < 4 * cfg.scenes_per_shard:
         attempts += 1
         scene_seed = int(rng.integers(1 << 31))
-        res = label_scene(sim, np.random.default_rng(scene_seed), cfg.grasps_per_scene, seed=scene_seed)
+        res = label_scene(sim, np.random.default_rng(scene_seed), cfg.grasps_per_scene, seed=scene_seed,
+                          object_count=cfg.object_count)
         if res is None:
             continue
         trials += res.trials

@@ -18,6 +18,7 @@ this for every outcome pattern).
 from __future__ import annotations
 
 import itertools
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,7 +28,7 @@ from vgn.geometry import Rotation, Transform
 from vgn.sim.scene import ClutterSim, SceneMotion
 from vgn.tsdf import fuse
 
-__all__ = ["SceneLabels", "label_scene", "grasp_frame", "evaluate_grasp_point", "widest_run", "decided",
+__all__ = ["SceneLabels", "label_scene", "parse_object_count", "draw_object_count", "grasp_frame", "evaluate_grasp_point", "widest_run", "decided",
            "CROP_LOWER", "CROP_UPPER"]
 
 CROP_LOWER = np.array([0.02, 0.02, 0.055])
@@ -136,10 +137,34 @@ def evaluate_grasp_point(sim: ClutterSim, state: int, position: np.ndarray, norm
     return R * Rotation.from_euler("z", yaws[i]), float(widths[i]), 1, stepped
 
 
+def parse_object_count(spec: str) -> tuple[int, int] | None:
+    """``poisson`` (the original: Poisson(4) + 1 objects) gives None; ``N`` or ``A-B``
+    (uniform over A..B, 1 <= A <= B <= 20) gives (A, B). Anything else is a ValueError."""
+    if spec == "poisson":
+        return None
+    m = re.fullmatch(r"(\d+)(?:-(\d+))?", spec.strip())
+    if not m:
+        raise ValueError(f"object count {spec!r}: expected 'poisson', N or A-B (e.g. 1-3)")
+    a = int(m.group(1))
+    b = int(m.group(2)) if m.group(2) else a
+    if not 1 <= a <= b <= 20:
+        raise ValueError(f"object count {spec!r}: need 1 <= A <= B <= 20")
+    return a, b
+
+
+def draw_object_count(spec: str, rng: np.random.Generator) -> int:
+    """The number of objects of a new scene (see ``parse_object_count``)."""
+    span = parse_object_count(spec)
+    if span is None:
+        return int(rng.poisson(4)) + 1
+    return int(rng.integers(span[0], span[1] + 1))
+
+
 def label_scene(sim: ClutterSim, rng: np.random.Generator, n_grasps: int = 120, *,
-                seed: int | None = None) -> SceneLabels | None:
-    """Make one scene and label ``n_grasps`` grasps in it. None if nothing is visible."""
-    n_objects = int(rng.poisson(4)) + 1
+                seed: int | None = None, object_count: str = "poisson") -> SceneLabels | None:
+    """Make one scene and label ``n_grasps`` grasps in it. None if nothing is visible.
+    ``object_count``: how many objects the scene gets (``draw_object_count``)."""
+    n_objects = draw_object_count(object_count, rng)
     sim.reset(n_objects, rng, seed=seed)
     if sim.num_objects == 0:
         return None
