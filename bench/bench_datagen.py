@@ -7,6 +7,13 @@ certain failures, only the yaws that can change the result simulated). Baseline 
 same run: the original's procedure, all six yaws of every grasp simulated to the end
 (dynamic approach, full close and lift), on the same scenes and grasp points; the table
 also says how many of the labels agree.
+
+``--physics NAME=VALUE ...`` adds a row for each PyBullet engine parameter given (for
+example ``numSolverIterations=50`` or ``solverResidualThreshold=1e-3``): ours with that
+parameter set for the grasp trials only (each scene is still made with the default
+physics, so the scenes and grasp points are the same), and how many of its labels agree
+with ours at the default. They change the physics FACTS.md fixes; the rows are there to
+size what such a change would buy.
 """
 
 from __future__ import annotations
@@ -48,10 +55,19 @@ def original_evaluate(sim, state, position, normal, n_yaws=labels.N_YAWS, **_):
     return R * Rotation.from_euler("z", yaws[i]), float(widths[i]), 1, n_yaws
 
 
-def run(sim, seeds, fast: bool):
-    real = labels.evaluate_grasp_point
+def run(sim, seeds, fast: bool, physics: dict | None = None):
+    real, reset = labels.evaluate_grasp_point, sim.reset
     if not fast:
         labels.evaluate_grasp_point = original_evaluate
+    if physics:
+        default = {"numSolverIterations": sim.world.solver_iterations, "solverResidualThreshold": 1e-7}
+
+        def reset_then_set(*a, **kw):
+            sim.world.p.setPhysicsEngineParameter(**default)
+            reset(*a, **kw)
+            sim.world.p.setPhysicsEngineParameter(**physics)
+
+        sim.reset = reset_then_set
     out = []
     t = time.process_time()
     try:
@@ -61,6 +77,9 @@ def run(sim, seeds, fast: bool):
                 out.append(r.labels)
     finally:
         labels.evaluate_grasp_point = real
+        sim.reset = reset
+        if physics:
+            sim.world.p.setPhysicsEngineParameter(**default)
     dt = time.process_time() - t
     lab = np.concatenate(out) if out else np.zeros(0, np.uint8)
     return lab, dt
@@ -70,7 +89,15 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--objects", default=str(SHARED) if SHARED.is_dir() else "blocks")
     ap.add_argument("--scenes", type=int, default=4)
+    ap.add_argument("--physics", nargs="*", default=[], metavar="NAME=VALUE",
+                    help="extra rows: ours with a PyBullet engine parameter changed for the grasp trials")
     args = ap.parse_args()
+    variants = []
+    for item in args.physics:
+        name, _, value = item.partition("=")
+        if not value:
+            ap.error(f"--physics {item!r}: expected NAME=VALUE, e.g. numSolverIterations=50")
+        variants.append((item, {name: int(value) if name == "numSolverIterations" else float(value)}))
     torch.set_num_threads(1)
     sim = ClutterSim("pile", args.objects)
     seeds = list(range(1000, 1000 + args.scenes))
@@ -79,12 +106,19 @@ def main() -> None:
     n1, p1, n0, p0 = len(l1), int(l1.sum()), len(l0), int(l0.sum())
     same = len(l1) == len(l0)
     agree = f"labels agree: {np.mean(l1 == l0) * 100:.1f} % ({int(np.sum(l1 != l0))} differ)" if same else "n/a"
+    rows = []
+    for item, physics in variants:
+        lv, tv = run(sim, seeds, True, physics)
+        ok = f"{np.mean(lv == l1) * 100:.1f} % of labels as ours" if len(lv) == len(l1) else "n/a"
+        rows.append((f"ours, {item}", f"{len(lv) / tv * 3600:10,.0f} labels/core-hour",
+                     f"{int(lv.sum()) / tv * 3600:8,.0f} positives/core-hour", f"{(len(lv) / tv) / (n1 / t1):.2f} x ours, {ok}"))
     table(f"data generation, pile / {Path(args.objects).name}, {args.scenes} scenes x 120 grasps, one process, CPU time", [
         ("ours", f"{n1 / t1 * 3600:10,.0f} labels/core-hour", f"{p1 / t1 * 3600:8,.0f} positives/core-hour",
          f"({n1} labels, {p1} positive, {t1:.1f} s)"),
         ("baseline: every trial simulated to the end", f"{n0 / t0 * 3600:10,.0f} labels/core-hour",
          f"{p0 / t0 * 3600:8,.0f} positives/core-hour", f"({n0} labels, {p0} positive, {t0:.1f} s)"),
         ("speed-up", f"{(n1 / t1) / (n0 / t0):.2f} x", agree),
+        *rows,
     ])
 
 
