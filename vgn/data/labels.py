@@ -28,8 +28,8 @@ from vgn.geometry import Rotation, Transform
 from vgn.sim.scene import ClutterSim, SceneMotion
 from vgn.tsdf import fuse
 
-__all__ = ["SceneLabels", "label_scene", "parse_object_count", "draw_object_count", "grasp_frame", "evaluate_grasp_point", "widest_run", "decided",
-           "CROP_LOWER", "CROP_UPPER"]
+__all__ = ["SceneLabels", "label_scene", "parse_object_count", "draw_object_count", "grasp_frame",
+           "evaluate_grasp_point", "widest_run", "decided", "CROP_LOWER", "CROP_UPPER"]
 
 CROP_LOWER = np.array([0.02, 0.02, 0.055])
 CROP_UPPER = np.array([0.28, 0.28, 0.30])
