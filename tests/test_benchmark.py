@@ -49,3 +49,44 @@ def test_config_validation():
         BenchmarkConfig(checkpoint="x", out="y", scene="tower")
     with pytest.raises(ValueError, match="strategy"):
         BenchmarkConfig(checkpoint="x", out="y", strategy="best")
+
+
+def _gate_module():
+    import importlib.util
+
+    from conftest import REPO
+
+    spec = importlib.util.spec_from_file_location("gate", REPO / "bench" / "gate.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_gate_verdict_needs_both_measures():
+    gate = _gate_module()
+    ref = [{"success_rate": 80.0, "percent_cleared": 80.0}, {"success_rate": 90.0, "percent_cleared": 70.0}]
+    ok, text = gate.verdict([{"success_rate": 86.0, "percent_cleared": 76.0}] * 2, ref)
+    assert ok and "MET" in text
+    ok, text = gate.verdict([{"success_rate": 90.0, "percent_cleared": 74.0}] * 2, ref)
+    assert not ok and "cleared 74.0 against 75.0 (not met)" in text and "success 90.0 against 85.0 (met)" in text
+
+
+def test_gate_toy_run_reports_and_resumes(tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys):
+    gate = _gate_module()
+    argv = ["--checkpoint", str(good_ckpt), "--reference", str(reference_ckpt), "--seeds", "3", "--rounds", "1",
+            "--held-out-rounds", "1", "--workers", "1", "--out", str(tmp_path)]
+    assert gate.main(argv) == 0
+    first = capsys.readouterr().out
+    assert "(reused)" not in first and "gate " in first and "| everyday (held out) | 3 |" in first
+    for tag in ("ours", "reference"):
+        for row in ("blocks", "pile", "packed", "everyday"):
+            s = json.loads((tmp_path / f"{tag}_s3_{row}" / "summary.json").read_text())
+            assert s["rounds"] == 1 and s["config"]["seed"] == 3
+    # a second call reads the runs it finds instead of running them again, with the same table
+    assert gate.main(argv) == 0
+    second = capsys.readouterr().out
+    assert second.count("(reused)") == 8
+    assert second.split("\n\n", 1)[1] == first.split("\n\n", 1)[1]
+    # another seed is a new run
+    assert gate.main(argv[:5] + ["4"] + argv[6:]) == 0
+    assert "(reused)" not in capsys.readouterr().out
