@@ -13,7 +13,9 @@ example ``numSolverIterations=50`` or ``solverResidualThreshold=1e-3``): ours wi
 parameter set for the grasp trials only (each scene is still made with the default
 physics, so the scenes and grasp points are the same), and how many of its labels agree
 with ours at the default. They change the physics FACTS.md fixes; the rows are there to
-size what such a change would buy.
+size what such a change would buy. With them comes a row that changes nothing physical: ours
+with each scene's bodies reordered in Bullet's arrays (``reorder_bodies``), so that the
+agreement of the other rows can be read against the labels' own numerical noise.
 """
 
 from __future__ import annotations
@@ -55,10 +57,24 @@ def original_evaluate(sim, state, position, normal, n_yaws=labels.N_YAWS, **_):
     return R * Rotation.from_euler("z", yaws[i]), float(widths[i]), 1, n_yaws
 
 
-def run(sim, seeds, fast: bool, physics: dict | None = None):
+def reorder_bodies(sim) -> None:
+    """Set every object's mass to what it is: the physics stays the same, but PyBullet takes
+    each body out of Bullet's world and puts it back, which reorders the solver's arrays."""
+    p = sim.world.p
+    for u in sim.objects:
+        p.changeDynamics(u, -1, mass=p.getDynamicsInfo(u, -1)[0])
+
+
+def run(sim, seeds, fast: bool, physics: dict | None = None, reorder: bool = False):
     real, reset = labels.evaluate_grasp_point, sim.reset
     if not fast:
         labels.evaluate_grasp_point = original_evaluate
+    if reorder:
+        def reset_then_reorder(*a, **kw):
+            reset(*a, **kw)
+            reorder_bodies(sim)
+
+        sim.reset = reset_then_reorder
     if physics:
         default = {"numSolverIterations": sim.world.solver_iterations, "solverResidualThreshold": 1e-7}
 
@@ -107,6 +123,12 @@ def main() -> None:
     same = len(l1) == len(l0)
     agree = f"labels agree: {np.mean(l1 == l0) * 100:.1f} % ({int(np.sum(l1 != l0))} differ)" if same else "n/a"
     rows = []
+    if variants:
+        # what two equally valid simulations disagree on: the labels' own noise, for scale
+        lr, tr = run(sim, seeds, True, reorder=True)
+        ok = f"{np.mean(lr == l1) * 100:.1f} % of labels as ours" if len(lr) == len(l1) else "n/a"
+        rows.append(("ours, bodies reordered (same physics)", f"{len(lr) / tr * 3600:10,.0f} labels/core-hour",
+                     f"{int(lr.sum()) / tr * 3600:8,.0f} positives/core-hour", f"{(len(lr) / tr) / (n1 / t1):.2f} x ours, {ok}"))
     for item, physics in variants:
         lv, tv = run(sim, seeds, True, physics)
         ok = f"{np.mean(lv == l1) * 100:.1f} % of labels as ours" if len(lv) == len(l1) else "n/a"
