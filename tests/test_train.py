@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 import torch
 
+from vgn.data.generate import DatasetError
 from vgn.geometry import Rotation
 from vgn.network import ConvNet, file_sha256, read_checkpoint
 from vgn.train import (
@@ -14,6 +15,7 @@ from vgn.train import (
     TrainConfig,
     augment_scene,
     collate,
+    dataset_groups,
     dataset_weights,
     load_scenes,
     scene_loss,
@@ -138,6 +140,11 @@ def test_each_dataset_is_balanced_on_its_own():
               scene("packed", [1, 1, 0, 0, 0, 0])]
     assert dataset_weights(scenes) == {"pile": 5.0, "packed": 2.0}
     assert dataset_weights(scenes, "global") == {"pile": 3.5, "packed": 3.5}
+    # --balance objects: datasets of the same scene kind and object set share one weight
+    groups = {"pile": "pile / train", "sparse": "pile / train", "packed": "packed / train"}
+    mixed = scenes + [scene("sparse", [1, 1, 0, 0])]
+    assert dataset_weights(mixed, "objects", groups) == {"pile": 3.0, "packed": 2.0, "sparse": 3.0}
+    assert dataset_weights(mixed)["sparse"] == 1.0
     with pytest.raises(ValueError, match="balance"):
         dataset_weights(scenes, "per-class")
     with pytest.raises(ValueError, match="balance"):
@@ -226,3 +233,28 @@ def test_mirrored_grasps_stay_right_handed_and_mirror_the_axes():
     np.testing.assert_allclose(np.linalg.det(m), 1.0, atol=1e-9)
     np.testing.assert_allclose(m[:, :, 2], (M @ o)[:, :, 2], atol=1e-9)  # approach mirrored
     np.testing.assert_allclose(m[:, :, 1], (M @ o)[:, :, 1], atol=1e-9)  # closing axis mirrored
+
+
+def test_dataset_groups_come_from_the_manifests(tmp_path):
+    """--balance objects groups directories by the scene kind and object set their manifests
+    record (an object folder by its resolved path); a directory without them is an error that
+    names it."""
+    objs = tmp_path / "objs"
+    objs.mkdir()
+    dirs = {}
+    for name, scene, objects in [("a", "pile", str(objs)), ("b", "pile", str(tmp_path / "." / "objs")),
+                                 ("c", "packed", str(objs)), ("d", "pile", "blocks")]:
+        d = tmp_path / name
+        d.mkdir()
+        (d / "manifest.json").write_text(json.dumps({"config": {"scene": scene, "objects": objects}}))
+        dirs[name] = str(d)
+    g = dataset_groups(dirs.values())
+    assert g[dirs["a"]] == g[dirs["b"]] == f"pile / {objs.resolve()}"
+    assert g[dirs["c"]] == f"packed / {objs.resolve()}" and g[dirs["d"]] == "pile / blocks"
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "manifest.json").write_text(json.dumps({"config": {"seed": 1}}))
+    with pytest.raises(DatasetError, match="bad/manifest.json"):
+        dataset_groups([str(bad)])
+    with pytest.raises(DatasetError, match="no manifest"):
+        dataset_groups([str(tmp_path / "objs")])

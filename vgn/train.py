@@ -31,7 +31,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from vgn.data.generate import DatasetError, read_shard
+from vgn.data.generate import DatasetError, read_manifest, read_shard
 from vgn.geometry import Rotation
 from vgn.network import ConvNet, file_sha256, read_checkpoint, save_checkpoint
 
@@ -42,7 +42,7 @@ SIZE = 0.3
 VOXEL = SIZE / N
 
 
-BALANCE_MODES = ("dataset", "global")
+BALANCE_MODES = ("dataset", "objects", "global")
 
 
 @dataclass(frozen=True)
@@ -70,9 +70,14 @@ class TrainConfig:
             dataset balanced on its own, as the original balanced each dataset by dropping
             negatives), so that a quality of 0.9 means the same in scene types with different
             positive rates (packed scenes have about twice the positive rate of piles).
-            ``global`` (the shipped checkpoint's recipe): one weight for every positive,
+            ``objects``: the directories made with the same scene kind and object set (their
+            manifests say) are balanced together, with their common n_neg / n_pos, so that
+            datasets that differ only in how many objects a scene holds (``vgn generate
+            --object-count``) keep their different positive rates, as one Poisson dataset of
+            the original holds scenes of every size. ``global``: one weight for every positive,
             n_neg / n_pos of all training labels. On the same data and settings, ``dataset``
-            cleared 2.9 points more at the same success rate (checkpoints/README.md).
+            cleared 2.9 points more than ``global`` at the same success rate
+            (checkpoints/README.md).
         device: auto, cpu or cuda.
         threads: torch CPU threads (0 = torch's default).
         max_scenes: use at most this many scenes (0 = all).
@@ -266,18 +271,37 @@ def class_balance(scenes: list[Scene]) -> tuple[int, float, float]:
     return n_all, n_pos, (n_all - n_pos) / max(n_pos, 1.0)
 
 
-def dataset_weights(scenes: list[Scene], mode: str = "dataset") -> dict[str, float]:
+def dataset_weights(scenes: list[Scene], mode: str = "dataset",
+                    groups: dict[str, str] | None = None) -> dict[str, float]:
     """The positive weight of each dataset (``Scene.source``) from these (training) scenes:
-    its own n_neg / n_pos (``dataset``) or that of all of them (``global``)."""
+    its own n_neg / n_pos (``dataset``), that of its group (``objects``: ``groups`` maps a
+    source to its group, see :func:`dataset_groups`; a source it lacks is a group of its own)
+    or that of all of them (``global``)."""
     if mode not in BALANCE_MODES:
         raise ValueError(f"balance must be one of {', '.join(BALANCE_MODES)}, got {mode!r}")
     overall = class_balance(scenes)[2]
     if mode == "global":
         return {s.source: overall for s in scenes}
+    group = (lambda src: (groups or {}).get(src, src)) if mode == "objects" else (lambda src: src)
     out = {}
     for src in dict.fromkeys(s.source for s in scenes):
-        _, n_pos, w = class_balance([s for s in scenes if s.source == src])
+        _, n_pos, w = class_balance([s for s in scenes if group(s.source) == group(src)])
         out[src] = w if n_pos > 0 else overall
+    return out
+
+
+def dataset_groups(sources) -> dict[str, str]:
+    """Each dataset directory's group for ``--balance objects``: its scene kind and object set,
+    from its manifest (an object folder by its resolved path)."""
+    out = {}
+    for src in dict.fromkeys(sources):
+        cfg = read_manifest(src).get("config", {})
+        if "scene" not in cfg or "objects" not in cfg:
+            raise DatasetError(f"{src}/manifest.json: no scene and objects in its config, which --balance objects needs")
+        objects = str(cfg["objects"])
+        if "/" in objects and Path(objects).is_dir():  # a folder of URDFs, not a set name
+            objects = str(Path(objects).resolve())
+        out[src] = f"{cfg['scene']} / {objects}"
     return out
 
 
@@ -337,7 +361,8 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
         raise DatasetError(f"need at least 2 scenes to train, found {len(scenes)} in {cfg.data}")
     tr, val = split_scenes(scenes, cfg.val_fraction, cfg.seed)
     n_all, n_pos, pos_weight = class_balance(tr)
-    weights = dataset_weights(tr, cfg.balance)
+    groups = dataset_groups(sc.source for sc in tr) if cfg.balance == "objects" else None
+    weights = dataset_weights(tr, cfg.balance, groups)
     net = ConvNet().to(device)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
     start_epoch = 0
