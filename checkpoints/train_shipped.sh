@@ -3,9 +3,11 @@
 # make_data.sh, make_data_b.sh, make_data_v2.sh a|b and make_data_sparse.sh a|b);
 # checkpoints/bench_shipped.sh then benchmarks it beside the original.
 #   usage: checkpoints/train_shipped.sh [ROOT=~/.cache/vgn/data] [EPOCHS=70] [OUT=checkpoints/vgn_ours.pt]
-# The shipped file was trained on exactly the shard counts below (the order of the
-# directories matters too: it fixes the split and the shuffling). With other counts the
-# script still trains, but says that the result is not the shipped checkpoint.
+# The shipped file was trained on the first shards of each directory, as many as listed
+# below, in this order (the order fixes the split and the shuffling). The datasets may have
+# grown since (their scripts resume): the script trains on a view of those first shards
+# (symbolic links in a temporary folder), so the result is the shipped checkpoint whatever
+# has been added. A directory with fewer shards is an error.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=${1:-$HOME/.cache/vgn/data}
@@ -14,21 +16,26 @@ OUT=${3:-checkpoints/vgn_ours.pt}
 shipped=(pile_train:190 pile_train_b:166 packed_train:91 packed_train_b:80 blocks:90 everyday_pile:80
          v2_pile_train_a:50 v2_pile_train_b:49 v2_packed_train_a:25 v2_packed_train_b:20 v2_blocks_a:20
          v2_everyday_b:20 sp_pile_train_a:100 sp_blocks_b:100)
+VIEW=$(mktemp -d -t vgn_ours_data.XXXXXX)
+trap 'rm -rf "$VIEW"' EXIT
 dirs=()
-same=1
 for entry in "${shipped[@]}"; do
   d=${entry%%:*}
   want=${entry##*:}
-  if [ ! -d "$ROOT/$d/shards" ]; then
+  if [ ! -f "$ROOT/$d/manifest.json" ]; then
     echo "train_shipped: $ROOT/$d is missing: run its make_data script first" >&2
     exit 2
   fi
-  have=$(find "$ROOT/$d/shards" -maxdepth 1 -name '*.npz' | wc -l)
-  if [ "$have" != "$want" ]; then
-    echo "train_shipped: $d has $have shards, the shipped checkpoint used $want" >&2
-    same=0
-  fi
-  dirs+=("$ROOT/$d")
+  mkdir -p "$VIEW/$d/shards"
+  cp "$ROOT/$d/manifest.json" "$VIEW/$d/"
+  for ((i = 0; i < want; i++)); do
+    f=$(printf '%s/%s/shards/shard_%06d.npz' "$ROOT" "$d" "$i")
+    if [ ! -f "$f" ]; then
+      echo "train_shipped: $f is missing: the shipped checkpoint used shards 0-$((want - 1)) of $d" >&2
+      exit 2
+    fi
+    ln -s "$(cd "$(dirname "$f")" && pwd)/$(basename "$f")" "$VIEW/$d/shards/"
+  done
+  dirs+=("$VIEW/$d")
 done
-[ "$same" = 1 ] || echo "train_shipped: training anyway; the result will differ from the shipped checkpoint" >&2
 .venv/bin/vgn train --data "${dirs[@]}" --out "$OUT" --epochs "$EPOCHS" --lr 1e-3 --batch-size 4 --seed 0 --balance dataset --threads 2
