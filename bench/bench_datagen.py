@@ -122,18 +122,17 @@ def main() -> None:
     n1, p1, n0, p0 = len(l1), int(l1.sum()), len(l0), int(l0.sum())
     same = len(l1) == len(l0)
     agree = f"labels agree: {np.mean(l1 == l0) * 100:.1f} % ({int(np.sum(l1 != l0))} differ)" if same else "n/a"
+    def against_ours(name: str, lv: np.ndarray, tv: float) -> tuple:
+        ok = f"{np.mean(lv == l1) * 100:.1f} % of labels as ours" if len(lv) == len(l1) else "n/a"
+        return (name, f"{len(lv) / tv * 3600:10,.0f} labels/core-hour",
+                f"{int(lv.sum()) / tv * 3600:8,.0f} positives/core-hour", f"{(len(lv) / tv) / (n1 / t1):.2f} x ours, {ok}")
+
     rows = []
     if variants:
         # what two equally valid simulations disagree on: the labels' own noise, for scale
-        lr, tr = run(sim, seeds, True, reorder=True)
-        ok = f"{np.mean(lr == l1) * 100:.1f} % of labels as ours" if len(lr) == len(l1) else "n/a"
-        rows.append(("ours, bodies reordered (same physics)", f"{len(lr) / tr * 3600:10,.0f} labels/core-hour",
-                     f"{int(lr.sum()) / tr * 3600:8,.0f} positives/core-hour", f"{(len(lr) / tr) / (n1 / t1):.2f} x ours, {ok}"))
+        rows.append(against_ours("ours, bodies reordered (same physics)", *run(sim, seeds, True, reorder=True)))
     for item, physics in variants:
-        lv, tv = run(sim, seeds, True, physics)
-        ok = f"{np.mean(lv == l1) * 100:.1f} % of labels as ours" if len(lv) == len(l1) else "n/a"
-        rows.append((f"ours, {item}", f"{len(lv) / tv * 3600:10,.0f} labels/core-hour",
-                     f"{int(lv.sum()) / tv * 3600:8,.0f} positives/core-hour", f"{(len(lv) / tv) / (n1 / t1):.2f} x ours, {ok}"))
+        rows.append(against_ours(f"ours, {item}", *run(sim, seeds, True, physics)))
     table(f"data generation, pile / {Path(args.objects).name}, {args.scenes} scenes x 120 grasps, one process, CPU time", [
         ("ours", f"{n1 / t1 * 3600:10,.0f} labels/core-hour", f"{p1 / t1 * 3600:8,.0f} positives/core-hour",
          f"({n1} labels, {p1} positive, {t1:.1f} s)"),

@@ -20,7 +20,6 @@ moves by up to 10 points on pile/train, so judge on two seeds or more.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import sys
 from pathlib import Path
@@ -29,6 +28,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from vgn.benchmark import BenchmarkConfig, run_benchmark  # noqa: E402
+from vgn.network import file_sha256  # noqa: E402
 
 SHARED = REPO.parent / "shared"
 URDFS = SHARED / "vgn-data" / "urdfs"
@@ -41,10 +41,6 @@ GATE_ROWS = [
 HELD_OUT_ROW = ("everyday", "pile", "everyday/test")
 #: the settings of a run that must match for its summary to be reused
 _SAME = ("scene", "objects", "rounds", "seed", "objects_per_round", "threshold", "sigma", "strategy", "views")
-
-
-def _sha256(path: str) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def run_row(tag: str, checkpoint: str, sha: str, row: tuple, seed: int, rounds: int, out: Path,
@@ -104,7 +100,7 @@ def main(argv=None) -> int:
     rows = list(GATE_ROWS) + ([HELD_OUT_ROW] if args.held_out_rounds > 0 else [])
     results: dict[tuple, dict] = {}
     for tag, ckpt in runs:
-        sha = _sha256(ckpt)
+        sha = file_sha256(ckpt)
         for seed in args.seeds:
             for row in rows:
                 rounds = args.held_out_rounds if row is HELD_OUT_ROW else args.rounds
