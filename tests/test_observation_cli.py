@@ -84,3 +84,19 @@ def test_cli_errors_are_clear_and_write_nothing(tmp_path, observation):
     assert r.returncode == 2
     assert "missing.pt: checkpoint file not found" in r.stderr
     assert not out.exists()
+
+
+def test_cli_help_comes_from_whole_attribute_docs():
+    """Every --help text is its attribute's whole description: each documented name is a field
+    (a wrapped line that holds a colon is not taken for a new attribute) and is not cut short."""
+    import dataclasses
+
+    from vgn.benchmark import BenchmarkConfig
+    from vgn.cli import _field_docs
+    from vgn.data.generate import GenerateConfig
+    from vgn.train import TrainConfig
+
+    for cls in (GenerateConfig, TrainConfig, BenchmarkConfig):
+        docs = _field_docs(cls)
+        assert set(docs) <= {f.name for f in dataclasses.fields(cls)}, cls.__name__
+    assert _field_docs(TrainConfig)["positive_scale"].endswith("balanced quality 0.857).")

@@ -258,3 +258,31 @@ def test_dataset_groups_come_from_the_manifests(tmp_path):
         dataset_groups([str(bad)])
     with pytest.raises(DatasetError, match="no manifest"):
         dataset_groups([str(tmp_path / "objs")])
+
+
+def test_positive_scale_weights_positives_and_raises_quality(tmp_path):
+    """--positive-scale s multiplies every positive weight (the metadata records them), and the
+    network it trains puts a higher quality on the same grasps than the balanced one."""
+    data = synthetic_dataset(tmp_path / "d")
+    nets, metas = {}, {}
+    for s in (1.0, 3.0):
+        out = tmp_path / f"s{s:g}.pt"
+        train(TrainConfig(data=[str(data)], out=str(out), epochs=6, batch_size=4, lr=1e-3, val_fraction=0.2,
+                          threads=1, balance="global", positive_scale=s), log=lambda *_: None)
+        sd, metas[s] = read_checkpoint(out.with_name(f"s{s:g}.last.pt"))
+        nets[s] = ConvNet()
+        nets[s].load_state_dict(sd)
+    w1, w3 = (metas[s]["training"]["positive_weights"] for s in (1.0, 3.0))
+    assert w1.keys() == w3.keys()
+    assert all(w3[k] == pytest.approx(3 * w1[k]) for k in w1)
+    assert metas[3.0]["training"]["positive_scale"] == 3.0
+    scenes = load_scenes([data])
+    b = collate([(sc.grid.astype(np.float32), sc.index, sc.quat, sc.width, sc.label) for sc in scenes], "cpu")
+    with torch.no_grad():
+        q = {s: scene_loss(nets[s], b, pos_weight=1.0, width_weight=0.01)[1]["qual"].float() for s in nets}
+    pos = b["label"] > 0.5
+    assert float(q[3.0][pos].mean()) > float(q[1.0][pos].mean()) + 0.1
+    assert float(q[3.0].mean()) > float(q[1.0].mean())
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="positive_scale"):
+            TrainConfig(data=["x"], out="y", positive_scale=bad)

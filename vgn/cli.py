@@ -29,7 +29,7 @@ def _field_docs(cls) -> dict[str, str]:
     body = doc.split("Attributes:", 1)[1]
     current = None
     for line in body.splitlines():
-        m = re.match(r"^\s{4,8}([a-z_, ]+):\s*(.*)$", line)
+        m = re.match(r"^\s{4,8}([a-z_][a-z_, ]*):\s*(.*)$", line)
         if m:
             names = [n.strip() for n in m.group(1).split(",")]
             for n in names:

@@ -78,6 +78,11 @@ class TrainConfig:
             n_neg / n_pos of all training labels. On the same data and settings, ``dataset``
             cleared 2.9 points more than ``global`` at the same success rate
             (checkpoints/README.md).
+        positive_scale: multiplies every positive weight of the balance above (training and
+            validation loss alike). 1 (default) trains on a balanced set; s > 1 trains as if
+            positives were s times as common, which moves the operating point: for a network
+            that fits its loss, a quality of ε then stands for a balanced quality of
+            ε / (ε + s (1 - ε)) (s = 1.5: ε 0.9 keeps grasps of balanced quality 0.857).
         device: auto, cpu or cuda.
         threads: torch CPU threads (0 = torch's default).
         max_scenes: use at most this many scenes (0 = all).
@@ -96,6 +101,7 @@ class TrainConfig:
     resume: str | None = None
     init: str | None = None
     balance: str = "dataset"
+    positive_scale: float = 1.0
     device: str = "auto"
     threads: int = 0
     max_scenes: int = 0
@@ -113,6 +119,8 @@ class TrainConfig:
             raise ValueError("use --resume (go on with a run) or --init (start from its weights), not both")
         if self.balance not in BALANCE_MODES:
             raise ValueError(f"balance must be one of {', '.join(BALANCE_MODES)}, got {self.balance!r}")
+        if not (math.isfinite(self.positive_scale) and self.positive_scale > 0):
+            raise ValueError(f"positive_scale must be a positive number, got {self.positive_scale!r}")
         if self.device not in ("auto", "cpu", "cuda"):
             raise ValueError(f"device must be auto, cpu or cuda, got {self.device!r}")
 
@@ -362,7 +370,8 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
     tr, val = split_scenes(scenes, cfg.val_fraction, cfg.seed)
     n_all, n_pos, pos_weight = class_balance(tr)
     groups = dataset_groups(sc.source for sc in tr) if cfg.balance == "objects" else None
-    weights = dataset_weights(tr, cfg.balance, groups)
+    weights = {k: v * cfg.positive_scale for k, v in dataset_weights(tr, cfg.balance, groups).items()}
+    pos_weight *= cfg.positive_scale
     net = ConvNet().to(device)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
     start_epoch = 0
@@ -426,7 +435,8 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
             "training": {"data": [str(Path(d).resolve()) for d in cfg.data], "command": command,
                          "config": asdict(cfg), "train_scenes": len(tr), "val_scenes": len(val),
                          "train_labels": n_all, "train_positives": int(n_pos),
-                         "balance": cfg.balance, "positive_weights": weights,
+                         "balance": cfg.balance, "positive_scale": cfg.positive_scale,
+                         "positive_weights": weights,
                          "init_sha256": file_sha256(cfg.init) if cfg.init else None},
             "metrics": {k: v for k, v in row.items() if k.startswith("val_")},
         }
