@@ -18,6 +18,8 @@ from vgn.train import (
     dataset_groups,
     dataset_weights,
     load_scenes,
+    parse_positive_scale,
+    scale_weights,
     scene_loss,
     train,
 )
@@ -268,14 +270,14 @@ def test_positive_scale_weights_positives_and_raises_quality(tmp_path):
     for s in (1.0, 3.0):
         out = tmp_path / f"s{s:g}.pt"
         train(TrainConfig(data=[str(data)], out=str(out), epochs=6, batch_size=4, lr=1e-3, val_fraction=0.2,
-                          threads=1, balance="global", positive_scale=s), log=lambda *_: None)
+                          threads=1, balance="global", positive_scale=f"{s:g}"), log=lambda *_: None)
         sd, metas[s] = read_checkpoint(out.with_name(f"s{s:g}.last.pt"))
         nets[s] = ConvNet()
         nets[s].load_state_dict(sd)
     w1, w3 = (metas[s]["training"]["positive_weights"] for s in (1.0, 3.0))
     assert w1.keys() == w3.keys()
     assert all(w3[k] == pytest.approx(3 * w1[k]) for k in w1)
-    assert metas[3.0]["training"]["positive_scale"] == 3.0
+    assert metas[3.0]["training"]["positive_scale"] == "3"
     scenes = load_scenes([data])
     b = collate([(sc.grid.astype(np.float32), sc.index, sc.quat, sc.width, sc.label) for sc in scenes], "cpu")
     with torch.no_grad():
@@ -283,6 +285,27 @@ def test_positive_scale_weights_positives_and_raises_quality(tmp_path):
     pos = b["label"] > 0.5
     assert float(q[3.0][pos].mean()) > float(q[1.0][pos].mean()) + 0.1
     assert float(q[3.0].mean()) > float(q[1.0].mean())
-    for bad in (0.0, -1.0, float("nan")):
+    for bad in ("0", "-1", "nan", "pile", "pile=1.5,pile=2", "heap=2", "pile=x"):
         with pytest.raises(ValueError, match="positive_scale"):
             TrainConfig(data=["x"], out="y", positive_scale=bad)
+
+
+def test_positive_scale_per_scene_kind(tmp_path):
+    """--positive-scale pile=1.5 scales the pile datasets' positive weights only, by the scene
+    kind their manifests record; a manifest without one is an error that names it."""
+    dirs = {}
+    for name, scene in [("a", "pile"), ("b", "packed"), ("c", "pile")]:
+        d = tmp_path / name
+        d.mkdir()
+        (d / "manifest.json").write_text(json.dumps({"config": {"scene": scene, "objects": "blocks"}}))
+        dirs[name] = str(d)
+    base = {dirs["a"]: 10.0, dirs["b"]: 5.0, dirs["c"]: 8.0}
+    assert parse_positive_scale("pile=1.5") == {"pile": 1.5}
+    assert parse_positive_scale(" 2 ") == {"*": 2.0}
+    assert scale_weights(base, parse_positive_scale("pile=1.5")) == {dirs["a"]: 15.0, dirs["b"]: 5.0, dirs["c"]: 12.0}
+    assert scale_weights(base, parse_positive_scale("pile=2,packed=0.5")) == {dirs["a"]: 20.0, dirs["b"]: 2.5,
+                                                                             dirs["c"]: 16.0}
+    assert scale_weights(base, parse_positive_scale("3")) == {k: 3 * v for k, v in base.items()}
+    (tmp_path / "a" / "manifest.json").write_text(json.dumps({"config": {"objects": "blocks"}}))
+    with pytest.raises(DatasetError, match="a/manifest.json"):
+        scale_weights(base, parse_positive_scale("pile=1.5"))

@@ -78,10 +78,12 @@ class TrainConfig:
             n_neg / n_pos of all training labels. On the same data and settings, ``dataset``
             cleared 2.9 points more than ``global`` at the same success rate
             (checkpoints/README.md).
-        positive_scale: multiplies every positive weight of the balance above (training and
-            validation loss alike). 1 (default) trains on a balanced set; s > 1 trains as if
-            positives were s times as common, which moves the operating point: for a network
-            that fits its loss, a quality of ε then stands for a balanced quality of
+        positive_scale: multiplies the positive weights of the balance above (training and
+            validation loss alike): one number for every dataset, or ``KIND=S[,KIND=S]`` for
+            the datasets of the named scene kinds (``pile``, ``packed``; as their manifests
+            say), the others keeping 1. 1 (default) trains on a balanced set; s > 1 trains as
+            if positives were s times as common, which moves the operating point: for a
+            network that fits its loss, a quality of ε then stands for a balanced quality of
             ε / (ε + s (1 - ε)) (s = 1.5: ε 0.9 keeps grasps of balanced quality 0.857).
         device: auto, cpu or cuda.
         threads: torch CPU threads (0 = torch's default).
@@ -101,7 +103,7 @@ class TrainConfig:
     resume: str | None = None
     init: str | None = None
     balance: str = "dataset"
-    positive_scale: float = 1.0
+    positive_scale: str = "1"
     device: str = "auto"
     threads: int = 0
     max_scenes: int = 0
@@ -119,8 +121,7 @@ class TrainConfig:
             raise ValueError("use --resume (go on with a run) or --init (start from its weights), not both")
         if self.balance not in BALANCE_MODES:
             raise ValueError(f"balance must be one of {', '.join(BALANCE_MODES)}, got {self.balance!r}")
-        if not (math.isfinite(self.positive_scale) and self.positive_scale > 0):
-            raise ValueError(f"positive_scale must be a positive number, got {self.positive_scale!r}")
+        parse_positive_scale(self.positive_scale)
         if self.device not in ("auto", "cpu", "cuda"):
             raise ValueError(f"device must be auto, cpu or cuda, got {self.device!r}")
 
@@ -313,6 +314,44 @@ def dataset_groups(sources) -> dict[str, str]:
     return out
 
 
+def parse_positive_scale(spec: str | float) -> dict[str, float]:
+    """``--positive-scale``: ``"S"`` gives ``{"*": S}`` (every dataset), ``"pile=1.5,packed=1"``
+    one factor per scene kind."""
+    from vgn.sim.scene import SCENE_KINDS
+
+    text = str(spec).strip()
+    out: dict[str, float] = {}
+    for part in text.split(",") if "=" in text else [text]:
+        kind, _, value = part.rpartition("=")
+        kind = kind.strip() or "*"
+        if kind != "*" and kind not in SCENE_KINDS:
+            raise ValueError(f"positive_scale: unknown scene kind {kind!r} in {text!r} (known: {', '.join(SCENE_KINDS)})")
+        if kind in out:
+            raise ValueError(f"positive_scale: {kind!r} is given twice in {text!r}")
+        try:
+            v = float(value)
+        except ValueError:
+            v = math.nan
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f"positive_scale must be a positive number or KIND=S[,KIND=S], got {text!r}")
+        out[kind] = v
+    return out
+
+
+def scale_weights(weights: dict[str, float], scales: dict[str, float]) -> dict[str, float]:
+    """The positive weights of the datasets times their ``--positive-scale`` factor (by the scene
+    kind in each dataset's manifest when the factors are per kind)."""
+    if set(scales) <= {"*"}:
+        return {src: w * scales.get("*", 1.0) for src, w in weights.items()}
+    out = {}
+    for src, w in weights.items():
+        scene = read_manifest(src).get("config", {}).get("scene")
+        if scene is None:
+            raise DatasetError(f"{src}/manifest.json: no scene kind in its config, which a per-kind --positive-scale needs")
+        out[src] = w * scales.get(scene, 1.0)
+    return out
+
+
 def _weight_of(weights: dict[str, float] | float, sc: Scene, default: float) -> float:
     if isinstance(weights, dict):
         return float(weights.get(sc.source, default))
@@ -370,8 +409,8 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
     tr, val = split_scenes(scenes, cfg.val_fraction, cfg.seed)
     n_all, n_pos, pos_weight = class_balance(tr)
     groups = dataset_groups(sc.source for sc in tr) if cfg.balance == "objects" else None
-    weights = {k: v * cfg.positive_scale for k, v in dataset_weights(tr, cfg.balance, groups).items()}
-    pos_weight *= cfg.positive_scale
+    weights = scale_weights(dataset_weights(tr, cfg.balance, groups), parse_positive_scale(cfg.positive_scale))
+    pos_weight *= parse_positive_scale(cfg.positive_scale).get("*", 1.0)
     net = ConvNet().to(device)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
     start_epoch = 0
