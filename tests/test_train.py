@@ -285,7 +285,7 @@ def test_positive_scale_weights_positives_and_raises_quality(tmp_path):
     pos = b["label"] > 0.5
     assert float(q[3.0][pos].mean()) > float(q[1.0][pos].mean()) + 0.1
     assert float(q[3.0].mean()) > float(q[1.0].mean())
-    for bad in ("0", "-1", "nan", "pile", "pile=1.5,pile=2", "heap=2", "pile=x"):
+    for bad in ("0", "-1", "nan", "pile", "pile=1.5,pile=2", "heap=2", "pile=x", "pile=1.5,2", "=2"):
         with pytest.raises(ValueError, match="positive_scale"):
             TrainConfig(data=["x"], out="y", positive_scale=bad)
 

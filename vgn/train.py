@@ -322,7 +322,9 @@ def parse_positive_scale(spec: str | float) -> dict[str, float]:
     text = str(spec).strip()
     out: dict[str, float] = {}
     for part in text.split(",") if "=" in text else [text]:
-        kind, _, value = part.rpartition("=")
+        kind, eq, value = part.rpartition("=")
+        if "=" in text and not (eq and kind.strip()):
+            raise ValueError(f"positive_scale: {part.strip()!r} in {text!r} names no scene kind (give KIND=S for each)")
         kind = kind.strip() or "*"
         if kind != "*" and kind not in SCENE_KINDS:
             raise ValueError(f"positive_scale: unknown scene kind {kind!r} in {text!r} (known: {', '.join(SCENE_KINDS)})")
@@ -409,8 +411,9 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
     tr, val = split_scenes(scenes, cfg.val_fraction, cfg.seed)
     n_all, n_pos, pos_weight = class_balance(tr)
     groups = dataset_groups(sc.source for sc in tr) if cfg.balance == "objects" else None
-    weights = scale_weights(dataset_weights(tr, cfg.balance, groups), parse_positive_scale(cfg.positive_scale))
-    pos_weight *= parse_positive_scale(cfg.positive_scale).get("*", 1.0)
+    scales = parse_positive_scale(cfg.positive_scale)
+    weights = scale_weights(dataset_weights(tr, cfg.balance, groups), scales)
+    pos_weight *= scales.get("*", 1.0)
     net = ConvNet().to(device)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
     start_epoch = 0
