@@ -320,10 +320,11 @@ def parse_positive_scale(spec: str | float) -> dict[str, float]:
     from vgn.sim.scene import SCENE_KINDS
 
     text = str(spec).strip()
+    per_kind = "=" in text
     out: dict[str, float] = {}
-    for part in text.split(",") if "=" in text else [text]:
+    for part in text.split(",") if per_kind else [text]:
         kind, eq, value = part.rpartition("=")
-        if "=" in text and not (eq and kind.strip()):
+        if per_kind and not (eq and kind.strip()):
             raise ValueError(f"positive_scale: {part.strip()!r} in {text!r} names no scene kind (give KIND=S for each)")
         kind = kind.strip() or "*"
         if kind != "*" and kind not in SCENE_KINDS:
