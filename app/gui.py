@@ -18,6 +18,7 @@ import trimesh
 import viser
 
 from app.session import AppError, Session
+from vgn.benchmark import ROUND_ENDS
 from vgn.detection import STRATEGIES
 from vgn.geometry import Rotation, Transform, xyzw_to_wxyz
 from vgn.sim.gripper import GRIPPER
@@ -261,7 +262,8 @@ class GraspApp:
     def _step(self) -> None:
         res = self.s.step()
         if res is None:
-            self.notify("Round over", "no object left, no grasp found, or two failures in a row: start a new scene")
+            why = ROUND_ENDS.get(self.s.round_end() or "", "no scene")
+            self.notify("Round over", f"{why}: start a new scene")
             return
         self.replay(res)
 
@@ -276,7 +278,9 @@ class GraspApp:
 
         def job():
             m = self.s.run_rounds(int(self.n_rounds.value), progress=progress, stop=self.stop_rounds)
-            self.notify("Rounds done", f"success {m['success_rate']:.1f} %, cleared {m['percent_cleared']:.1f} %")
+            ends = ", ".join(f"{ROUND_ENDS[k]} {v}" for k, v in m["round_ends"].items() if v)
+            self.notify("Rounds done", f"success {m['success_rate']:.1f} %, cleared {m['percent_cleared']:.1f} %; "
+                        f"rounds ended: {ends}")
 
         self.run_long("rounds", job)
 

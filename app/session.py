@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from vgn.benchmark import BenchmarkConfig, load_attempts, run_round
+from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, load_attempts, run_round
 from vgn.camera import circle_views
 from vgn.detection import DetectionParams, Detector
 from vgn.geometry import Rotation, Transform
@@ -360,7 +360,20 @@ class Session:
             return self._execute(0, record=True)
 
     def round_over(self) -> bool:
-        return self.sim is None or self.sim.num_objects == 0 or len(self.detections) == 0 or self._failures_in_row >= 2
+        return self.sim is None or self.round_end() is not None
+
+    def round_end(self) -> str | None:
+        """Why the clutter-removal round on the current scene is over (a key of
+        :data:`vgn.benchmark.ROUND_ENDS`), or None while it goes on."""
+        if self.sim is None:
+            return None
+        if self.sim.num_objects == 0:
+            return "cleared"
+        if self._failures_in_row >= 2:
+            return "two_failures"
+        if len(self.detections) == 0:
+            return "no_grasp"
+        return None
 
     def run_rounds(self, n: int, *, progress=None, stop: threading.Event | None = None) -> dict:
         """Play ``n`` full rounds of the benchmark on new scenes (library code:
@@ -393,6 +406,7 @@ class Session:
                 totals["attempts"] += len(rd["attempts"])
                 totals["successes"] += sum(a["success"] for a in rd["attempts"])
                 totals["rounds"] += 1
+                totals["end_" + rd["end"]] += 1
                 self._changed()
             if progress is not None:
                 progress(r + 1, n, self._metrics(totals))
@@ -403,7 +417,8 @@ class Session:
     def _metrics(c: Counter) -> dict:
         return {"rounds": c["rounds"], "attempts": c["attempts"],
                 "success_rate": 100.0 * c["successes"] / max(c["attempts"], 1),
-                "percent_cleared": 100.0 * c["removed"] / max(c["placed"], 1)}
+                "percent_cleared": 100.0 * c["removed"] / max(c["placed"], 1),
+                "round_ends": {k: c["end_" + k] for k in ROUND_ENDS}}
 
     # attempts / failure inspection --------------------------------------------------------------------
     def _add_attempt(self, rec: dict) -> None:

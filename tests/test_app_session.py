@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from app.session import MAX_ATTEMPTS, AppError, Session
+from vgn.benchmark import ROUND_ENDS
 from vgn.grasp import SCHEMA_PATH
 from vgn.observation import Observation, save_observation
 
@@ -80,9 +81,17 @@ def test_clutter_removal_step_and_rounds(session):
     session.new_scene(seed=11)
     r = session.step()
     assert r is None or r.reason
+    # step until the round is over: it then says why, and a further step does nothing
+    for _ in range(12):
+        if session.step() is None:
+            break
+    assert session.round_over() and session.round_end() in ROUND_ENDS
+    n = len(session.attempts)
+    assert session.step() is None and len(session.attempts) == n
     seen = []
     m = session.run_rounds(1, progress=lambda d, n, m: seen.append((d, n)))
     assert seen == [(1, 1)] and m["rounds"] == 1
+    assert sum(m["round_ends"].values()) == 1 and set(m["round_ends"]) == set(ROUND_ENDS)
     assert 0 <= m["success_rate"] <= 100
     assert session.filter_attempts(outcome="all") == list(range(len(session.attempts)))
 

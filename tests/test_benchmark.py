@@ -3,7 +3,7 @@ import json
 import numpy as np
 import pytest
 
-from vgn.benchmark import BenchmarkConfig, load_attempts, run_benchmark
+from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, load_attempts, run_benchmark
 
 
 def cfg(out, ckpt, **kw):
@@ -30,6 +30,19 @@ def test_toy_benchmark_output_and_determinism(tmp_path, good_ckpt):
         assert recs[0]["scene"]["format"] == "vgn-scene"
     rounds = [json.loads(x) for x in (tmp_path / "w1" / "rounds.jsonl").read_text().splitlines()]
     assert [r["round"] for r in rounds] == [0, 1]
+    # each round says why it ended, consistently with its attempts, and the summary counts them
+    for rd in rounds:
+        tried = [a["success"] for a in recs if a["round"] == rd["round"]]
+        assert rd["end"] in ROUND_ENDS and len(tried) == rd["attempts"]
+        if rd["end"] == "two_failures":
+            assert tried[-2:] == [False, False]
+        elif tried[-2:] == [False, False]:
+            assert rd["end"] == "cleared"  # the second failure pushed the last object out
+        if rd["end"] in ("no_grasp", "nothing_visible"):
+            assert rd["removed"] < rd["placed"]
+    ends = s1["round_ends"]
+    assert sum(v["rounds"] for v in ends.values()) == 2
+    assert sum(v["objects_left"] for v in ends.values()) == s1["objects_placed"] - s1["objects_removed"]
     # the same seed and a deterministic strategy give the same results with 2 workers
     s2 = run_benchmark(cfg(tmp_path / "w2", good_ckpt, workers=2), print_table=False)
     assert s2["success_rate"] == s1["success_rate"] and s2["percent_cleared"] == s1["percent_cleared"]

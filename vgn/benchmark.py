@@ -9,7 +9,7 @@ Output directory (an open format: JSON lines plus compressed npz)::
 
     DIR/summary.json     metrics, counts per outcome, timings, the full configuration
     DIR/rounds.jsonl     one line per round: round, seed, objects placed, removed, attempts,
-                         the depth renderer
+                         why it ended (``end``, one of ROUND_ENDS), the depth renderer
     DIR/attempts.jsonl   one line per attempt: round, attempt, outcome, reason, width,
                          the executed grasp, number of detections, timings (ms), the scene
                          state before the attempt (objects, scales, poses) and its npz file
@@ -40,7 +40,15 @@ from vgn.detection import STRATEGIES, DetectionParams, Detector
 from vgn.sim.scene import FAILURE_REASONS, SCENE_KINDS, ClutterSim, Outcome
 from vgn.tsdf import fuse
 
-__all__ = ["BenchmarkConfig", "run_benchmark", "run_round", "load_attempts", "summarize"]
+#: why a round ended (``end`` in rounds.jsonl, counted in summary.json's ``round_ends``)
+ROUND_ENDS = {
+    "cleared": "no object left",
+    "no_grasp": "no grasp reached the threshold",
+    "two_failures": "two failures in a row",
+    "nothing_visible": "nothing visible",
+}
+
+__all__ = ["ROUND_ENDS", "BenchmarkConfig", "run_benchmark", "run_round", "load_attempts", "summarize"]
 
 
 @dataclass(frozen=True)
@@ -126,7 +134,13 @@ def run_round(sim: ClutterSim, detector: Detector, cfg: BenchmarkConfig, r: int)
     placed = sim.num_objects
     attempts = []
     failures_in_row = 0
-    while sim.num_objects > 0 and failures_in_row < 2:
+    while True:
+        if sim.num_objects == 0:
+            end = "cleared"
+            break
+        if failures_in_row >= 2:
+            end = "two_failures"
+            break
         state = sim.get_state()
         t = time.perf_counter()
         depth, views = sim.scan(cfg.views)
@@ -135,9 +149,11 @@ def run_round(sim: ClutterSim, detector: Detector, cfg: BenchmarkConfig, r: int)
         grid = fuse(depth, sim.intrinsic, views, size=sim.size, resolution=40).grid()
         t_fuse = time.perf_counter() - t
         if not np.any(grid > 0):
-            break  # nothing visible
+            end = "nothing_visible"
+            break
         det = detector.detect(grid, sim.size / 40, rng=rng, integration_ms=t_fuse * 1000)
         if len(det) == 0:
+            end = "no_grasp"
             break
         grasp = det[0]
         t = time.perf_counter()
@@ -177,7 +193,7 @@ def run_round(sim: ClutterSim, detector: Detector, cfg: BenchmarkConfig, r: int)
             )
         attempts.append(rec)
     removed = sum(a["success"] for a in attempts)
-    return {"round": r, "seed": scene_seed, "placed": placed, "removed": removed,
+    return {"round": r, "seed": scene_seed, "placed": placed, "removed": removed, "end": end,
             "attempts": attempts, "scene_ms": t_scene * 1000, "renderer": sim.renderer}
 
 
@@ -200,6 +216,11 @@ def summarize(rounds: list[dict], cfg: BenchmarkConfig | None = None) -> dict:
     placed = sum(rd["placed"] for rd in rounds)
     removed = sum(rd["removed"] for rd in rounds)
     reasons = Counter(a["reason"] for a in attempts)
+    ends = {k: {"rounds": 0, "objects_left": 0} for k in ROUND_ENDS}
+    for rd in rounds:
+        if rd.get("end") in ends:  # rounds recorded before ``end`` existed have none
+            ends[rd["end"]]["rounds"] += 1
+            ends[rd["end"]]["objects_left"] += rd["placed"] - rd["removed"]
 
     def mean(key):
         vals = [a["timings_ms"][key] for a in attempts]
@@ -221,6 +242,7 @@ def summarize(rounds: list[dict], cfg: BenchmarkConfig | None = None) -> dict:
         "objects_placed": placed,
         "objects_removed": removed,
         "outcomes": {k: reasons.get(k, 0) for k in (Outcome.SUCCESS, *FAILURE_REASONS)},
+        "round_ends": ends,
         "mean_ms_per_round": per_round,
         "mean_round_s": sum(per_round.values()) / 1000.0,
         "config": asdict(cfg) if cfg else None,
@@ -298,10 +320,16 @@ def format_summary(s: dict) -> str:
         f"  planning time     {s['planning_time_ms']:6.1f} ms (network + post-processing, mean)",
         f"  integration time  {s['integration_time_ms']:6.1f} ms (mean)",
         "  outcomes          " + ", ".join(f"{k} {v}" for k, v in s["outcomes"].items()),
+        "  rounds ended      " + ", ".join(_format_end(k, v) for k, v in s.get("round_ends", {}).items()),
         f"  mean per round    {s['mean_round_s']:.2f} s: "
         + ", ".join(f"{k} {v:.0f} ms" for k, v in s["mean_ms_per_round"].items()),
     ]
     return "\n".join(lines)
+
+
+def _format_end(key: str, counts: dict) -> str:
+    left = f" ({counts['objects_left']} objects left)" if counts["objects_left"] else ""
+    return f"{ROUND_ENDS[key]} {counts['rounds']}{left}"
 
 
 def load_attempts(run_dir: str | Path) -> list[dict]:
