@@ -38,4 +38,4 @@ for entry in "${shipped[@]}"; do
   done
   dirs+=("$VIEW/$d")
 done
-.venv/bin/vgn train --data "${dirs[@]}" --out "$OUT" --epochs "$EPOCHS" --lr 1e-3 --batch-size 4 --seed 0 --balance objects --threads 2
+.venv/bin/vgn train --data "${dirs[@]}" --out "$OUT" --epochs "$EPOCHS" --lr 1e-3 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2
