@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, load_attempts, run_round
+from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, load_attempts, round_end, run_round
 from vgn.camera import circle_views
 from vgn.detection import DetectionParams, Detector
 from vgn.geometry import Rotation, Transform
@@ -367,13 +367,10 @@ class Session:
         :data:`vgn.benchmark.ROUND_ENDS`), or None while it goes on."""
         if self.sim is None:
             return None
-        if self.sim.num_objects == 0:
-            return "cleared"
-        if self._failures_in_row >= 2:
-            return "two_failures"
-        if len(self.detections) == 0:
-            return "no_grasp"
-        return None
+        end = round_end(self.sim.num_objects, self._failures_in_row)
+        if end is None and len(self.detections) == 0:
+            end = "no_grasp"
+        return end
 
     def run_rounds(self, n: int, *, progress=None, stop: threading.Event | None = None) -> dict:
         """Play ``n`` full rounds of the benchmark on new scenes (library code:

@@ -48,7 +48,7 @@ ROUND_ENDS = {
     "nothing_visible": "nothing visible",
 }
 
-__all__ = ["ROUND_ENDS", "BenchmarkConfig", "run_benchmark", "run_round", "load_attempts", "summarize"]
+__all__ = ["ROUND_ENDS", "BenchmarkConfig", "run_benchmark", "run_round", "round_end", "load_attempts", "summarize"]
 
 
 @dataclass(frozen=True)
@@ -124,6 +124,17 @@ def _npz_bytes(**arrays) -> bytes:
     return buf.getvalue()
 
 
+def round_end(num_objects: int, failures_in_row: int) -> str | None:
+    """The end of a round that is known before the next scan: ``"cleared"`` when no object is
+    left, ``"two_failures"`` after two failed grasps in a row, else None (the scan may still end
+    it: ``"nothing_visible"``, ``"no_grasp"``)."""
+    if num_objects == 0:
+        return "cleared"
+    if failures_in_row >= 2:
+        return "two_failures"
+    return None
+
+
 def run_round(sim: ClutterSim, detector: Detector, cfg: BenchmarkConfig, r: int) -> dict:
     """Play round ``r``; returns its record with the attempts (npz payloads as bytes)."""
     rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, r]))
@@ -135,11 +146,8 @@ def run_round(sim: ClutterSim, detector: Detector, cfg: BenchmarkConfig, r: int)
     attempts = []
     failures_in_row = 0
     while True:
-        if sim.num_objects == 0:
-            end = "cleared"
-            break
-        if failures_in_row >= 2:
-            end = "two_failures"
+        end = round_end(sim.num_objects, failures_in_row)
+        if end is not None:
             break
         state = sim.get_state()
         t = time.perf_counter()
