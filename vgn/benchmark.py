@@ -226,9 +226,8 @@ def summarize(rounds: list[dict], cfg: BenchmarkConfig | None = None) -> dict:
     reasons = Counter(a["reason"] for a in attempts)
     ends = {k: {"rounds": 0, "objects_left": 0} for k in ROUND_ENDS}
     for rd in rounds:
-        if rd.get("end") in ends:  # rounds recorded before ``end`` existed have none
-            ends[rd["end"]]["rounds"] += 1
-            ends[rd["end"]]["objects_left"] += rd["placed"] - rd["removed"]
+        ends[rd["end"]]["rounds"] += 1
+        ends[rd["end"]]["objects_left"] += rd["placed"] - rd["removed"]
 
     def mean(key):
         vals = [a["timings_ms"][key] for a in attempts]
