@@ -205,14 +205,22 @@ class Gripper:
         because ``abort_if()`` said so after a step."""
         T = self.tcp_pose()  # start from where the hand really is, as the original did
         n_steps, dist_step, sub = self._line(T, target, eef_step, vel)
+        # the hold of each waypoint is T * T_tcp_body with T's rotation fixed: the same
+        # numbers as that product, without building it 50 times
+        p = self.world.p
+        quat = (T.rotation * self.T_tcp_body.rotation).as_quat().tolist()
+        offset = T.rotation.apply(self.T_tcp_body.translation)
+        rotation = Rotation.from_quat(T.rotation.as_quat())  # what T.copy() holds
+        position = T.translation
         for _ in range(n_steps):
-            T.translation = T.translation + dist_step
-            self._hold(T * self.T_tcp_body)
+            position = position + dist_step
+            p.changeConstraint(self.constraint, jointChildPivot=(offset + position).tolist(),
+                               jointChildFrameOrientation=quat, maxForce=300)
             for _ in range(sub):
                 self.world.step()
                 if on_step is not None:
                     on_step()
-            self.T_world_tcp = T.copy()
+            self.T_world_tcp = Transform(rotation, position)
             if abort_on_contact and self.in_contact():
                 return True
             if abort_if is not None and abort_if():

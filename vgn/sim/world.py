@@ -9,6 +9,7 @@ gravity -9.81 m/s^2 along z.
 
 from __future__ import annotations
 
+import functools
 import os
 import pkgutil
 from dataclasses import dataclass
@@ -47,6 +48,18 @@ class Body:
 
 
 _EGL_OWNER: list = []  # the one World of this process that holds the EGL plugin
+
+
+class _Client(bullet_client.BulletClient):
+    """A ``BulletClient`` that keeps each pybullet function it has bound to its client id,
+    so that later calls skip ``BulletClient.__getattr__`` (about 1 µs a call, and the
+    simulation makes hundreds of thousands of calls per scene)."""
+
+    def __getattr__(self, name):
+        attribute = super().__getattr__(name)
+        if name != "disconnect" and isinstance(attribute, functools.partial):
+            self.__dict__[name] = attribute
+        return attribute
 
 
 RENDERERS = ("raycast", "egl", "tiny")
@@ -97,7 +110,7 @@ class World:
     def _connect(self) -> None:
         gui, egl = self._gui, self._want_egl
         mode = pybullet.GUI if gui else pybullet.DIRECT
-        self.p = bullet_client.BulletClient(connection_mode=mode)
+        self.p = _Client(connection_mode=mode)
         self.egl_plugin = -1
         if egl and not gui and not _EGL_OWNER:
             loader = pkgutil.get_loader("eglRenderer")
