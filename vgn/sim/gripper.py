@@ -247,13 +247,15 @@ class Gripper:
             p.resetJointState(self.uid, j, q, 0.0 if pose_only else dq)
 
     def free_approach(self, T_pregrasp: Transform, T_grasp: Transform, *, eef_step: float = 0.002,
-                      vel: float = 0.10) -> tuple[list[tuple[int, tuple]], tuple, int, Transform]:
+                      vel: float = 0.10, stop=None) -> tuple[list[tuple[int, tuple]], tuple, int, Transform] | None:
         """Simulate :meth:`move_tcp_xyz` from ``T_pregrasp`` to ``T_grasp`` (the same
         waypoints, steps and hold) in this hand's world, which must hold nothing else.
         Returns ``(checks, final, steps, T_world_tcp)``: for each waypoint's contact test
         the number of physics steps before it and the hand's state then (what the collision
         detection of the waypoint's last step saw); the state at the end, the number of
-        steps taken, and the final TCP target."""
+        steps taken, and the final TCP target. ``stop(steps, state)``, if given, is asked
+        at each of those tests as it comes; if it says True, the motion ends there and the
+        result is None."""
         self.reset(T_pregrasp)
         p = self.world.p
         T = self.tcp_pose()
@@ -269,6 +271,9 @@ class Gripper:
             for k in range(sub):
                 if k == sub - 1:
                     checks.append((steps, self.get_state()))
+                    if stop is not None and stop(*checks[-1]):
+                        self.world.sim_time += steps * self.world.dt
+                        return None
                 p.stepSimulation()
                 steps += 1
         self.world.sim_time += steps * self.world.dt

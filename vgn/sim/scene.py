@@ -390,7 +390,10 @@ class ClutterSim:
         is ``motion``, recorded once from the state the trial starts from (see
         :class:`SceneMotion`; None: the objects stay where they are). At each waypoint's
         contact test both are put where that step's collision detection saw them, and only
-        the collision detection runs. The answers are the dynamic approach's
+        the collision detection runs, test by test as the hand's motion is simulated, so a
+        motion that touches something is simulated only as far as the first contact. The
+        motions that touch nothing are kept for the trial that follows (the yaws of a grasp
+        point are tested together). The answers are the dynamic approach's
         (tests/test_data.py measures the agreement)."""
         T_world_grasp = grasp.pose if isinstance(grasp, Grasp) else grasp
         g = self.gripper
@@ -399,22 +402,32 @@ class ClutterSim:
         self.world.update_contacts()
         if g.in_contact():
             return Outcome.COLLISION_PREGRASP
-        key = (T_world_grasp.translation.tobytes(), T_world_grasp.rotation.as_quat().tobytes())
-        if key not in self._free_cache:
-            if self._free_hand is None:
-                self._free_hand = Gripper(World())
-            if len(self._free_cache) >= 12:  # the yaws of a grasp point are tried together
-                self._free_cache.clear()
-            self._free_cache[key] = self._free_hand.free_approach(T_world_pregrasp, T_world_grasp)
-        checks, final, steps, T_world_tcp = self._free_cache[key]
         p = self.world.p
-        for step, state in checks:
+
+        def touches(step: int, state: tuple) -> bool:
             g.set_state(state, pose_only=True)
             if motion is not None:
                 motion.place(step, poses_only=True)
             p.performCollisionDetection()
-            if p.getContactPoints(g.uid):
+            return bool(p.getContactPoints(g.uid))
+
+        key = (T_world_grasp.translation.tobytes(), T_world_grasp.rotation.as_quat().tobytes())
+        if key in self._free_cache:
+            checks, final, steps, T_world_tcp = self._free_cache[key]
+            if any(touches(step, state) for step, state in checks):
                 return Outcome.COLLISION_APPROACH
+        else:
+            # the hand's motion and the tests interleaved: a motion that touches something is
+            # simulated only as far as the first contact (and not kept)
+            if self._free_hand is None:
+                self._free_hand = Gripper(World())
+            run = self._free_hand.free_approach(T_world_pregrasp, T_world_grasp, stop=touches)
+            if run is None:
+                return Outcome.COLLISION_APPROACH
+            if len(self._free_cache) >= 12:  # the yaws of a grasp point are tried together
+                self._free_cache.clear()
+            self._free_cache[key] = run
+            checks, final, steps, T_world_tcp = run
         g.set_state(final)
         if motion is not None:
             motion.place(steps)
