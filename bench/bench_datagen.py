@@ -3,19 +3,21 @@
     .venv/bin/python bench/bench_datagen.py [--objects DIR] [--scenes 4]
 
 Ours: label_scene as `vgn generate` runs it (kinematic approach checks, early exit of
-certain failures, only the yaws that can change the result simulated). Baseline in the
-same run: the original's procedure, all six yaws of every grasp simulated to the end
-(dynamic approach, full close and lift), on the same scenes and grasp points; the table
-also says how many of the labels agree.
+certain failures, only the yaws that can change the result simulated, and the objects a
+trial cannot reach left out of its physics). Baseline in the same run: the original's
+procedure, all six yaws of every grasp simulated to the end (dynamic approach, full close
+and lift), on the same scenes and grasp points; the table also says how many of the labels
+agree. Two more rows size what leaving objects out changes: ours with every object
+simulated (``isolate=False``), and the same with each scene's bodies reordered in Bullet's
+arrays (``reorder_bodies``), which changes nothing physical, so that its disagreement is
+the labels' own numerical noise.
 
 ``--physics NAME=VALUE ...`` adds a row for each PyBullet engine parameter given (for
 example ``numSolverIterations=50`` or ``solverResidualThreshold=1e-3``): ours with that
 parameter set for the grasp trials only (each scene is still made with the default
 physics, so the scenes and grasp points are the same), and how many of its labels agree
 with ours at the default. They change the physics FACTS.md fixes; the rows are there to
-size what such a change would buy. With them comes a row that changes nothing physical: ours
-with each scene's bodies reordered in Bullet's arrays (``reorder_bodies``), so that the
-agreement of the other rows can be read against the labels' own numerical noise.
+size what such a change would buy.
 """
 
 from __future__ import annotations
@@ -65,7 +67,7 @@ def reorder_bodies(sim) -> None:
         p.changeDynamics(u, -1, mass=p.getDynamicsInfo(u, -1)[0])
 
 
-def run(sim, seeds, fast: bool, physics: dict | None = None, reorder: bool = False):
+def run(sim, seeds, fast: bool, physics: dict | None = None, reorder: bool = False, isolate: bool = True):
     real, reset = labels.evaluate_grasp_point, sim.reset
     if not fast:
         labels.evaluate_grasp_point = original_evaluate
@@ -88,7 +90,7 @@ def run(sim, seeds, fast: bool, physics: dict | None = None, reorder: bool = Fal
     t = time.process_time()
     try:
         for s in seeds:
-            r = labels.label_scene(sim, np.random.default_rng(s), 120)
+            r = labels.label_scene(sim, np.random.default_rng(s), 120, isolate=isolate)
             if r is not None:
                 out.append(r.labels)
     finally:
@@ -118,27 +120,37 @@ def main() -> None:
     sim = ClutterSim("pile", args.objects)
     seeds = list(range(1000, 1000 + args.scenes))
     l1, t1 = run(sim, seeds, True)
+    iso = dict(sim.isolation)
     l0, t0 = run(sim, seeds, False)
+    l2, t2 = run(sim, seeds, True, isolate=False)
+    l3, t3 = run(sim, seeds, True, isolate=False, reorder=True)
     n1, p1, n0, p0 = len(l1), int(l1.sum()), len(l0), int(l0.sum())
-    same = len(l1) == len(l0)
-    agree = f"labels agree: {np.mean(l1 == l0) * 100:.1f} % ({int(np.sum(l1 != l0))} differ)" if same else "n/a"
-    def against_ours(name: str, lv: np.ndarray, tv: float) -> tuple:
-        ok = f"{np.mean(lv == l1) * 100:.1f} % of labels as ours" if len(lv) == len(l1) else "n/a"
-        return (name, f"{len(lv) / tv * 3600:10,.0f} labels/core-hour",
-                f"{int(lv.sum()) / tv * 3600:8,.0f} positives/core-hour", f"{(len(lv) / tv) / (n1 / t1):.2f} x ours, {ok}")
 
-    rows = []
-    if variants:
-        # what two equally valid simulations disagree on: the labels' own noise, for scale
-        rows.append(against_ours("ours, bodies reordered (same physics)", *run(sim, seeds, True, reorder=True)))
+    def agree(a: np.ndarray, b: np.ndarray, name: str) -> str:
+        if len(a) != len(b):
+            return "n/a"
+        return f"{np.mean(a == b) * 100:.1f} % of labels as {name} ({int(np.sum(a != b))} differ)"
+
+    def row(name: str, lv: np.ndarray, tv: float, note: str) -> tuple:
+        return (name, f"{len(lv) / tv * 3600:10,.0f} labels/core-hour",
+                f"{int(lv.sum()) / tv * 3600:8,.0f} positives/core-hour",
+                f"{(len(lv) / tv) / (n1 / t1):.2f} x ours, {note}")
+
+    rows = [
+        row("ours, every object simulated", l2, t2, agree(l2, l1, "ours")),
+        row("ours, every object simulated, bodies reordered (noise)", l3, t3,
+            agree(l3, l2, "the row above")),
+    ]
     for item, physics in variants:
-        rows.append(against_ours(f"ours, {item}", *run(sim, seeds, True, physics)))
+        lv, tv = run(sim, seeds, True, physics)
+        rows.append(row(f"ours, {item}", lv, tv, agree(lv, l1, "ours")))
     table(f"data generation, pile / {Path(args.objects).name}, {args.scenes} scenes x 120 grasps, one process, CPU time", [
         ("ours", f"{n1 / t1 * 3600:10,.0f} labels/core-hour", f"{p1 / t1 * 3600:8,.0f} positives/core-hour",
-         f"({n1} labels, {p1} positive, {t1:.1f} s)"),
+         f"({n1} labels, {p1} positive, {t1:.1f} s; objects left out of {iso['closes']} closes and "
+         f"{iso['lifts_alone']} lifts, {iso['run_again']} trials run again in full)"),
         ("baseline: every trial simulated to the end", f"{n0 / t0 * 3600:10,.0f} labels/core-hour",
          f"{p0 / t0 * 3600:8,.0f} positives/core-hour", f"({n0} labels, {p0} positive, {t0:.1f} s)"),
-        ("speed-up", f"{(n1 / t1) / (n0 / t0):.2f} x", agree),
+        ("speed-up", f"{(n1 / t1) / (n0 / t0):.2f} x", agree(l1, l0, "the baseline")),
         *rows,
     ])
 

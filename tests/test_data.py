@@ -197,3 +197,89 @@ def test_object_count_option_sets_the_scene_size_and_is_part_of_the_dataset(tmp_
     with pytest.raises(ValueError, match="other settings"):
         generate(dataclasses.replace(one, grasps=16, object_count="poisson"))
     assert "object_count" not in small_cfg(tmp_path / "d", grasps=8).identity()
+
+
+def two_blocks(gap_y: float):
+    """A bar at the workspace centre and a cube ``gap_y`` m beside it along y (block faces
+    apart), both at rest; and a top-down grasp across the bar's 3 cm width."""
+    from vgn.sim.objects import get_object_set
+    from vgn.sim.scene import TABLE_HEIGHT
+
+    blocks = get_object_set("blocks")
+    path = {u.stem: u for u in blocks.urdfs}
+    sim = ClutterSim("pile", "blocks")
+    sim._clear()
+    bar = sim._add_object(path["block_bar"], Transform(translation=[0.15, 0.15, TABLE_HEIGHT + 0.0155]), 1.0).uid
+    cube_y = 0.15 + 0.03 + gap_y + 0.015  # the bar is 6 cm along y, the cube 3 cm
+    cube = sim._add_object(path["block_cube"], Transform(translation=[0.15, cube_y, TABLE_HEIGHT + 0.0155]), 1.0).uid
+    sim.wait_for_rest()
+    # TCP 3 cm above the bar's top: lower, the fingertips touch the table on the way in
+    grasp = Transform(Rotation.from_euler("x", np.pi) * Rotation.from_euler("z", np.pi / 2),
+                      [0.15, 0.15, TABLE_HEIGHT + 0.06])
+    return sim, bar, cube, grasp
+
+
+def data_trial(sim, grasp, state, isolate: bool):
+    sim.world.restore_state(state)
+    return sim.execute_grasp(grasp, allow_contact=False, remove=False, early_exit=True, kinematic_approach=True,
+                             isolate_from=state if isolate else None)
+
+
+def test_the_objects_a_trial_cannot_reach_are_left_out_and_the_outcome_stays():
+    sim, bar, cube, grasp = two_blocks(0.03)
+    state = sim.world.save_state()
+    full = data_trial(sim, grasp, state, isolate=False)
+    assert sim.isolation == {"closes": 0, "lifts_alone": 0, "run_again": 0}
+    alone = data_trial(sim, grasp, state, isolate=True)
+    assert full.success and alone.success
+    assert alone.width == pytest.approx(full.width, abs=5e-4)
+    # the cube, 3 cm away, was left out of the close, and the lift finished with the bar alone
+    assert sim.isolation == {"closes": 1, "lifts_alone": 1, "run_again": 0}
+    assert alone.steps == full.steps
+    # what the closing fingers can reach: the bar, and what lies within 1 cm of it
+    sim.world.restore_state(state)
+    assert sim.approach_collision(grasp) is None  # the hand where the close begins
+    assert sim._bystanders() == {cube}
+    near, nbar, ncube, ngrasp = two_blocks(0.005)
+    assert near.approach_collision(ngrasp) is None
+    assert near._bystanders() == set()  # 5 mm from the bar: it might be pushed, so it stays
+
+
+def test_a_trial_that_comes_near_an_object_left_out_runs_again_in_full():
+    sim, bar, cube, grasp = two_blocks(0.03)
+    state = sim.world.save_state()
+    p = sim.world.p
+    cube_pose = p.getBasePositionAndOrientation(cube)
+    # the check: an object left out comes back where it was, and a body that stayed and now
+    # lies within half the gap of it is caught
+    saved = sim._set_aside({bar})
+    assert set(saved) == {cube} and p.getBasePositionAndOrientation(cube)[0][2] > 50
+    p.resetBasePositionAndOrientation(bar, cube_pose[0], cube_pose[1])
+    assert not sim._bring_back(saved)
+    back = p.getBasePositionAndOrientation(cube)
+    assert np.allclose(back[0], cube_pose[0], atol=1e-12) and np.allclose(back[1], cube_pose[1], atol=1e-12)
+    sim.world.restore_state(state)
+    assert sim._bring_back(sim._set_aside({bar}))
+    # a trial whose check fails is run again from the caller's state, in full
+    full = data_trial(sim, grasp, state, isolate=False)
+    sim._bring_back = lambda saved: False
+    again = data_trial(sim, grasp, state, isolate=True)
+    assert sim.isolation["run_again"] == 1
+    assert (again.success, again.reason, again.steps) == (full.success, full.reason, full.steps)
+    assert again.width == pytest.approx(full.width, abs=1e-6)
+
+
+def test_leaving_objects_out_keeps_the_labels_of_piles():
+    sim = ClutterSim("pile", "blocks")
+    runs = {}
+    for isolate in (True, False):
+        before = dict(sim.isolation)
+        runs[isolate] = [label_scene(sim, np.random.default_rng(s), 40, isolate=isolate) for s in (2, 5)]
+        runs[isolate, "left out"] = {k: sim.isolation[k] - before[k] for k in before}
+    on, off = (np.concatenate([r.labels for r in runs[k]]) for k in (True, False))
+    for a, b in zip(runs[True], runs[False]):
+        assert np.array_equal(a.positions, b.positions)  # the same scenes and grasp points
+    assert runs[False, "left out"] == {"closes": 0, "lifts_alone": 0, "run_again": 0}
+    assert runs[True, "left out"]["closes"] > 0 and runs[True, "left out"]["lifts_alone"] > 0
+    assert on.sum() >= 5
+    assert np.sum(on != off) <= 1

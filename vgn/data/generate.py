@@ -36,8 +36,9 @@ __all__ = ["GenerateConfig", "generate", "read_shard", "read_manifest", "shard_p
 #: dataset is resumed only by the version that began it. 1: approaches swept through the
 #: grasp's waypoints kinematically, every yaw simulated (datasets that record no version).
 #: 2: approaches tested at the poses of the hand's simulated motion, the close stopped when
-#: the fingers shut, only the yaws that can change the result simulated.
-GENERATOR = 2
+#: the fingers shut, only the yaws that can change the result simulated. 3: as 2, with the
+#: objects a trial cannot reach left out of its physics (vgn.data.labels).
+GENERATOR = 3
 
 
 class DatasetError(ValueError):

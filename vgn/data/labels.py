@@ -13,6 +13,12 @@ scene: the hand's motion is simulated alone and the objects' once per scene, and
 poses are tested for contacts. Then the simulated trials stop once the outcomes known fix
 the label, yaw and width (the same result as trying all six; tests/test_data.py checks
 this for every outcome pattern).
+
+A trial's physics leaves out the objects it cannot reach: while the fingers close, the
+objects farther than 1 cm from their way and from every object that can be reached; once
+the hand holds one object clear of the others, all but those in the rest of the lift's way.
+A physics step costs what the objects in it cost, so this makes a trial about twice as
+fast; a trial that comes near an object left out is run again in full.
 """
 
 from __future__ import annotations
@@ -99,7 +105,8 @@ def decided(known: list[bool | None]) -> bool:
 
 
 def evaluate_grasp_point(sim: ClutterSim, state: int, position: np.ndarray, normal: np.ndarray,
-                         n_yaws: int = N_YAWS, *, motion: SceneMotion | None = None) -> tuple[Rotation, float, int, int]:
+                         n_yaws: int = N_YAWS, *, motion: SceneMotion | None = None,
+                         isolate: bool = True) -> tuple[Rotation, float, int, int]:
     """Try ``n_yaws`` yaws about the approach axis; returns (orientation, width, label,
     trials that stepped the scene).
 
@@ -108,7 +115,9 @@ def evaluate_grasp_point(sim: ClutterSim, state: int, position: np.ndarray, norm
     every yaw's approach is tested without stepping the scene
     (:meth:`ClutterSim.approach_collision`, with the scene's ``motion`` from ``state``; a
     contact there is a failure). Then the others run in order until the outcomes known fix
-    the result (:func:`decided`)."""
+    the result (:func:`decided`). With ``isolate`` the objects a trial cannot reach are left
+    out of its physics (:meth:`ClutterSim._close_and_lift`); a trial that reaches one after
+    all runs again in full from ``state``."""
     R = grasp_frame(normal)
     yaws = np.linspace(0.0, np.pi, n_yaws)
     poses = [Transform(R * Rotation.from_euler("z", yaw), position) for yaw in yaws]
@@ -126,7 +135,7 @@ def evaluate_grasp_point(sim: ClutterSim, state: int, position: np.ndarray, norm
             break
         sim.world.restore_state(state)
         res = sim.execute_grasp(pose, allow_contact=False, remove=False, early_exit=True,
-                                kinematic_approach=True, motion=motion)
+                                kinematic_approach=True, motion=motion, isolate_from=state if isolate else None)
         known[i], widths[i] = res.success, res.width
         stepped += 1
     sim.gripper.park()
@@ -161,9 +170,10 @@ def draw_object_count(spec: str, rng: np.random.Generator) -> int:
 
 
 def label_scene(sim: ClutterSim, rng: np.random.Generator, n_grasps: int = 120, *,
-                seed: int | None = None, object_count: str = "poisson") -> SceneLabels | None:
+                seed: int | None = None, object_count: str = "poisson", isolate: bool = True) -> SceneLabels | None:
     """Make one scene and label ``n_grasps`` grasps in it. None if nothing is visible.
-    ``object_count``: how many objects the scene gets (``draw_object_count``)."""
+    ``object_count``: how many objects the scene gets (``draw_object_count``); ``isolate``:
+    see :func:`evaluate_grasp_point`."""
     n_objects = draw_object_count(object_count, rng)
     sim.reset(n_objects, rng, seed=seed)
     if sim.num_objects == 0:
@@ -188,7 +198,7 @@ def label_scene(sim: ClutterSim, rng: np.random.Generator, n_grasps: int = 120, 
         i = int(rng.integers(len(points)))
         point, normal = points[i], normals[i] / np.linalg.norm(normals[i])
         p = point + normal * rng.uniform(-0.1 * fd, 1.1 * fd)
-        R, w, label, n = evaluate_grasp_point(sim, state, p, normal, motion=motion)
+        R, w, label, n = evaluate_grasp_point(sim, state, p, normal, motion=motion, isolate=isolate)
         trials += n
         pos.append(p)
         ori.append(R.as_quat())

@@ -186,6 +186,10 @@ class ClutterSim:
         self.gripper: Gripper | None = None
         self._free_hand: Gripper | None = None  # the hand alone in a world of its own (approach_collision)
         self._free_cache: dict = {}  # its latest motions, by grasp pose
+        #: what leaving objects out of grasp trials did (:meth:`_close_and_lift`): trials that
+        #: set objects aside while the fingers closed, lifts finished with one object alone,
+        #: and trials run again in full because an object left out was reached
+        self.isolation = {"closes": 0, "lifts_alone": 0, "run_again": 0}
         self._clear()
 
     # set-up -----------------------------------------------------------------------------------
@@ -435,6 +439,136 @@ class ClutterSim:
         g.T_world_tcp = T_world_tcp.copy()
         return None
 
+    #: how far (m) an object must be from the hand, from the fingers' way and from the
+    #: objects of a grasp trial to be set aside for part of it (data generation only;
+    #: :meth:`_close_and_lift`)
+    ISOLATION_GAP = 0.01
+    #: an object moving faster than this (norm of linear plus angular velocity) is never set
+    #: aside while the fingers close
+    ISOLATION_REST = 1e-3
+
+    def _near(self, a: int, b: int, distance: float) -> bool:
+        return bool(self.world.p.getClosestPoints(a, b, distance))
+
+    def _set_aside(self, keep) -> dict[int, tuple]:
+        """Move every object not in ``keep`` far apart and out of the way, at rest. Returns
+        their states (pose and velocity) for :meth:`_bring_back`."""
+        p = self.world.p
+        saved = {}
+        for i, u in enumerate(self.objects):
+            if u not in keep:
+                saved[u] = (*p.getBasePositionAndOrientation(u), *p.getBaseVelocity(u))
+                p.resetBasePositionAndOrientation(u, [100.0 + 2.0 * i, 100.0, 100.0], [0.0, 0.0, 0.0, 1.0])
+                p.resetBaseVelocity(u, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        return saved
+
+    def _bring_back(self, saved: dict[int, tuple]) -> bool:
+        """Put the objects :meth:`_set_aside` moved back as they were. False if one of the
+        objects that stayed, or the hand, has come within half :attr:`ISOLATION_GAP` of
+        where one of them is: then they might have touched."""
+        p = self.world.p
+        for u, (pos, orn, lin, ang) in saved.items():
+            p.resetBasePositionAndOrientation(u, pos, orn)
+            p.resetBaseVelocity(u, lin, ang)
+        stayed = [self.gripper.uid, *(u for u in self.objects if u not in saved)]
+        half = 0.5 * self.ISOLATION_GAP
+        return not any(self._near(u, v, half) for u in saved for v in stayed)
+
+    def _bystanders(self) -> set[int]:
+        """The objects the closing fingers cannot reach: farther than :attr:`ISOLATION_GAP`
+        from the hand with its fingers anywhere between open and shut, and from every other
+        object that can be reached, and at rest (:attr:`ISOLATION_REST`)."""
+        p = self.world.p
+        g = self.gripper
+        hand, gap = g.uid, self.ISOLATION_GAP
+        part = set()
+        for u in self.objects:
+            lin, ang = p.getBaseVelocity(u)
+            if np.linalg.norm(lin) + np.linalg.norm(ang) > self.ISOLATION_REST:
+                part.add(u)
+        # the fingers' way, tested at widths from open to shut, at most the gap apart
+        fingers = [p.getJointState(hand, j)[:2] for j in (g.j1, g.j2)]
+        half_width = 0.5 * g.max_opening_width
+        for w in np.linspace(half_width, 0.0, int(np.ceil(half_width / gap)) + 1):
+            for j in (g.j1, g.j2):
+                p.resetJointState(hand, j, w)
+            part.update(u for u in self.objects if u not in part and self._near(hand, u, gap))
+        for j, (q, dq) in zip((g.j1, g.j2), fingers):
+            p.resetJointState(hand, j, q, dq)
+        front = list(part)
+        while front:
+            k = front.pop()
+            for u in self.objects:
+                if u not in part and self._near(k, u, gap):
+                    part.add(u)
+                    front.append(u)
+        return set(self.objects) - part
+
+    def _lift_alone(self, T_world_retreat: Transform) -> bool:
+        """During the lift: if the hand touches one object only, that object touches nothing
+        but the hand, and both are at least :attr:`ISOLATION_GAP` from every other object,
+        set aside the other objects that the rest of the lift cannot reach (the hand and the
+        object, moved along it in steps of the gap, stay farther than the gap from them).
+        Returns whether it did."""
+        p = self.world.p
+        g = self.gripper
+        hand, gap = g.uid, self.ISOLATION_GAP
+        touching = {c[2] for c in p.getContactPoints(hand)}
+        if len(touching) != 1:
+            return False
+        (held,) = touching
+        if held not in self.objects or any(c[2] != hand for c in p.getContactPoints(held)):
+            return False
+        others = [u for u in self.objects if u != held]
+        if any(self._near(held, u, gap) or self._near(hand, u, gap) for u in others):
+            return False
+        way = T_world_retreat.translation - g.T_world_tcp.translation
+        n = int(np.ceil(np.linalg.norm(way) / gap))
+        poses = {b: p.getBasePositionAndOrientation(b) for b in (hand, held)}
+        in_way = set()
+        for k in range(1, n + 1):
+            for b, (pos, orn) in poses.items():
+                p.resetBasePositionAndOrientation(b, (np.asarray(pos) + way * (k / n)).tolist(), orn)
+            in_way.update(u for u in others if u not in in_way and (self._near(hand, u, gap) or self._near(held, u, gap)))
+        for b, (pos, orn) in poses.items():
+            p.resetBasePositionAndOrientation(b, pos, orn)
+        self._set_aside(in_way | {held})
+        return True
+
+    def _close_and_lift(self, T_world_retreat: Transform, *, early_exit: bool, on_step, isolate: bool):
+        """Close the fingers, then lift (:meth:`execute_grasp`). Returns (whether the
+        fingers closed on something, the hand's contacts, the width) at the end.
+
+        ``isolate`` (data generation) leaves out of the simulation what cannot take part:
+        the objects the fingers cannot reach (:meth:`_bystanders`) while they close, and,
+        once the hand holds one object clear of the others, the objects the rest of the lift
+        cannot reach (:meth:`_lift_alone`). A step of the physics costs what the objects in
+        it cost, so this halves a trial's time. Returns None if an object left out during
+        the close was reached after all (:meth:`_bring_back`): the caller runs the trial
+        again without isolation."""
+        g = self.gripper
+        min_width = 0.1 * g.max_opening_width
+        abort_if = (lambda: g.read_width() <= min_width) if early_exit else None
+        aside = self._set_aside(set(self.objects) - self._bystanders()) if isolate else {}
+        self.isolation["closes"] += bool(aside)
+        g.close(on_step=on_step, abort_if=abort_if)
+        if aside and not self._bring_back(aside):
+            return None
+        closed_on_something = g.read_width() > min_width
+        if early_exit and not closed_on_something:
+            return False, [], g.read_width()
+        lift_check = abort_if
+        if isolate:
+            alone = [False]
+
+            def lift_check() -> bool:
+                if not alone[0]:
+                    alone[0] = self._lift_alone(T_world_retreat)
+                    self.isolation["lifts_alone"] += alone[0]
+                return abort_if is not None and abort_if()
+        g.move_tcp_xyz(T_world_retreat, abort_on_contact=False, on_step=on_step, abort_if=lift_check)
+        return closed_on_something, g.contacts(), g.read_width()
+
     def execute_grasp(
         self,
         grasp: Grasp | Transform,
@@ -446,6 +580,7 @@ class ClutterSim:
         early_exit: bool = False,
         kinematic_approach: bool = False,
         motion: SceneMotion | None = None,
+        isolate_from: int | None = None,
     ) -> ExecutionResult:
         """Execute a grasp (a TCP pose) as the original did.
 
@@ -521,14 +656,16 @@ class ClutterSim:
             if touched and not allow_contact:
                 return finish(False, Outcome.COLLISION_APPROACH, g.max_opening_width)
         min_width = 0.1 * g.max_opening_width
-        abort_if = (lambda: g.read_width() <= min_width) if early_exit else None
-        g.close(on_step=on_step, abort_if=abort_if)
-        closed_on_something = g.read_width() > min_width
+        isolate = isolate_from is not None and not allow_contact and not remove and not record
+        result = self._close_and_lift(T_world_retreat, early_exit=early_exit, on_step=on_step, isolate=isolate)
+        if result is None:  # an object set aside was reached after all: the whole trial again, in full
+            self.isolation["run_again"] += 1
+            self.world.restore_state(isolate_from)
+            return self.execute_grasp(grasp, allow_contact=allow_contact, remove=remove, early_exit=early_exit,
+                                      kinematic_approach=kinematic_approach, motion=motion)
+        closed_on_something, contacts, width = result
         if early_exit and not closed_on_something:
             return finish(False, Outcome.NOTHING_GRASPED, g.max_opening_width)
-        g.move_tcp_xyz(T_world_retreat, abort_on_contact=False, on_step=on_step, abort_if=abort_if)
-        contacts = g.contacts()
-        width = g.read_width()
         if contacts and width > min_width:
             removed = None
             if remove:
