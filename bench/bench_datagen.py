@@ -8,9 +8,11 @@ trial cannot reach left out of its physics). Baseline in the same run: the origi
 procedure, all six yaws of every grasp simulated to the end (dynamic approach, full close
 and lift), on the same scenes and grasp points; the table also says how many of the labels
 agree. Two more rows size what leaving objects out changes: ours with every object
-simulated (``isolate=False``), and the same with each scene's bodies reordered in Bullet's
-arrays (``reorder_bodies``), which changes nothing physical, so that its disagreement is
-the labels' own numerical noise.
+simulated (``isolate=False``), and the same with the solver's convergence tolerance
+tightened from 1e-7 to 1e-9 (``solverResidualThreshold``: physics at least as accurate), so
+that its disagreement, the labels' sensitivity to the solver's tolerance, is the scale to
+read the other against. Agreement counts labels, and among grasp points positive in both
+rows, stored widths more than 1 mm apart.
 
 ``--physics NAME=VALUE ...`` adds a row for each PyBullet engine parameter given (for
 example ``numSolverIterations=50`` or ``solverResidualThreshold=1e-3``): ours with that
@@ -59,24 +61,10 @@ def original_evaluate(sim, state, position, normal, n_yaws=labels.N_YAWS, **_):
     return R * Rotation.from_euler("z", yaws[i]), float(widths[i]), 1, n_yaws
 
 
-def reorder_bodies(sim) -> None:
-    """Set every object's mass to what it is: the physics stays the same, but PyBullet takes
-    each body out of Bullet's world and puts it back, which reorders the solver's arrays."""
-    p = sim.world.p
-    for u in sim.objects:
-        p.changeDynamics(u, -1, mass=p.getDynamicsInfo(u, -1)[0])
-
-
-def run(sim, seeds, fast: bool, physics: dict | None = None, reorder: bool = False, isolate: bool = True):
+def run(sim, seeds, fast: bool, physics: dict | None = None, isolate: bool = True):
     real, reset = labels.evaluate_grasp_point, sim.reset
     if not fast:
         labels.evaluate_grasp_point = original_evaluate
-    if reorder:
-        def reset_then_reorder(*a, **kw):
-            reset(*a, **kw)
-            reorder_bodies(sim)
-
-        sim.reset = reset_then_reorder
     if physics:
         default = {"numSolverIterations": sim.world.solver_iterations, "solverResidualThreshold": 1e-7}
 
@@ -92,15 +80,16 @@ def run(sim, seeds, fast: bool, physics: dict | None = None, reorder: bool = Fal
         for s in seeds:
             r = labels.label_scene(sim, np.random.default_rng(s), 120, isolate=isolate)
             if r is not None:
-                out.append(r.labels)
+                out.append((r.labels, r.widths))
     finally:
         labels.evaluate_grasp_point = real
         sim.reset = reset
         if physics:
             sim.world.p.setPhysicsEngineParameter(**default)
     dt = time.process_time() - t
-    lab = np.concatenate(out) if out else np.zeros(0, np.uint8)
-    return lab, dt
+    lab = np.concatenate([o[0] for o in out]) if out else np.zeros(0, np.uint8)
+    wid = np.concatenate([o[1] for o in out]) if out else np.zeros(0, np.float32)
+    return (lab, wid), dt
 
 
 def main() -> None:
@@ -119,38 +108,43 @@ def main() -> None:
     torch.set_num_threads(1)
     sim = ClutterSim("pile", args.objects)
     seeds = list(range(1000, 1000 + args.scenes))
-    l1, t1 = run(sim, seeds, True)
+    (l1, w1), t1 = run(sim, seeds, True)
     iso = dict(sim.isolation)
-    l0, t0 = run(sim, seeds, False)
-    l2, t2 = run(sim, seeds, True, isolate=False)
-    l3, t3 = run(sim, seeds, True, isolate=False, reorder=True)
+    (l0, w0), t0 = run(sim, seeds, False)
+    (l2, w2), t2 = run(sim, seeds, True, isolate=False)
+    (l3, w3), t3 = run(sim, seeds, True, {"solverResidualThreshold": 1e-9}, isolate=False)
     n1, p1, n0, p0 = len(l1), int(l1.sum()), len(l0), int(l0.sum())
 
-    def agree(a: np.ndarray, b: np.ndarray, name: str) -> str:
-        if len(a) != len(b):
+    def agree(a: tuple, b: tuple, name: str) -> str:
+        (la, wa), (lb, wb) = a, b
+        if len(la) != len(lb):
             return "n/a"
-        return f"{np.mean(a == b) * 100:.1f} % of labels as {name} ({int(np.sum(a != b))} differ)"
+        both = (la == 1) & (lb == 1)
+        far = int(np.sum(np.abs(wa - wb)[both] > 1e-3))
+        return (f"{np.mean(la == lb) * 100:.1f} % of labels as {name} ({int(np.sum(la != lb))} differ; "
+                f"widths > 1 mm apart: {far} of {int(both.sum())})")
 
-    def row(name: str, lv: np.ndarray, tv: float, note: str) -> tuple:
+    def row(name: str, lw: tuple, tv: float, note: str) -> tuple:
+        lv = lw[0]
         return (name, f"{len(lv) / tv * 3600:10,.0f} labels/core-hour",
                 f"{int(lv.sum()) / tv * 3600:8,.0f} positives/core-hour",
                 f"{(len(lv) / tv) / (n1 / t1):.2f} x ours, {note}")
 
     rows = [
-        row("ours, every object simulated", l2, t2, agree(l2, l1, "ours")),
-        row("ours, every object simulated, bodies reordered (noise)", l3, t3,
-            agree(l3, l2, "the row above")),
+        row("ours, every object simulated", (l2, w2), t2, agree((l2, w2), (l1, w1), "ours")),
+        row("ours, every object simulated, solver tolerance 1e-9 (scale)", (l3, w3), t3,
+            agree((l3, w3), (l2, w2), "the row above")),
     ]
     for item, physics in variants:
-        lv, tv = run(sim, seeds, True, physics)
-        rows.append(row(f"ours, {item}", lv, tv, agree(lv, l1, "ours")))
+        lw, tv = run(sim, seeds, True, physics)
+        rows.append(row(f"ours, {item}", lw, tv, agree(lw, (l1, w1), "ours")))
     table(f"data generation, pile / {Path(args.objects).name}, {args.scenes} scenes x 120 grasps, one process, CPU time", [
         ("ours", f"{n1 / t1 * 3600:10,.0f} labels/core-hour", f"{p1 / t1 * 3600:8,.0f} positives/core-hour",
          f"({n1} labels, {p1} positive, {t1:.1f} s; objects left out of {iso['closes']} closes and "
          f"{iso['lifts_alone']} lifts, {iso['run_again']} trials run again in full)"),
         ("baseline: every trial simulated to the end", f"{n0 / t0 * 3600:10,.0f} labels/core-hour",
          f"{p0 / t0 * 3600:8,.0f} positives/core-hour", f"({n0} labels, {p0} positive, {t0:.1f} s)"),
-        ("speed-up", f"{(n1 / t1) / (n0 / t0):.2f} x", agree(l1, l0, "the baseline")),
+        ("speed-up", f"{(n1 / t1) / (n0 / t0):.2f} x", agree((l1, w1), (l0, w0), "the baseline")),
         *rows,
     ])
 

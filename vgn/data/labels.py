@@ -17,8 +17,9 @@ this for every outcome pattern).
 A trial's physics leaves out the objects it cannot reach: while the fingers close, the
 objects farther than 1 cm from their way and from every object that can be reached; once
 the hand holds one object clear of the others, all but those in the rest of the lift's way.
-A physics step costs what the objects in it cost, so this makes a trial about twice as
-fast; a trial that comes near an object left out is run again in full.
+A physics step costs what the objects in it cost: on twenty pile/train scenes this made
+labelling 1.35 times as fast (bench/bench_datagen.py). A trial that comes near an object
+left out during the close is run again in full.
 """
 
 from __future__ import annotations

@@ -198,6 +198,20 @@ class Gripper:
         dist_step = diff / n_steps
         return n_steps, dist_step, int((np.linalg.norm(dist_step) / vel) / self.world.dt)
 
+    def _line_hold(self, T: Transform):
+        """For a straight move at ``T``'s rotation: a function that holds the hand with its
+        TCP at a position. The same numbers as ``_hold(T' * T_tcp_body)`` for T' = T at
+        that position, without building the product at every waypoint."""
+        quat = (T.rotation * self.T_tcp_body.rotation).as_quat().tolist()
+        offset = T.rotation.apply(self.T_tcp_body.translation)
+        change, constraint = self.world.p.changeConstraint, self.constraint
+
+        def hold(position: np.ndarray) -> None:
+            change(constraint, jointChildPivot=(position + offset).tolist(), jointChildFrameOrientation=quat,
+                   maxForce=300)
+
+        return hold
+
     def move_tcp_xyz(self, target: Transform, *, eef_step: float = 0.002, vel: float = 0.10,
                      abort_on_contact: bool = True, on_step=None, abort_if=None) -> bool:
         """Move the TCP in a straight line to ``target``'s position in ``eef_step`` steps at
@@ -205,17 +219,12 @@ class Gripper:
         because ``abort_if()`` said so after a step."""
         T = self.tcp_pose()  # start from where the hand really is, as the original did
         n_steps, dist_step, sub = self._line(T, target, eef_step, vel)
-        # the hold of each waypoint is T * T_tcp_body with T's rotation fixed: the same
-        # numbers as that product, without building it 50 times
-        p = self.world.p
-        quat = (T.rotation * self.T_tcp_body.rotation).as_quat().tolist()
-        offset = T.rotation.apply(self.T_tcp_body.translation)
+        hold = self._line_hold(T)
         rotation = Rotation.from_quat(T.rotation.as_quat())  # what T.copy() holds
         position = T.translation
         for _ in range(n_steps):
             position = position + dist_step
-            p.changeConstraint(self.constraint, jointChildPivot=(offset + position).tolist(),
-                               jointChildFrameOrientation=quat, maxForce=300)
+            hold(position)
             for _ in range(sub):
                 self.world.step()
                 if on_step is not None:
@@ -260,14 +269,12 @@ class Gripper:
         p = self.world.p
         T = self.tcp_pose()
         n_steps, dist_step, sub = self._line(T, T_grasp, eef_step, vel)
-        quat = (T.rotation * self.T_tcp_body.rotation).as_quat().tolist()
-        offset = T.rotation.apply(self.T_tcp_body.translation)
+        hold = self._line_hold(T)
         position = T.translation
         checks, steps = [], 0
         for _ in range(n_steps):
             position = position + dist_step
-            p.changeConstraint(self.constraint, jointChildPivot=(position + offset).tolist(),
-                               jointChildFrameOrientation=quat, maxForce=300)
+            hold(position)
             for k in range(sub):
                 if k == sub - 1:
                     checks.append((steps, self.get_state()))

@@ -543,9 +543,9 @@ class ClutterSim:
         the objects the fingers cannot reach (:meth:`_bystanders`) while they close, and,
         once the hand holds one object clear of the others, the objects the rest of the lift
         cannot reach (:meth:`_lift_alone`). A step of the physics costs what the objects in
-        it cost, so this halves a trial's time. Returns None if an object left out during
-        the close was reached after all (:meth:`_bring_back`): the caller runs the trial
-        again without isolation."""
+        it cost, so a trial costs what the objects it can reach cost. Returns None if an
+        object left out during the close was reached after all (:meth:`_bring_back`): the
+        caller runs the trial again without isolation."""
         g = self.gripper
         min_width = 0.1 * g.max_opening_width
         abort_if = (lambda: g.read_width() <= min_width) if early_exit else None
@@ -597,7 +597,11 @@ class ClutterSim:
         the fingers closed below 10 % of the opening, while closing or while lifting (they
         never open again). ``kinematic_approach`` (only with ``allow_contact=False``) tests
         the approach with :meth:`approach_collision` (with the scene's ``motion``) instead of
-        stepping the scene: the same answer at a fraction of the cost.
+        stepping the scene: the same answer at a fraction of the cost. ``isolate_from``
+        (data generation: a saved state the trial starts from, without ``allow_contact``,
+        ``remove`` or ``record``) leaves the objects the trial cannot reach out of its close
+        and lift (:meth:`_close_and_lift`); if one is neared after all, the trial runs again
+        from that state in full.
         """
         T_world_grasp = grasp.pose if isinstance(grasp, Grasp) else grasp
         g = self.gripper
