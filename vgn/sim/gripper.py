@@ -114,6 +114,8 @@ class Gripper:
     """
 
     max_opening_width = MAX_OPENING_WIDTH
+    #: a grasp holds something if the fingers, closed on it, stay wider than this (10 %)
+    min_grasp_width = 0.1 * MAX_OPENING_WIDTH
     finger_depth = FINGER_DEPTH
     T_body_tcp = GRIPPER.T_body_tcp
     T_tcp_body = GRIPPER.T_tcp_body

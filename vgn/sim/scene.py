@@ -547,7 +547,7 @@ class ClutterSim:
         object left out during the close was reached after all (:meth:`_bring_back`): the
         caller runs the trial again without isolation."""
         g = self.gripper
-        min_width = 0.1 * g.max_opening_width
+        min_width = g.min_grasp_width
         abort_if = (lambda: g.read_width() <= min_width) if early_exit else None
         aside = self._set_aside(set(self.objects) - self._bystanders()) if isolate else {}
         self.isolation["closes"] += bool(aside)
@@ -659,7 +659,6 @@ class ClutterSim:
             touched = g.move_tcp_xyz(T_world_grasp, abort_on_contact=True, on_step=on_step)
             if touched and not allow_contact:
                 return finish(False, Outcome.COLLISION_APPROACH, g.max_opening_width)
-        min_width = 0.1 * g.max_opening_width
         isolate = isolate_from is not None and not allow_contact and not remove and not record
         result = self._close_and_lift(T_world_retreat, early_exit=early_exit, on_step=on_step, isolate=isolate)
         if result is None:  # an object set aside was reached after all: the whole trial again, in full
@@ -670,7 +669,7 @@ class ClutterSim:
         closed_on_something, contacts, width = result
         if early_exit and not closed_on_something:
             return finish(False, Outcome.NOTHING_GRASPED, g.max_opening_width)
-        if contacts and width > min_width:
+        if contacts and width > g.min_grasp_width:
             removed = None
             if remove:
                 for c in contacts:
