@@ -9,6 +9,7 @@ live.
 from __future__ import annotations
 
 import functools
+import logging
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -20,15 +21,21 @@ import viser
 from app.session import AppError, Session
 from vgn.benchmark import ROUND_ENDS
 from vgn.detection import STRATEGIES
+from vgn.errors import VGNError
 from vgn.geometry import Rotation, Transform, xyzw_to_wxyz
+from vgn.sim.execution import FAILURE_REASONS, Outcome
 from vgn.sim.gripper import GRIPPER
 from vgn.sim.objects import REGISTRY
-from vgn.sim.scene import FAILURE_REASONS, Outcome
+from vgn.sim.scene_file import resolve_path
 from vgn.sim.visual import body_meshes, gripper_parts
+from vgn.sim.world import World
 
 __all__ = ["GraspApp", "quality_colors"]
 
 HIGHLIGHT = (255, 0, 255)
+#: objects whose meshes carry no colour of their own (white) are drawn in this one
+DEFAULT_OBJECT_COLOR = (120, 160, 200)
+log = logging.getLogger("vgn.app")
 
 
 def quality_colors(q: np.ndarray) -> np.ndarray:
@@ -57,13 +64,12 @@ def _wxyz(T: Transform) -> tuple:
 class GraspApp:
     def __init__(self, server: viser.ViserServer, session: Session) -> None:
         self.server = server
-        self.s = session
+        self.session = session
         self.worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vgn-work")
         self.stop_rounds = threading.Event()
         self._drawn_objects: dict[int, viser.SceneNodeHandle] = {}
         self._grasp_handles: list = []
         self._updating_panels = False
-        self.last_slider_ms = 0.0
         self.n_grippers_drawn = 0
         self._build_gui()
         self.server.scene.set_up_direction("+z")
@@ -79,28 +85,33 @@ class GraspApp:
         self.last_notification = (title, body, error)
 
     def _guard(self, fn, *args, title: str = "Error", **kw):
+        """Run a callback's work: a problem with the user's input (:class:`VGNError`) is shown
+        as it is; anything else is a bug, logged with its traceback and shown as one, so that
+        a callback never dies silently."""
         try:
             return fn(*args, **kw)
-        except AppError as exc:
+        except (VGNError, OSError) as exc:
             self.notify(title, str(exc), error=True)
-        except Exception as exc:  # never let a callback die silently
-            self.notify(title, f"{type(exc).__name__}: {exc}", error=True)
+        except Exception as exc:
+            log.exception("%s failed", title)
+            self.notify(title, f"internal error (a bug; the server log has the traceback): "
+                               f"{type(exc).__name__}: {exc}", error=True)
         return None
 
     def run_long(self, label: str, fn, *args, **kw):
         """Run ``fn`` on the worker thread with the clashing buttons disabled."""
-        if self.s.busy:
-            self.notify("Busy", f"wait for '{self.s.busy}' to finish")
+        if self.session.busy:
+            self.notify("Busy", f"wait for '{self.session.busy}' to finish")
             return None
 
         def job():
-            self.s.busy = label
+            self.session.busy = label
             self._set_busy(True)
             try:
                 out = self._guard(fn, *args, title=label, **kw)
                 return out
             finally:
-                self.s.busy = None
+                self.session.busy = None
                 self._set_busy(False)
                 self.redraw()
 
@@ -109,33 +120,33 @@ class GraspApp:
     def _set_busy(self, busy: bool) -> None:
         for b in self._long_buttons:
             b.disabled = busy
-        self.status.content = self.s.status_markdown()
+        self.status.content = self.session.status_markdown()
 
     # GUI ----------------------------------------------------------------------------------------
     def _build_gui(self) -> None:
         gui = self.server.gui
         gui.configure_theme(control_width="large", titlebar_content=None)
-        self.status = gui.add_markdown(self.s.status_markdown())
+        self.status = gui.add_markdown(self.session.status_markdown())
         tabs = gui.add_tab_group()
         self._long_buttons = []
 
         with tabs.add_tab("Scene", viser.Icon.BOX):
-            self.kind = gui.add_dropdown("Scene kind", ("pile", "packed"), initial_value=self.s.kind)
+            self.kind = gui.add_dropdown("Scene kind", ("pile", "packed"), initial_value=self.session.kind)
             sets = list(REGISTRY)
-            if self.s.objects_name not in sets:
-                sets.append(self.s.objects_name)
-            self.objects = gui.add_dropdown("Object set", tuple(sets), initial_value=self.s.objects_name)
-            self.n_objects = gui.add_slider("Objects", 1, 12, 1, self.s.n_objects)
-            self.seed = gui.add_number("Seed", self.s.seed, step=1)
+            if self.session.objects_name not in sets:
+                sets.append(self.session.objects_name)
+            self.objects = gui.add_dropdown("Object set", tuple(sets), initial_value=self.session.objects_name)
+            self.n_objects = gui.add_slider("Objects", 1, 12, 1, self.session.n_objects)
+            self.seed = gui.add_number("Seed", self.session.seed, step=1)
             self.btn_new = gui.add_button("New scene", icon=viser.Icon.REFRESH)
-            self.btn_new.on_click(lambda _: self.run_long("new scene", self.s.new_scene, kind=self.kind.value,
+            self.btn_new.on_click(lambda _: self.run_long("new scene", self.session.new_scene, kind=self.kind.value,
                                                           objects=self.objects.value, n_objects=int(self.n_objects.value),
                                                           seed=int(self.seed.value)))
             self.up_scene = gui.add_upload_button("Load scene JSON", mime_type="application/json", icon=viser.Icon.UPLOAD)
-            self.up_scene.on_upload(lambda ev: self.run_long("load scene", self.s.load_scene, ev.target.value.content,
+            self.up_scene.on_upload(lambda ev: self.run_long("load scene", self.session.load_scene, ev.target.value.content,
                                                              name=ev.target.value.name))
             self.up_obs = gui.add_upload_button("Load observation (.npz)", icon=viser.Icon.UPLOAD)
-            self.up_obs.on_upload(lambda ev: self.run_long("load observation", self.s.load_observation,
+            self.up_obs.on_upload(lambda ev: self.run_long("load observation", self.session.load_observation,
                                                            ev.target.value.content, name=ev.target.value.name))
             self.path = gui.add_text("Path (under --data-root / --run)", "")
             self.btn_path_scene = gui.add_button("Open path as scene / observation / run")
@@ -143,9 +154,9 @@ class GraspApp:
             self._long_buttons += [self.btn_new, self.btn_path_scene]
 
         with tabs.add_tab("Sensing", viser.Icon.CAMERA):
-            self.n_views = gui.add_slider("Views", 1, 12, 1, self.s.n_views)
+            self.n_views = gui.add_slider("Views", 1, 12, 1, self.session.n_views)
             self.btn_scan = gui.add_button("Scan", icon=viser.Icon.SCAN)
-            self.btn_scan.on_click(lambda _: self.run_long("scan", self.s.scan, int(self.n_views.value)))
+            self.btn_scan.on_click(lambda _: self.run_long("scan", self.session.scan, int(self.n_views.value)))
             self.show_cams = gui.add_checkbox("Show cameras", True)
             self.show_cloud = gui.add_checkbox("Show TSDF surface", True)
             self.show_cams.on_update(lambda _: self.redraw())
@@ -154,14 +165,14 @@ class GraspApp:
             self._long_buttons.append(self.btn_scan)
 
         with tabs.add_tab("Detection", viser.Icon.TARGET):
-            opts = tuple(str(c) for c in self.s.checkpoints) or ("(none)",)
-            init = str(self.s.checkpoint) if self.s.checkpoint else opts[0]
+            opts = tuple(str(c) for c in self.session.checkpoints) or ("(none)",)
+            init = str(self.session.checkpoint) if self.session.checkpoint else opts[0]
             self.ckpt = gui.add_dropdown("Checkpoint", opts, initial_value=init)
-            self.ckpt.on_update(lambda _: self.run_long("load checkpoint", self.s.set_checkpoint, self.ckpt.value))
-            self.eps = gui.add_slider("Quality threshold ε", 0.5, 1.0, 0.01, self.s.params.threshold)
-            self.sigma = gui.add_slider("Smoothing σ (voxels)", 0.0, 3.0, 0.1, self.s.params.sigma)
-            self.nms = gui.add_slider("NMS size (voxels)", 1, 9, 1, self.s.params.nms_size)
-            self.strategy = gui.add_dropdown("Strategy", STRATEGIES, initial_value=self.s.params.strategy)
+            self.ckpt.on_update(lambda _: self.run_long("load checkpoint", self.session.set_checkpoint, self.ckpt.value))
+            self.eps = gui.add_slider("Quality threshold ε", 0.5, 1.0, 0.01, self.session.params.threshold)
+            self.sigma = gui.add_slider("Smoothing σ (voxels)", 0.0, 3.0, 0.1, self.session.params.sigma)
+            self.nms = gui.add_slider("NMS size (voxels)", 1, 9, 1, self.session.params.nms_size)
+            self.strategy = gui.add_dropdown("Strategy", STRATEGIES, initial_value=self.session.params.strategy)
             self.top_k = gui.add_slider("Top-k (0 = all)", 0, 100, 1, 0)
             for h in (self.eps, self.sigma, self.nms, self.strategy, self.top_k):
                 h.on_update(lambda _: self._params_changed())
@@ -183,7 +194,7 @@ class GraspApp:
             self.btn_exec = gui.add_button("Execute selected grasp", icon=viser.Icon.PLAYER_PLAY)
             self.btn_exec.on_click(lambda _: self.run_long("execute", self._execute_and_replay))
             self.btn_reset = gui.add_button("Reset scene (undo last grasp)", icon=viser.Icon.ARROW_BACK)
-            self.btn_reset.on_click(lambda _: self.run_long("reset", self.s.reset_scene))
+            self.btn_reset.on_click(lambda _: self.run_long("reset", self.session.reset_scene))
             self.replay_speed = gui.add_slider("Replay speed", 0.25, 4.0, 0.25, 1.0)
             self.outcome = gui.add_markdown("No grasp executed yet.")
             self._long_buttons += [self.btn_exec, self.btn_reset]
@@ -216,17 +227,15 @@ class GraspApp:
 
         with tabs.add_tab("Export", viser.Icon.DOWNLOAD):
             self.btn_export = gui.add_button("Download grasps (JSON)", icon=viser.Icon.DOWNLOAD)
-            self.btn_export.on_click(lambda ev: self._download(ev, "grasps.json", self.s.export_grasps))
+            self.btn_export.on_click(lambda ev: self._download(ev, "grasps.json", self.session.export_grasps))
             self.btn_export_scene = gui.add_button("Download scene (JSON)", icon=viser.Icon.DOWNLOAD)
-            self.btn_export_scene.on_click(lambda ev: self._download(ev, "scene.json", self.s.export_scene))
+            self.btn_export_scene.on_click(lambda ev: self._download(ev, "scene.json", self.session.export_scene))
 
     # callbacks ------------------------------------------------------------------------------------
     def _params_changed(self) -> None:
         k = int(self.top_k.value)
-        ms = self._guard(self.s.set_params, threshold=float(self.eps.value), sigma=float(self.sigma.value),
-                         nms_size=int(self.nms.value), strategy=str(self.strategy.value), top_k=k or None)
-        if ms is not None:
-            self.last_slider_ms = ms
+        self._guard(self.session.set_params, threshold=float(self.eps.value), sigma=float(self.sigma.value),
+                    nms_size=int(self.nms.value), strategy=str(self.strategy.value), top_k=k or None)
         self.redraw()
 
     def _pick_from_list(self) -> None:
@@ -234,35 +243,35 @@ class GraspApp:
             return  # a programmatic change of the options, not the user's pick
         v = self.grasp_list.value
         if v.startswith("#"):
-            self._guard(self.s.select, int(v[1:].split(" ")[0]))
+            self._guard(self.session.select, int(v[1:].split(" ")[0]))
             self.redraw()
 
     def _grasp_clicked(self, ev) -> None:
         if ev.instance_index is not None:
-            self._guard(self.s.select, int(ev.instance_index))
+            self._guard(self.session.select, int(ev.instance_index))
             self.redraw()
 
     def _open_path(self, path: str) -> None:
         from pathlib import Path
 
-        p = self.s._check_path(path)
+        p = self.session._check_path(path)
         if p.is_dir():
-            n = self.s.load_run(p)
+            n = self.session.load_run(p)
             self.notify("Run loaded", f"{n} attempts from {p}")
         elif p.suffix == ".json":
-            self.s.load_scene(p)
+            self.session.load_scene(p)
         elif p.suffix == ".npz":
-            self.s.load_observation(p)
+            self.session.load_observation(p)
         else:
             raise AppError(f"{Path(path)}: expected a run directory, a scene .json or an observation .npz")
 
     def _execute_and_replay(self) -> None:
-        self.replay(self.s.execute())
+        self.replay(self.session.execute())
 
     def _step(self) -> None:
-        res = self.s.step()
+        res = self.session.step()
         if res is None:
-            why = ROUND_ENDS.get(self.s.round_end() or "", "no scene")
+            why = ROUND_ENDS.get(self.session.round_end() or "", "no scene")
             self.notify("Round over", f"{why}: start a new scene")
             return
         self.replay(res)
@@ -277,7 +286,7 @@ class GraspApp:
             self._draw_plot()
 
         def job():
-            m = self.s.run_rounds(int(self.n_rounds.value), progress=progress, stop=self.stop_rounds)
+            m = self.session.run_rounds(int(self.n_rounds.value), progress=progress, stop=self.stop_rounds)
             ends = ", ".join(f"{ROUND_ENDS[k]} {v}" for k, v in m["round_ends"].items() if v)
             self.notify("Rounds done", f"success {m['success_rate']:.1f} %, cleared {m['percent_cleared']:.1f} %; "
                         f"rounds ended: {ends}")
@@ -291,13 +300,13 @@ class GraspApp:
         return int(v[1:].split(" ")[0])
 
     def _open_attempt(self) -> None:
-        a = self.s.open_attempt(self._selected_attempt())
-        self.attempt_info.content = (f"Round {a.get('round')}, attempt {a.get('attempt')}: **{a['reason']}**, "
-                                     f"width {1000 * a['width']:.1f} mm, {a.get('n_detections')} detections. "
+        a = self.session.open_attempt(self._selected_attempt())
+        self.attempt_info.content = (f"Round {a.round}, attempt {a.attempt}: **{a.reason}**, "
+                                     f"width {1000 * a.width:.1f} mm, {a.n_detections} detections. "
                                      "The executed grasp is selected (magenta).")
 
     def _replay_attempt(self) -> None:
-        res = self.s.replay_attempt(self._selected_attempt())
+        res = self.session.replay_attempt(self._selected_attempt())
         self.replay(res)
 
     def _download(self, ev, name: str, fn) -> None:
@@ -318,7 +327,7 @@ class GraspApp:
                              thickness=0.0015)
 
     def redraw(self) -> None:
-        with self.s.lock:
+        with self.session.lock:
             self._draw_objects()
             self._draw_sensing()
             self._draw_quality()
@@ -326,9 +335,8 @@ class GraspApp:
             self._update_panels()
 
     def _draw_objects(self) -> None:
-        sc = self.server.scene
-        sim = self.s.sim
-        want = dict(sim.objects) if (sim is not None and self.s.mode == "sim") else {}
+        sim = self.session.sim
+        want = dict(sim.objects) if (sim is not None and self.session.mode == "sim") else {}
         for uid in list(self._drawn_objects):
             if uid not in want or self._drawn_objects[uid].name != f"/objects/o{uid}_{want[uid].name}":
                 self._drawn_objects.pop(uid).remove()
@@ -339,19 +347,25 @@ class GraspApp:
                 h.position, h.wxyz = tuple(T.translation), _wxyz(T)
                 continue
             name = f"/objects/o{uid}_{obj.name}"
-            h = sc.add_frame(name, show_axes=False, position=tuple(T.translation), wxyz=_wxyz(T))
-            for k, part in enumerate(body_meshes(sim.world, uid)):
-                rgb = tuple(int(255 * c) for c in part.rgba[:3])
-                if rgb == (255, 255, 255):
-                    rgb = (120, 160, 200)
-                sc.add_mesh_simple(f"{name}/p{k}", np.asarray(part.mesh.vertices, np.float32),
-                                   np.asarray(part.mesh.faces, np.uint32), color=rgb,
-                                   position=tuple(part.T_body_part.translation), wxyz=_wxyz(part.T_body_part))
-            self._drawn_objects[uid] = h
+            self._drawn_objects[uid] = self._draw_body(name, sim.world, uid, pose=T)
+
+    def _draw_body(self, name: str, world: World, uid: int, *, pose: Transform | None = None) -> viser.FrameHandle:
+        """A frame ``name`` at ``pose`` (world frame; None: the origin) holding the visual
+        meshes of body ``uid`` of ``world`` in its base frame."""
+        sc = self.server.scene
+        pose = pose or Transform()
+        frame = sc.add_frame(name, show_axes=False, position=tuple(pose.translation), wxyz=_wxyz(pose))
+        for k, part in enumerate(body_meshes(world, uid)):
+            rgb = tuple(int(255 * c) for c in part.rgba[:3])
+            sc.add_mesh_simple(f"{name}/p{k}", np.asarray(part.mesh.vertices, np.float32),
+                               np.asarray(part.mesh.faces, np.uint32),
+                               color=DEFAULT_OBJECT_COLOR if rgb == (255, 255, 255) else rgb,
+                               position=tuple(part.T_body_part.translation), wxyz=_wxyz(part.T_body_part))
+        return frame
 
     def _draw_sensing(self) -> None:
         sc = self.server.scene
-        v = self.s.view
+        v = self.session.view
         if v.cloud is not None and len(v.cloud) and self.show_cloud.value:
             sc.add_point_cloud("/tsdf/surface", np.asarray(v.cloud, np.float32), (130, 130, 130), point_size=0.0015,
                                precision="float32")
@@ -359,19 +373,19 @@ class GraspApp:
             sc.remove_by_name("/tsdf/surface")
         sc.remove_by_name("/cameras")
         if self.show_cams.value:
-            K = self.s.sim.intrinsic if self.s.sim is not None else None
+            K = self.session.sim.intrinsic if self.session.sim is not None else None
             for i, e in enumerate(v.extrinsics):
                 T = e.inverse()
                 fov = 2 * np.arctan(240 / 540) if K is None else 2 * np.arctan(K.height / 2 / K.fy)
                 sc.add_camera_frustum(f"/cameras/c{i}", fov=float(fov), aspect=4 / 3, scale=0.04, thickness=0.0015,
                                       position=tuple(T.translation), wxyz=_wxyz(T), color=(40, 90, 200))
-        t = self.s.detections.timings_ms
+        t = self.session.detections.timings_ms
         self.timings.content = (f"render {v.render_ms:.0f} ms · integration {v.integration_ms:.0f} ms · "
                                 f"network {t.get('network', 0):.0f} ms · post-processing {t.get('postprocess', 0):.1f} ms")
 
     def _draw_quality(self) -> None:
         sc = self.server.scene
-        d = self.s.detector
+        d = self.session.detector
         if d is None or d.volumes is None or not self.show_quality.value:
             sc.remove_by_name("/quality")
             return
@@ -392,7 +406,7 @@ class GraspApp:
             h.remove()
         self._grasp_handles = []
         sc.remove_by_name("/selected")
-        det = self.s.detections
+        det = self.session.detections
         n = len(det)
         self.n_grippers_drawn = n
         if n == 0:
@@ -402,8 +416,8 @@ class GraspApp:
         widths = np.array([g.width for g in det])
         wxyz = np.asarray(xyzw_to_wxyz(rots.as_quat()), np.float32)
         colors = quality_colors([g.quality for g in det])
-        if self.s.selected is not None:
-            colors[self.s.selected] = HIGHLIGHT
+        if self.session.selected is not None:
+            colors[self.session.selected] = HIGHLIGHT
         y = rots.apply(np.array([0.0, 1.0, 0.0]))
         # a schematic hand per grasp (fingers, palm, stem), so that many grasps stay readable;
         # the selected grasp also gets the real Panda hand below
@@ -425,8 +439,8 @@ class GraspApp:
             self._grasp_handles.append(sc.add_batched_axes("/grasps/frames", batched_wxyzs=np.asarray(wxyz, np.float32),
                                                            batched_positions=np.asarray(pos, np.float32),
                                                            axes_length=0.02, axes_radius=0.001))
-        if self.s.selected is not None:
-            g = det[self.s.selected]
+        if self.session.selected is not None:
+            g = det[self.session.selected]
             self._draw_hand("/selected", g.pose, g.width, color=HIGHLIGHT, opacity=0.6)
 
     def _draw_hand(self, name: str, T: Transform, width: float, *, color, opacity=None):
@@ -453,7 +467,7 @@ class GraspApp:
             self._updating_panels = False
 
     def _fill_panels(self) -> None:
-        s = self.s
+        s = self.session
         self.status.content = s.status_markdown()
         det = s.detections
         labels = tuple(f"#{i} q={g.quality:.3f} z={g.pose.translation[2]:.3f}" for i, g in enumerate(det))
@@ -488,15 +502,15 @@ class GraspApp:
         self._draw_plot()
 
     def _refresh_attempts(self) -> None:
-        idx = self.s.filter_attempts(outcome=self.f_outcome.value, reason=self.f_reason.value)
-        opts = tuple(f"#{i} r{self.s.attempts[i].get('round')} {self.s.attempts[i]['reason']}" for i in idx) or ("(none)",)
+        idx = self.session.filter_attempts(outcome=self.f_outcome.value, reason=self.f_reason.value)
+        opts = tuple(f"#{i} r{self.session.attempts[i].round} {self.session.attempts[i].reason}" for i in idx) or ("(none)",)
         if tuple(self.f_list.options) != opts:
             self.f_list.options = opts
 
     _plot_key = None
 
     def _draw_plot(self) -> None:
-        key = tuple(sorted(self.s.outcomes.items()))
+        key = tuple(sorted(self.session.outcomes.items()))
         if key == self._plot_key:
             return
         self._plot_key = key
@@ -509,7 +523,7 @@ class GraspApp:
         import matplotlib.pyplot as plt
 
         names = (Outcome.SUCCESS,) + FAILURE_REASONS
-        vals = [self.s.outcomes.get(n, 0) for n in names]
+        vals = [self.session.outcomes.get(n, 0) for n in names]
         fig, ax = plt.subplots(figsize=(4, 2.2), dpi=80)
         ax.barh([n.replace("_", " ") for n in names], vals, color=["#2a2"] + ["#c33"] * len(FAILURE_REASONS))
         ax.set_xlabel("attempts")
@@ -533,25 +547,12 @@ class GraspApp:
             h.remove()
         self._drawn_objects = {}
         handles = []
-        scene_before = self.s.state_before_execute or {"objects": []}
-        from vgn.sim.world import World
-
+        scene_before = self.session.state_before_execute or {"objects": []}
         tmp = World(egl=False)
         try:
-            for k, o in enumerate(scene_before["objects"]):
-                if k >= len(names):
-                    break
-                from vgn.sim.scene import _resolve
-
-                body = tmp.load_urdf(_resolve(o["urdf"]), Transform(), scale=o["scale"])
-                h = sc.add_frame(f"/replay/o{k}", show_axes=False)
-                for j, part in enumerate(body_meshes(tmp, body.uid)):
-                    rgb = tuple(int(255 * c) for c in part.rgba[:3])
-                    sc.add_mesh_simple(f"/replay/o{k}/p{j}", part.mesh.vertices.astype(np.float32),
-                                       part.mesh.faces.astype(np.uint32),
-                                       color=(120, 160, 200) if rgb == (255, 255, 255) else rgb,
-                                       position=tuple(part.T_body_part.translation), wxyz=_wxyz(part.T_body_part))
-                handles.append(h)
+            for k, o in enumerate(scene_before["objects"][: len(names)]):
+                body = tmp.load_urdf(resolve_path(o["urdf"]), Transform(), scale=o["scale"])
+                handles.append(self._draw_body(f"/replay/o{k}", tmp, body.uid))
         finally:
             tmp.close()
         # only the motion on screen: the detections belong to the scene before the grasp

@@ -12,7 +12,6 @@ compute headless.
 from __future__ import annotations
 
 import contextlib
-import io
 import json
 import threading
 import time
@@ -23,16 +22,20 @@ from typing import Any
 
 import numpy as np
 
-from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, load_attempts, round_end, run_round
+from vgn.attempts import Attempt, AttemptError, AttemptPayload, load_attempts
+from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, round_end, run_round
 from vgn.camera import circle_views
 from vgn.detection import DetectionParams, Detector
-from vgn.geometry import Rotation, Transform
+from vgn.errors import VGNError
+from vgn.geometry import Transform
 from vgn.grasp import Detections, Grasp, detections_to_dict
 from vgn.network import CheckpointError, load_network
 from vgn.observation import Observation, ObservationError, load_observation
+from vgn.sim.execution import ExecutionResult, execute_grasp
 from vgn.sim.objects import ObjectSetError, get_object_set
-from vgn.sim.scene import SCENE_KINDS, ClutterSim, ExecutionResult, SceneError, validate_scene
-from vgn.tsdf import fuse
+from vgn.sim.scene import SCENE_KINDS, ClutterSim
+from vgn.sim.scene_file import SceneError, validate_scene
+from vgn.tsdf import FusedGrid, fuse_grid, fuse_surface
 
 __all__ = ["Session", "AppError", "MAX_ATTEMPTS"]
 
@@ -41,7 +44,7 @@ MAX_ATTEMPTS = 300
 MAX_UPLOAD_BYTES = 64 * 1024 * 1024
 
 
-class AppError(ValueError):
+class AppError(VGNError):
     """A user-facing error: the message is shown in a notification."""
 
 
@@ -88,14 +91,12 @@ class Session:
         self.mode = "sim"  # or "observation"
         self.last_result: ExecutionResult | None = None
         self.state_before_execute: dict | None = None
-        self.attempts: deque[dict] = deque(maxlen=MAX_ATTEMPTS)
-        self.attempt_source = "session"
+        self.attempts: deque[Attempt] = deque(maxlen=MAX_ATTEMPTS)
         self.run_summary: dict | None = None
         self.round_stats = Counter()
         self.outcomes = Counter()
         self._failures_in_row = 0
         self._detect_rng_seed = 0
-        self.version = 0  # bumped on every change the page should redraw
         for c in self.checkpoints:
             try:
                 self.set_checkpoint(c)
@@ -103,14 +104,18 @@ class Session:
             except AppError as exc:
                 self.checkpoint_error = str(exc)
 
+    def close(self) -> None:
+        """Close the simulator (the session cannot simulate afterwards)."""
+        with self._both():
+            if self.sim is not None:
+                self.sim.close()
+                self.sim = None
+
     # helpers ------------------------------------------------------------------------------
     @contextlib.contextmanager
     def _both(self):
         with self.sim_lock, self.lock:
             yield
-
-    def _changed(self) -> None:
-        self.version += 1
 
     def _check_path(self, path: str | Path) -> Path:
         p = Path(path).expanduser().resolve()
@@ -130,7 +135,6 @@ class Session:
             self.detector = Detector(net, self.params)
             if self.view.grid is not None:
                 self._detect()
-            self._changed()
 
     @property
     def checkpoint_sha256(self) -> str | None:
@@ -231,12 +235,9 @@ class Session:
             self._show_observation(obs, name)
 
     def _show_observation(self, obs: Observation, source: str) -> None:
-        t = time.perf_counter()
-        vol = fuse(obs.depth_imgs, obs.intrinsic, obs.extrinsics, size=obs.size, resolution=40)
-        grid = vol.grid()
-        ms = (time.perf_counter() - t) * 1000
-        fine = fuse(obs.depth_imgs, obs.intrinsic, obs.extrinsics, size=obs.size, resolution=120)
-        self.view = View(grid, fine.surface_points()[0], list(obs.extrinsics), obs.size, ms, 0.0, source)
+        fused = fuse_grid(obs.depth_imgs, obs.intrinsic, obs.extrinsics, size=obs.size)
+        cloud, _ = fuse_surface(obs.depth_imgs, obs.intrinsic, obs.extrinsics, size=obs.size)
+        self.view = View(fused.grid, cloud, list(obs.extrinsics), obs.size, fused.integration_ms, 0.0, source)
         self.mode = "observation"
         self.last_result = None
         self._detect()
@@ -255,11 +256,9 @@ class Session:
             views = circle_views(self.sim.size, self.n_views)
             depth = self.sim.render(views)
             render_ms = (time.perf_counter() - t) * 1000
-            t = time.perf_counter()
-            grid = fuse(depth, self.sim.intrinsic, views, size=self.sim.size, resolution=40).grid()
-            integration_ms = (time.perf_counter() - t) * 1000
-            fine = fuse(depth, self.sim.intrinsic, views, size=self.sim.size, resolution=120)
-            self.view = View(grid, fine.surface_points()[0], views, self.sim.size, integration_ms, render_ms,
+            fused = fuse_grid(depth, self.sim.intrinsic, views, size=self.sim.size)
+            cloud, _ = fuse_surface(depth, self.sim.intrinsic, views, size=self.sim.size)
+            self.view = View(fused.grid, cloud, views, self.sim.size, fused.integration_ms, render_ms,
                              f"simulated {self.kind} / {self.objects_name}, seed {self.seed}")
             self._detect_rng_seed += 1
             self._detect()
@@ -270,10 +269,9 @@ class Session:
         if self.detector is None or self.view.grid is None:
             self.detections = Detections()
         else:
-            self.detections = self.detector.detect(
-                self.view.grid, self.view.size / 40, rng=np.random.default_rng(self._detect_rng_seed),
-                integration_ms=self.view.integration_ms, params=self.params)
-        self._changed()
+            fused = FusedGrid(self.view.grid, self.view.size, self.view.integration_ms)
+            self.detections = self.detector.detect_fused(fused, rng=np.random.default_rng(self._detect_rng_seed),
+                                                         params=self.params)
 
     def set_params(self, **changes: Any) -> float:
         """Change detection parameters (threshold, sigma, nms_size, strategy, top_k); only the
@@ -288,7 +286,6 @@ class Session:
             if self.detector is not None and self.detector.volumes is not None:
                 self.detections = self.detector.redetect(params, rng=np.random.default_rng(self._detect_rng_seed))
                 self.selected = None
-                self._changed()
         return (time.perf_counter() - t) * 1000
 
     def select(self, index: int | None) -> Grasp | None:
@@ -299,7 +296,6 @@ class Session:
                 raise AppError(f"no grasp {index} (there are {len(self.detections)})")
             else:
                 self.selected = int(index)
-            self._changed()
             return None if self.selected is None else self.detections[self.selected]
 
     # execution ------------------------------------------------------------------------------------
@@ -321,20 +317,19 @@ class Session:
         self.state_before_execute = self.sim.get_state()
         before = self.state_before_execute
         t = time.perf_counter()
-        res = self.sim.execute_grasp(grasp, allow_contact=True, remove=True, record=record)
+        res = execute_grasp(self.sim, grasp, allow_contact=True, remove=True, record=record)
         exec_ms = (time.perf_counter() - t) * 1000
         self.last_result = res
         self.outcomes[res.reason] += 1
         self.round_stats["attempts"] += 1
         self.round_stats["successes"] += int(res.success)
         self._failures_in_row = 0 if res.success else self._failures_in_row + 1
-        self._add_attempt({
-            "round": None, "attempt": len(self.attempts), "success": res.success, "reason": res.reason,
-            "width": res.width, "removed": res.removed, "grasp": grasp.to_dict(), "n_detections": len(self.detections),
-            "timings_ms": dict(self.detections.timings_ms, execution=exec_ms), "scene": before,
-            "_grid": self.view.grid.astype(np.float16), "_detections": self.detections,
-            "_extrinsics": [e.as_matrix() for e in self.view.extrinsics],
-        })
+        payload = AttemptPayload(self.view.grid.astype(np.float16), np.stack([e.as_matrix() for e in self.view.extrinsics]),
+                                 self.detections, executed=index)
+        self.attempts.append(Attempt(
+            round=None, attempt=len(self.attempts), success=res.success, reason=res.reason, width=res.width,
+            removed=res.removed, grasp=grasp, n_detections=len(self.detections),
+            timings_ms=dict(self.detections.timings_ms, execution=exec_ms), scene=before, payload=payload))
         self.scan()
         return res
 
@@ -393,18 +388,15 @@ class Session:
             with self.sim_lock:
                 rd = run_round(self.sim, detector, cfg, r)
             with self.lock:
-                for a in rd["attempts"]:
-                    payload = a.pop("_npz", None)
-                    a["_npz_bytes"] = payload
-                    self._add_attempt(a)
-                    self.outcomes[a["reason"]] += 1
-                totals["placed"] += rd["placed"]
-                totals["removed"] += rd["removed"]
-                totals["attempts"] += len(rd["attempts"])
-                totals["successes"] += sum(a["success"] for a in rd["attempts"])
+                for a in rd.attempts:
+                    self.attempts.append(a)
+                    self.outcomes[a.reason] += 1
+                totals["placed"] += rd.placed
+                totals["removed"] += rd.removed
+                totals["attempts"] += len(rd.attempts)
+                totals["successes"] += sum(a.success for a in rd.attempts)
                 totals["rounds"] += 1
-                totals["end_" + rd["end"]] += 1
-                self._changed()
+                totals["end_" + rd.end] += 1
             if progress is not None:
                 progress(r + 1, n, self._metrics(totals))
         self.scan()
@@ -418,89 +410,60 @@ class Session:
                 "round_ends": {k: c["end_" + k] for k in ROUND_ENDS}}
 
     # attempts / failure inspection --------------------------------------------------------------------
-    def _add_attempt(self, rec: dict) -> None:
-        self.attempts.append(rec)
-        self._changed()
-
     def load_run(self, run_dir: str | Path) -> int:
         """Browse the attempts of a benchmark run directory (under the server's roots)."""
         with self.lock:
             path = self._check_path(run_dir)
             try:
                 recs = load_attempts(path)
-            except ValueError as exc:
+            except AttemptError as exc:
                 raise AppError(str(exc)) from None
-            for r in recs:
-                r["_run_dir"] = str(path)
             self.attempts = deque(recs[-MAX_ATTEMPTS:], maxlen=MAX_ATTEMPTS)
-            self.attempt_source = str(path)
             s = path / "summary.json"
             self.run_summary = json.loads(s.read_text()) if s.is_file() else None
-            self._changed()
             return len(recs)
 
     def filter_attempts(self, *, outcome: str = "all", reason: str = "all") -> list[int]:
         with self.lock:
             out = []
             for i, a in enumerate(self.attempts):
-                if outcome == "success" and not a["success"]:
+                if outcome == "success" and not a.success:
                     continue
-                if outcome == "failure" and a["success"]:
+                if outcome == "failure" and a.success:
                     continue
-                if reason != "all" and a["reason"] != reason:
+                if reason != "all" and a.reason != reason:
                     continue
                 out.append(i)
             return out
 
-    def open_attempt(self, i: int) -> dict:
+    def open_attempt(self, i: int) -> Attempt:
         """Show attempt ``i``: its scene, TSDF, detections and executed grasp (selected)."""
         with self._both():
             if not 0 <= i < len(self.attempts):
                 raise AppError(f"no attempt {i}")
             a = self.attempts[i]
             try:
-                validate_scene(a["scene"])
-            except SceneError as exc:
+                validate_scene(a.scene)
+                payload = a.load_payload()
+            except (SceneError, AttemptError) as exc:
                 raise AppError(f"attempt {i}: {exc}") from None
-            self._ensure_sim(a["scene"].get("kind", self.kind), self.objects_name)
-            self.sim.set_state(a["scene"])
+            self._ensure_sim(a.scene.get("kind", self.kind), self.objects_name)
+            self.sim.set_state(a.scene)
             self.mode = "sim"
-            det, grid, extr = self._attempt_payload(a)
             self.scan()  # TSDF and volumes of the restored scene
-            if det is not None:
-                self.detections = det
+            if payload is not None:
+                self.detections = payload.detections
             # the executed grasp, highlighted
-            g = a["grasp"]
-            pose = Transform(Rotation.from_quat(g["orientation_xyzw"]), g["position"])
-            executed = Grasp(pose, g["width"], g["quality"], tuple(g["voxel_index"]) if g.get("voxel_index") else None)
+            executed: Grasp = a.grasp
             idx = next((k for k, d in enumerate(self.detections)
-                        if np.allclose(d.pose.translation, pose.translation, atol=1e-5)), None)
+                        if np.allclose(d.pose.translation, executed.pose.translation, atol=1e-5)), None)
             if idx is None:
                 self.detections = Detections([executed] + list(self.detections), self.detections.timings_ms,
                                              self.detections.params)
                 idx = 0
             self.selected = idx
-            self.state_before_execute = a["scene"]
-            self._changed()
+            self.state_before_execute = a.scene
             return a
-
-    def _attempt_payload(self, a: dict):
-        if "_detections" in a:
-            return a["_detections"], a["_grid"], a["_extrinsics"]
-        data = a.get("_npz_bytes")
-        if data is None and a.get("file") and a.get("_run_dir"):
-            p = Path(a["_run_dir"]) / a["file"]
-            if p.is_file():
-                data = p.read_bytes()
-        if data is None:
-            return None, None, None
-        try:
-            with np.load(io.BytesIO(data), allow_pickle=False) as z:
-                grasps = [Grasp(Transform(Rotation.from_quat(q), p), float(w), float(s))
-                          for p, q, w, s in zip(z["positions"], z["orientations_xyzw"], z["widths"], z["qualities"])]
-                return Detections(grasps, {}, {}), z["grid"], z["extrinsics"]
-        except Exception as exc:
-            raise AppError(f"attempt record {a.get('file')}: unreadable ({exc})") from None
 
     def replay_attempt(self, i: int) -> ExecutionResult:
         """Re-simulate attempt ``i``'s executed grasp from its saved scene, with motion."""

@@ -37,20 +37,23 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import table  # noqa: E402
 
 import vgn.data.labels as labels  # noqa: E402
+from vgn.data.trials import GraspTrials  # noqa: E402
 from vgn.geometry import Rotation, Transform  # noqa: E402
+from vgn.sim.execution import execute_grasp  # noqa: E402
 from vgn.sim.scene import ClutterSim  # noqa: E402
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "vgn-data" / "urdfs" / "pile" / "train"
 
 
-def original_evaluate(sim, state, position, normal, n_yaws=labels.N_YAWS, **_):
+def original_evaluate(trials, state, position, normal, n_yaws=labels.N_YAWS, **_):
     """The original's evaluation of a grasp point: every yaw simulated to the end."""
+    sim = trials.sim
     R = labels.grasp_frame(normal)
     yaws = np.linspace(0.0, np.pi, n_yaws)
     outcomes, widths = [], []
     for yaw in yaws:
         sim.world.restore_state(state)
-        res = sim.execute_grasp(Transform(R * Rotation.from_euler("z", yaw), position), allow_contact=False, remove=False)
+        res = execute_grasp(sim, Transform(R * Rotation.from_euler("z", yaw), position), allow_contact=False, remove=False)
         outcomes.append(res.success)
         widths.append(res.width)
     s = np.asarray(outcomes, dtype=float)
@@ -61,7 +64,8 @@ def original_evaluate(sim, state, position, normal, n_yaws=labels.N_YAWS, **_):
     return R * Rotation.from_euler("z", yaws[i]), float(widths[i]), 1, n_yaws
 
 
-def run(sim, seeds, fast: bool, physics: dict | None = None, isolate: bool = True):
+def run(trials, seeds, fast: bool, physics: dict | None = None, isolate: bool = True):
+    sim = trials.sim
     real, reset = labels.evaluate_grasp_point, sim.reset
     if not fast:
         labels.evaluate_grasp_point = original_evaluate
@@ -78,7 +82,7 @@ def run(sim, seeds, fast: bool, physics: dict | None = None, isolate: bool = Tru
     t = time.process_time()
     try:
         for s in seeds:
-            r = labels.label_scene(sim, np.random.default_rng(s), 120, isolate=isolate)
+            r = labels.label_scene(trials, np.random.default_rng(s), 120, isolate=isolate)
             if r is not None:
                 out.append((r.labels, r.widths))
     finally:
@@ -106,13 +110,13 @@ def main() -> None:
             ap.error(f"--physics {item!r}: expected NAME=VALUE, e.g. numSolverIterations=50")
         variants.append((item, {name: int(value) if name == "numSolverIterations" else float(value)}))
     torch.set_num_threads(1)
-    sim = ClutterSim("pile", args.objects)
+    trials = GraspTrials(ClutterSim("pile", args.objects))
     seeds = list(range(1000, 1000 + args.scenes))
-    (l1, w1), t1 = run(sim, seeds, True)
-    iso = dict(sim.isolation)
-    (l0, w0), t0 = run(sim, seeds, False)
-    (l2, w2), t2 = run(sim, seeds, True, isolate=False)
-    (l3, w3), t3 = run(sim, seeds, True, {"solverResidualThreshold": 1e-9}, isolate=False)
+    (l1, w1), t1 = run(trials, seeds, True)
+    iso = dict(trials.isolation)
+    (l0, w0), t0 = run(trials, seeds, False)
+    (l2, w2), t2 = run(trials, seeds, True, isolate=False)
+    (l3, w3), t3 = run(trials, seeds, True, {"solverResidualThreshold": 1e-9}, isolate=False)
     n1, p1, n0, p0 = len(l1), int(l1.sum()), len(l0), int(l0.sum())
 
     def agree(a: tuple, b: tuple, name: str) -> str:
@@ -136,7 +140,7 @@ def main() -> None:
             agree((l3, w3), (l2, w2), "the row above")),
     ]
     for item, physics in variants:
-        lw, tv = run(sim, seeds, True, physics)
+        lw, tv = run(trials, seeds, True, physics)
         rows.append(row(f"ours, {item}", lw, tv, agree(lw, (l1, w1), "ours")))
     table(f"data generation, pile / {Path(args.objects).name}, {args.scenes} scenes x 120 grasps, one process, CPU time", [
         ("ours", f"{n1 / t1 * 3600:10,.0f} labels/core-hour", f"{p1 / t1 * 3600:8,.0f} positives/core-hour",

@@ -73,7 +73,7 @@ def main() -> None:
     ranking = [("checkpoint", "ROC AUC", *[f"precision at recall {r:.2f}" for r in RECALLS])]
     for ck in args.checkpoint:
         m = evaluate(load_network(ck), val, torch.device("cpu"), pos_weight=pos_weight,
-                     width_weight=args.width_weight, bf16=args.bf16, keep_predictions=args.reliability)
+                     width_weight=args.width_weight, bf16_channels_last=args.bf16, keep_predictions=args.reliability)
         if args.reliability:
             q, y = m["predictions"]
             w_val = float((y < 0.5).sum()) / max(float((y > 0.5).sum()), 1.0)

@@ -25,8 +25,9 @@ from common import table  # noqa: E402
 
 from vgn.detection import DetectionParams, predict, process, select, surface_mask  # noqa: E402
 from vgn.network import load_network  # noqa: E402
+from vgn.sim.execution import execute_grasp  # noqa: E402
 from vgn.sim.scene import ClutterSim  # noqa: E402
-from vgn.tsdf import fuse  # noqa: E402
+from vgn.tsdf import fuse_grid  # noqa: E402
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "vgn-data" / "urdfs" / "pile" / "train"
 
@@ -55,11 +56,12 @@ def main() -> None:
         for s in range(args.scenes):
             sim.reset(n, np.random.default_rng(7000 + 100 * n + s))
             depth, views = sim.scan(6)
-            grid = fuse(depth, sim.intrinsic, views, size=sim.size, resolution=40).grid()
+            fused = fuse_grid(depth, sim.intrinsic, views, size=sim.size)
+            grid = fused.grid
             mask = surface_mask(grid)
             state = sim.world.save_state() if args.execute else None
             for name, net in nets.items():
-                vol = predict(net, grid, sim.size / 40)
+                vol = predict(net, grid, fused.voxel_size)
                 q, q0 = process(vol, smoothed, mask=mask), process(vol, raw, mask=mask)
                 found = len(select(vol, q, smoothed, np.random.default_rng(0)))
                 rows[name].append((n, found, q.max(), q0.max(), int((q >= args.threshold).sum())))
@@ -67,7 +69,7 @@ def main() -> None:
                     best = select(vol, q, best_params)
                     if best:
                         sim.world.restore_state(state)
-                        res = sim.execute_grasp(best[0], allow_contact=True, remove=False)
+                        res = execute_grasp(sim, best[0], allow_contact=True, remove=False)
                         tried[name].append((n, best[0].quality, res.success, res.reason))
             if state is not None:
                 sim.world.restore_state(state)

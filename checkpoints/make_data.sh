@@ -4,7 +4,7 @@
 # balanced mix; re-running resumes (shards that exist are skipped; shard content depends
 # only on the seed and the shard index).
 #   usage: checkpoints/make_data.sh [ROOT=~/.cache/vgn/data] [CHUNK=2400] [ROUNDS=100] [WORKERS=1]
-# These datasets were made by labelling procedure 1 (vgn.data.generate.GENERATOR): to
+# These datasets were made by labelling procedure 1 (vgn.data.generate.LABELLING_VERSION): to
 # resume or regenerate them exactly, run this script from commit c8ad03e. New data:
 # checkpoints/make_data_v2.sh.
 set -euo pipefail

@@ -2,7 +2,7 @@
 # The second data worker of the shipped checkpoint (run beside make_data.sh, one per core):
 # more pile/train and packed/train scenes with other seeds, and piles of our everyday objects.
 #   usage: checkpoints/make_data_b.sh [ROOT=~/.cache/vgn/data] [CHUNK=2400] [ROUNDS=100]
-# These datasets were made by labelling procedure 1 (vgn.data.generate.GENERATOR): to
+# These datasets were made by labelling procedure 1 (vgn.data.generate.LABELLING_VERSION): to
 # resume or regenerate them exactly, run this script from commit c8ad03e. New data:
 # checkpoints/make_data_v2.sh.
 set -euo pipefail

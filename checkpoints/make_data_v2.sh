@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Data of labelling procedure 2 (vgn.data.generate.GENERATOR), for the next checkpoint.
+# Data of labelling procedure 2 (vgn.data.generate.LABELLING_VERSION), for the next checkpoint.
 # One worker per core: WORKER a or b (other seeds). Round-robin over pile/train, packed/train
 # and piles of blocks (a) or of our everyday/train objects (b) in chunks, so a run stopped at any time holds a balanced mix; re-running
 # resumes (a shard's content depends only on the seed and its index).

@@ -26,7 +26,8 @@ def session(good_ckpt, tmp_path_factory):
     s.root = root
     s.new_scene(seed=10)
     s.set_params(threshold=0.5)
-    return s
+    yield s
+    s.close()
 
 
 def test_new_scene_scans_and_detects(session):
@@ -65,7 +66,7 @@ def test_select_execute_reset_and_export(session):
     assert res.reason in ("success", "collision_pregrasp", "collision_approach", "nothing_grasped", "slipped")
     assert res.recording is not None and len(res.recording.gripper) > 5
     assert session.sim.num_objects == n_before - int(res.success)
-    assert session.attempts[-1]["reason"] == res.reason
+    assert session.attempts[-1].reason == res.reason
     session.reset_scene()
     assert same_scene(session.sim.get_state(), state)
     doc = json.loads(session.export_grasps())
@@ -104,9 +105,9 @@ def test_failure_inspection_opens_an_attempt(session):
     a = session.open_attempt(i)
     assert session.selected is not None
     g = session.detections[session.selected]
-    np.testing.assert_allclose(g.pose.translation, a["grasp"]["position"], atol=1e-6)
+    np.testing.assert_allclose(g.pose.translation, a.grasp.pose.translation, atol=1e-6)
     res = session.replay_attempt(i)
-    assert res.reason == a["reason"]  # re-simulating the saved scene gives the same outcome
+    assert res.reason == a.reason  # re-simulating the saved scene gives the same outcome
 
 
 def test_bad_inputs_leave_the_state_alone(session, tmp_path):
@@ -150,10 +151,13 @@ def test_benchmark_run_directory(session, good_ckpt):
     run_benchmark(BenchmarkConfig(checkpoint=str(good_ckpt), out=str(out), rounds=1, seed=5, objects_per_round=3,
                                   threshold=0.5, progress=False), print_table=False)
     n = session.load_run(out)
-    assert n == len(session.attempts) and session.run_summary["rounds"] == 1
-    if n:
-        session.open_attempt(0)
-        assert session.selected is not None
+    assert n == len(session.attempts) > 0 and session.run_summary["rounds"] == 1
+    a = session.open_attempt(0)
+    assert session.selected is not None
+    # the attempt's own detections (its payload), with the executed grasp among them
+    assert len(session.detections) == a.n_detections
+    np.testing.assert_allclose(session.detections[session.selected].pose.translation, a.grasp.pose.translation,
+                               atol=1e-6)
 
 
 def test_no_checkpoint_runs_without_detection(tmp_path):
@@ -161,7 +165,18 @@ def test_no_checkpoint_runs_without_detection(tmp_path):
     assert s.net is None and "not found" in s.checkpoint_error
     s.new_scene(seed=1)
     assert len(s.detections) == 0 and "No checkpoint" in s.status_markdown()
+    s.close()
 
 
-def test_attempts_are_bounded():
-    assert MAX_ATTEMPTS <= 1000
+def test_a_long_run_keeps_only_the_newest_attempts_in_memory(session):
+    session.new_scene(seed=10)
+    session.select(0)
+    session.execute()
+    rec = session.attempts[-1].to_json()
+    run = session.root / "long_run"
+    run.mkdir()
+    lines = [json.dumps(dict(rec, round=k, file=None)) for k in range(MAX_ATTEMPTS + 5)]
+    (run / "attempts.jsonl").write_text("\n".join(lines) + "\n")
+    assert session.load_run(run) == MAX_ATTEMPTS + 5  # all read...
+    assert len(session.attempts) == MAX_ATTEMPTS  # ...the newest kept
+    assert session.attempts[0].round == 5 and session.attempts[-1].round == MAX_ATTEMPTS + 4

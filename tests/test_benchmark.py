@@ -3,7 +3,8 @@ import json
 import numpy as np
 import pytest
 
-from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, load_attempts, run_benchmark
+from vgn.attempts import load_attempts
+from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, run_benchmark
 
 
 def cfg(out, ckpt, **kw):
@@ -23,16 +24,17 @@ def test_toy_benchmark_output_and_determinism(tmp_path, good_ckpt):
     assert 0 <= s1["success_rate"] <= 100 and 0 <= s1["percent_cleared"] <= 100
     assert sum(s1["outcomes"].values()) == s1["attempts"]
     recs = load_attempts(tmp_path / "w1")
-    assert len(recs) == s1["attempts"]
-    if recs:
-        with np.load(tmp_path / "w1" / recs[0]["file"]) as z:
-            assert z["grid"].shape == (1, 40, 40, 40) and z["positions"].shape[1] == 3
-        assert recs[0]["scene"]["format"] == "vgn-scene"
+    assert len(recs) == s1["attempts"] > 0  # at ε 0.5 the shipped checkpoint finds grasps in piles of blocks
+    with np.load(tmp_path / "w1" / recs[0].file) as z:
+        assert z["grid"].shape == (1, 40, 40, 40) and z["positions"].shape[1] == 3
+    payload = recs[0].load_payload()
+    assert payload is not None and len(payload.detections) == recs[0].n_detections
+    assert recs[0].scene["format"] == "vgn-scene"
     rounds = [json.loads(x) for x in (tmp_path / "w1" / "rounds.jsonl").read_text().splitlines()]
     assert [r["round"] for r in rounds] == [0, 1]
     # each round says why it ended, consistently with its attempts, and the summary counts them
     for rd in rounds:
-        tried = [a["success"] for a in recs if a["round"] == rd["round"]]
+        tried = [a.success for a in recs if a.round == rd["round"]]
         assert rd["end"] in ROUND_ENDS and len(tried) == rd["attempts"]
         if rd["end"] == "two_failures":
             assert tried[-2:] == [False, False]
@@ -46,7 +48,7 @@ def test_toy_benchmark_output_and_determinism(tmp_path, good_ckpt):
     # the same seed and a deterministic strategy give the same results with 2 workers
     s2 = run_benchmark(cfg(tmp_path / "w2", good_ckpt, workers=2), print_table=False)
     assert s2["success_rate"] == s1["success_rate"] and s2["percent_cleared"] == s1["percent_cleared"]
-    assert [(a["round"], a["reason"]) for a in load_attempts(tmp_path / "w2")] == [(a["round"], a["reason"]) for a in recs]
+    assert [(a.round, a.reason) for a in load_attempts(tmp_path / "w2")] == [(a.round, a.reason) for a in recs]
 
 
 def test_bad_checkpoint_fails_before_any_work(tmp_path):

@@ -9,13 +9,24 @@ import pytest
 
 from vgn.data.generate import GenerateConfig, generate, read_manifest, read_shard, shard_path
 from vgn.data.labels import label_scene
+from vgn.data.trials import GraspTrials, SceneMotion
 from vgn.geometry import Rotation, Transform
+from vgn.sim.execution import execute_grasp, pregrasp_pose
 from vgn.sim.scene import ClutterSim
 
 
-def test_labels_mean_what_the_execution_says():
-    sim = ClutterSim("pile", "blocks", egl=False)
-    res = label_scene(sim, np.random.default_rng(4), 30)
+@pytest.fixture
+def trials():
+    """Data generation's trials in a simulator of piles of blocks, both closed afterwards."""
+    t = GraspTrials(ClutterSim("pile", "blocks", egl=False))
+    yield t
+    t.close()
+    t.sim.close()
+
+
+def test_labels_mean_what_the_execution_says(trials):
+    sim = trials.sim
+    res = label_scene(trials, np.random.default_rng(4), 30)
     assert res is not None and len(res.labels) == 30
     assert res.grid.shape == (1, 40, 40, 40) and len(res.extrinsics) >= 1
     state = sim.world.save_state()
@@ -23,17 +34,16 @@ def test_labels_mean_what_the_execution_says():
     for p, q, label in zip(res.positions, res.orientations, res.labels):
         sim.world.restore_state(state)
         # the benchmark's execution path: dynamic approach, no early exit (contact rule of data generation)
-        out = sim.execute_grasp(Transform(Rotation.from_quat(q), p), allow_contact=False, remove=False)
+        out = execute_grasp(sim, Transform(Rotation.from_quat(q), p), allow_contact=False, remove=False)
         agree += int(out.success) == int(label)
     assert res.labels.sum() >= 1
     assert agree >= 27  # the fast paths (sweep, early exit) agree with full execution
 
 
-def test_the_approach_test_without_stepping_the_scene_answers_as_the_dynamic_approach():
+def test_the_approach_test_without_stepping_the_scene_answers_as_the_dynamic_approach(trials):
     from vgn.data.labels import grasp_frame
-    from vgn.sim.scene import SceneMotion
 
-    sim = ClutterSim("pile", "blocks")
+    sim = trials.sim
     rng = np.random.default_rng(3)
     sim.reset(5, rng)
     # toss one block up, so that it moves during the approach
@@ -50,10 +60,10 @@ def test_the_approach_test_without_stepping_the_scene_answers_as_the_dynamic_app
         pose = Transform(grasp_frame(normal) * Rotation.from_euler("z", rng.uniform(0, np.pi)),
                          centre + rng.uniform(-0.04, 0.04, 3) + normal * rng.uniform(0.0, 0.08))
         sim.world.restore_state(state)
-        fast = sim.approach_collision(pose, motion)
+        fast = trials.approach_collision(pose, motion)
         sim.world.restore_state(state)
         g = sim.gripper
-        g.reset(sim.pregrasp_pose(pose))
+        g.reset(pregrasp_pose(pose))
         sim.world.update_contacts()
         if g.in_contact():
             slow = "collision_pregrasp"
@@ -199,19 +209,20 @@ def test_object_count_option_sets_the_scene_size_and_is_part_of_the_dataset(tmp_
     assert "object_count" not in small_cfg(tmp_path / "d", grasps=8).identity()
 
 
-def two_blocks(gap_y: float):
-    """A bar at the workspace centre and a cube ``gap_y`` m beside it along y (block faces
-    apart), both at rest; and a top-down grasp across the bar's 3 cm width."""
+def two_blocks(trials: GraspTrials, gap_y: float):
+    """In ``trials.sim``: a bar at the workspace centre and a cube ``gap_y`` m beside it
+    along y (block faces apart), both at rest; and a top-down grasp across the bar's 3 cm
+    width."""
     from vgn.sim.objects import get_object_set
     from vgn.sim.scene import TABLE_HEIGHT
 
     blocks = get_object_set("blocks")
     path = {u.stem: u for u in blocks.urdfs}
-    sim = ClutterSim("pile", "blocks")
-    sim._clear()
-    bar = sim._add_object(path["block_bar"], Transform(translation=[0.15, 0.15, TABLE_HEIGHT + 0.0155]), 1.0).uid
+    sim = trials.sim
+    sim.clear()
+    bar = sim.add_object(path["block_bar"], Transform(translation=[0.15, 0.15, TABLE_HEIGHT + 0.0155]), 1.0).uid
     cube_y = 0.15 + 0.03 + gap_y + 0.015  # the bar is 6 cm along y, the cube 3 cm
-    cube = sim._add_object(path["block_cube"], Transform(translation=[0.15, cube_y, TABLE_HEIGHT + 0.0155]), 1.0).uid
+    cube = sim.add_object(path["block_cube"], Transform(translation=[0.15, cube_y, TABLE_HEIGHT + 0.0155]), 1.0).uid
     sim.wait_for_rest()
     # TCP 3 cm above the bar's top: lower, the fingertips touch the table on the way in
     grasp = Transform(Rotation.from_euler("x", np.pi) * Rotation.from_euler("z", np.pi / 2),
@@ -219,63 +230,56 @@ def two_blocks(gap_y: float):
     return sim, bar, cube, grasp
 
 
-def data_trial(sim, grasp, state, isolate: bool):
-    sim.world.restore_state(state)
-    return sim.execute_grasp(grasp, allow_contact=False, remove=False, early_exit=True, kinematic_approach=True,
-                             isolate_from=state if isolate else None)
-
-
-def test_the_objects_a_trial_cannot_reach_are_left_out_and_the_outcome_stays():
-    sim, bar, cube, grasp = two_blocks(0.03)
+def test_the_objects_a_trial_cannot_reach_are_left_out_and_the_outcome_stays(trials):
+    sim, bar, cube, grasp = two_blocks(trials, 0.03)
     state = sim.world.save_state()
-    full = data_trial(sim, grasp, state, isolate=False)
-    assert sim.isolation == {"closes": 0, "lifts_alone": 0, "run_again": 0}
-    alone = data_trial(sim, grasp, state, isolate=True)
+    full = trials.trial(grasp, state, isolate=False)
+    assert trials.isolation == {"closes": 0, "lifts_alone": 0, "run_again": 0}
+    alone = trials.trial(grasp, state, isolate=True)
     assert full.success and alone.success
     assert alone.width == pytest.approx(full.width, abs=5e-4)
     # the cube, 3 cm away, was left out of the close, and the lift finished with the bar alone
-    assert sim.isolation == {"closes": 1, "lifts_alone": 1, "run_again": 0}
+    assert trials.isolation == {"closes": 1, "lifts_alone": 1, "run_again": 0}
     assert alone.steps == full.steps
     # what the closing fingers can reach: the bar, and what lies within 1 cm of it
     sim.world.restore_state(state)
-    assert sim.approach_collision(grasp) is None  # the hand where the close begins
-    assert sim._bystanders() == {cube}
-    near, nbar, ncube, ngrasp = two_blocks(0.005)
-    assert near.approach_collision(ngrasp) is None
-    assert near._bystanders() == set()  # 5 mm from the bar: it might be pushed, so it stays
+    assert trials.approach_collision(grasp) is None  # the hand where the close begins
+    assert trials.bystanders() == {cube}
+    near, nbar, ncube, ngrasp = two_blocks(trials, 0.005)
+    assert trials.approach_collision(ngrasp) is None
+    assert trials.bystanders() == set()  # 5 mm from the bar: it might be pushed, so it stays
 
 
-def test_a_trial_that_comes_near_an_object_left_out_runs_again_in_full():
-    sim, bar, cube, grasp = two_blocks(0.03)
+def test_a_trial_that_comes_near_an_object_left_out_runs_again_in_full(trials):
+    sim, bar, cube, grasp = two_blocks(trials, 0.03)
     state = sim.world.save_state()
     p = sim.world.p
     cube_pose = p.getBasePositionAndOrientation(cube)
     # the check: an object left out comes back where it was, and a body that stayed and now
     # lies within half the gap of it is caught
-    saved = sim._set_aside({bar})
+    saved = trials.set_aside({bar})
     assert set(saved) == {cube} and p.getBasePositionAndOrientation(cube)[0][2] > 50
     p.resetBasePositionAndOrientation(bar, cube_pose[0], cube_pose[1])
-    assert not sim._bring_back(saved)
+    assert not trials.bring_back(saved)
     back = p.getBasePositionAndOrientation(cube)
     assert np.allclose(back[0], cube_pose[0], atol=1e-12) and np.allclose(back[1], cube_pose[1], atol=1e-12)
     sim.world.restore_state(state)
-    assert sim._bring_back(sim._set_aside({bar}))
+    assert trials.bring_back(trials.set_aside({bar}))
     # a trial whose check fails is run again from the caller's state, in full
-    full = data_trial(sim, grasp, state, isolate=False)
-    sim._bring_back = lambda saved: False
-    again = data_trial(sim, grasp, state, isolate=True)
-    assert sim.isolation["run_again"] == 1
+    full = trials.trial(grasp, state, isolate=False)
+    trials.bring_back = lambda saved: False
+    again = trials.trial(grasp, state, isolate=True)
+    assert trials.isolation["run_again"] == 1
     assert (again.success, again.reason, again.steps) == (full.success, full.reason, full.steps)
     assert again.width == pytest.approx(full.width, abs=1e-6)
 
 
-def test_leaving_objects_out_keeps_the_labels_of_piles():
-    sim = ClutterSim("pile", "blocks")
+def test_leaving_objects_out_keeps_the_labels_of_piles(trials):
     runs = {}
     for isolate in (True, False):
-        before = dict(sim.isolation)
-        runs[isolate] = [label_scene(sim, np.random.default_rng(s), 40, isolate=isolate) for s in (2, 5)]
-        runs[isolate, "left out"] = {k: sim.isolation[k] - before[k] for k in before}
+        before = dict(trials.isolation)
+        runs[isolate] = [label_scene(trials, np.random.default_rng(s), 40, isolate=isolate) for s in (2, 5)]
+        runs[isolate, "left out"] = {k: trials.isolation[k] - before[k] for k in before}
     on, off = (np.concatenate([r.labels for r in runs[k]]) for k in (True, False))
     for a, b in zip(runs[True], runs[False]):
         assert np.array_equal(a.positions, b.positions)  # the same scenes and grasp points

@@ -12,11 +12,11 @@ from vgn.tsdf import fuse
 
 def test_reference_grasps_close_across_the_narrow_side_of_boxes(reference_ckpt):
     sim = ClutterSim("pile", "blocks", egl=False)
-    sim._clear()
+    sim.clear()
     bar = next(u for u in get_object_set("blocks").urdfs if u.stem == "block_bar")  # 3 x 6 x 3 cm
     boxes = [((0.09, 0.10), 0.3), ((0.20, 0.12), 1.2), ((0.14, 0.21), -0.5)]
     for (x, y), yaw in boxes:
-        sim._add_object(bar, Transform(Rotation.from_euler("z", yaw), [x, y, TABLE_HEIGHT + 0.0151]), 1.0)
+        sim.add_object(bar, Transform(Rotation.from_euler("z", yaw), [x, y, TABLE_HEIGHT + 0.0151]), 1.0)
     sim.wait_for_rest()
     depth, views = sim.scan(6)
     grid = fuse(depth, sim.intrinsic, views).grid()

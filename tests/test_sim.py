@@ -5,9 +5,11 @@ import pytest
 
 from vgn.camera import DEFAULT_INTRINSIC
 from vgn.geometry import Rotation, Transform
+from vgn.sim.execution import Outcome, execute_grasp
 from vgn.sim.gripper import GRIPPER, Gripper
 from vgn.sim.objects import REGISTRY, ObjectSetError, get_object_set
-from vgn.sim.scene import TABLE_HEIGHT, ClutterSim, Outcome, SceneError
+from vgn.sim.scene import TABLE_HEIGHT, ClutterSim
+from vgn.sim.scene_file import SceneError
 from vgn.sim.world import Camera, World
 
 TOP_DOWN = Rotation.from_euler("x", np.pi)  # grasp z (approach) pointing down
@@ -15,9 +17,9 @@ TOP_DOWN = Rotation.from_euler("x", np.pi)  # grasp z (approach) pointing down
 
 def single_block_sim(urdf="block_bar", yaw=0.0):
     sim = ClutterSim("pile", "blocks")
-    sim._clear()
+    sim.clear()
     path = get_object_set("blocks").urdfs[[u.stem for u in get_object_set("blocks").urdfs].index(urdf)]
-    sim._add_object(path, Transform(Rotation.from_euler("z", yaw), [0.15, 0.15, TABLE_HEIGHT + 0.0155]), 1.0)
+    sim.add_object(path, Transform(Rotation.from_euler("z", yaw), [0.15, 0.15, TABLE_HEIGHT + 0.0155]), 1.0)
     sim.wait_for_rest()
     return sim
 
@@ -247,7 +249,7 @@ def test_top_down_grasp_lifts_a_block_and_records_motion():
     sim = single_block_sim("block_bar")
     # the bar is 3 cm wide along x and 6 cm along y: close across x (grasp y along world x)
     T = Transform(TOP_DOWN * Rotation.from_euler("z", np.pi / 2), [0.15, 0.15, TABLE_HEIGHT + 0.02])
-    res = sim.execute_grasp(T, record=True)
+    res = execute_grasp(sim, T, record=True)
     assert res.success and res.reason == Outcome.SUCCESS
     assert res.width == pytest.approx(0.03, abs=0.004)
     assert res.removed == "block_bar" and sim.num_objects == 0
@@ -262,13 +264,13 @@ def test_failure_reasons():
     state = sim.get_state()
     # closing along the bar's 6 cm length from above: fingers land on top of it -> approach contact
     T = Transform(TOP_DOWN, [0.15, 0.15, TABLE_HEIGHT + 0.02])
-    r = sim.execute_grasp(T, allow_contact=False, remove=False)
+    r = execute_grasp(sim, T, allow_contact=False, remove=False)
     assert not r.success and r.reason == Outcome.COLLISION_APPROACH
     # a grasp far from everything closes on nothing
     sim.set_state(state)
-    r = sim.execute_grasp(Transform(TOP_DOWN, [0.05, 0.05, 0.15]), allow_contact=False, remove=False)
+    r = execute_grasp(sim, Transform(TOP_DOWN, [0.05, 0.05, 0.15]), allow_contact=False, remove=False)
     assert r.reason == Outcome.NOTHING_GRASPED
     # a hand that starts inside the table
     sim.set_state(state)
-    r = sim.execute_grasp(Transform(TOP_DOWN, [0.05, 0.05, TABLE_HEIGHT - 0.02]), allow_contact=False)
+    r = execute_grasp(sim, Transform(TOP_DOWN, [0.05, 0.05, TABLE_HEIGHT - 0.02]), allow_contact=False)
     assert r.reason == Outcome.COLLISION_PREGRASP and r.steps == 0

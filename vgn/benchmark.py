@@ -10,13 +10,12 @@ Output directory (an open format: JSON lines plus compressed npz)::
     DIR/summary.json     metrics, counts per outcome, timings, the full configuration
     DIR/rounds.jsonl     one line per round: round, seed, objects placed, removed, attempts,
                          why it ended (``end``, one of ROUND_ENDS), the depth renderer
-    DIR/attempts.jsonl   one line per attempt: round, attempt, outcome, reason, width,
-                         the executed grasp, number of detections, timings (ms), the scene
-                         state before the attempt (objects, scales, poses) and its npz file
+    DIR/attempts.jsonl   one line per attempt (:class:`vgn.attempts.Attempt`): round,
+                         attempt, outcome, reason, width, the executed grasp, number of
+                         detections, timings (ms), the scene before the attempt and its npz
     DIR/attempts/rRRRR_aAA.npz
-                         grid (1, 40, 40, 40) float16, extrinsics (n, 4, 4) T_cam_world,
-                         detections: positions (K, 3), orientations_xyzw (K, 4), widths (K,)
-                         in metres, qualities (K,), and executed (the index of the grasp run)
+                         the attempt's grid, cameras and detections
+                         (:class:`vgn.attempts.AttemptPayload`)
 
 Success rate = successful grasps / executed grasps; percent cleared = objects removed /
 objects placed, pooled over all rounds (both in percent). Rounds are seeded from
@@ -26,9 +25,7 @@ not depend on ``workers``.
 
 from __future__ import annotations
 
-import io
 import json
-import os
 import time
 from collections import Counter
 from dataclasses import asdict, dataclass
@@ -36,9 +33,13 @@ from pathlib import Path
 
 import numpy as np
 
-from vgn.detection import STRATEGIES, DetectionParams, Detector
-from vgn.sim.scene import FAILURE_REASONS, SCENE_KINDS, ClutterSim, Outcome
-from vgn.tsdf import fuse
+from vgn.attempts import Attempt, AttemptPayload, attempt_file
+from vgn.detection import STRATEGIES, DetectionParams, Detector, Strategy
+from vgn.errors import ConfigError
+from vgn.files import write_atomic
+from vgn.sim.execution import FAILURE_REASONS, Outcome, execute_grasp
+from vgn.sim.scene import SCENE_KINDS, ClutterSim, SceneKind
+from vgn.tsdf import fuse_grid
 
 #: why a round ended (``end`` in rounds.jsonl, counted in summary.json's ``round_ends``)
 ROUND_ENDS = {
@@ -48,7 +49,7 @@ ROUND_ENDS = {
     "nothing_visible": "nothing visible",
 }
 
-__all__ = ["ROUND_ENDS", "BenchmarkConfig", "run_benchmark", "run_round", "round_end", "load_attempts", "summarize"]
+__all__ = ["ROUND_ENDS", "BenchmarkConfig", "RoundRecord", "run_benchmark", "run_round", "round_end", "summarize"]
 
 
 @dataclass(frozen=True)
@@ -75,14 +76,14 @@ class BenchmarkConfig:
 
     checkpoint: str
     out: str
-    scene: str = "pile"
+    scene: SceneKind = "pile"
     objects: str = "blocks"
     rounds: int = 100
     seed: int = 1
     objects_per_round: int = 5
     threshold: float = 0.9
     sigma: float = 1.0
-    strategy: str = "random"
+    strategy: Strategy = "random"
     views: int = 6
     workers: int = 1
     threads: int = 1
@@ -91,11 +92,11 @@ class BenchmarkConfig:
 
     def __post_init__(self) -> None:
         if self.scene not in SCENE_KINDS:
-            raise ValueError(f"unknown scene {self.scene!r}: expected one of {SCENE_KINDS}")
+            raise ConfigError(f"unknown scene {self.scene!r}: expected one of {SCENE_KINDS}")
         if self.strategy not in STRATEGIES:
-            raise ValueError(f"unknown strategy {self.strategy!r}: expected one of {STRATEGIES}")
+            raise ConfigError(f"unknown strategy {self.strategy!r}: expected one of {STRATEGIES}")
         if self.rounds < 1 or self.objects_per_round < 1 or self.views < 1 or self.workers < 1:
-            raise ValueError("rounds, objects_per_round, views and workers must be positive")
+            raise ConfigError("rounds, objects_per_round, views and workers must be positive")
         DetectionParams(threshold=self.threshold, sigma=self.sigma, strategy=self.strategy)
 
 
@@ -114,14 +115,30 @@ class _Runner:
         self.detector = Detector(self.net, DetectionParams(threshold=cfg.threshold, sigma=cfg.sigma,
                                                            strategy=cfg.strategy))
 
-    def round(self, r: int) -> dict:
+    def round(self, r: int) -> RoundRecord:
         return run_round(self.sim, self.detector, self.cfg, r)
 
 
-def _npz_bytes(**arrays) -> bytes:
-    buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
-    return buf.getvalue()
+@dataclass(frozen=True)
+class RoundRecord:
+    """One round: its index, the seed its scene was made from, objects placed and removed,
+    why it ended (a key of :data:`ROUND_ENDS`), its attempts (with their payloads when the
+    configuration saves them), the scene generation time (ms) and the depth renderer."""
+
+    round: int
+    seed: int
+    placed: int
+    removed: int
+    end: str
+    attempts: list[Attempt]
+    scene_ms: float
+    renderer: str
+
+    def to_json(self) -> dict:
+        """The rounds.jsonl line."""
+        return {"round": self.round, "seed": self.seed, "placed": self.placed, "removed": self.removed,
+                "end": self.end, "scene_ms": self.scene_ms, "renderer": self.renderer,
+                "attempts": len(self.attempts)}
 
 
 def round_end(num_objects: int, failures_in_row: int) -> str | None:
@@ -135,15 +152,16 @@ def round_end(num_objects: int, failures_in_row: int) -> str | None:
     return None
 
 
-def run_round(sim: ClutterSim, detector: Detector, cfg: BenchmarkConfig, r: int) -> dict:
-    """Play round ``r``; returns its record with the attempts (npz payloads as bytes)."""
+def run_round(sim: ClutterSim, detector: Detector, cfg: BenchmarkConfig, r: int) -> RoundRecord:
+    """Play round ``r``; returns its record with the attempts (their payloads in memory
+    when ``cfg.save_attempts``)."""
     rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, r]))
     scene_seed = int(rng.integers(1 << 31))
     t = time.perf_counter()
     sim.reset(cfg.objects_per_round, np.random.default_rng(scene_seed), seed=scene_seed)
     t_scene = time.perf_counter() - t
     placed = sim.num_objects
-    attempts = []
+    attempts: list[Attempt] = []
     failures_in_row = 0
     while True:
         end = round_end(sim.num_objects, failures_in_row)
@@ -153,56 +171,38 @@ def run_round(sim: ClutterSim, detector: Detector, cfg: BenchmarkConfig, r: int)
         t = time.perf_counter()
         depth, views = sim.scan(cfg.views)
         t_render = time.perf_counter() - t
-        t = time.perf_counter()
-        grid = fuse(depth, sim.intrinsic, views, size=sim.size, resolution=40).grid()
-        t_fuse = time.perf_counter() - t
-        if not np.any(grid > 0):
+        fused = fuse_grid(depth, sim.intrinsic, views, size=sim.size)
+        if not fused.visible:
             end = "nothing_visible"
             break
-        det = detector.detect(grid, sim.size / 40, rng=rng, integration_ms=t_fuse * 1000)
+        det = detector.detect_fused(fused, rng=rng)
         if len(det) == 0:
             end = "no_grasp"
             break
         grasp = det[0]
         t = time.perf_counter()
-        res = sim.execute_grasp(grasp, allow_contact=True, remove=True)
+        res = execute_grasp(sim, grasp, allow_contact=True, remove=True)
         t_exec = time.perf_counter() - t
         failures_in_row = 0 if res.success else failures_in_row + 1
         a = len(attempts)
-        rec = {
-            "round": r,
-            "attempt": a,
-            "success": bool(res.success),
-            "reason": res.reason,
-            "width": float(res.width),
-            "removed": res.removed,
-            "grasp": grasp.to_dict(),
-            "n_detections": len(det),
-            "timings_ms": {
+        payload = None
+        if cfg.save_attempts:
+            payload = AttemptPayload(fused.grid, np.stack([v.as_matrix() for v in views]), det, executed=0)
+        attempts.append(Attempt(
+            round=r, attempt=a, success=bool(res.success), reason=res.reason, width=float(res.width),
+            removed=res.removed, grasp=grasp, n_detections=len(det),
+            timings_ms={
                 "render": t_render * 1000,
-                "integration": t_fuse * 1000,
+                "integration": fused.integration_ms,
                 "network": det.timings_ms["network"],
                 "postprocess": det.timings_ms["postprocess"],
                 "planning": det.timings_ms["network"] + det.timings_ms["postprocess"],
                 "execution": t_exec * 1000,
             },
-            "scene": state,
-            "file": f"attempts/r{r:04d}_a{a:02d}.npz",
-        }
-        if cfg.save_attempts:
-            rec["_npz"] = _npz_bytes(
-                grid=grid.astype(np.float16),
-                extrinsics=np.stack([v.as_matrix() for v in views]).astype(np.float32),
-                positions=det.positions.astype(np.float32),
-                orientations_xyzw=np.array([g.pose.rotation.as_quat() for g in det], dtype=np.float32).reshape(-1, 4),
-                widths=np.array([g.width for g in det], dtype=np.float32),
-                qualities=det.qualities.astype(np.float32),
-                executed=np.array(0),
-            )
-        attempts.append(rec)
-    removed = sum(a["success"] for a in attempts)
-    return {"round": r, "seed": scene_seed, "placed": placed, "removed": removed, "end": end,
-            "attempts": attempts, "scene_ms": t_scene * 1000, "renderer": sim.renderer}
+            scene=state, file=attempt_file(r, a), payload=payload,
+        ))
+    removed = sum(a.success for a in attempts)
+    return RoundRecord(r, scene_seed, placed, removed, end, attempts, t_scene * 1000, sim.renderer)
 
 
 _RUNNER: _Runner | None = None
@@ -213,29 +213,30 @@ def _init_worker(cfg_dict: dict) -> None:
     _RUNNER = _Runner(BenchmarkConfig(**cfg_dict))
 
 
-def _worker_round(r: int) -> dict:
+def _worker_round(r: int) -> RoundRecord:
     assert _RUNNER is not None
     return _RUNNER.round(r)
 
 
-def summarize(rounds: list[dict], cfg: BenchmarkConfig | None = None) -> dict:
-    attempts = [a for rd in rounds for a in rd["attempts"]]
-    n_success = sum(a["success"] for a in attempts)
-    placed = sum(rd["placed"] for rd in rounds)
-    removed = sum(rd["removed"] for rd in rounds)
-    reasons = Counter(a["reason"] for a in attempts)
+def summarize(rounds: list[RoundRecord], cfg: BenchmarkConfig | None = None) -> dict:
+    """The run's metrics (summary.json without its run-level fields)."""
+    attempts = [a for rd in rounds for a in rd.attempts]
+    n_success = sum(a.success for a in attempts)
+    placed = sum(rd.placed for rd in rounds)
+    removed = sum(rd.removed for rd in rounds)
+    reasons = Counter(a.reason for a in attempts)
     ends = {k: {"rounds": 0, "objects_left": 0} for k in ROUND_ENDS}
     for rd in rounds:
-        ends[rd["end"]]["rounds"] += 1
-        ends[rd["end"]]["objects_left"] += rd["placed"] - rd["removed"]
+        ends[rd.end]["rounds"] += 1
+        ends[rd.end]["objects_left"] += rd.placed - rd.removed
 
     def mean(key):
-        vals = [a["timings_ms"][key] for a in attempts]
+        vals = [a.timings_ms[key] for a in attempts]
         return float(np.mean(vals)) if vals else 0.0
 
     per_round = {
-        "scene_generation": float(np.mean([rd["scene_ms"] for rd in rounds])) if rounds else 0.0,
-        **{k: float(np.sum([a["timings_ms"][k] for a in attempts]) / max(len(rounds), 1))
+        "scene_generation": float(np.mean([rd.scene_ms for rd in rounds])) if rounds else 0.0,
+        **{k: float(np.sum([a.timings_ms[k] for a in attempts]) / max(len(rounds), 1))
            for k in ("render", "integration", "network", "postprocess", "execution")},
     }
     return {
@@ -265,15 +266,15 @@ def run_benchmark(cfg: BenchmarkConfig, *, print_table: bool = True) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     (out / "attempts").mkdir(exist_ok=True)
     t0 = time.perf_counter()
-    results: dict[int, dict] = {}
+    results: dict[int, RoundRecord] = {}
     bar = None
     if cfg.progress:
         from tqdm import tqdm
 
         bar = tqdm(total=cfg.rounds, unit="round", dynamic_ncols=True)
 
-    def collect(rd: dict) -> None:
-        results[rd["round"]] = rd
+    def collect(rd: RoundRecord) -> None:
+        results[rd.round] = rd
         if bar is not None:
             s = summarize(list(results.values()))
             bar.set_postfix(success=f"{s['success_rate']:.1f}%", cleared=f"{s['percent_cleared']:.1f}%")
@@ -295,24 +296,22 @@ def run_benchmark(cfg: BenchmarkConfig, *, print_table: bool = True) -> dict:
         bar.close()
     rounds = [results[r] for r in sorted(results)]
     # write records in round order, so the output does not depend on the number of workers
-    with open(out / "attempts.jsonl.tmp", "w") as fa, open(out / "rounds.jsonl.tmp", "w") as fr:
-        for rd in rounds:
-            fr.write(json.dumps({k: v for k, v in rd.items() if k != "attempts"} | {"attempts": len(rd["attempts"])}) + "\n")
-            for a in rd["attempts"]:
-                payload = a.pop("_npz", None)
-                if payload is not None:
-                    (out / a["file"]).write_bytes(payload)
-                else:
-                    a["file"] = None
-                fa.write(json.dumps(a) + "\n")
-    os.replace(out / "attempts.jsonl.tmp", out / "attempts.jsonl")
-    os.replace(out / "rounds.jsonl.tmp", out / "rounds.jsonl")
+    lines = []
+    for rd in rounds:
+        for a in rd.attempts:
+            if a.payload is not None and a.file is not None:
+                write_atomic(out / a.file, a.payload.to_npz_bytes())
+                lines.append(json.dumps(a.written(a.file).to_json()))
+            else:
+                lines.append(json.dumps(a.written(None).to_json()))
+    write_atomic(out / "attempts.jsonl", "".join(line + "\n" for line in lines))
+    write_atomic(out / "rounds.jsonl", "".join(json.dumps(rd.to_json()) + "\n" for rd in rounds))
     summary = summarize(rounds, cfg)
     summary["checkpoint_sha256"] = meta["sha256"]
     # what rendered (EGL falls back to TinyRenderer where it does not load)
-    summary["renderer"] = ",".join(sorted({rd["renderer"] for rd in rounds}))
+    summary["renderer"] = ",".join(sorted({rd.renderer for rd in rounds}))
     summary["wall_time_s"] = time.perf_counter() - t0
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_atomic(out / "summary.json", json.dumps(summary, indent=2))
     if print_table:
         print(format_summary(summary))
     return summary
@@ -337,24 +336,3 @@ def format_summary(s: dict) -> str:
 def _format_end(key: str, counts: dict) -> str:
     left = f" ({counts['objects_left']} objects left)" if counts["objects_left"] else ""
     return f"{ROUND_ENDS[key]} {counts['rounds']}{left}"
-
-
-def load_attempts(run_dir: str | Path) -> list[dict]:
-    """Read a benchmark directory's attempt records (raises ValueError naming the problem)."""
-    run_dir = Path(run_dir)
-    path = run_dir / "attempts.jsonl"
-    if not path.is_file():
-        raise ValueError(f"{run_dir}: not a benchmark run (no attempts.jsonl)")
-    out = []
-    for n, line in enumerate(path.read_text().splitlines(), 1):
-        if not line.strip():
-            continue
-        try:
-            rec = json.loads(line)
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"{path}:{n}: not valid JSON ({exc})") from None
-        for key in ("round", "attempt", "success", "reason", "grasp", "scene"):
-            if key not in rec:
-                raise ValueError(f"{path}:{n}: attempt record has no {key!r}")
-        out.append(rec)
-    return out

@@ -41,27 +41,32 @@ def _field_docs(cls) -> dict[str, str]:
     return out
 
 
-def _base_type(tp):
+def _base_type(tp) -> tuple[type, bool, tuple | None]:
+    """A field's (element type, whether it is a list, its choices if it is a Literal)."""
     origin = typing.get_origin(tp)
     if origin in (typing.Union, types.UnionType):
         args = [a for a in typing.get_args(tp) if a is not type(None)]
         return _base_type(args[0])
     if origin in (list, tuple):
-        return _base_type(typing.get_args(tp)[0]), True
-    return tp
+        elem, _, choices = _base_type(typing.get_args(tp)[0])
+        return elem, True, choices
+    if origin is typing.Literal:
+        values = typing.get_args(tp)
+        return type(values[0]), False, values
+    return tp, False, None
 
 
 def add_dataclass_args(parser: argparse.ArgumentParser, cls, *, skip: tuple[str, ...] = (),
-                       required: tuple[str, ...] = (), choices: dict | None = None) -> None:
+                       required: tuple[str, ...] = ()) -> None:
+    """One option per field of the configuration dataclass ``cls``: its type (a ``Literal``
+    gives the choices), its default and its help from the docstring's ``Attributes:``."""
     docs = _field_docs(cls)
     hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):
         if f.name in skip:
             continue
-        tp = _base_type(hints[f.name])
-        nargs = None
-        if isinstance(tp, tuple):
-            tp, nargs = tp[0], "+"
+        tp, is_list, choices = _base_type(hints[f.name])
+        nargs = "+" if is_list else None
         flag = "--" + f.name.replace("_", "-")
         kw: dict = {"help": docs.get(f.name, "")}
         if f.default is not dataclasses.MISSING:
@@ -78,8 +83,8 @@ def add_dataclass_args(parser: argparse.ArgumentParser, cls, *, skip: tuple[str,
             kw["default"] = default
             if nargs:
                 kw["nargs"] = nargs
-        if choices and f.name in choices:
-            kw["choices"] = choices[f.name]
+        if choices is not None:
+            kw["choices"] = choices
         if f.name in required or (default is None and f.default is dataclasses.MISSING):
             kw["required"] = True
         if kw.get("default") is not None and "required" not in kw:
@@ -124,9 +129,9 @@ def _cmd_generate(args) -> int:
 
 
 def _cmd_detect(args) -> int:
-    from vgn.observation import detect_file
+    from vgn.observation import DetectConfig, detect_file
 
-    detect_file(args)
+    detect_file(_config(DetectConfig, args))
     return 0
 
 
@@ -147,43 +152,22 @@ def _cmd_benchmark(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from vgn.detection import STRATEGIES
-    from vgn.sim.scene import SCENE_KINDS
+    from vgn.benchmark import BenchmarkConfig
+    from vgn.data.generate import GenerateConfig
+    from vgn.observation import DetectConfig
+    from vgn.train import TrainConfig
 
     parser = argparse.ArgumentParser(prog="vgn", description="VGN grasp detection: data, training, benchmark, detection")
     sub = parser.add_subparsers(dest="command", required=True)
-
-    p = sub.add_parser("detect", help="detect grasps in a recorded observation")
-    p.add_argument("--observation", required=True,
-                   help="an .npz observation (depth_imgs, intrinsic, extrinsics[, size]), or an original "
-                        "VGN raw scene file ROOT/scenes/<id>.npz next to ROOT/setup.json")
-    p.add_argument("--checkpoint", required=True, help="checkpoint file (ours, or the original release's .pth)")
-    p.add_argument("--out", required=True, help="grasp JSON file to write")
-    p.add_argument("--threshold", type=float, default=0.9, help="quality threshold epsilon (default: 0.9)")
-    p.add_argument("--sigma", type=float, default=1.0, help="Gaussian smoothing of quality, voxels (default: 1.0)")
-    p.add_argument("--strategy", choices=STRATEGIES, default="random", help="grasp order (default: random)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random strategy (default: 0)")
-    p.set_defaults(func=_cmd_detect)
-
-    from vgn.data.generate import GenerateConfig
-
-    p = sub.add_parser("generate", help="generate a labelled dataset")
-    from vgn.sim.world import RENDERERS
-
-    add_dataclass_args(p, GenerateConfig, skip=(), choices={"scene": SCENE_KINDS, "renderer": RENDERERS})
-    p.set_defaults(func=_cmd_generate)
-
-    from vgn.train import BALANCE_MODES, TrainConfig
-
-    p = sub.add_parser("train", help="train a network on datasets")
-    add_dataclass_args(p, TrainConfig, choices={"balance": BALANCE_MODES})
-    p.set_defaults(func=_cmd_train)
-
-    from vgn.benchmark import BenchmarkConfig
-
-    p = sub.add_parser("benchmark", help="clutter-removal benchmark")
-    add_dataclass_args(p, BenchmarkConfig, choices={"scene": SCENE_KINDS, "strategy": STRATEGIES})
-    p.set_defaults(func=_cmd_benchmark)
+    for name, cls, func, summary in (
+        ("detect", DetectConfig, _cmd_detect, "detect grasps in a recorded observation"),
+        ("generate", GenerateConfig, _cmd_generate, "generate a labelled dataset"),
+        ("train", TrainConfig, _cmd_train, "train a network on datasets"),
+        ("benchmark", BenchmarkConfig, _cmd_benchmark, "clutter-removal benchmark"),
+    ):
+        p = sub.add_parser(name, help=summary)
+        add_dataclass_args(p, cls)
+        p.set_defaults(func=func)
 
     p = sub.add_parser("objects", help="list the object sets")
     p.set_defaults(func=_cmd_objects)
@@ -191,11 +175,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run a command; a problem with the user's input (:class:`vgn.errors.VGNError`, or an
+    :class:`OSError` naming a file) prints one line and exits 2, anything else is a bug and
+    keeps its traceback."""
+    from vgn.errors import VGNError
+
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError, RuntimeError) as exc:
+    except (VGNError, OSError) as exc:
         print(f"vgn {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

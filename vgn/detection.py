@@ -15,12 +15,17 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
 from scipy import ndimage
 
+from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
 from vgn.grasp import Detections, Grasp
+
+if TYPE_CHECKING:
+    from vgn.tsdf import FusedGrid
 
 __all__ = [
     "DetectionParams",
@@ -31,9 +36,12 @@ __all__ = [
     "select",
     "surface_mask",
     "STRATEGIES",
+    "Strategy",
 ]
 
-STRATEGIES = ("random", "quality", "highest")
+#: the order of the grasps: at random (the paper's benchmark), by quality, or by height
+Strategy = Literal["random", "quality", "highest"]
+STRATEGIES: tuple[str, ...] = get_args(Strategy)
 
 
 @dataclass(frozen=True)
@@ -55,22 +63,22 @@ class DetectionParams:
     min_width: float = 1.33
     max_width: float = 9.33
     nms_size: int = 4
-    strategy: str = "random"
+    strategy: Strategy = "random"
     top_k: int | None = None
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.threshold <= 1.0:
-            raise ValueError(f"threshold must be in [0, 1], got {self.threshold}")
+            raise ConfigError(f"threshold must be in [0, 1], got {self.threshold}")
         if self.sigma < 0:
-            raise ValueError(f"sigma must be >= 0, got {self.sigma}")
+            raise ConfigError(f"sigma must be >= 0, got {self.sigma}")
         if self.min_width > self.max_width:
-            raise ValueError(f"min_width {self.min_width} > max_width {self.max_width}")
+            raise ConfigError(f"min_width {self.min_width} > max_width {self.max_width}")
         if self.nms_size < 1:
-            raise ValueError(f"nms_size must be >= 1, got {self.nms_size}")
+            raise ConfigError(f"nms_size must be >= 1, got {self.nms_size}")
         if self.strategy not in STRATEGIES:
-            raise ValueError(f"unknown strategy {self.strategy!r}: expected one of {STRATEGIES}")
+            raise ConfigError(f"unknown strategy {self.strategy!r}: expected one of {STRATEGIES}")
         if self.top_k is not None and self.top_k < 1:
-            raise ValueError(f"top_k must be >= 1 or None, got {self.top_k}")
+            raise ConfigError(f"top_k must be >= 1 or None, got {self.top_k}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -176,6 +184,12 @@ class Detector:
         self._mask = surface_mask(grid)
         self.integration_ms = integration_ms
         return self.redetect(params, rng=rng)
+
+    def detect_fused(self, fused: FusedGrid, *, rng: np.random.Generator | None = None,
+                     params: DetectionParams | None = None) -> Detections:
+        """:meth:`detect` on a scan fused by :func:`vgn.tsdf.fuse_grid` (its voxel size and
+        integration time go with it)."""
+        return self.detect(fused.grid, fused.voxel_size, rng=rng, integration_ms=fused.integration_ms, params=params)
 
     def redetect(self, params: DetectionParams | None = None, *, rng: np.random.Generator | None = None) -> Detections:
         """Post-process the kept volumes again (no network)."""

@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from vgn.errors import VGNError
+from vgn.files import write_atomic
 from vgn.geometry import Rotation, Transform
 from vgn.paths import SCHEMAS_DIR
 
@@ -36,7 +38,7 @@ GRASP_FORMAT_VERSION = 1
 SCHEMA_PATH = SCHEMAS_DIR / "grasps.schema.json"
 
 
-class GraspFileError(ValueError):
+class GraspFileError(VGNError):
     """A grasp file is malformed; the message names the offending field."""
 
 
@@ -187,11 +189,7 @@ def detections_from_dict(doc: Any) -> tuple[Detections, dict[str, Any]]:
 def export_grasps(path: str | Path, det: Detections, **kwargs) -> dict[str, Any]:
     """Write ``det`` as JSON (atomically: a temp file, then a rename). Returns the document."""
     doc = detections_to_dict(det, **kwargs)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=2))
-    tmp.replace(path)
+    write_atomic(path, json.dumps(doc, indent=2))
     return doc
 
 

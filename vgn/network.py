@@ -11,8 +11,8 @@ Two faster paths compute the same numbers:
   gathering 5x5x5 patches of the 16-channel features (training: one forward pass per
   scene, heads only at its labelled voxels);
 - :meth:`ConvNet.predict` runs everything in bf16 autocast with channels_last_3d on CPU.
-  (Masking the heads to the surface voxels at inference was measured slower here than the
-  dense bf16 heads: the patch gather costs more than the 10 ms the heads take.)
+  (Inference keeps the dense heads: masking them to the surface voxels with the patch
+  gather was slower; ``bench/bench_planning.py`` times inference.)
 """
 
 from __future__ import annotations
@@ -27,6 +27,9 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import nn
+
+from vgn.errors import VGNError
+from vgn.files import write_atomic
 
 __all__ = [
     "ConvNet",
@@ -44,7 +47,7 @@ CHECKPOINT_VERSION = 1
 ARCHITECTURE = "conv"
 
 
-class CheckpointError(ValueError):
+class CheckpointError(VGNError):
     """A checkpoint file is missing, corrupt or does not fit the network."""
 
 
@@ -155,7 +158,7 @@ class ConvNet(nn.Module):
         in voxels.
 
         ``fast`` runs the convolutions in bf16 autocast with channels_last_3d on CPU
-        (about 2x faster; see ``bench/bench_planning.py`` for the measured difference).
+        (``bench/bench_planning.py`` measures the speed and the difference in quality).
         """
         grid = np.asarray(grid, dtype=np.float32)
         if grid.ndim == 3:
@@ -176,7 +179,7 @@ class ConvNet(nn.Module):
             width = self.conv_width(f)
         qual = torch.sigmoid(qual.float())[0, 0]
         rot = rot.float()[0]
-        # (F.normalize over the channel dim is 10x slower here than this)
+        # (faster here than F.normalize over the channel dim)
         rot = rot / torch.sqrt((rot * rot).sum(0, keepdim=True)).clamp_min(1e-12)
         width = width.float()[0, 0]
         return qual.cpu().numpy(), rot.cpu().numpy(), width.cpu().numpy()
@@ -227,7 +230,7 @@ def read_checkpoint(path: str | Path) -> tuple[dict[str, torch.Tensor], dict]:
     try:
         obj = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # truncated, not a torch file, unsafe pickle ...
-        raise CheckpointError(f"{path}: cannot be read as a checkpoint ({type(exc).__name__}: {exc})") from None
+        raise CheckpointError(f"{path}: cannot be read as a checkpoint ({type(exc).__name__}: {exc})") from exc
     if isinstance(obj, dict) and obj.get("format") == CHECKPOINT_FORMAT:
         version = obj.get("version")
         if version != CHECKPOINT_VERSION:
@@ -279,6 +282,4 @@ def save_checkpoint(path: str | Path, net: ConvNet, metadata: dict | None = None
         obj.update(extra)
     buf = io.BytesIO()
     torch.save(obj, buf)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(buf.getvalue())
-    tmp.replace(path)
+    write_atomic(path, buf.getvalue())

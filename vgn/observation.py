@@ -12,8 +12,8 @@ Two layouts are read:
 
 from __future__ import annotations
 
+import io
 import json
-import time
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,12 +21,18 @@ from pathlib import Path
 import numpy as np
 
 from vgn.camera import CameraIntrinsic
+from vgn.detection import DetectionParams, Detector, Strategy
+from vgn.errors import VGNError
+from vgn.files import write_atomic
 from vgn.geometry import Transform
+from vgn.grasp import Detections
+from vgn.tsdf import fuse_grid
 
-__all__ = ["Observation", "ObservationError", "load_observation", "save_observation", "detect_observation", "detect_file"]
+__all__ = ["Observation", "ObservationError", "DetectConfig", "load_observation", "save_observation",
+           "detect_observation", "detect_file"]
 
 
-class ObservationError(ValueError):
+class ObservationError(VGNError):
     """A malformed observation file; the message names the file and the problem."""
 
 
@@ -121,35 +127,58 @@ def load_observation(path: str | Path) -> Observation:
 
 
 def save_observation(path: str | Path, obs: Observation) -> None:
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez_compressed(tmp, depth_imgs=obs.depth_imgs, intrinsic=np.asarray(obs.intrinsic.to_list()),
+    """Write an observation as an ``.npz`` (layout 1; atomically)."""
+    buf = io.BytesIO()
+    np.savez_compressed(buf, depth_imgs=obs.depth_imgs, intrinsic=np.asarray(obs.intrinsic.to_list()),
                         extrinsics=np.stack([e.as_matrix() for e in obs.extrinsics]), size=np.float64(obs.size))
-    tmp.replace(path)
+    write_atomic(path, buf.getvalue())
 
 
-def detect_observation(obs: Observation, detector, *, rng=None):
-    """Fuse an observation at 40^3 and detect; returns (Detections, grid)."""
-    from vgn.tsdf import fuse
-
-    t = time.perf_counter()
-    grid = fuse(obs.depth_imgs, obs.intrinsic, obs.extrinsics, size=obs.size, resolution=40).grid()
-    integration_ms = (time.perf_counter() - t) * 1000
-    det = detector.detect(grid, obs.size / 40, rng=rng, integration_ms=integration_ms)
-    return det, grid
+def detect_observation(obs: Observation, detector: Detector, *,
+                       rng: np.random.Generator | None = None) -> tuple[Detections, np.ndarray]:
+    """Fuse an observation at the grid resolution and detect; returns (Detections, grid)."""
+    fused = fuse_grid(obs.depth_imgs, obs.intrinsic, obs.extrinsics, size=obs.size)
+    return detector.detect_fused(fused, rng=rng), fused.grid
 
 
-def detect_file(args) -> None:
-    """``vgn detect``: observation file -> grasp JSON."""
-    from vgn.detection import DetectionParams, Detector
+@dataclass(frozen=True)
+class DetectConfig:
+    """Configuration of ``vgn detect``.
+
+    Attributes:
+        observation: an .npz observation (depth_imgs, intrinsic, extrinsics[, size]), or an
+            original VGN raw scene file ROOT/scenes/<id>.npz next to ROOT/setup.json.
+        checkpoint: checkpoint file (ours, or the original release's .pth).
+        out: grasp JSON file to write.
+        threshold: quality threshold epsilon.
+        sigma: Gaussian smoothing of quality, voxels.
+        strategy: grasp order: random, quality or highest.
+        seed: seed of the random strategy.
+    """
+
+    observation: str
+    checkpoint: str
+    out: str
+    threshold: float = 0.9
+    sigma: float = 1.0
+    strategy: Strategy = "random"
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        DetectionParams(threshold=self.threshold, sigma=self.sigma, strategy=self.strategy)
+
+
+def detect_file(cfg: DetectConfig, *, log=print) -> Detections:
+    """``vgn detect``: observation file -> grasp JSON. Returns the detections written."""
     from vgn.grasp import export_grasps
     from vgn.network import load_network
 
-    obs = load_observation(args.observation)
-    net = load_network(args.checkpoint, device="auto")
-    params = DetectionParams(threshold=args.threshold, sigma=args.sigma, strategy=args.strategy)
-    det, _ = detect_observation(obs, Detector(net, params), rng=np.random.default_rng(args.seed))
-    export_grasps(args.out, det, checkpoint_sha256=net.metadata["sha256"],
-                  scene={"observation": str(Path(args.observation).resolve())})
-    print(f"{args.out}: {len(det)} grasps (network {det.timings_ms['network']:.1f} ms, "
-          f"post-processing {det.timings_ms['postprocess']:.1f} ms)")
+    obs = load_observation(cfg.observation)
+    net = load_network(cfg.checkpoint, device="auto")
+    params = DetectionParams(threshold=cfg.threshold, sigma=cfg.sigma, strategy=cfg.strategy)
+    det, _ = detect_observation(obs, Detector(net, params), rng=np.random.default_rng(cfg.seed))
+    export_grasps(cfg.out, det, checkpoint_sha256=net.metadata["sha256"],
+                  scene={"observation": str(Path(cfg.observation).resolve())})
+    log(f"{cfg.out}: {len(det)} grasps (network {det.timings_ms['network']:.1f} ms, "
+        f"post-processing {det.timings_ms['postprocess']:.1f} ms)")
+    return det

@@ -13,10 +13,11 @@ n_negative / n_positive (no data thrown away), which makes the loss that of a ba
 in which each positive appears that many times, so a threshold of 0.9 means what it meant
 for the original checkpoint.
 
-Augmentation per scene (grid and all its grasps together): a rotation by k x 90 degrees
-about the vertical axis through the volume centre and an integer z shift that puts one
-of its grasps at a height of U(6, 34) voxels; grasps pushed out of the volume are dropped
-from that sample.
+Augmentation per scene (grid and all its grasps together, :func:`augment_scene`): a
+rotation by k x 90 degrees about the vertical axis through the volume centre, a mirror in x
+half the time (:func:`mirror_grasps`), and an integer z shift that puts one of its grasps
+at a height of U(6, 34) voxels; grasps pushed out of the volume are dropped from that
+sample.
 """
 
 from __future__ import annotations
@@ -26,23 +27,29 @@ import math
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Literal, get_args
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 
 from vgn.data.generate import DatasetError, read_manifest, read_shard
+from vgn.errors import ConfigError
 from vgn.geometry import Rotation
 from vgn.network import ConvNet, file_sha256, read_checkpoint, save_checkpoint
+from vgn.tsdf import GRID_RESOLUTION
 
 __all__ = ["TrainConfig", "train", "Scene", "load_scenes", "augment_scene", "scene_loss", "collate"]
 
-N = 40
+N = GRID_RESOLUTION
 SIZE = 0.3
 VOXEL = SIZE / N
 
-
-BALANCE_MODES = ("dataset", "objects", "global")
+#: how the positives of the loss are weighted (see :class:`TrainConfig`)
+Balance = Literal["dataset", "objects", "global"]
+BALANCE_MODES: tuple[str, ...] = get_args(Balance)
+Schedule = Literal["cosine", "constant"]
+Device = Literal["auto", "cpu", "cuda"]
 
 
 @dataclass(frozen=True)
@@ -69,15 +76,13 @@ class TrainConfig:
             ``--data`` directory are weighted by that directory's own n_neg / n_pos (each
             dataset balanced on its own, as the original balanced each dataset by dropping
             negatives), so that a quality of 0.9 means the same in scene types with different
-            positive rates (packed scenes have about twice the positive rate of piles).
+            positive rates (packed scenes have a higher one than piles).
             ``objects``: the directories made with the same scene kind and object set (their
             manifests say) are balanced together, with their common n_neg / n_pos, so that
             datasets that differ only in how many objects a scene holds (``vgn generate
             --object-count``) keep their different positive rates, as one Poisson dataset of
             the original holds scenes of every size. ``global``: one weight for every positive,
-            n_neg / n_pos of all training labels. On the same data and settings, ``dataset``
-            cleared 2.9 points more than ``global`` at the same success rate
-            (checkpoints/README.md).
+            n_neg / n_pos of all training labels (checkpoints/README.md compares them).
         positive_scale: multiplies the positive weights of the balance above (training and
             validation loss alike): one number for every dataset, or ``KIND=S[,KIND=S]`` for
             the datasets of the named scene kinds (``pile``, ``packed``; as their manifests
@@ -95,35 +100,35 @@ class TrainConfig:
     epochs: int = 10
     batch_size: int = 32
     lr: float = 3e-4
-    schedule: str = "cosine"
+    schedule: Schedule = "cosine"
     val_fraction: float = 0.1
     seed: int = 0
     width_weight: float = 0.01
     augment: bool = True
     resume: str | None = None
     init: str | None = None
-    balance: str = "dataset"
+    balance: Balance = "dataset"
     positive_scale: str = "1"
-    device: str = "auto"
+    device: Device = "auto"
     threads: int = 0
     max_scenes: int = 0
 
     def __post_init__(self) -> None:
         if not self.data:
-            raise ValueError("train needs at least one --data directory")
+            raise ConfigError("train needs at least one --data directory")
         if self.epochs < 1 or self.batch_size < 1 or self.lr <= 0:
-            raise ValueError("epochs, batch_size and lr must be positive")
+            raise ConfigError("epochs, batch_size and lr must be positive")
         if not 0.0 <= self.val_fraction < 1.0:
-            raise ValueError("val_fraction must be in [0, 1)")
+            raise ConfigError("val_fraction must be in [0, 1)")
         if self.schedule not in ("cosine", "constant"):
-            raise ValueError(f"schedule must be cosine or constant, got {self.schedule!r}")
+            raise ConfigError(f"schedule must be cosine or constant, got {self.schedule!r}")
         if self.resume and self.init:
-            raise ValueError("use --resume (go on with a run) or --init (start from its weights), not both")
+            raise ConfigError("use --resume (go on with a run) or --init (start from its weights), not both")
         if self.balance not in BALANCE_MODES:
-            raise ValueError(f"balance must be one of {', '.join(BALANCE_MODES)}, got {self.balance!r}")
+            raise ConfigError(f"balance must be one of {', '.join(BALANCE_MODES)}, got {self.balance!r}")
         parse_positive_scale(self.positive_scale)
         if self.device not in ("auto", "cpu", "cuda"):
-            raise ValueError(f"device must be auto, cpu or cuda, got {self.device!r}")
+            raise ConfigError(f"device must be auto, cpu or cuda, got {self.device!r}")
 
 
 @dataclass
@@ -287,7 +292,7 @@ def dataset_weights(scenes: list[Scene], mode: str = "dataset",
     source to its group, see :func:`dataset_groups`; a source it lacks is a group of its own)
     or that of all of them (``global``)."""
     if mode not in BALANCE_MODES:
-        raise ValueError(f"balance must be one of {', '.join(BALANCE_MODES)}, got {mode!r}")
+        raise ConfigError(f"balance must be one of {', '.join(BALANCE_MODES)}, got {mode!r}")
     overall = class_balance(scenes)[2]
     if mode == "global":
         return {s.source: overall for s in scenes}
@@ -325,18 +330,18 @@ def parse_positive_scale(spec: str | float) -> dict[str, float]:
     for part in text.split(",") if per_kind else [text]:
         kind, eq, value = part.rpartition("=")
         if per_kind and not (eq and kind.strip()):
-            raise ValueError(f"positive_scale: {part.strip()!r} in {text!r} names no scene kind (give KIND=S for each)")
+            raise ConfigError(f"positive_scale: {part.strip()!r} in {text!r} names no scene kind (give KIND=S for each)")
         kind = kind.strip() or "*"
         if kind != "*" and kind not in SCENE_KINDS:
-            raise ValueError(f"positive_scale: unknown scene kind {kind!r} in {text!r} (known: {', '.join(SCENE_KINDS)})")
+            raise ConfigError(f"positive_scale: unknown scene kind {kind!r} in {text!r} (known: {', '.join(SCENE_KINDS)})")
         if kind in out:
-            raise ValueError(f"positive_scale: {kind!r} is given twice in {text!r}")
+            raise ConfigError(f"positive_scale: {kind!r} is given twice in {text!r}")
         try:
             v = float(value)
         except ValueError:
             v = math.nan
         if not (math.isfinite(v) and v > 0):
-            raise ValueError(f"positive_scale must be a positive number or KIND=S[,KIND=S], got {text!r}")
+            raise ConfigError(f"positive_scale must be a positive number or KIND=S[,KIND=S], got {text!r}")
         out[kind] = v
     return out
 
@@ -429,7 +434,8 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
             opt.load_state_dict(raw["optimizer"])
         start_epoch = int(meta.get("epoch", 0))
         rows = list(meta.get("history", []))
-    bf16 = device.type == "cpu"
+    # on a CPU, bf16 autocast and channels_last_3d together (bench/bench_train.py)
+    bf16_channels_last = device.type == "cpu"
     out = Path(cfg.out)
     log(f"train: {len(tr)} scenes ({n_all} labels, {100 * n_pos / max(n_all, 1):.1f} % positive), "
         f"validation: {len(val)} scenes; device {device}; positive weight {pos_weight:.2f} overall"
@@ -457,7 +463,7 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
                 continue
             b = collate(samples, device)
             loss, _ = scene_loss(net, b, pos_weight=pos_weight, width_weight=cfg.width_weight,
-                                 channels_last=bf16, bf16=bf16)
+                                 channels_last=bf16_channels_last, bf16=bf16_channels_last)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
@@ -466,7 +472,8 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
         train_s = time.perf_counter() - t0
         row = {"epoch": epoch + 1, "train_loss": tot / max(n_labels, 1), "train_labels_per_s": n_labels / train_s,
                "epoch_s": train_s}
-        row.update(evaluate(net, val, device, pos_weight=weights, width_weight=cfg.width_weight, bf16=bf16))
+        row.update(evaluate(net, val, device, pos_weight=weights, width_weight=cfg.width_weight,
+                            bf16_channels_last=bf16_channels_last))
         rows.append(row)
         log(f"epoch {epoch + 1}/{cfg.epochs}: train loss {row['train_loss']:.4f}, val loss {row['val_loss']:.4f}, "
             f"val acc@0.5 {row['val_accuracy@0.5']:.3f}, prec@0.9 {row['val_precision@0.9']:.3f}, "
@@ -503,7 +510,7 @@ def _write_log(rows: list[dict], out: Path) -> None:
 
 @torch.no_grad()
 def evaluate(net: ConvNet, scenes: list[Scene], device, *, pos_weight: float | dict[str, float], width_weight: float,
-             bf16: bool = False, batch_size: int = 32, keep_predictions: bool = False) -> dict:
+             bf16_channels_last: bool = False, batch_size: int = 32, keep_predictions: bool = False) -> dict:
     """Validation loss and metrics; with ``keep_predictions`` also ``"predictions"``: the
     predicted quality and the label of every validation grasp. ``pos_weight``: one weight,
     or one per dataset (:func:`dataset_weights`; a dataset without one gets their mean)."""
@@ -514,7 +521,7 @@ def evaluate(net: ConvNet, scenes: list[Scene], device, *, pos_weight: float | d
         samples = [(sc.grid.astype(np.float32), sc.index, sc.quat, sc.width, sc.label, _weight_of(pos_weight, sc, default))
                    for sc in scenes[s : s + batch_size]]
         b = collate(samples, device)
-        loss, aux = scene_loss(net, b, pos_weight=1.0, width_weight=width_weight, channels_last=bf16, bf16=bf16)
+        loss, aux = scene_loss(net, b, pos_weight=1.0, width_weight=width_weight, channels_last=bf16_channels_last, bf16=bf16_channels_last)
         w = float(aux["w"].sum())
         tot += float(loss) * w
         wsum += w

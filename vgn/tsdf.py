@@ -7,7 +7,9 @@ non-positive pixels are missing data.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
@@ -16,9 +18,14 @@ import open3d as o3d
 from vgn.camera import CameraIntrinsic
 from vgn.geometry import Transform
 
-__all__ = ["TSDFVolume", "fuse", "grid_from_tsdf_weight", "sanitize_depth"]
+__all__ = ["TSDFVolume", "fuse", "fuse_grid", "fuse_surface", "FusedGrid", "grid_from_tsdf_weight", "sanitize_depth",
+           "GRID_RESOLUTION", "SURFACE_RESOLUTION"]
 
 _DEPTH_TRUNC = 2.0
+#: voxels per side of the network's input grid (the original's, which its checkpoints expect)
+GRID_RESOLUTION = 40
+#: voxels per side of the fusion whose surface points are sampled for labels and drawn
+SURFACE_RESOLUTION = 120
 
 
 @lru_cache(maxsize=8)
@@ -57,7 +64,7 @@ class TSDFVolume:
     The truncation distance is 4 voxels, as in the original release.
     """
 
-    def __init__(self, size: float = 0.3, resolution: int = 40) -> None:
+    def __init__(self, size: float = 0.3, resolution: int = GRID_RESOLUTION) -> None:
         if size <= 0:
             raise ValueError(f"volume size must be positive, got {size}")
         if resolution < 2:
@@ -115,7 +122,7 @@ def fuse(
     extrinsics: Sequence[Transform],
     *,
     size: float = 0.3,
-    resolution: int = 40,
+    resolution: int = GRID_RESOLUTION,
 ) -> TSDFVolume:
     """Fuse ``n`` depth images with their extrinsics (T_cam_world) into a new volume."""
     if len(depth_imgs) != len(extrinsics):
@@ -124,3 +131,50 @@ def fuse(
     for depth, extrinsic in zip(depth_imgs, extrinsics):
         vol.integrate(depth, intrinsic, extrinsic)
     return vol
+
+
+@dataclass(frozen=True)
+class FusedGrid:
+    """The network's input from a scan: ``grid`` (1, N, N, N) float32 (see
+    :func:`grid_from_tsdf_weight`) of a cube of side ``size`` metres, and how long the
+    fusion took (ms)."""
+
+    grid: np.ndarray
+    size: float
+    integration_ms: float
+
+    @property
+    def voxel_size(self) -> float:
+        """Side of one voxel (m)."""
+        return self.size / self.grid.shape[-1]
+
+    @property
+    def visible(self) -> bool:
+        """Whether any voxel was observed near a surface (else there is nothing to grasp)."""
+        return bool(np.any(self.grid > 0))
+
+
+def fuse_grid(
+    depth_imgs: Sequence[np.ndarray] | np.ndarray,
+    intrinsic: CameraIntrinsic,
+    extrinsics: Sequence[Transform],
+    *,
+    size: float = 0.3,
+) -> FusedGrid:
+    """Fuse depth images (extrinsics T_cam_world) at :data:`GRID_RESOLUTION`: the network's
+    input, as the benchmark, data generation, observations and the app all make it."""
+    t = time.perf_counter()
+    grid = fuse(depth_imgs, intrinsic, extrinsics, size=size, resolution=GRID_RESOLUTION).grid()
+    return FusedGrid(grid, float(size), (time.perf_counter() - t) * 1000)
+
+
+def fuse_surface(
+    depth_imgs: Sequence[np.ndarray] | np.ndarray,
+    intrinsic: CameraIntrinsic,
+    extrinsics: Sequence[Transform],
+    *,
+    size: float = 0.3,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Surface points and normals (world frame, float64 (P, 3)) of a fusion at
+    :data:`SURFACE_RESOLUTION`: the points labels are sampled from, and the page draws."""
+    return fuse(depth_imgs, intrinsic, extrinsics, size=size, resolution=SURFACE_RESOLUTION).surface_points()

@@ -25,23 +25,34 @@ import io
 import json
 import os
 import time
+import zipfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["GenerateConfig", "generate", "read_shard", "read_manifest", "shard_path", "DatasetError", "GENERATOR"]
+from vgn.errors import ConfigError, VGNError
+from vgn.files import TMP_SUFFIX, write_atomic
+from vgn.sim.scene import SCENE_KINDS, SceneKind
+from vgn.sim.world import Renderer, renderer_choice
 
-#: The version of the labelling procedure (vgn.data.labels), recorded in the manifest; a
-#: dataset is resumed only by the version that began it. 1: approaches swept through the
-#: grasp's waypoints kinematically, every yaw simulated (datasets that record no version).
-#: 2: approaches tested at the poses of the hand's simulated motion, the close stopped when
-#: the fingers shut, only the yaws that can change the result simulated. 3: as 2, with the
-#: objects a trial cannot reach left out of its physics (vgn.data.labels).
-GENERATOR = 3
+__all__ = ["GenerateConfig", "generate", "read_shard", "read_manifest", "shard_path", "DatasetError",
+           "LABELLING_VERSION"]
+
+#: The version of the labelling procedure (vgn.data.labels), recorded in the manifest as
+#: ``generator``; a dataset is resumed only by the version that began it. 1: approaches
+#: swept through the grasp's waypoints kinematically, every yaw simulated (datasets that
+#: record no version). 2: approaches tested at the poses of the hand's simulated motion,
+#: the close stopped when the fingers shut, only the yaws that can change the result
+#: simulated. 3: as 2, with the objects a trial cannot reach left out of its physics
+#: (vgn.data.trials).
+LABELLING_VERSION = 3
+
+#: what reading a damaged or foreign npz file raises
+_UNREADABLE = (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile)
 
 
-class DatasetError(ValueError):
+class DatasetError(VGNError):
     """A dataset directory or shard that cannot be used."""
 
 
@@ -67,7 +78,7 @@ class GenerateConfig:
     """
 
     out: str
-    scene: str = "pile"
+    scene: SceneKind = "pile"
     objects: str = "blocks"
     grasps: int = 10_000
     seed: int = 0
@@ -76,22 +87,20 @@ class GenerateConfig:
     grasps_per_scene: int = 120
     scenes_per_shard: int = 4
     progress: bool = True
-    renderer: str | None = None
+    renderer: Renderer | None = None
     object_count: str = "poisson"
 
     def __post_init__(self) -> None:
         from vgn.data.labels import parse_object_count
-        from vgn.sim.scene import SCENE_KINDS
-        from vgn.sim.world import renderer_choice
 
         object.__setattr__(self, "renderer", renderer_choice(self.renderer))
 
         if self.scene not in SCENE_KINDS:
-            raise ValueError(f"unknown scene {self.scene!r}: expected one of {SCENE_KINDS}")
+            raise ConfigError(f"unknown scene {self.scene!r}: expected one of {SCENE_KINDS}")
         if self.grasps < 1 or self.grasps_per_scene < 1 or self.scenes_per_shard < 1:
-            raise ValueError("grasps, grasps_per_scene and scenes_per_shard must be positive")
+            raise ConfigError("grasps, grasps_per_scene and scenes_per_shard must be positive")
         if self.workers < 0:
-            raise ValueError("workers must be >= 0")
+            raise ConfigError("workers must be >= 0")
         parse_object_count(self.object_count)
 
     @property
@@ -103,7 +112,7 @@ class GenerateConfig:
         """The settings that determine shard contents (must match to resume)."""
         ident = {"scene": self.scene, "objects": self.objects, "seed": self.seed,
                  "grasps_per_scene": self.grasps_per_scene, "scenes_per_shard": self.scenes_per_shard,
-                 "generator": GENERATOR}
+                 "generator": LABELLING_VERSION}
         if self.object_count != "poisson":  # datasets made before the option record none
             ident["object_count"] = self.object_count
         return ident
@@ -129,14 +138,15 @@ def _make_shard(cfg_dict: dict, index: int, write: bool = True):
     t0 = time.perf_counter()
     ss = np.random.SeedSequence([cfg.seed, index])
     rng = np.random.default_rng(ss)
-    sim = _worker_sim(cfg.scene, cfg.objects, cfg.renderer)
+    runner = _worker_trials(cfg.scene, cfg.objects, cfg.renderer)
+    sim = runner.sim
     grids, metas, parts = [], [], []
     trials = 0
     attempts = 0
     while len(grids) < cfg.scenes_per_shard and attempts < 4 * cfg.scenes_per_shard:
         attempts += 1
         scene_seed = int(rng.integers(1 << 31))
-        res = label_scene(sim, np.random.default_rng(scene_seed), cfg.grasps_per_scene, seed=scene_seed,
+        res = label_scene(runner, np.random.default_rng(scene_seed), cfg.grasps_per_scene, seed=scene_seed,
                           object_count=cfg.object_count)
         if res is None:
             continue
@@ -163,28 +173,26 @@ def _make_shard(cfg_dict: dict, index: int, write: bool = True):
               "scenes": len(grids), "seconds": time.perf_counter() - t0}
     if not write:
         return counts, buf.getvalue()
-    _write_atomic(path, buf.getvalue())
+    write_atomic(path, buf.getvalue())
     return counts
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + f".{os.getpid()}.tmp")
-    tmp.write_bytes(data)
-    tmp.replace(path)
+#: a worker process's simulator and trials, kept between shards of the same settings
+_TRIALS_CACHE: dict = {}
 
 
-_SIM_CACHE: dict = {}
-
-
-def _worker_sim(scene: str, objects: str, renderer: str):
+def _worker_trials(scene: SceneKind, objects: str, renderer: Renderer):
+    from vgn.data.trials import GraspTrials
     from vgn.sim.scene import ClutterSim
 
     key = (scene, objects, renderer)
-    if key not in _SIM_CACHE:
-        _SIM_CACHE.clear()
-        _SIM_CACHE[key] = ClutterSim(scene, objects, renderer=renderer)
-    return _SIM_CACHE[key]
+    if key not in _TRIALS_CACHE:
+        for old in _TRIALS_CACHE.values():
+            old.close()
+            old.sim.close()
+        _TRIALS_CACHE.clear()
+        _TRIALS_CACHE[key] = GraspTrials(ClutterSim(scene, objects, renderer=renderer))
+    return _TRIALS_CACHE[key]
 
 
 def read_shard(path: str | Path) -> dict:
@@ -194,8 +202,8 @@ def read_shard(path: str | Path) -> dict:
         with np.load(path, allow_pickle=False) as z:
             out = {k: z[k] for k in z.files}
         out["meta"] = json.loads(str(out["meta"]))
-    except Exception as exc:
-        raise DatasetError(f"{path}: not a readable dataset shard ({type(exc).__name__}: {exc})") from None
+    except _UNREADABLE as exc:  # json.JSONDecodeError is a ValueError
+        raise DatasetError(f"{path}: not a readable dataset shard ({type(exc).__name__}: {exc})") from exc
     for key in ("grids", "scene_index", "positions", "orientations", "widths", "labels"):
         if key not in out:
             raise DatasetError(f"{path}: shard has no {key!r} array")
@@ -232,9 +240,7 @@ def _write_manifest(root: Path, cfg: GenerateConfig, shards: dict[int, dict], co
         "generation_seconds": sum(s["seconds"] for s in shards.values()),
         "shards": [shards[i] for i in sorted(shards)],
     }
-    tmp = root / "manifest.json.tmp"
-    tmp.write_text(json.dumps(doc, indent=1))
-    tmp.replace(root / "manifest.json")
+    write_atomic(root / "manifest.json", json.dumps(doc, indent=1))
     return doc
 
 
@@ -276,9 +282,9 @@ def generate(cfg: GenerateConfig, *, command: str = "") -> dict:
         old = read_manifest(root)
         old_cfg = old.get("config", {})
         old_id = {"generator": 1} | {k: v for k, v in old_cfg.items() if k not in ("grasps_target", "renderer")}
-        if old_id["generator"] != GENERATOR:
+        if old_id["generator"] != LABELLING_VERSION:
             raise DatasetError(f"{root}: was made by labelling procedure version {old_id['generator']}, and this "
-                               f"is version {GENERATOR} (see vgn.data.generate.GENERATOR); use another --out "
+                               f"is version {LABELLING_VERSION} (see vgn.data.generate.LABELLING_VERSION); use another --out "
                                f"(its shards stay valid for training)")
         if old_id != cfg.identity():
             raise DatasetError(f"{root}: holds a dataset made with other settings {old_id}; "
@@ -294,9 +300,9 @@ def generate(cfg: GenerateConfig, *, command: str = "") -> dict:
         try:
             c = _counts(p)
             shards[c["index"]] = c
-        except Exception:
+        except _UNREADABLE:
             p.rename(p.with_suffix(".corrupt"))  # keep it for inspection, redo the shard
-    for tmp in (root / "shards").glob("*.tmp"):
+    for tmp in (root / "shards").glob(f"*{TMP_SUFFIX}"):
         tmp.unlink()
     todo = [i for i in range(cfg.n_shards) if i not in shards]
     _write_manifest(root, cfg, shards, command)
@@ -350,7 +356,7 @@ def _run_ray(cfg, cfg_dict, todo, shards, root, command, progress) -> None:
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
             done, data = ray.get(ready[0])
-            _write_atomic(shard_path(root, done["index"]), data)
+            write_atomic(shard_path(root, done["index"]), data)
             shards[done["index"]] = done
             _write_manifest(root, cfg, shards, command)
             progress.update(done, shards)

@@ -9,17 +9,11 @@ yaw lifted the object; the stored yaw is the middle of the widest run of success
 its measured width.
 
 Not every yaw needs the physics. The approaches are tested first, without stepping the
-scene: the hand's motion is simulated alone and the objects' once per scene, and their
-poses are tested for contacts. Then the simulated trials stop once the outcomes known fix
-the label, yaw and width (the same result as trying all six; tests/test_data.py checks
-this for every outcome pattern).
-
-A trial's physics leaves out the objects it cannot reach: while the fingers close, the
-objects farther than 1 cm from their way and from every object that can be reached; once
-the hand holds one object clear of the others, all but those in the rest of the lift's way.
-A physics step costs what the objects in it cost: on twenty pile/train scenes this made
-labelling 1.35 times as fast (bench/bench_datagen.py). A trial that comes near an object
-left out during the close is run again in full.
+scene (:meth:`vgn.data.trials.GraspTrials.approach_collision`). Then the simulated trials
+stop once the outcomes known fix the label, yaw and width (the same result as trying all
+six; tests/test_data.py checks this for every outcome pattern), and each trial's physics
+leaves out the objects it cannot reach (:mod:`vgn.data.trials`; its speed and agreement:
+bench/bench_datagen.py and the README).
 """
 
 from __future__ import annotations
@@ -31,9 +25,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from vgn.camera import random_views
+from vgn.data.trials import GraspTrials, SceneMotion
+from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
-from vgn.sim.scene import ClutterSim, SceneMotion
-from vgn.tsdf import fuse
+from vgn.tsdf import fuse_grid, fuse_surface
 
 __all__ = ["SceneLabels", "label_scene", "parse_object_count", "draw_object_count", "grasp_frame",
            "evaluate_grasp_point", "widest_run", "decided", "CROP_LOWER", "CROP_UPPER"]
@@ -105,7 +100,7 @@ def decided(known: list[bool | None]) -> bool:
     return True
 
 
-def evaluate_grasp_point(sim: ClutterSim, state: int, position: np.ndarray, normal: np.ndarray,
+def evaluate_grasp_point(trials: GraspTrials, state: int, position: np.ndarray, normal: np.ndarray,
                          n_yaws: int = N_YAWS, *, motion: SceneMotion | None = None,
                          isolate: bool = True) -> tuple[Rotation, float, int, int]:
     """Try ``n_yaws`` yaws about the approach axis; returns (orientation, width, label,
@@ -114,11 +109,11 @@ def evaluate_grasp_point(sim: ClutterSim, state: int, position: np.ndarray, norm
     The result is the original's (label 1 if any yaw succeeds; the middle of the widest
     run of successes and its width), but not every yaw is simulated to the end. First
     every yaw's approach is tested without stepping the scene
-    (:meth:`ClutterSim.approach_collision`, with the scene's ``motion`` from ``state``; a
+    (:meth:`GraspTrials.approach_collision`, with the scene's ``motion`` from ``state``; a
     contact there is a failure). Then the others run in order until the outcomes known fix
-    the result (:func:`decided`). With ``isolate`` the objects a trial cannot reach are left
-    out of its physics (:meth:`ClutterSim._close_and_lift`); a trial that reaches one after
-    all runs again in full from ``state``."""
+    the result (:func:`decided`), each a :meth:`GraspTrials.trial` (``isolate``: the objects
+    it cannot reach left out of its physics)."""
+    sim = trials.sim
     R = grasp_frame(normal)
     yaws = np.linspace(0.0, np.pi, n_yaws)
     poses = [Transform(R * Rotation.from_euler("z", yaw), position) for yaw in yaws]
@@ -126,7 +121,7 @@ def evaluate_grasp_point(sim: ClutterSim, state: int, position: np.ndarray, norm
     widths = [sim.gripper.max_opening_width] * n_yaws
     for i, pose in enumerate(poses):
         sim.world.restore_state(state)
-        if sim.approach_collision(pose, motion) is not None:
+        if trials.approach_collision(pose, motion) is not None:
             known[i] = False
     stepped = 0
     for i, pose in enumerate(poses):
@@ -134,9 +129,7 @@ def evaluate_grasp_point(sim: ClutterSim, state: int, position: np.ndarray, norm
             continue
         if decided(known):
             break
-        sim.world.restore_state(state)
-        res = sim.execute_grasp(pose, allow_contact=False, remove=False, early_exit=True,
-                                kinematic_approach=True, motion=motion, isolate_from=state if isolate else None)
+        res = trials.trial(pose, state, motion=motion, isolate=isolate)
         known[i], widths[i] = res.success, res.width
         stepped += 1
     sim.gripper.park()
@@ -149,16 +142,16 @@ def evaluate_grasp_point(sim: ClutterSim, state: int, position: np.ndarray, norm
 
 def parse_object_count(spec: str) -> tuple[int, int] | None:
     """``poisson`` (the original: Poisson(4) + 1 objects) gives None; ``N`` or ``A-B``
-    (uniform over A..B, 1 <= A <= B <= 20) gives (A, B). Anything else is a ValueError."""
+    (uniform over A..B, 1 <= A <= B <= 20) gives (A, B). Anything else is a ConfigError."""
     if spec == "poisson":
         return None
     m = re.fullmatch(r"(\d+)(?:-(\d+))?", spec.strip())
     if not m:
-        raise ValueError(f"object count {spec!r}: expected 'poisson', N or A-B (e.g. 1-3)")
+        raise ConfigError(f"object count {spec!r}: expected 'poisson', N or A-B (e.g. 1-3)")
     a = int(m.group(1))
     b = int(m.group(2)) if m.group(2) else a
     if not 1 <= a <= b <= 20:
-        raise ValueError(f"object count {spec!r}: need 1 <= A <= B <= 20")
+        raise ConfigError(f"object count {spec!r}: need 1 <= A <= B <= 20")
     return a, b
 
 
@@ -170,20 +163,20 @@ def draw_object_count(spec: str, rng: np.random.Generator) -> int:
     return int(rng.integers(span[0], span[1] + 1))
 
 
-def label_scene(sim: ClutterSim, rng: np.random.Generator, n_grasps: int = 120, *,
+def label_scene(trials: GraspTrials, rng: np.random.Generator, n_grasps: int = 120, *,
                 seed: int | None = None, object_count: str = "poisson", isolate: bool = True) -> SceneLabels | None:
-    """Make one scene and label ``n_grasps`` grasps in it. None if nothing is visible.
-    ``object_count``: how many objects the scene gets (``draw_object_count``); ``isolate``:
-    see :func:`evaluate_grasp_point`."""
+    """Make one scene in ``trials.sim`` and label ``n_grasps`` grasps in it. None if nothing
+    is visible. ``object_count``: how many objects the scene gets (``draw_object_count``);
+    ``isolate``: see :func:`evaluate_grasp_point`."""
+    sim = trials.sim
     n_objects = draw_object_count(object_count, rng)
     sim.reset(n_objects, rng, seed=seed)
     if sim.num_objects == 0:
         return None
     views = random_views(sim.size, rng)
     depth = sim.render(views)
-    grid = fuse(depth, sim.intrinsic, views, size=sim.size, resolution=40).grid()
-    fine = fuse(depth, sim.intrinsic, views, size=sim.size, resolution=120)
-    points, normals = fine.surface_points()
+    grid = fuse_grid(depth, sim.intrinsic, views, size=sim.size).grid
+    points, normals = fuse_surface(depth, sim.intrinsic, views, size=sim.size)
     keep = np.all((points >= CROP_LOWER) & (points <= CROP_UPPER), axis=1)
     points, normals = points[keep], normals[keep]
     ok = normals[:, 2] > -0.1
@@ -194,13 +187,13 @@ def label_scene(sim: ClutterSim, rng: np.random.Generator, n_grasps: int = 120, 
     motion = SceneMotion(sim, state)
     fd = sim.gripper.finger_depth
     pos, ori, wid, lab = [], [], [], []
-    trials = 0
+    stepped = 0
     for _ in range(n_grasps):
         i = int(rng.integers(len(points)))
         point, normal = points[i], normals[i] / np.linalg.norm(normals[i])
         p = point + normal * rng.uniform(-0.1 * fd, 1.1 * fd)
-        R, w, label, n = evaluate_grasp_point(sim, state, p, normal, motion=motion, isolate=isolate)
-        trials += n
+        R, w, label, n = evaluate_grasp_point(trials, state, p, normal, motion=motion, isolate=isolate)
+        stepped += n
         pos.append(p)
         ori.append(R.as_quat())
         wid.append(w)
@@ -215,5 +208,5 @@ def label_scene(sim: ClutterSim, rng: np.random.Generator, n_grasps: int = 120, 
         orientations=np.asarray(ori, dtype=np.float32),
         widths=np.asarray(wid, dtype=np.float32),
         labels=np.asarray(lab, dtype=np.uint8),
-        trials=trials,
+        trials=stepped,
     )

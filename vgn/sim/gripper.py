@@ -174,6 +174,29 @@ class Gripper:
         self._set_fingers(0.5 * width, kinematic=True)
         self.T_world_tcp = T_world_tcp.copy()
 
+    def hold_tcp(self, T_world_tcp: Transform) -> None:
+        """Hold the hand (its constraint's target) with its TCP at ``T_world_tcp``, where it
+        is: no teleport, no stepping (data generation puts the hand where its simulated move
+        in ended, then holds it there)."""
+        self._hold(T_world_tcp * self.T_tcp_body)
+        self.T_world_tcp = T_world_tcp.copy()
+
+    def finger_states(self) -> tuple[tuple[float, float], ...]:
+        """Each finger joint's (position m, velocity m/s)."""
+        p = self.world.p
+        return tuple(p.getJointState(self.uid, j)[:2] for j in (self.j1, self.j2))
+
+    def set_finger_states(self, states: tuple[tuple[float, float], ...]) -> None:
+        """Put the finger joints in states from :meth:`finger_states` (no stepping)."""
+        for j, (q, dq) in zip((self.j1, self.j2), states):
+            self.world.p.resetJointState(self.uid, j, q, dq)
+
+    def set_finger_positions(self, half_width: float) -> None:
+        """Put both finger joints at ``half_width`` (m), at rest, without moving their
+        motors' targets (for collision queries; no stepping)."""
+        for j in (self.j1, self.j2):
+            self.world.p.resetJointState(self.uid, j, half_width)
+
     def park(self) -> None:
         self.reset(PARK * self.T_body_tcp)
 
@@ -243,8 +266,7 @@ class Gripper:
         p = self.world.p
         pos, orn = p.getBasePositionAndOrientation(self.uid)
         lin, ang = p.getBaseVelocity(self.uid)
-        fingers = tuple(p.getJointState(self.uid, j)[:2] for j in (self.j1, self.j2))
-        return pos, orn, lin, ang, fingers
+        return pos, orn, lin, ang, self.finger_states()
 
     def set_state(self, state: tuple, *, pose_only: bool = False) -> None:
         """Put the hand in a state from :meth:`get_state` (``pose_only``: at rest)."""
@@ -254,8 +276,7 @@ class Gripper:
         if pose_only:
             lin = ang = (0.0, 0.0, 0.0)
         p.resetBaseVelocity(self.uid, lin, ang)
-        for j, (q, dq) in zip((self.j1, self.j2), fingers):
-            p.resetJointState(self.uid, j, q, 0.0 if pose_only else dq)
+        self.set_finger_states(tuple((q, 0.0 if pose_only else dq) for q, dq in fingers))
 
     def free_approach(self, T_pregrasp: Transform, T_grasp: Transform, *, eef_step: float = 0.002,
                       vel: float = 0.10, stop=None) -> tuple[list[tuple[int, tuple]], tuple, int, Transform] | None:

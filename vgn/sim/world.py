@@ -14,15 +14,17 @@ import os
 import pkgutil
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal, get_args
 
 import numpy as np
 import pybullet
 from pybullet_utils import bullet_client
 
 from vgn.camera import FAR, NEAR, CameraIntrinsic
+from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
 
-__all__ = ["World", "Body", "Contact", "Camera"]
+__all__ = ["World", "Body", "Contact", "Camera", "Renderer", "RENDERERS", "renderer_choice"]
 
 
 @dataclass
@@ -52,8 +54,8 @@ _EGL_OWNER: list = []  # the one World of this process that holds the EGL plugin
 
 class _Client(bullet_client.BulletClient):
     """A ``BulletClient`` that keeps each pybullet function it has bound to its client id,
-    so that later calls skip ``BulletClient.__getattr__`` (about 1 µs a call, and the
-    simulation makes hundreds of thousands of calls per scene)."""
+    so that later calls skip ``BulletClient.__getattr__`` (the simulation makes hundreds
+    of thousands of calls per scene; the README, "Measured", gives the cost)."""
 
     def __getattr__(self, name):
         attribute = super().__getattr__(name)
@@ -62,10 +64,13 @@ class _Client(bullet_client.BulletClient):
         return attribute
 
 
-RENDERERS = ("raycast", "egl", "tiny")
+#: the depth renderers: Open3D ray casting of the visual meshes, PyBullet's EGL plugin, or
+#: PyBullet's TinyRenderer (what the original used)
+Renderer = Literal["raycast", "egl", "tiny"]
+RENDERERS: tuple[str, ...] = get_args(Renderer)
 
 
-def renderer_choice(name: str | None = None) -> str:
+def renderer_choice(name: str | None = None) -> Renderer:
     """The depth renderer to use: ``name``, else ``VGN_RENDERER``; one of raycast (Open3D
     ray casting of the visual meshes, the default; ``auto`` means it too), egl (PyBullet's
     EGL plugin) or tiny (PyBullet's TinyRenderer, what the original used)."""
@@ -73,8 +78,8 @@ def renderer_choice(name: str | None = None) -> str:
     if v == "auto":
         v = "raycast"
     if v not in RENDERERS:
-        raise ValueError(f"VGN_RENDERER must be auto, raycast, egl or tiny, got {v!r}")
-    return v
+        raise ConfigError(f"renderer (or VGN_RENDERER) must be auto, raycast, egl or tiny, got {v!r}")
+    return v  # type: ignore[return-value]
 
 
 class World:
@@ -87,7 +92,7 @@ class World:
             plugin). It is loaded before any body, and the world falls back to TinyRenderer
             when it fails.
             Only one world per process can hold it (a second plugin in the same process
-            corrupts the first one's images, measured here), so later worlds render with
+            corrupts the first one's images), so later worlds render with
             TinyRenderer until the owner is closed. The two renderers differ by a fraction
             of a pixel, so results compared across processes should use one renderer:
             ``VGN_RENDERER=tiny`` (or ``egl``) forces it everywhere.
@@ -97,7 +102,7 @@ class World:
     solver_iterations = 150
 
     #: with EGL, reconnect (a fresh client and plugin) every this many resets: the plugin
-    #: keeps about 5 MB per resetSimulation that only a reconnect frees (measured here)
+    #: keeps memory at every resetSimulation that only a reconnect frees (README, "Measured")
     EGL_RECONNECT_EVERY = 16
 
     def __init__(self, *, gui: bool = False, egl: bool = False) -> None:

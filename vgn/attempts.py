@@ -1,0 +1,169 @@
+"""One executed grasp as a record: the benchmark's attempt files and the app's failure browser.
+
+An :class:`Attempt` is one line of a run's ``attempts.jsonl`` (:meth:`Attempt.to_json`):
+round (None for the app's own attempts), attempt index in its round, success, reason (an
+:class:`~vgn.sim.execution.Outcome` value), the finger width at the end (m), the object
+removed, the executed grasp (:meth:`vgn.grasp.Grasp.to_dict`), the number of detections,
+timings (ms), the scene before the attempt (a scene document, :mod:`vgn.sim.scene_file`)
+and ``file``, its npz payload's path relative to the run directory (or None).
+
+The payload (:class:`AttemptPayload`, ``attempts/rRRRR_aAA.npz``): ``grid`` (1, 40, 40, 40)
+float16, ``extrinsics`` (n, 4, 4) T_cam_world, the detections as ``positions`` (K, 3),
+``orientations_xyzw`` (K, 4), ``widths`` (K,) in metres, ``qualities`` (K,), and
+``executed`` (the index of the grasp run).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import zipfile
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vgn.errors import VGNError
+from vgn.geometry import Rotation, Transform
+from vgn.grasp import Detections, Grasp
+
+__all__ = ["Attempt", "AttemptPayload", "AttemptError", "load_attempts", "attempt_file"]
+
+#: the fields every attempts.jsonl line has
+REQUIRED = ("round", "attempt", "success", "reason", "grasp", "scene")
+
+
+class AttemptError(VGNError):
+    """An attempt record or payload that cannot be read; the message names the file."""
+
+
+def attempt_file(round_index: int, attempt_index: int) -> str:
+    """The payload's path in a run directory."""
+    return f"attempts/r{round_index:04d}_a{attempt_index:02d}.npz"
+
+
+@dataclass(frozen=True)
+class AttemptPayload:
+    """What the page needs to show an attempt as it was: the network's input grid, the
+    cameras (T_cam_world) and the detections, with the index of the grasp executed."""
+
+    grid: np.ndarray
+    extrinsics: np.ndarray
+    detections: Detections
+    executed: int = 0
+
+    def to_npz_bytes(self) -> bytes:
+        det = self.detections
+        buf = io.BytesIO()
+        np.savez_compressed(
+            buf,
+            grid=np.asarray(self.grid).astype(np.float16),
+            extrinsics=np.asarray(self.extrinsics, dtype=np.float32).reshape(-1, 4, 4),
+            positions=det.positions.astype(np.float32),
+            orientations_xyzw=np.array([g.pose.rotation.as_quat() for g in det], dtype=np.float32).reshape(-1, 4),
+            widths=np.array([g.width for g in det], dtype=np.float32),
+            qualities=det.qualities.astype(np.float32),
+            executed=np.array(self.executed),
+        )
+        return buf.getvalue()
+
+    @classmethod
+    def from_npz_bytes(cls, data: bytes, *, name: str = "attempt payload") -> AttemptPayload:
+        try:
+            with np.load(io.BytesIO(data), allow_pickle=False) as z:
+                grasps = [Grasp(Transform(Rotation.from_quat(q), p), float(w), float(s))
+                          for p, q, w, s in zip(z["positions"], z["orientations_xyzw"], z["widths"], z["qualities"])]
+                return cls(z["grid"], z["extrinsics"], Detections(grasps, {}, {}), int(z["executed"]))
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+            raise AttemptError(f"{name}: not a readable attempt payload ({type(exc).__name__}: {exc})") from exc
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One executed grasp (see the module's docstring). ``payload`` is held in memory (the
+    app's attempts, a round's before they are written); ``run_dir`` is where ``file`` lies
+    for an attempt read from a run (:func:`load_attempts`)."""
+
+    round: int | None
+    attempt: int
+    success: bool
+    reason: str
+    width: float
+    removed: str | None
+    grasp: Grasp
+    n_detections: int
+    timings_ms: dict[str, float]
+    scene: dict[str, Any]
+    file: str | None = None
+    payload: AttemptPayload | None = None
+    run_dir: Path | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        """The attempts.jsonl line."""
+        return {
+            "round": self.round,
+            "attempt": self.attempt,
+            "success": bool(self.success),
+            "reason": str(self.reason),
+            "width": float(self.width),
+            "removed": self.removed,
+            "grasp": self.grasp.to_dict(),
+            "n_detections": int(self.n_detections),
+            "timings_ms": dict(self.timings_ms),
+            "scene": self.scene,
+            "file": self.file,
+        }
+
+    @classmethod
+    def from_json(cls, rec: Any, *, run_dir: Path | None = None, where: str = "attempt") -> Attempt:
+        """An attempt from its attempts.jsonl line; raises :class:`AttemptError` naming ``where``."""
+        if not isinstance(rec, dict):
+            raise AttemptError(f"{where}: an attempt record must be a JSON object")
+        for key in REQUIRED:
+            if key not in rec:
+                raise AttemptError(f"{where}: attempt record has no {key!r}")
+        g = rec["grasp"]
+        try:
+            vi = g.get("voxel_index")
+            grasp = Grasp(Transform(Rotation.from_quat(g["orientation_xyzw"]), g["position"]), float(g["width"]),
+                          float(g.get("quality", 0.0)), tuple(vi) if vi else None)
+        except (AttributeError, KeyError, TypeError, ValueError) as exc:
+            raise AttemptError(f"{where}: grasp: expected position, orientation_xyzw and width ({exc})") from None
+        return cls(rec["round"], int(rec["attempt"]), bool(rec["success"]), str(rec["reason"]),
+                   float(rec.get("width", 0.0)), rec.get("removed"), grasp, int(rec.get("n_detections", 0)),
+                   dict(rec.get("timings_ms") or {}), rec["scene"], rec.get("file"), None, run_dir)
+
+    def load_payload(self) -> AttemptPayload | None:
+        """The payload: the one in memory, else the run directory's file; None if there is none."""
+        if self.payload is not None:
+            return self.payload
+        if self.file is None or self.run_dir is None:
+            return None
+        path = self.run_dir / self.file
+        if not path.is_file():
+            return None
+        return AttemptPayload.from_npz_bytes(path.read_bytes(), name=str(path))
+
+    def written(self, file: str | None) -> Attempt:
+        """This attempt as written to a run: its payload in ``file`` (None: not written)."""
+        return replace(self, file=file, payload=None)
+
+
+def load_attempts(run_dir: str | Path) -> list[Attempt]:
+    """Read a benchmark directory's attempt records (raises :class:`AttemptError` naming the
+    file and line)."""
+    run_dir = Path(run_dir)
+    path = run_dir / "attempts.jsonl"
+    if not path.is_file():
+        raise AttemptError(f"{run_dir}: not a benchmark run (no attempts.jsonl)")
+    out = []
+    for n, line in enumerate(path.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            rec = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise AttemptError(f"{path}:{n}: not valid JSON ({exc})") from None
+        out.append(Attempt.from_json(rec, run_dir=run_dir, where=f"{path}:{n}"))
+    return out
