@@ -20,6 +20,7 @@ import numpy as np
 import pybullet
 import pybullet_data
 
+from vgn.files import write_atomic
 from vgn.geometry import Rotation, Transform
 from vgn.sim.world import World
 
@@ -85,9 +86,7 @@ def hand_urdf_path() -> Path:
     digest = hashlib.sha1(text.encode()).hexdigest()[:12]
     path = Path(tempfile.gettempdir()) / f"vgn_panda_hand_{digest}.urdf"
     if not path.exists():
-        tmp = path.with_suffix(f".{np.random.default_rng().integers(1 << 30)}.tmp")
-        tmp.write_text(text)
-        tmp.replace(path)
+        write_atomic(path, text)
     return path
 
 
