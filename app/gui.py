@@ -335,12 +335,13 @@ class GraspApp:
             self._update_panels()
 
     def _draw_objects(self) -> None:
-        sim = self.session.sim
-        want = dict(sim.objects) if (sim is not None and self.session.mode == "sim") else {}
+        sim = self.session.sim if self.session.mode == "sim" else None
+        want = dict(sim.objects) if sim is not None else {}
         for uid in list(self._drawn_objects):
             if uid not in want or self._drawn_objects[uid].name != f"/objects/o{uid}_{want[uid].name}":
                 self._drawn_objects.pop(uid).remove()
         for uid, obj in want.items():
+            assert sim is not None  # want is empty without one
             T = sim.world.get_pose(uid)
             if uid in self._drawn_objects:
                 h = self._drawn_objects[uid]
@@ -356,7 +357,8 @@ class GraspApp:
         pose = pose or Transform()
         frame = sc.add_frame(name, show_axes=False, position=tuple(pose.translation), wxyz=_wxyz(pose))
         for k, part in enumerate(body_meshes(world, uid)):
-            rgb = tuple(int(255 * c) for c in part.rgba[:3])
+            r, g, b = (int(255 * c) for c in part.rgba[:3])
+            rgb = (r, g, b)
             sc.add_mesh_simple(f"{name}/p{k}", np.asarray(part.mesh.vertices, np.float32),
                                np.asarray(part.mesh.faces, np.uint32),
                                color=DEFAULT_OBJECT_COLOR if rgb == (255, 255, 255) else rgb,
@@ -415,7 +417,7 @@ class GraspApp:
         pos = np.array([g.pose.translation for g in det])
         widths = np.array([g.width for g in det])
         wxyz = np.asarray(xyzw_to_wxyz(rots.as_quat()), np.float32)
-        colors = quality_colors([g.quality for g in det])
+        colors = quality_colors(det.qualities)
         if self.session.selected is not None:
             colors[self.session.selected] = HIGHLIGHT
         y = rots.apply(np.array([0.0, 1.0, 0.0]))
@@ -473,7 +475,7 @@ class GraspApp:
         labels = tuple(f"#{i} q={g.quality:.3f} z={g.pose.translation[2]:.3f}" for i, g in enumerate(det))
         self.grasp_list.options = ("(pick a grasp)",) + labels
         if s.selected is None:
-            self.grasp_list.value = "(pick a grasp)"
+            self.grasp_list.value = "(pick a grasp)"  # type: ignore[misc]  # viser's stubs: a read-only property
         if s.selected is not None:
             g = det[s.selected]
             p = g.pose.translation
@@ -483,7 +485,7 @@ class GraspApp:
                 f"position [{p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}] m  \n"
                 f"orientation xyzw [{q[0]:.3f}, {q[1]:.3f}, {q[2]:.3f}, {q[3]:.3f}]  \nvoxel {g.voxel_index}")
             if self.grasp_list.value != labels[s.selected]:
-                self.grasp_list.value = labels[s.selected]
+                self.grasp_list.value = labels[s.selected]  # type: ignore[misc]
         else:
             self.grasp_info.content = f"{len(det)} grasps. Click a gripper or pick one from the list."
         r = s.last_result

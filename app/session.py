@@ -16,9 +16,10 @@ import json
 import threading
 import time
 from collections import Counter, deque
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -29,11 +30,11 @@ from vgn.detection import DetectionParams, Detector
 from vgn.errors import VGNError
 from vgn.geometry import Transform
 from vgn.grasp import Detections, Grasp, detections_to_dict
-from vgn.network import CheckpointError, load_network
+from vgn.network import CheckpointError, ConvNet, load_network
 from vgn.observation import Observation, ObservationError, load_observation
 from vgn.sim.execution import ExecutionResult, execute_grasp
 from vgn.sim.objects import ObjectSetError, get_object_set
-from vgn.sim.scene import SCENE_KINDS, ClutterSim
+from vgn.sim.scene import SCENE_KINDS, ClutterSim, SceneKind
 from vgn.sim.scene_file import SceneError, validate_scene
 from vgn.tsdf import FusedGrid, fuse_grid, fuse_surface
 
@@ -70,14 +71,14 @@ class Session:
         n_views: views per scan.
     """
 
-    def __init__(self, *, checkpoints: list[str | Path] = (), scene: str = "pile", objects: str = "blocks",
-                 n_objects: int = 5, seed: int = 0, roots: list[str | Path] = (), n_views: int = 6) -> None:
+    def __init__(self, *, checkpoints: Sequence[str | Path] = (), scene: str = "pile", objects: str = "blocks",
+                 n_objects: int = 5, seed: int = 0, roots: Sequence[str | Path] = (), n_views: int = 6) -> None:
         self.lock = threading.RLock()  # the state the page shows
         self.sim_lock = threading.RLock()  # the simulator; always taken before self.lock
         self.busy: str | None = None
         self.roots = [Path(r).resolve() for r in roots]
         self.checkpoints = [Path(c) for c in checkpoints]
-        self.net = None
+        self.net: ConvNet | None = None
         self.checkpoint: Path | None = None
         self.checkpoint_error: str | None = None
         self.params = DetectionParams()
@@ -93,8 +94,8 @@ class Session:
         self.state_before_execute: dict | None = None
         self.attempts: deque[Attempt] = deque(maxlen=MAX_ATTEMPTS)
         self.run_summary: dict | None = None
-        self.round_stats = Counter()
-        self.outcomes = Counter()
+        self.round_stats: Counter[str] = Counter()
+        self.outcomes: Counter[str] = Counter()
         self._failures_in_row = 0
         self._detect_rng_seed = 0
         for c in self.checkpoints:
@@ -141,7 +142,9 @@ class Session:
         return None if self.net is None else self.net.metadata.get("sha256")
 
     # scenes -------------------------------------------------------------------------------
-    def _ensure_sim(self, kind: str, objects: str) -> None:
+    def _ensure_sim(self, kind: str, objects: str) -> ClutterSim:
+        """The simulator for scenes of ``kind`` and object set ``objects`` (made anew when
+        either changes)."""
         if kind not in SCENE_KINDS:
             raise AppError(f"unknown scene kind {kind!r}")
         try:
@@ -151,8 +154,14 @@ class Session:
         if self.sim is None or self.sim.kind != kind or self.sim.object_set.name != get_object_set(objects).name:
             if self.sim is not None:
                 self.sim.close()
-            self.sim = ClutterSim(kind, objects)
+            self.sim = ClutterSim(cast(SceneKind, kind), objects)
         self.kind, self.objects_name = kind, objects
+        return self.sim
+
+    def _require_sim(self) -> ClutterSim:
+        if self.sim is None or self.mode != "sim":
+            raise AppError("this needs a simulated scene")
+        return self.sim
 
     def new_scene(self, *, kind: str | None = None, objects: str | None = None, n_objects: int | None = None,
                   seed: int | None = None) -> None:
@@ -163,13 +172,13 @@ class Session:
             n = int(n_objects or self.n_objects)
             if n < 1 or n > 20:
                 raise AppError(f"object count must be between 1 and 20, got {n}")
-            self._ensure_sim(kind, objects)
+            sim = self._ensure_sim(kind, objects)
             self.n_objects = n
             self.seed = int(self.seed + 1 if seed is None else seed)
-            self.sim.reset(n, np.random.default_rng(self.seed), seed=self.seed)
+            sim.reset(n, np.random.default_rng(self.seed), seed=self.seed)
             self.mode = "sim"
             self.last_result = None
-            self.round_stats = Counter(placed=self.sim.num_objects)
+            self.round_stats = Counter(placed=sim.num_objects)
             self._failures_in_row = 0
             self.scan()
 
@@ -196,10 +205,10 @@ class Session:
                 get_object_set(objects)
             except ObjectSetError:
                 objects = self.objects_name  # the scene lists its own URDF files; the set only names it
-            self._ensure_sim(kind, objects)
-            self.sim.set_state(state)
+            sim = self._ensure_sim(kind, objects)
+            sim.set_state(state)
             self.mode = "sim"
-            self.round_stats = Counter(placed=self.sim.num_objects)
+            self.round_stats = Counter(placed=sim.num_objects)
             self.scan()
 
     def export_scene(self) -> bytes:
@@ -314,16 +323,18 @@ class Session:
 
     def _execute(self, index: int, *, record: bool) -> ExecutionResult:
         grasp = self.detections[index]
-        self.state_before_execute = self.sim.get_state()
+        sim = self._require_sim()
+        self.state_before_execute = sim.get_state()
         before = self.state_before_execute
         t = time.perf_counter()
-        res = execute_grasp(self.sim, grasp, allow_contact=True, remove=True, record=record)
+        res = execute_grasp(sim, grasp, allow_contact=True, remove=True, record=record)
         exec_ms = (time.perf_counter() - t) * 1000
         self.last_result = res
         self.outcomes[res.reason] += 1
         self.round_stats["attempts"] += 1
         self.round_stats["successes"] += int(res.success)
         self._failures_in_row = 0 if res.success else self._failures_in_row + 1
+        assert self.view.grid is not None  # a simulated scene is scanned when it is made
         payload = AttemptPayload(self.view.grid.astype(np.float16), np.stack([e.as_matrix() for e in self.view.extrinsics]),
                                  self.detections, executed=index)
         self.attempts.append(Attempt(
@@ -375,18 +386,18 @@ class Session:
         with self._both():
             if self.detector is None:
                 raise AppError("no checkpoint loaded: detection is off")
-            self._ensure_sim(self.kind, self.objects_name)
-            cfg = BenchmarkConfig(checkpoint=str(self.checkpoint), out="", scene=self.kind, objects=self.objects_name,
+            sim = self._ensure_sim(self.kind, self.objects_name)
+            cfg = BenchmarkConfig(checkpoint=str(self.checkpoint), out="", scene=sim.kind, objects=self.objects_name,
                                   rounds=n, seed=self.seed, objects_per_round=self.n_objects,
                                   threshold=self.params.threshold, sigma=self.params.sigma,
                                   strategy=self.params.strategy, views=self.n_views, progress=False)
             detector = Detector(self.net, self.params)
-        totals = Counter()
+        totals: Counter[str] = Counter()
         for r in range(n):
             if stop is not None and stop.is_set():
                 break
             with self.sim_lock:
-                rd = run_round(self.sim, detector, cfg, r)
+                rd = run_round(sim, detector, cfg, r)
             with self.lock:
                 for a in rd.attempts:
                     self.attempts.append(a)
@@ -447,8 +458,8 @@ class Session:
                 payload = a.load_payload()
             except (SceneError, AttemptError) as exc:
                 raise AppError(f"attempt {i}: {exc}") from None
-            self._ensure_sim(a.scene.get("kind", self.kind), self.objects_name)
-            self.sim.set_state(a.scene)
+            sim = self._ensure_sim(a.scene.get("kind", self.kind), self.objects_name)
+            sim.set_state(a.scene)
             self.mode = "sim"
             self.scan()  # TSDF and volumes of the restored scene
             if payload is not None:
@@ -469,6 +480,7 @@ class Session:
         """Re-simulate attempt ``i``'s executed grasp from its saved scene, with motion."""
         with self._both():
             self.open_attempt(i)
+            assert self.selected is not None  # open_attempt selects the executed grasp
             return self._execute(self.selected, record=True)
 
     # export --------------------------------------------------------------------------------------------
@@ -488,7 +500,8 @@ class Session:
                              "Start with `--checkpoint FILE`."))
             else:
                 meta = self.net.metadata
-                lines.append(f"Checkpoint `{self.checkpoint.name}` (sha256 {meta['sha256'][:12]}…)")
+                name = self.checkpoint.name if self.checkpoint is not None else "?"
+                lines.append(f"Checkpoint `{name}` (sha256 {meta['sha256'][:12]}…)")
             if self.mode == "sim" and self.sim is not None:
                 lines.append(f"Scene: {self.kind} / {self.objects_name}, seed {self.seed}, {self.sim.num_objects} objects")
             else:

@@ -61,6 +61,7 @@ def main() -> None:
         from vgn.detection import surface_mask
 
         m = surface_mask(grid)
+        assert fast.volumes is not None and slow.volumes is not None
         qdiff.append(float(np.abs(fast.volumes.quality - slow.volumes.quality)[m].max()))
     pf, ps = np.median(plan_fast), np.median(plan_slow)
     table(f"planning at batch 1, 40^3, {args.threads} threads, median over {args.scenes} scenes x {args.repeats}", [

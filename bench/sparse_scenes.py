@@ -67,7 +67,7 @@ def main() -> None:
                 rows[name].append((n, found, q.max(), q0.max(), int((q >= args.threshold).sum())))
                 if args.execute:
                     best = select(vol, q, best_params)
-                    if best:
+                    if best and state is not None:
                         sim.world.restore_state(state)
                         res = execute_grasp(sim, best[0], allow_contact=True, remove=False)
                         tried[name].append((n, best[0].quality, res.success, res.reason))
@@ -75,7 +75,7 @@ def main() -> None:
                 sim.world.restore_state(state)
                 sim.world.remove_state(state)
     for n in args.sizes:
-        out = []
+        out: list[tuple[str, ...]] = []
         for name in nets:
             r = np.array([x for x in rows[name] if x[0] == n], dtype=float)
             out.append((name, f"no grasp in {int(np.sum(r[:, 1] == 0)):2d}/{len(r)}",

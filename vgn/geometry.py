@@ -11,9 +11,10 @@ checkpoints, JSON files). viser wants **wxyz**; :func:`xyzw_to_wxyz` and
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial.transform import Rotation
 
 __all__ = ["Transform", "Rotation", "xyzw_to_wxyz", "wxyz_to_xyzw"]
@@ -31,15 +32,18 @@ def wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
     return q[..., [1, 2, 3, 0]]
 
 
-@dataclass
+@dataclass(init=False)
 class Transform:
-    """A rigid transform: ``x -> R x + t`` (metres)."""
+    """A rigid transform: ``x -> R x + t`` (metres). ``translation`` is any 3-vector
+    (copied as float64)."""
 
-    rotation: Rotation = field(default_factory=Rotation.identity)
-    translation: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    rotation: Rotation
+    translation: np.ndarray
 
-    def __post_init__(self) -> None:
-        self.translation = np.asarray(self.translation, dtype=np.float64).reshape(3).copy()
+    def __init__(self, rotation: Rotation | None = None, translation: ArrayLike | None = None) -> None:
+        self.rotation = Rotation.identity() if rotation is None else rotation
+        self.translation = np.zeros(3) if translation is None else (
+            np.asarray(translation, dtype=np.float64).reshape(3).copy())
         if not isinstance(self.rotation, Rotation):
             raise TypeError("rotation must be a scipy Rotation")
 

@@ -21,7 +21,7 @@ import hashlib
 import io
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch
@@ -84,6 +84,9 @@ class Decoder(nn.Module):
 class ConvNet(nn.Module):
     """VGN's fully convolutional network (313,238 parameters)."""
 
+    #: the checkpoint's metadata (:func:`load_network` sets it; sha256 among it)
+    metadata: dict[str, Any]
+
     def __init__(self) -> None:
         super().__init__()
         self.encoder = Encoder()
@@ -134,7 +137,7 @@ class ConvNet(nn.Module):
         patches = fp[base[:, None] + offs[None, :]].reshape(index.shape[0], -1)  # (M, k^3 * C)
         convs = {"qual": self.conv_qual, "rot": self.conv_rot, "width": self.conv_width}
         w = torch.cat([convs[h].weight for h in heads], 0)  # (O, C, k, k, k)
-        bias = torch.cat([convs[h].bias for h in heads], 0)
+        bias = torch.cat([cast(torch.Tensor, convs[h].bias) for h in heads], 0)  # every conv has a bias
         w = w.permute(0, 2, 3, 4, 1).reshape(w.shape[0], -1).to(patches.dtype)
         out = (patches @ w.t() + bias.to(patches.dtype)).float()
         res, i = {}, 0

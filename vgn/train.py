@@ -25,6 +25,7 @@ from __future__ import annotations
 import csv
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Literal, get_args
@@ -142,7 +143,7 @@ class Scene:
     source: str = ""  # the dataset directory it came from
 
 
-def load_scenes(dirs: list[str | Path], *, max_scenes: int = 0) -> list[Scene]:
+def load_scenes(dirs: Sequence[str | Path], *, max_scenes: int = 0) -> list[Scene]:
     """All scenes of the datasets, cleaned: grasps whose position lies outside
     [0.02, 0.28] m on any axis are dropped (as the original did)."""
     scenes: list[Scene] = []

@@ -93,7 +93,7 @@ class TSDFVolume:
         # depth, without building the colour image that a NoColor volume never reads
         depth[depth > _DEPTH_TRUNC] = 0.0
         rgbd = o3d.geometry.RGBDImage()
-        rgbd.depth = o3d.geometry.Image(depth)
+        rgbd.depth = o3d.geometry.Image(depth)  # type: ignore[call-overload]  # the stubs omit numpy arrays
         m = extrinsic.as_matrix() if isinstance(extrinsic, Transform) else np.asarray(extrinsic)
         self._volume.integrate(rgbd, _o3d_intrinsic(intrinsic), m)
         self.n_images += 1

@@ -28,6 +28,7 @@ import time
 import zipfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -35,6 +36,9 @@ from vgn.errors import ConfigError, VGNError
 from vgn.files import TMP_SUFFIX, write_atomic
 from vgn.sim.scene import SCENE_KINDS, SceneKind
 from vgn.sim.world import Renderer, renderer_choice
+
+if TYPE_CHECKING:
+    from vgn.data.labels import SceneLabels
 
 __all__ = ["GenerateConfig", "generate", "read_shard", "read_manifest", "shard_path", "DatasetError",
            "LABELLING_VERSION"]
@@ -138,9 +142,11 @@ def _make_shard(cfg_dict: dict, index: int, write: bool = True):
     t0 = time.perf_counter()
     ss = np.random.SeedSequence([cfg.seed, index])
     rng = np.random.default_rng(ss)
-    runner = _worker_trials(cfg.scene, cfg.objects, cfg.renderer)
+    runner = _worker_trials(cfg.scene, cfg.objects, renderer_choice(cfg.renderer))
     sim = runner.sim
-    grids, metas, parts = [], [], []
+    grids: list[np.ndarray] = []
+    metas: list[dict] = []
+    parts: list[tuple[int, SceneLabels]] = []
     trials = 0
     attempts = 0
     while len(grids) < cfg.scenes_per_shard and attempts < 4 * cfg.scenes_per_shard:
@@ -157,7 +163,7 @@ def _make_shard(cfg_dict: dict, index: int, write: bool = True):
                       "intrinsic": sim.intrinsic.to_list(), "seed": scene_seed})
     if not grids:
         raise DatasetError(f"shard {index}: no scene with visible objects in {attempts} attempts")
-    arrays = {
+    arrays: dict[str, np.ndarray] = {
         "grids": np.stack(grids),
         "scene_index": np.concatenate([np.full(len(r.labels), i, np.int32) for i, r in parts]),
         "positions": np.concatenate([r.positions for _, r in parts]),
@@ -168,7 +174,7 @@ def _make_shard(cfg_dict: dict, index: int, write: bool = True):
                                      "renderer": sim.renderer, "seconds": time.perf_counter() - t0})),
     }
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    np.savez_compressed(buf, allow_pickle=False, **arrays)
     counts = {"index": index, "labels": int(len(arrays["labels"])), "positives": int(arrays["labels"].sum()),
               "scenes": len(grids), "seconds": time.perf_counter() - t0}
     if not write:
@@ -249,7 +255,7 @@ class _Progress:
     total: int
     enabled: bool
     t0: float = field(default_factory=time.perf_counter)
-    bar: object = None
+    bar: Any = None
 
     def __post_init__(self):
         if self.enabled:

@@ -257,7 +257,7 @@ class GraspTrials:
         way = T_world_retreat.translation - g.T_world_tcp.translation
         n = int(np.ceil(np.linalg.norm(way) / gap))
         poses = {b: p.getBasePositionAndOrientation(b) for b in (hand, held)}
-        in_way = set()
+        in_way: set[int] = set()
         for k in range(1, n + 1):
             for b, (pos, orn) in poses.items():
                 p.resetBasePositionAndOrientation(b, (np.asarray(pos) + way * (k / n)).tolist(), orn)

@@ -54,7 +54,7 @@ class Recording:
 
     dt: float
     object_names: list[str]
-    gripper: list[list[float]] = field(default_factory=list, repr=False)
+    gripper: list[np.ndarray] = field(default_factory=list, repr=False)
     width: list[float] = field(default_factory=list, repr=False)
     objects: list[np.ndarray] = field(default_factory=list, repr=False)
 

@@ -102,7 +102,7 @@ def _random_set(split: str) -> ObjectSet:
     root = Path(pybullet_data.getDataPath()) / "random_urdfs"
     if not root.is_dir():
         raise ObjectSetError(f"pybullet_data has no random_urdfs folder at {root}")
-    urdfs = []
+    urdfs: list[Path] = []
     for d in sorted(root.iterdir()):
         if not d.name.isdigit():
             continue

@@ -106,8 +106,9 @@ class RaycastCamera:
         scene = o3d.t.geometry.RaycastingScene()
         if verts:
             scene.add_triangles(
-                o3d.core.Tensor(np.ascontiguousarray(np.concatenate(verts), dtype=np.float32)),
-                o3d.core.Tensor(np.ascontiguousarray(np.concatenate(faces), dtype=np.uint32)),
+                # (copies; the stubs omit the numpy overload)
+                o3d.core.Tensor(np.ascontiguousarray(np.concatenate(verts), dtype=np.float32)),  # type: ignore[call-overload]
+                o3d.core.Tensor(np.ascontiguousarray(np.concatenate(faces), dtype=np.uint32)),  # type: ignore[call-overload]
             )
         return scene
 

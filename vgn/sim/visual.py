@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pybullet
@@ -30,7 +31,7 @@ class VisualPart:
 
 @lru_cache(maxsize=512)
 def _load_mesh(path: str, sx: float, sy: float, sz: float) -> trimesh.Trimesh:
-    m = trimesh.load(path, force="mesh", process=False)
+    m: Any = trimesh.load(path, force="mesh", process=False)  # a Trimesh, with force="mesh"
     m = trimesh.Trimesh(np.asarray(m.vertices) * np.array([sx, sy, sz]), np.asarray(m.faces), process=False)
     return m
 
@@ -73,8 +74,8 @@ def gripper_parts(detail: str = "collision") -> dict[str, trimesh.Trimesh]:
 
     paths = hand_mesh_paths()
     suffix = "_collision" if detail == "collision" else ""
-    hand = trimesh.load(paths["hand" + suffix], force="mesh", process=False)
-    finger = trimesh.load(paths["finger" + suffix], force="mesh", process=False)
+    hand: Any = trimesh.load(paths["hand" + suffix], force="mesh", process=False)  # Trimesh, with force="mesh"
+    finger: Any = trimesh.load(paths["finger" + suffix], force="mesh", process=False)
     tcp = GRIPPER.T_body_tcp.translation[2]
     hand = trimesh.Trimesh(np.asarray(hand.vertices) + [0, 0, GRIPPER.mesh_z - tcp], hand.faces, process=False)
     finger = trimesh.Trimesh(np.asarray(finger.vertices) + [0, 0, GRIPPER.finger_joint_z - tcp], finger.faces,

@@ -10,8 +10,8 @@ gravity -9.81 m/s^2 along z.
 from __future__ import annotations
 
 import functools
+import importlib.util
 import os
-import pkgutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal, get_args
@@ -118,10 +118,10 @@ class World:
         self.p = _Client(connection_mode=mode)
         self.egl_plugin = -1
         if egl and not gui and not _EGL_OWNER:
-            loader = pkgutil.get_loader("eglRenderer")
-            if loader is not None:
+            spec = importlib.util.find_spec("eglRenderer")
+            if spec is not None and spec.origin is not None:
                 try:
-                    self.egl_plugin = self.p.loadPlugin(loader.get_filename(), "_eglRendererPlugin")
+                    self.egl_plugin = self.p.loadPlugin(spec.origin, "_eglRendererPlugin")
                 except Exception:  # pragma: no cover - depends on the machine's EGL
                     self.egl_plugin = -1
             if self.egl_plugin >= 0:
