@@ -7,7 +7,9 @@ test:
 setup:
 	./run.sh setup
 lint:
+	.venv/bin/ruff format --check vgn app tests bench scenes
 	.venv/bin/ruff check vgn app tests bench scenes
+	.venv/bin/mypy
 bench:
 	.venv/bin/python bench/bench_planning.py
 	.venv/bin/python bench/bench_train.py

@@ -81,7 +81,9 @@ class GraspApp:
     # notifications ---------------------------------------------------------------------------
     def notify(self, title: str, body: str, *, error: bool = False) -> None:
         for client in self.server.get_clients().values():
-            client.add_notification(title, body, color="red" if error else "blue", auto_close_seconds=None if error else 5.0)
+            client.add_notification(
+                title, body, color="red" if error else "blue", auto_close_seconds=None if error else 5.0
+            )
         self.last_notification = (title, body, error)
 
     def _guard(self, fn, *args, title: str = "Error", **kw):
@@ -94,8 +96,11 @@ class GraspApp:
             self.notify(title, str(exc), error=True)
         except Exception as exc:
             log.exception("%s failed", title)
-            self.notify(title, f"internal error (a bug; the server log has the traceback): "
-                               f"{type(exc).__name__}: {exc}", error=True)
+            self.notify(
+                title,
+                f"internal error (a bug; the server log has the traceback): {type(exc).__name__}: {exc}",
+                error=True,
+            )
         return None
 
     def run_long(self, label: str, fn, *args, **kw):
@@ -135,28 +140,52 @@ class GraspApp:
             sets = list(REGISTRY)
             if self.session.objects_name not in sets:
                 sets.append(self.session.objects_name)
-            self.objects = gui.add_dropdown("Object set", tuple(sets), initial_value=self.session.objects_name)
+            self.objects = gui.add_dropdown(
+                "Object set", tuple(sets), initial_value=self.session.objects_name
+            )
             self.n_objects = gui.add_slider("Objects", 1, 12, 1, self.session.n_objects)
             self.seed = gui.add_number("Seed", self.session.seed, step=1)
             self.btn_new = gui.add_button("New scene", icon=viser.Icon.REFRESH)
-            self.btn_new.on_click(lambda _: self.run_long("new scene", self.session.new_scene, kind=self.kind.value,
-                                                          objects=self.objects.value, n_objects=int(self.n_objects.value),
-                                                          seed=int(self.seed.value)))
-            self.up_scene = gui.add_upload_button("Load scene JSON", mime_type="application/json", icon=viser.Icon.UPLOAD)
-            self.up_scene.on_upload(lambda ev: self.run_long("load scene", self.session.load_scene, ev.target.value.content,
-                                                             name=ev.target.value.name))
+            self.btn_new.on_click(
+                lambda _: self.run_long(
+                    "new scene",
+                    self.session.new_scene,
+                    kind=self.kind.value,
+                    objects=self.objects.value,
+                    n_objects=int(self.n_objects.value),
+                    seed=int(self.seed.value),
+                )
+            )
+            self.up_scene = gui.add_upload_button(
+                "Load scene JSON", mime_type="application/json", icon=viser.Icon.UPLOAD
+            )
+            self.up_scene.on_upload(
+                lambda ev: self.run_long(
+                    "load scene", self.session.load_scene, ev.target.value.content, name=ev.target.value.name
+                )
+            )
             self.up_obs = gui.add_upload_button("Load observation (.npz)", icon=viser.Icon.UPLOAD)
-            self.up_obs.on_upload(lambda ev: self.run_long("load observation", self.session.load_observation,
-                                                           ev.target.value.content, name=ev.target.value.name))
+            self.up_obs.on_upload(
+                lambda ev: self.run_long(
+                    "load observation",
+                    self.session.load_observation,
+                    ev.target.value.content,
+                    name=ev.target.value.name,
+                )
+            )
             self.path = gui.add_text("Path (under --data-root / --run)", "")
             self.btn_path_scene = gui.add_button("Open path as scene / observation / run")
-            self.btn_path_scene.on_click(lambda _: self.run_long("open path", self._open_path, self.path.value))
+            self.btn_path_scene.on_click(
+                lambda _: self.run_long("open path", self._open_path, self.path.value)
+            )
             self._long_buttons += [self.btn_new, self.btn_path_scene]
 
         with tabs.add_tab("Sensing", viser.Icon.CAMERA):
             self.n_views = gui.add_slider("Views", 1, 12, 1, self.session.n_views)
             self.btn_scan = gui.add_button("Scan", icon=viser.Icon.SCAN)
-            self.btn_scan.on_click(lambda _: self.run_long("scan", self.session.scan, int(self.n_views.value)))
+            self.btn_scan.on_click(
+                lambda _: self.run_long("scan", self.session.scan, int(self.n_views.value))
+            )
             self.show_cams = gui.add_checkbox("Show cameras", True)
             self.show_cloud = gui.add_checkbox("Show TSDF surface", True)
             self.show_cams.on_update(lambda _: self.redraw())
@@ -168,11 +197,15 @@ class GraspApp:
             opts = tuple(str(c) for c in self.session.checkpoints) or ("(none)",)
             init = str(self.session.checkpoint) if self.session.checkpoint else opts[0]
             self.ckpt = gui.add_dropdown("Checkpoint", opts, initial_value=init)
-            self.ckpt.on_update(lambda _: self.run_long("load checkpoint", self.session.set_checkpoint, self.ckpt.value))
+            self.ckpt.on_update(
+                lambda _: self.run_long("load checkpoint", self.session.set_checkpoint, self.ckpt.value)
+            )
             self.eps = gui.add_slider("Quality threshold ε", 0.5, 1.0, 0.01, self.session.params.threshold)
             self.sigma = gui.add_slider("Smoothing σ (voxels)", 0.0, 3.0, 0.1, self.session.params.sigma)
             self.nms = gui.add_slider("NMS size (voxels)", 1, 9, 1, self.session.params.nms_size)
-            self.strategy = gui.add_dropdown("Strategy", STRATEGIES, initial_value=self.session.params.strategy)
+            self.strategy = gui.add_dropdown(
+                "Strategy", STRATEGIES, initial_value=self.session.params.strategy
+            )
             self.top_k = gui.add_slider("Top-k (0 = all)", 0, 100, 1, 0)
             for h in (self.eps, self.sigma, self.nms, self.strategy, self.top_k):
                 h.on_update(lambda _: self._params_changed())
@@ -182,8 +215,10 @@ class GraspApp:
             self.quality_min.on_update(lambda _: self.redraw())
             self.show_frames = gui.add_checkbox("Show grasp frames", False)
             self.show_frames.on_update(lambda _: self.redraw())
-            gui.add_markdown("Colour = quality: <span style='color:#e60000'>■</span> 0 → "
-                             "<span style='color:#e6e600'>■</span> 0.5 → <span style='color:#00e600'>■</span> 1")
+            gui.add_markdown(
+                "Colour = quality: <span style='color:#e60000'>■</span> 0 → "
+                "<span style='color:#e6e600'>■</span> 0.5 → <span style='color:#00e600'>■</span> 1"
+            )
 
         with tabs.add_tab("Grasps", viser.Icon.HAND_GRAB):
             self.grasp_list = gui.add_dropdown("Grasp", ("(pick a grasp)",))
@@ -200,7 +235,9 @@ class GraspApp:
             self._long_buttons += [self.btn_exec, self.btn_reset]
 
         with tabs.add_tab("Clutter removal", viser.Icon.CHART_BAR):
-            self.btn_step = gui.add_button("Step (execute the strategy's grasp)", icon=viser.Icon.PLAYER_TRACK_NEXT)
+            self.btn_step = gui.add_button(
+                "Step (execute the strategy's grasp)", icon=viser.Icon.PLAYER_TRACK_NEXT
+            )
             self.btn_step.on_click(lambda _: self.run_long("step", self._step))
             self.n_rounds = gui.add_number("Rounds", 5, min=1, max=1000, step=1)
             self.btn_rounds = gui.add_button("Run rounds", icon=viser.Icon.PLAYER_PLAY)
@@ -213,8 +250,12 @@ class GraspApp:
             self._long_buttons += [self.btn_step, self.btn_rounds]
 
         with tabs.add_tab("Failures", viser.Icon.BUG):
-            self.f_outcome = gui.add_dropdown("Outcome", ("all", "failure", "success"), initial_value="failure")
-            self.f_reason = gui.add_dropdown("Reason", ("all",) + FAILURE_REASONS + (Outcome.SUCCESS,), initial_value="all")
+            self.f_outcome = gui.add_dropdown(
+                "Outcome", ("all", "failure", "success"), initial_value="failure"
+            )
+            self.f_reason = gui.add_dropdown(
+                "Reason", ("all",) + FAILURE_REASONS + (Outcome.SUCCESS,), initial_value="all"
+            )
             self.f_list = gui.add_dropdown("Attempt", ("(none)",))
             for h in (self.f_outcome, self.f_reason):
                 h.on_update(lambda _: self._refresh_attempts())
@@ -229,13 +270,21 @@ class GraspApp:
             self.btn_export = gui.add_button("Download grasps (JSON)", icon=viser.Icon.DOWNLOAD)
             self.btn_export.on_click(lambda ev: self._download(ev, "grasps.json", self.session.export_grasps))
             self.btn_export_scene = gui.add_button("Download scene (JSON)", icon=viser.Icon.DOWNLOAD)
-            self.btn_export_scene.on_click(lambda ev: self._download(ev, "scene.json", self.session.export_scene))
+            self.btn_export_scene.on_click(
+                lambda ev: self._download(ev, "scene.json", self.session.export_scene)
+            )
 
     # callbacks ------------------------------------------------------------------------------------
     def _params_changed(self) -> None:
         k = int(self.top_k.value)
-        self._guard(self.session.set_params, threshold=float(self.eps.value), sigma=float(self.sigma.value),
-                    nms_size=int(self.nms.value), strategy=str(self.strategy.value), top_k=k or None)
+        self._guard(
+            self.session.set_params,
+            threshold=float(self.eps.value),
+            sigma=float(self.sigma.value),
+            nms_size=int(self.nms.value),
+            strategy=str(self.strategy.value),
+            top_k=k or None,
+        )
         self.redraw()
 
     def _pick_from_list(self) -> None:
@@ -281,15 +330,20 @@ class GraspApp:
 
         def progress(done, total, m):
             self.progress.value = 100.0 * done / total
-            self.metrics.content = (f"Rounds {m['rounds']}/{total} · attempts {m['attempts']} · "
-                                    f"success {m['success_rate']:.1f} % · cleared {m['percent_cleared']:.1f} %")
+            self.metrics.content = (
+                f"Rounds {m['rounds']}/{total} · attempts {m['attempts']} · "
+                f"success {m['success_rate']:.1f} % · cleared {m['percent_cleared']:.1f} %"
+            )
             self._draw_plot()
 
         def job():
             m = self.session.run_rounds(int(self.n_rounds.value), progress=progress, stop=self.stop_rounds)
             ends = ", ".join(f"{ROUND_ENDS[k]} {v}" for k, v in m["round_ends"].items() if v)
-            self.notify("Rounds done", f"success {m['success_rate']:.1f} %, cleared {m['percent_cleared']:.1f} %; "
-                        f"rounds ended: {ends}")
+            self.notify(
+                "Rounds done",
+                f"success {m['success_rate']:.1f} %, cleared {m['percent_cleared']:.1f} %; "
+                f"rounds ended: {ends}",
+            )
 
         self.run_long("rounds", job)
 
@@ -301,9 +355,11 @@ class GraspApp:
 
     def _open_attempt(self) -> None:
         a = self.session.open_attempt(self._selected_attempt())
-        self.attempt_info.content = (f"Round {a.round}, attempt {a.attempt}: **{a.reason}**, "
-                                     f"width {1000 * a.width:.1f} mm, {a.n_detections} detections. "
-                                     "The executed grasp is selected (magenta).")
+        self.attempt_info.content = (
+            f"Round {a.round}, attempt {a.attempt}: **{a.reason}**, "
+            f"width {1000 * a.width:.1f} mm, {a.n_detections} detections. "
+            "The executed grasp is selected (magenta)."
+        )
 
     def _replay_attempt(self) -> None:
         res = self.session.replay_attempt(self._selected_attempt())
@@ -319,12 +375,28 @@ class GraspApp:
     # drawing ----------------------------------------------------------------------------------------
     def _draw_static(self) -> None:
         sc = self.server.scene
-        sc.add_box("/world/table", color=(200, 200, 200), dimensions=(0.6, 0.6, 0.01), position=(0.15, 0.15, 0.045))
+        sc.add_box(
+            "/world/table", color=(200, 200, 200), dimensions=(0.6, 0.6, 0.01), position=(0.15, 0.15, 0.045)
+        )
         side = 0.3
         c = np.array([[x, y, z] for x in (0, side) for y in (0, side) for z in (0.05, 0.05 + side)])
-        edges = [(0, 1), (2, 3), (4, 5), (6, 7), (0, 2), (1, 3), (4, 6), (5, 7), (0, 4), (1, 5), (2, 6), (3, 7)]
-        sc.add_line_segments("/world/workspace", np.array([[c[a], c[b]] for a, b in edges]), (90, 90, 90),
-                             thickness=0.0015)
+        edges = [
+            (0, 1),
+            (2, 3),
+            (4, 5),
+            (6, 7),
+            (0, 2),
+            (1, 3),
+            (4, 6),
+            (5, 7),
+            (0, 4),
+            (1, 5),
+            (2, 6),
+            (3, 7),
+        ]
+        sc.add_line_segments(
+            "/world/workspace", np.array([[c[a], c[b]] for a, b in edges]), (90, 90, 90), thickness=0.0015
+        )
 
     def redraw(self) -> None:
         with self.session.lock:
@@ -350,7 +422,9 @@ class GraspApp:
             name = f"/objects/o{uid}_{obj.name}"
             self._drawn_objects[uid] = self._draw_body(name, sim.world, uid, pose=T)
 
-    def _draw_body(self, name: str, world: World, uid: int, *, pose: Transform | None = None) -> viser.FrameHandle:
+    def _draw_body(
+        self, name: str, world: World, uid: int, *, pose: Transform | None = None
+    ) -> viser.FrameHandle:
         """A frame ``name`` at ``pose`` (world frame; None: the origin) holding the visual
         meshes of body ``uid`` of ``world`` in its base frame."""
         sc = self.server.scene
@@ -359,18 +433,27 @@ class GraspApp:
         for k, part in enumerate(body_meshes(world, uid)):
             r, g, b = (int(255 * c) for c in part.rgba[:3])
             rgb = (r, g, b)
-            sc.add_mesh_simple(f"{name}/p{k}", np.asarray(part.mesh.vertices, np.float32),
-                               np.asarray(part.mesh.faces, np.uint32),
-                               color=DEFAULT_OBJECT_COLOR if rgb == (255, 255, 255) else rgb,
-                               position=tuple(part.T_body_part.translation), wxyz=_wxyz(part.T_body_part))
+            sc.add_mesh_simple(
+                f"{name}/p{k}",
+                np.asarray(part.mesh.vertices, np.float32),
+                np.asarray(part.mesh.faces, np.uint32),
+                color=DEFAULT_OBJECT_COLOR if rgb == (255, 255, 255) else rgb,
+                position=tuple(part.T_body_part.translation),
+                wxyz=_wxyz(part.T_body_part),
+            )
         return frame
 
     def _draw_sensing(self) -> None:
         sc = self.server.scene
         v = self.session.view
         if v.cloud is not None and len(v.cloud) and self.show_cloud.value:
-            sc.add_point_cloud("/tsdf/surface", np.asarray(v.cloud, np.float32), (130, 130, 130), point_size=0.0015,
-                               precision="float32")
+            sc.add_point_cloud(
+                "/tsdf/surface",
+                np.asarray(v.cloud, np.float32),
+                (130, 130, 130),
+                point_size=0.0015,
+                precision="float32",
+            )
         else:
             sc.remove_by_name("/tsdf/surface")
         sc.remove_by_name("/cameras")
@@ -379,11 +462,21 @@ class GraspApp:
             for i, e in enumerate(v.extrinsics):
                 T = e.inverse()
                 fov = 2 * np.arctan(240 / 540) if K is None else 2 * np.arctan(K.height / 2 / K.fy)
-                sc.add_camera_frustum(f"/cameras/c{i}", fov=float(fov), aspect=4 / 3, scale=0.04, thickness=0.0015,
-                                      position=tuple(T.translation), wxyz=_wxyz(T), color=(40, 90, 200))
+                sc.add_camera_frustum(
+                    f"/cameras/c{i}",
+                    fov=float(fov),
+                    aspect=4 / 3,
+                    scale=0.04,
+                    thickness=0.0015,
+                    position=tuple(T.translation),
+                    wxyz=_wxyz(T),
+                    color=(40, 90, 200),
+                )
         t = self.session.detections.timings_ms
-        self.timings.content = (f"render {v.render_ms:.0f} ms · integration {v.integration_ms:.0f} ms · "
-                                f"network {t.get('network', 0):.0f} ms · post-processing {t.get('postprocess', 0):.1f} ms")
+        self.timings.content = (
+            f"render {v.render_ms:.0f} ms · integration {v.integration_ms:.0f} ms · "
+            f"network {t.get('network', 0):.0f} ms · post-processing {t.get('postprocess', 0):.1f} ms"
+        )
 
     def _draw_quality(self) -> None:
         sc = self.server.scene
@@ -399,8 +492,14 @@ class GraspApp:
             sc.remove_by_name("/quality")
             return
         vs = d.volumes.voxel_size
-        sc.add_point_cloud("/quality", (idx * vs).astype(np.float32), quality_colors(q[tuple(idx.T)]),
-                           point_size=vs * 0.35, point_shape="circle", precision="float32")
+        sc.add_point_cloud(
+            "/quality",
+            (idx * vs).astype(np.float32),
+            quality_colors(q[tuple(idx.T)]),
+            point_size=vs * 0.35,
+            point_shape="circle",
+            precision="float32",
+        )
 
     def _draw_grasps(self) -> None:
         sc = self.server.scene
@@ -427,20 +526,35 @@ class GraspApp:
         flip = np.asarray(xyzw_to_wxyz((rots * Rotation.from_euler("z", np.pi)).as_quat()), np.float32)
         scales = np.ones((n, 3), np.float32)
         scales[:, 1] = widths + 0.008
-        specs = [("palm", palm, wxyz, pos, scales), ("stem", stem, wxyz, pos, None),
-                 ("finger_l", finger, wxyz, pos + y * widths[:, None] / 2, None),
-                 ("finger_r", finger, flip, pos - y * widths[:, None] / 2, None)]
+        specs = [
+            ("palm", palm, wxyz, pos, scales),
+            ("stem", stem, wxyz, pos, None),
+            ("finger_l", finger, wxyz, pos + y * widths[:, None] / 2, None),
+            ("finger_r", finger, flip, pos - y * widths[:, None] / 2, None),
+        ]
         for name, mesh, q, p, sc_ in specs:
             h = sc.add_batched_meshes_simple(
-                f"/grasps/{name}", np.asarray(mesh.vertices, np.float32), np.asarray(mesh.faces, np.uint32),
-                batched_wxyzs=q, batched_positions=np.asarray(p, np.float32), batched_scales=sc_,
-                batched_colors=colors, lod="off")
+                f"/grasps/{name}",
+                np.asarray(mesh.vertices, np.float32),
+                np.asarray(mesh.faces, np.uint32),
+                batched_wxyzs=q,
+                batched_positions=np.asarray(p, np.float32),
+                batched_scales=sc_,
+                batched_colors=colors,
+                lod="off",
+            )
             h.on_click(self._grasp_clicked)
             self._grasp_handles.append(h)
         if self.show_frames.value:
-            self._grasp_handles.append(sc.add_batched_axes("/grasps/frames", batched_wxyzs=np.asarray(wxyz, np.float32),
-                                                           batched_positions=np.asarray(pos, np.float32),
-                                                           axes_length=0.02, axes_radius=0.001))
+            self._grasp_handles.append(
+                sc.add_batched_axes(
+                    "/grasps/frames",
+                    batched_wxyzs=np.asarray(wxyz, np.float32),
+                    batched_positions=np.asarray(pos, np.float32),
+                    axes_length=0.02,
+                    axes_radius=0.001,
+                )
+            )
         if self.session.selected is not None:
             g = det[self.session.selected]
             self._draw_hand("/selected", g.pose, g.width, color=HIGHLIGHT, opacity=0.6)
@@ -449,16 +563,38 @@ class GraspApp:
         """Draw the Panda hand at TCP pose T opened to ``width``; returns (frame, left, right)."""
         sc = self.server.scene
         parts = gripper_parts("visual")
-        frame = sc.add_frame(name, show_axes=True, axes_length=0.03, axes_radius=0.001,
-                             position=tuple(T.translation), wxyz=_wxyz(T))
-        sc.add_mesh_simple(f"{name}/hand", parts["hand"].vertices.astype(np.float32), parts["hand"].faces.astype(np.uint32),
-                           color=color, opacity=opacity)
-        left = sc.add_mesh_simple(f"{name}/finger_l", parts["finger"].vertices.astype(np.float32),
-                                  parts["finger"].faces.astype(np.uint32), color=color, opacity=opacity,
-                                  position=(0.0, width / 2, 0.0))
-        right = sc.add_mesh_simple(f"{name}/finger_r", parts["finger"].vertices.astype(np.float32),
-                                   parts["finger"].faces.astype(np.uint32), color=color, opacity=opacity,
-                                   position=(0.0, -width / 2, 0.0), wxyz=(0.0, 0.0, 0.0, 1.0))
+        frame = sc.add_frame(
+            name,
+            show_axes=True,
+            axes_length=0.03,
+            axes_radius=0.001,
+            position=tuple(T.translation),
+            wxyz=_wxyz(T),
+        )
+        sc.add_mesh_simple(
+            f"{name}/hand",
+            parts["hand"].vertices.astype(np.float32),
+            parts["hand"].faces.astype(np.uint32),
+            color=color,
+            opacity=opacity,
+        )
+        left = sc.add_mesh_simple(
+            f"{name}/finger_l",
+            parts["finger"].vertices.astype(np.float32),
+            parts["finger"].faces.astype(np.uint32),
+            color=color,
+            opacity=opacity,
+            position=(0.0, width / 2, 0.0),
+        )
+        right = sc.add_mesh_simple(
+            f"{name}/finger_r",
+            parts["finger"].vertices.astype(np.float32),
+            parts["finger"].faces.astype(np.uint32),
+            color=color,
+            opacity=opacity,
+            position=(0.0, -width / 2, 0.0),
+            wxyz=(0.0, 0.0, 0.0, 1.0),
+        )
         return frame, left, right
 
     def _update_panels(self) -> None:
@@ -483,7 +619,8 @@ class GraspApp:
             self.grasp_info.content = (
                 f"**Grasp #{s.selected}** · quality {g.quality:.3f} · width {1000 * g.width:.1f} mm  \n"
                 f"position [{p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}] m  \n"
-                f"orientation xyzw [{q[0]:.3f}, {q[1]:.3f}, {q[2]:.3f}, {q[3]:.3f}]  \nvoxel {g.voxel_index}")
+                f"orientation xyzw [{q[0]:.3f}, {q[1]:.3f}, {q[2]:.3f}, {q[3]:.3f}]  \nvoxel {g.voxel_index}"
+            )
             if self.grasp_list.value != labels[s.selected]:
                 self.grasp_list.value = labels[s.selected]  # type: ignore[misc]
         else:
@@ -491,21 +628,27 @@ class GraspApp:
         r = s.last_result
         if r is not None:
             colour = "green" if r.success else "red"
-            self.outcome.content = (f"<span style='color:{colour}'>**{r.reason}**</span> · width {1000 * r.width:.1f} mm"
-                                    + (f" · removed `{r.removed}`" if r.removed else ""))
+            self.outcome.content = (
+                f"<span style='color:{colour}'>**{r.reason}**</span> · width {1000 * r.width:.1f} mm"
+                + (f" · removed `{r.removed}`" if r.removed else "")
+            )
         can_exec = s.mode == "sim" and s.net is not None
         self.btn_exec.disabled = bool(s.busy) or not can_exec or s.selected is None
         self.btn_step.disabled = bool(s.busy) or not can_exec
         rs = s.round_stats
         if rs.get("attempts"):
-            self.metrics.content = (f"This scene: {rs['successes']}/{rs['attempts']} grasps succeeded, "
-                                    f"{s.sim.num_objects if s.sim else 0} of {rs.get('placed', 0)} objects left")
+            self.metrics.content = (
+                f"This scene: {rs['successes']}/{rs['attempts']} grasps succeeded, "
+                f"{s.sim.num_objects if s.sim else 0} of {rs.get('placed', 0)} objects left"
+            )
         self._refresh_attempts()
         self._draw_plot()
 
     def _refresh_attempts(self) -> None:
         idx = self.session.filter_attempts(outcome=self.f_outcome.value, reason=self.f_reason.value)
-        opts = tuple(f"#{i} r{self.session.attempts[i].round} {self.session.attempts[i].reason}" for i in idx) or ("(none)",)
+        opts = tuple(
+            f"#{i} r{self.session.attempts[i].round} {self.session.attempts[i].reason}" for i in idx
+        ) or ("(none)",)
         if tuple(self.f_list.options) != opts:
             self.f_list.options = opts
 
@@ -562,8 +705,9 @@ class GraspApp:
             sc.remove_by_name(name)
         self._grasp_handles = []
         dt = rec.dt / max(float(self.replay_speed.value), 1e-3)
-        frame, left, right = self._draw_hand("/replay/hand", Transform.from_list(a["gripper"][0]),
-                                             float(a["width"][0]), color=(240, 150, 40))
+        frame, left, right = self._draw_hand(
+            "/replay/hand", Transform.from_list(a["gripper"][0]), float(a["width"][0]), color=(240, 150, 40)
+        )
         for f in range(len(a["gripper"])):
             t0 = time.perf_counter()
             T = Transform.from_list(a["gripper"][f])

@@ -1,7 +1,7 @@
 """``vgn-app``: the grasp inspection web app.
 
-    vgn-app [--host 127.0.0.1] [--port 8080] [--checkpoint CKPT ...] [--scene pile|packed]
-            [--objects SET_OR_DIR] [--run BENCHMARK_DIR] [--data-root DIR]
+vgn-app [--host 127.0.0.1] [--port 8080] [--checkpoint CKPT ...] [--scene pile|packed]
+        [--objects SET_OR_DIR] [--run BENCHMARK_DIR] [--data-root DIR]
 """
 
 from __future__ import annotations
@@ -16,16 +16,26 @@ __all__ = ["main", "start"]
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="vgn-app", description="Inspect VGN grasps in the browser")
-    p.add_argument("--host", default="127.0.0.1", help="address to bind (default: 127.0.0.1, this machine only)")
+    p.add_argument(
+        "--host", default="127.0.0.1", help="address to bind (default: 127.0.0.1, this machine only)"
+    )
     p.add_argument("--port", type=int, default=8080, help="port (default: 8080; the next free one if taken)")
-    p.add_argument("--checkpoint", nargs="+", default=None,
-                   help="checkpoint files for the picker (default: the shipped checkpoints/vgn_ours.pt)")
-    p.add_argument("--scene", choices=("pile", "packed"), default="pile", help="first scene kind (default: pile)")
+    p.add_argument(
+        "--checkpoint",
+        nargs="+",
+        default=None,
+        help="checkpoint files for the picker (default: the shipped checkpoints/vgn_ours.pt)",
+    )
+    p.add_argument(
+        "--scene", choices=("pile", "packed"), default="pile", help="first scene kind (default: pile)"
+    )
     p.add_argument("--objects", default="blocks", help="object set name or URDF folder (default: blocks)")
     p.add_argument("--n-objects", type=int, default=5, help="objects in the first scene (default: 5)")
     p.add_argument("--seed", type=int, default=0, help="seed of the first scene (default: 0)")
     p.add_argument("--run", default=None, help="a benchmark run directory to browse")
-    p.add_argument("--data-root", default=None, help="a folder whose scenes / observations / runs may be opened by path")
+    p.add_argument(
+        "--data-root", default=None, help="a folder whose scenes / observations / runs may be opened by path"
+    )
     return p
 
 
@@ -40,11 +50,19 @@ def start(argv: list[str] | None = None):
     args = _parser().parse_args(argv)
     ckpts = [Path(c) for c in args.checkpoint] if args.checkpoint else [DEFAULT_CHECKPOINT]
     roots = [r for r in (args.run, args.data_root) if r]
-    session = Session(checkpoints=ckpts, scene=args.scene, objects=args.objects, n_objects=args.n_objects,
-                      seed=args.seed - 1, roots=roots)
+    session = Session(
+        checkpoints=ckpts,
+        scene=args.scene,
+        objects=args.objects,
+        n_objects=args.n_objects,
+        seed=args.seed - 1,
+        roots=roots,
+    )
     if session.net is None:
-        print(f"vgn-app: no usable checkpoint ({session.checkpoint_error}); the app runs without detection",
-              file=sys.stderr)
+        print(
+            f"vgn-app: no usable checkpoint ({session.checkpoint_error}); the app runs without detection",
+            file=sys.stderr,
+        )
     server = viser.ViserServer(host=args.host, port=args.port, label="VGN grasp inspection", verbose=False)
     try:
         session.new_scene()

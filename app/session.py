@@ -64,15 +64,24 @@ class View:
 
 class Session:
     """Args:
-        checkpoints: checkpoint files offered in the picker (the first that loads is used).
-        scene, objects, n_objects, seed: the first simulated scene.
-        roots: folders the server may read (run directories, data root); uploads aside,
-            nothing outside them is read.
-        n_views: views per scan.
+    checkpoints: checkpoint files offered in the picker (the first that loads is used).
+    scene, objects, n_objects, seed: the first simulated scene.
+    roots: folders the server may read (run directories, data root); uploads aside,
+        nothing outside them is read.
+    n_views: views per scan.
     """
 
-    def __init__(self, *, checkpoints: Sequence[str | Path] = (), scene: str = "pile", objects: str = "blocks",
-                 n_objects: int = 5, seed: int = 0, roots: Sequence[str | Path] = (), n_views: int = 6) -> None:
+    def __init__(
+        self,
+        *,
+        checkpoints: Sequence[str | Path] = (),
+        scene: str = "pile",
+        objects: str = "blocks",
+        n_objects: int = 5,
+        seed: int = 0,
+        roots: Sequence[str | Path] = (),
+        n_views: int = 6,
+    ) -> None:
         self.lock = threading.RLock()  # the state the page shows
         self.sim_lock = threading.RLock()  # the simulator; always taken before self.lock
         self.busy: str | None = None
@@ -121,7 +130,9 @@ class Session:
     def _check_path(self, path: str | Path) -> Path:
         p = Path(path).expanduser().resolve()
         if not any(p == r or r in p.parents for r in self.roots):
-            allowed = ", ".join(str(r) for r in self.roots) or "none (start vgn-app with --run or --data-root)"
+            allowed = (
+                ", ".join(str(r) for r in self.roots) or "none (start vgn-app with --run or --data-root)"
+            )
             raise AppError(f"{path}: outside the folders this server may read ({allowed})")
         return p
 
@@ -151,7 +162,11 @@ class Session:
             get_object_set(objects)
         except ObjectSetError as exc:
             raise AppError(str(exc)) from None
-        if self.sim is None or self.sim.kind != kind or self.sim.object_set.name != get_object_set(objects).name:
+        if (
+            self.sim is None
+            or self.sim.kind != kind
+            or self.sim.object_set.name != get_object_set(objects).name
+        ):
             if self.sim is not None:
                 self.sim.close()
             self.sim = ClutterSim(cast(SceneKind, kind), objects)
@@ -163,8 +178,14 @@ class Session:
             raise AppError("this needs a simulated scene")
         return self.sim
 
-    def new_scene(self, *, kind: str | None = None, objects: str | None = None, n_objects: int | None = None,
-                  seed: int | None = None) -> None:
+    def new_scene(
+        self,
+        *,
+        kind: str | None = None,
+        objects: str | None = None,
+        n_objects: int | None = None,
+        seed: int | None = None,
+    ) -> None:
         """Simulate a new scene, scan it and detect grasps."""
         with self._both():
             kind = kind or self.kind
@@ -267,8 +288,15 @@ class Session:
             render_ms = (time.perf_counter() - t) * 1000
             fused = fuse_grid(depth, self.sim.intrinsic, views, size=self.sim.size)
             cloud, _ = fuse_surface(depth, self.sim.intrinsic, views, size=self.sim.size)
-            self.view = View(fused.grid, cloud, views, self.sim.size, fused.integration_ms, render_ms,
-                             f"simulated {self.kind} / {self.objects_name}, seed {self.seed}")
+            self.view = View(
+                fused.grid,
+                cloud,
+                views,
+                self.sim.size,
+                fused.integration_ms,
+                render_ms,
+                f"simulated {self.kind} / {self.objects_name}, seed {self.seed}",
+            )
             self._detect_rng_seed += 1
             self._detect()
 
@@ -279,8 +307,9 @@ class Session:
             self.detections = Detections()
         else:
             fused = FusedGrid(self.view.grid, self.view.size, self.view.integration_ms)
-            self.detections = self.detector.detect_fused(fused, rng=np.random.default_rng(self._detect_rng_seed),
-                                                         params=self.params)
+            self.detections = self.detector.detect_fused(
+                fused, rng=np.random.default_rng(self._detect_rng_seed), params=self.params
+            )
 
     def set_params(self, **changes: Any) -> float:
         """Change detection parameters (threshold, sigma, nms_size, strategy, top_k); only the
@@ -293,7 +322,9 @@ class Session:
                 raise AppError(f"bad detection parameter: {exc}") from None
             self.params = params
             if self.detector is not None and self.detector.volumes is not None:
-                self.detections = self.detector.redetect(params, rng=np.random.default_rng(self._detect_rng_seed))
+                self.detections = self.detector.redetect(
+                    params, rng=np.random.default_rng(self._detect_rng_seed)
+                )
                 self.selected = None
         return (time.perf_counter() - t) * 1000
 
@@ -335,12 +366,27 @@ class Session:
         self.round_stats["successes"] += int(res.success)
         self._failures_in_row = 0 if res.success else self._failures_in_row + 1
         assert self.view.grid is not None  # a simulated scene is scanned when it is made
-        payload = AttemptPayload(self.view.grid.astype(np.float16), np.stack([e.as_matrix() for e in self.view.extrinsics]),
-                                 self.detections, executed=index)
-        self.attempts.append(Attempt(
-            round=None, attempt=len(self.attempts), success=res.success, reason=res.reason, width=res.width,
-            removed=res.removed, grasp=grasp, n_detections=len(self.detections),
-            timings_ms=dict(self.detections.timings_ms, execution=exec_ms), scene=before, payload=payload))
+        payload = AttemptPayload(
+            self.view.grid.astype(np.float16),
+            np.stack([e.as_matrix() for e in self.view.extrinsics]),
+            self.detections,
+            executed=index,
+        )
+        self.attempts.append(
+            Attempt(
+                round=None,
+                attempt=len(self.attempts),
+                success=res.success,
+                reason=res.reason,
+                width=res.width,
+                removed=res.removed,
+                grasp=grasp,
+                n_detections=len(self.detections),
+                timings_ms=dict(self.detections.timings_ms, execution=exec_ms),
+                scene=before,
+                payload=payload,
+            )
+        )
         self.scan()
         return res
 
@@ -387,10 +433,20 @@ class Session:
             if self.detector is None:
                 raise AppError("no checkpoint loaded: detection is off")
             sim = self._ensure_sim(self.kind, self.objects_name)
-            cfg = BenchmarkConfig(checkpoint=str(self.checkpoint), out="", scene=sim.kind, objects=self.objects_name,
-                                  rounds=n, seed=self.seed, objects_per_round=self.n_objects,
-                                  threshold=self.params.threshold, sigma=self.params.sigma,
-                                  strategy=self.params.strategy, views=self.n_views, progress=False)
+            cfg = BenchmarkConfig(
+                checkpoint=str(self.checkpoint),
+                out="",
+                scene=sim.kind,
+                objects=self.objects_name,
+                rounds=n,
+                seed=self.seed,
+                objects_per_round=self.n_objects,
+                threshold=self.params.threshold,
+                sigma=self.params.sigma,
+                strategy=self.params.strategy,
+                views=self.n_views,
+                progress=False,
+            )
             detector = Detector(self.net, self.params)
         totals: Counter[str] = Counter()
         for r in range(n):
@@ -415,10 +471,13 @@ class Session:
 
     @staticmethod
     def _metrics(c: Counter) -> dict:
-        return {"rounds": c["rounds"], "attempts": c["attempts"],
-                "success_rate": 100.0 * c["successes"] / max(c["attempts"], 1),
-                "percent_cleared": 100.0 * c["removed"] / max(c["placed"], 1),
-                "round_ends": {k: c["end_" + k] for k in ROUND_ENDS}}
+        return {
+            "rounds": c["rounds"],
+            "attempts": c["attempts"],
+            "success_rate": 100.0 * c["successes"] / max(c["attempts"], 1),
+            "percent_cleared": 100.0 * c["removed"] / max(c["placed"], 1),
+            "round_ends": {k: c["end_" + k] for k in ROUND_ENDS},
+        }
 
     # attempts / failure inspection --------------------------------------------------------------------
     def load_run(self, run_dir: str | Path) -> int:
@@ -466,11 +525,18 @@ class Session:
                 self.detections = payload.detections
             # the executed grasp, highlighted
             executed: Grasp = a.grasp
-            idx = next((k for k, d in enumerate(self.detections)
-                        if np.allclose(d.pose.translation, executed.pose.translation, atol=1e-5)), None)
+            idx = next(
+                (
+                    k
+                    for k, d in enumerate(self.detections)
+                    if np.allclose(d.pose.translation, executed.pose.translation, atol=1e-5)
+                ),
+                None,
+            )
             if idx is None:
-                self.detections = Detections([executed] + list(self.detections), self.detections.timings_ms,
-                                             self.detections.params)
+                self.detections = Detections(
+                    [executed] + list(self.detections), self.detections.timings_ms, self.detections.params
+                )
                 idx = 0
             self.selected = idx
             self.state_before_execute = a.scene
@@ -486,8 +552,11 @@ class Session:
     # export --------------------------------------------------------------------------------------------
     def export_grasps(self) -> bytes:
         with self.lock:
-            scene = ({"seed": self.seed, "kind": self.kind, "object_set": self.objects_name}
-                     if self.mode == "sim" else {"observation": self.view.source})
+            scene = (
+                {"seed": self.seed, "kind": self.kind, "object_set": self.objects_name}
+                if self.mode == "sim"
+                else {"observation": self.view.source}
+            )
             doc = detections_to_dict(self.detections, checkpoint_sha256=self.checkpoint_sha256, scene=scene)
             return json.dumps(doc, indent=2).encode()
 
@@ -496,20 +565,26 @@ class Session:
         with self.lock:
             lines = []
             if self.net is None:
-                lines.append("**No checkpoint loaded: detection is off.** " + (self.checkpoint_error or
-                             "Start with `--checkpoint FILE`."))
+                lines.append(
+                    "**No checkpoint loaded: detection is off.** "
+                    + (self.checkpoint_error or "Start with `--checkpoint FILE`.")
+                )
             else:
                 meta = self.net.metadata
                 name = self.checkpoint.name if self.checkpoint is not None else "?"
                 lines.append(f"Checkpoint `{name}` (sha256 {meta['sha256'][:12]}…)")
             if self.mode == "sim" and self.sim is not None:
-                lines.append(f"Scene: {self.kind} / {self.objects_name}, seed {self.seed}, {self.sim.num_objects} objects")
+                lines.append(
+                    f"Scene: {self.kind} / {self.objects_name}, seed {self.seed}, {self.sim.num_objects} objects"
+                )
             else:
                 lines.append(f"Observation: {self.view.source}")
             t = self.detections.timings_ms
             if t:
-                lines.append(f"{len(self.detections)} grasps · integration {t.get('integration', 0):.0f} ms · "
-                             f"network {t.get('network', 0):.0f} ms · post-processing {t.get('postprocess', 0):.1f} ms")
+                lines.append(
+                    f"{len(self.detections)} grasps · integration {t.get('integration', 0):.0f} ms · "
+                    f"network {t.get('network', 0):.0f} ms · post-processing {t.get('postprocess', 0):.1f} ms"
+                )
             if self.busy:
                 lines.append(f"*Working: {self.busy}…*")
             return "  \n".join(lines)

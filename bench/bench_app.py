@@ -61,13 +61,24 @@ def main() -> None:
             mem.append(rss_mb())
     mem.append(rss_mb())
     server.stop()
-    table("app server", [
-        ("epsilon / sigma change -> grippers redrawn (median, p90)", f"{np.median(lat):6.1f} ms", f"{np.percentile(lat, 90):6.1f} ms"),
-        ("new scene -> scanned, detected, drawn (median)", f"{np.median(scene):6.0f} ms"),
-        (f"server RSS before / after {args.steps} clutter-removal steps", f"{mem[0]:6.0f} MB", f"{mem[-1]:6.0f} MB",
-         "samples: " + ", ".join(f"{m:.0f}" for m in mem)),
-        ("attempts kept in memory (bounded)", f"{len(session.attempts)}"),
-    ])
+    table(
+        "app server",
+        [
+            (
+                "epsilon / sigma change -> grippers redrawn (median, p90)",
+                f"{np.median(lat):6.1f} ms",
+                f"{np.percentile(lat, 90):6.1f} ms",
+            ),
+            ("new scene -> scanned, detected, drawn (median)", f"{np.median(scene):6.0f} ms"),
+            (
+                f"server RSS before / after {args.steps} clutter-removal steps",
+                f"{mem[0]:6.0f} MB",
+                f"{mem[-1]:6.0f} MB",
+                "samples: " + ", ".join(f"{m:.0f}" for m in mem),
+            ),
+            ("attempts kept in memory (bounded)", f"{len(session.attempts)}"),
+        ],
+    )
 
 
 if __name__ == "__main__":

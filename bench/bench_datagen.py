@@ -53,7 +53,9 @@ def original_evaluate(trials, state, position, normal, n_yaws=labels.N_YAWS, **_
     outcomes, widths = [], []
     for yaw in yaws:
         sim.world.restore_state(state)
-        res = execute_grasp(sim, Transform(R * Rotation.from_euler("z", yaw), position), allow_contact=False, remove=False)
+        res = execute_grasp(
+            sim, Transform(R * Rotation.from_euler("z", yaw), position), allow_contact=False, remove=False
+        )
         outcomes.append(res.success)
         widths.append(res.width)
     s = np.asarray(outcomes, dtype=float)
@@ -100,8 +102,13 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--objects", default=str(SHARED) if SHARED.is_dir() else "blocks")
     ap.add_argument("--scenes", type=int, default=4)
-    ap.add_argument("--physics", nargs="*", default=[], metavar="NAME=VALUE",
-                    help="extra rows: ours with a PyBullet engine parameter changed for the grasp trials")
+    ap.add_argument(
+        "--physics",
+        nargs="*",
+        default=[],
+        metavar="NAME=VALUE",
+        help="extra rows: ours with a PyBullet engine parameter changed for the grasp trials",
+    )
     args = ap.parse_args()
     variants = []
     for item in args.physics:
@@ -125,32 +132,52 @@ def main() -> None:
             return "n/a"
         both = (la == 1) & (lb == 1)
         far = int(np.sum(np.abs(wa - wb)[both] > 1e-3))
-        return (f"{np.mean(la == lb) * 100:.1f} % of labels as {name} ({int(np.sum(la != lb))} differ; "
-                f"widths > 1 mm apart: {far} of {int(both.sum())})")
+        return (
+            f"{np.mean(la == lb) * 100:.1f} % of labels as {name} ({int(np.sum(la != lb))} differ; "
+            f"widths > 1 mm apart: {far} of {int(both.sum())})"
+        )
 
     def row(name: str, lw: tuple, tv: float, note: str) -> tuple:
         lv = lw[0]
-        return (name, f"{len(lv) / tv * 3600:10,.0f} labels/core-hour",
-                f"{int(lv.sum()) / tv * 3600:8,.0f} positives/core-hour",
-                f"{(len(lv) / tv) / (n1 / t1):.2f} x ours, {note}")
+        return (
+            name,
+            f"{len(lv) / tv * 3600:10,.0f} labels/core-hour",
+            f"{int(lv.sum()) / tv * 3600:8,.0f} positives/core-hour",
+            f"{(len(lv) / tv) / (n1 / t1):.2f} x ours, {note}",
+        )
 
     rows = [
         row("ours, every object simulated", (l2, w2), t2, agree((l2, w2), (l1, w1), "ours")),
-        row("ours, every object simulated, solver tolerance 1e-9 (scale)", (l3, w3), t3,
-            agree((l3, w3), (l2, w2), "the row above")),
+        row(
+            "ours, every object simulated, solver tolerance 1e-9 (scale)",
+            (l3, w3),
+            t3,
+            agree((l3, w3), (l2, w2), "the row above"),
+        ),
     ]
     for item, physics in variants:
         lw, tv = run(trials, seeds, True, physics)
         rows.append(row(f"ours, {item}", lw, tv, agree(lw, (l1, w1), "ours")))
-    table(f"data generation, pile / {Path(args.objects).name}, {args.scenes} scenes x 120 grasps, one process, CPU time", [
-        ("ours", f"{n1 / t1 * 3600:10,.0f} labels/core-hour", f"{p1 / t1 * 3600:8,.0f} positives/core-hour",
-         f"({n1} labels, {p1} positive, {t1:.1f} s; objects left out of {iso['closes']} closes and "
-         f"{iso['lifts_alone']} lifts, {iso['run_again']} trials run again in full)"),
-        ("baseline: every trial simulated to the end", f"{n0 / t0 * 3600:10,.0f} labels/core-hour",
-         f"{p0 / t0 * 3600:8,.0f} positives/core-hour", f"({n0} labels, {p0} positive, {t0:.1f} s)"),
-        ("speed-up", f"{(n1 / t1) / (n0 / t0):.2f} x", agree((l1, w1), (l0, w0), "the baseline")),
-        *rows,
-    ])
+    table(
+        f"data generation, pile / {Path(args.objects).name}, {args.scenes} scenes x 120 grasps, one process, CPU time",
+        [
+            (
+                "ours",
+                f"{n1 / t1 * 3600:10,.0f} labels/core-hour",
+                f"{p1 / t1 * 3600:8,.0f} positives/core-hour",
+                f"({n1} labels, {p1} positive, {t1:.1f} s; objects left out of {iso['closes']} closes and "
+                f"{iso['lifts_alone']} lifts, {iso['run_again']} trials run again in full)",
+            ),
+            (
+                "baseline: every trial simulated to the end",
+                f"{n0 / t0 * 3600:10,.0f} labels/core-hour",
+                f"{p0 / t0 * 3600:8,.0f} positives/core-hour",
+                f"({n0} labels, {p0} positive, {t0:.1f} s)",
+            ),
+            ("speed-up", f"{(n1 / t1) / (n0 / t0):.2f} x", agree((l1, w1), (l0, w0), "the baseline")),
+            *rows,
+        ],
+    )
 
 
 if __name__ == "__main__":

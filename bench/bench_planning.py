@@ -55,24 +55,31 @@ def main() -> None:
         grid = fuse(depth, sim.intrinsic, views).grid()
         plan_fast.append(np.median(timeit(lambda: fast.detect(grid, 0.3 / 40), args.repeats)))
         plan_slow.append(np.median(timeit(lambda: slow.detect(grid, 0.3 / 40), args.repeats)))
-        post.append(np.median(timeit(lambda: fast.redetect(DetectionParams(threshold=0.85, sigma=1.5)), args.repeats)))
+        post.append(
+            np.median(timeit(lambda: fast.redetect(DetectionParams(threshold=0.85, sigma=1.5)), args.repeats))
+        )
         fus.append(np.median(timeit(lambda: fuse(depth, sim.intrinsic, views).grid(), args.repeats)))
-        fus_loop.append(np.median(timeit(lambda: loop_grid(fuse(depth, sim.intrinsic, views)), max(3, args.repeats // 3))))
+        fus_loop.append(
+            np.median(timeit(lambda: loop_grid(fuse(depth, sim.intrinsic, views)), max(3, args.repeats // 3)))
+        )
         from vgn.detection import surface_mask
 
         m = surface_mask(grid)
         assert fast.volumes is not None and slow.volumes is not None
         qdiff.append(float(np.abs(fast.volumes.quality - slow.volumes.quality)[m].max()))
     pf, ps = np.median(plan_fast), np.median(plan_slow)
-    table(f"planning at batch 1, 40^3, {args.threads} threads, median over {args.scenes} scenes x {args.repeats}", [
-        ("ours (bf16 + channels_last_3d, scipy post)", f"{pf:7.1f} ms"),
-        ("baseline (fp32 dense, scipy post)", f"{ps:7.1f} ms"),
-        ("speed-up", f"{ps / pf:7.2f} x"),
-        ("max |quality fast - fp32| on the surface mask", f"{max(qdiff):.4f}"),
-        ("post-processing alone (slider path)", f"{np.median(post):7.2f} ms"),
-        ("fuse 6 x 640x480 at 40^3 + grid (vectorised)", f"{np.median(fus):7.1f} ms"),
-        ("fuse + grid with the original's Python loop", f"{np.median(fus_loop):7.1f} ms"),
-    ])
+    table(
+        f"planning at batch 1, 40^3, {args.threads} threads, median over {args.scenes} scenes x {args.repeats}",
+        [
+            ("ours (bf16 + channels_last_3d, scipy post)", f"{pf:7.1f} ms"),
+            ("baseline (fp32 dense, scipy post)", f"{ps:7.1f} ms"),
+            ("speed-up", f"{ps / pf:7.2f} x"),
+            ("max |quality fast - fp32| on the surface mask", f"{max(qdiff):.4f}"),
+            ("post-processing alone (slider path)", f"{np.median(post):7.2f} ms"),
+            ("fuse 6 x 640x480 at 40^3 + grid (vectorised)", f"{np.median(fus):7.1f} ms"),
+            ("fuse + grid with the original's Python loop", f"{np.median(fus_loop):7.1f} ms"),
+        ],
+    )
 
 
 if __name__ == "__main__":

@@ -29,9 +29,24 @@ def main() -> None:
     rows = []
     for renderer in ("raycast", "egl", "tiny"):
         out = Path(tempfile.mkdtemp()) / renderer
-        cmd = [sys.executable, "-m", "vgn.cli", "benchmark", "--checkpoint", args.checkpoint, "--out", str(out),
-               "--rounds", str(args.rounds), "--seed", "1", "--objects", args.objects, "--no-progress",
-               "--no-save-attempts"]
+        cmd = [
+            sys.executable,
+            "-m",
+            "vgn.cli",
+            "benchmark",
+            "--checkpoint",
+            args.checkpoint,
+            "--out",
+            str(out),
+            "--rounds",
+            str(args.rounds),
+            "--seed",
+            "1",
+            "--objects",
+            args.objects,
+            "--no-progress",
+            "--no-save-attempts",
+        ]
         subprocess.run(cmd, check=True, capture_output=True, env=dict(os.environ, VGN_RENDERER=renderer))
         s = json.loads((out / "summary.json").read_text())
         rows.append((renderer, s))
@@ -39,8 +54,10 @@ def main() -> None:
     for renderer, s in rows:
         parts = ", ".join(f"{k} {v:.0f} ms" for k, v in s["mean_ms_per_round"].items())
         name = {"raycast": "ours (raycast)", "egl": "EGL plugin", "tiny": "TinyRenderer"}[renderer]
-        print(f"  {name:<15} {s['mean_round_s']:.2f} s/round "
-              f"({s['attempts'] / s['rounds']:.1f} attempts/round): {parts}")
+        print(
+            f"  {name:<15} {s['mean_round_s']:.2f} s/round "
+            f"({s['attempts'] / s['rounds']:.1f} attempts/round): {parts}"
+        )
 
 
 if __name__ == "__main__":

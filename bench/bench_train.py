@@ -55,9 +55,17 @@ def main() -> None:
         qv, rv, wv = net(b["grid"])
         bi, (i, j, k) = b["batch"], b["index"].T
         qual = qv[bi, 0, i, j, k].clamp(1e-6, 1 - 1e-6)
-        loss = torch.nn.functional.binary_cross_entropy(qual, b["label"]) + (
-            b["label"] * (1 - (rv[bi, :, i, j, k] * b["quat"]).sum(1).abs() + 0.01 * (wv[bi, 0, i, j, k] - b["width"]) ** 2)
-        ).mean()
+        loss = (
+            torch.nn.functional.binary_cross_entropy(qual, b["label"])
+            + (
+                b["label"]
+                * (
+                    1
+                    - (rv[bi, :, i, j, k] * b["quat"]).sum(1).abs()
+                    + 0.01 * (wv[bi, 0, i, j, k] - b["width"]) ** 2
+                )
+            ).mean()
+        )
         opt.zero_grad()
         loss.backward()
         opt.step()
@@ -72,11 +80,14 @@ def main() -> None:
             n = fn()
             rates.append(n / (time.perf_counter() - t))
         res[name] = float(np.median(rates))
-    table(f"training throughput, {args.threads} threads, median of {args.steps} steps, {len(scenes)} scenes", [
-        ("ours (scene batches of 32, sparse heads, bf16)", f"{res['ours']:9.1f} labels/s"),
-        ("baseline (32 single-label samples, dense heads, fp32)", f"{res['baseline']:9.1f} labels/s"),
-        ("ratio", f"{res['ours'] / res['baseline']:9.1f} x"),
-    ])
+    table(
+        f"training throughput, {args.threads} threads, median of {args.steps} steps, {len(scenes)} scenes",
+        [
+            ("ours (scene batches of 32, sparse heads, bf16)", f"{res['ours']:9.1f} labels/s"),
+            ("baseline (32 single-label samples, dense heads, fp32)", f"{res['baseline']:9.1f} labels/s"),
+            ("ratio", f"{res['ours'] / res['baseline']:9.1f} x"),
+        ],
+    )
 
 
 if __name__ == "__main__":

@@ -56,12 +56,19 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--width-weight", type=float, default=0.01)
     ap.add_argument("--bf16", action="store_true")
-    ap.add_argument("--balance", choices=BALANCE_MODES, default="dataset",
-                    help="positive weights of the loss, as vgn train --balance (from the training split)")
+    ap.add_argument(
+        "--balance",
+        choices=BALANCE_MODES,
+        default="dataset",
+        help="positive weights of the loss, as vgn train --balance (from the training split)",
+    )
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--reliability", action="store_true",
-                    help="also tabulate, per band of predicted quality, the positive share of the "
-                         "labels there, weighted as in training (what a calibrated quality would equal)")
+    ap.add_argument(
+        "--reliability",
+        action="store_true",
+        help="also tabulate, per band of predicted quality, the positive share of the "
+        "labels there, weighted as in training (what a calibrated quality would equal)",
+    )
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     tr, val = split_scenes(load_scenes(args.data), args.val_fraction, args.seed)
@@ -72,12 +79,21 @@ def main() -> None:
     rel = [("checkpoint", *[f"[{a:.2f}, {min(b, 1.0):.2f})" for a, b in zip(bands[:-1], bands[1:])])]
     ranking = [("checkpoint", "ROC AUC", *[f"precision at recall {r:.2f}" for r in RECALLS])]
     for ck in args.checkpoint:
-        m = evaluate(load_network(ck), val, torch.device("cpu"), pos_weight=pos_weight,
-                     width_weight=args.width_weight, bf16_channels_last=args.bf16, keep_predictions=args.reliability)
+        m = evaluate(
+            load_network(ck),
+            val,
+            torch.device("cpu"),
+            pos_weight=pos_weight,
+            width_weight=args.width_weight,
+            bf16_channels_last=args.bf16,
+            keep_predictions=args.reliability,
+        )
         if args.reliability:
             q, y = m["predictions"]
             w_val = float((y < 0.5).sum()) / max(float((y > 0.5).sum()), 1.0)
-            ranking.append((ck, f"{roc_auc(q, y):.3f}", *[f"{p:.3f}" for p in precision_at_recall(q, y, RECALLS)]))
+            ranking.append(
+                (ck, f"{roc_auc(q, y):.3f}", *[f"{p:.3f}" for p in precision_at_recall(q, y, RECALLS)])
+            )
             cells = []
             for a, b in zip(bands[:-1], bands[1:]):
                 sel = (q >= a) & (q < b)
@@ -85,13 +101,24 @@ def main() -> None:
                 share = pos * w_val / max(pos * w_val + neg, 1e-9)
                 cells.append(f"{share:.2f} (n={int(sel.sum())})" if sel.any() else "-")
             rel.append((ck, *cells))
-        rows.append((ck, f"{m['val_loss']:.3f}", f"{m['val_accuracy@0.5']:.3f}", f"{m['val_precision@0.9']:.3f}",
-                     f"{m['val_recall@0.9']:.3f}", f"{m['val_rot_err_deg']:.1f}"))
+        rows.append(
+            (
+                ck,
+                f"{m['val_loss']:.3f}",
+                f"{m['val_accuracy@0.5']:.3f}",
+                f"{m['val_precision@0.9']:.3f}",
+                f"{m['val_recall@0.9']:.3f}",
+                f"{m['val_rot_err_deg']:.1f}",
+            )
+        )
     weights = ", ".join(f"{Path(k).name} {v:.2f}" for k, v in pos_weight.items())
     table(f"validation: {len(val)} scenes, {n_val} labels (positive weights {weights})", rows)
     if args.reliability:
-        table("positive share of the labels per band of predicted quality, positives weighted by "
-              "n_neg / n_pos of these labels (a quality calibrated to a balanced set equals it)", rel)
+        table(
+            "positive share of the labels per band of predicted quality, positives weighted by "
+            "n_neg / n_pos of these labels (a quality calibrated to a balanced set equals it)",
+            rel,
+        )
         table("ranking (independent of calibration)", ranking)
 
 

@@ -43,13 +43,22 @@ HELD_OUT_ROW = ("everyday", "pile", "everyday/test")
 _SAME = ("scene", "objects", "rounds", "seed", "objects_per_round", "threshold", "sigma", "strategy", "views")
 
 
-def run_row(tag: str, checkpoint: str, sha: str, row: tuple, seed: int, rounds: int, out: Path,
-            workers: int) -> tuple[dict, bool]:
+def run_row(
+    tag: str, checkpoint: str, sha: str, row: tuple, seed: int, rounds: int, out: Path, workers: int
+) -> tuple[dict, bool]:
     """The summary of one run, and whether it was reused from ``out``."""
     name, scene, objects = row
-    cfg = BenchmarkConfig(checkpoint=checkpoint, out=str(out / f"{tag}_s{seed}_{name}"), scene=scene,
-                          objects=objects, rounds=rounds, seed=seed, workers=workers, progress=False,
-                          save_attempts=False)
+    cfg = BenchmarkConfig(
+        checkpoint=checkpoint,
+        out=str(out / f"{tag}_s{seed}_{name}"),
+        scene=scene,
+        objects=objects,
+        rounds=rounds,
+        seed=seed,
+        workers=workers,
+        progress=False,
+        save_attempts=False,
+    )
     summary_path = Path(cfg.out) / "summary.json"
     if summary_path.is_file():
         try:
@@ -71,8 +80,10 @@ def verdict(ours: list[dict], reference: list[dict]) -> tuple[bool, str]:
     """Whether ``ours`` matches or beats ``reference`` on mean success and mean cleared (the
     gate rows of every seed, one summary each), and a sentence saying so."""
     (s, c), (rs, rc) = mean(ours), mean(reference)
-    parts = [f"success {s:.1f} against {rs:.1f} ({'met' if s >= rs else 'not met'})",
-             f"cleared {c:.1f} against {rc:.1f} ({'met' if c >= rc else 'not met'})"]
+    parts = [
+        f"success {s:.1f} against {rs:.1f} ({'met' if s >= rs else 'not met'})",
+        f"cleared {c:.1f} against {rc:.1f} ({'met' if c >= rc else 'not met'})",
+    ]
     ok = s >= rs and c >= rc
     return ok, f"gate {'MET' if ok else 'NOT MET'} over {len(ours)} runs: " + "; ".join(parts)
 
@@ -80,8 +91,11 @@ def verdict(ours: list[dict], reference: list[dict]) -> tuple[bool, str]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--checkpoint", default=str(REPO / "checkpoints" / "vgn_ours.pt"))
-    ap.add_argument("--reference", default=str(SHARED / "reference" / "vgn_conv.pth"),
-                    help="the checkpoint to compare with; left out when the file is missing")
+    ap.add_argument(
+        "--reference",
+        default=str(SHARED / "reference" / "vgn_conv.pth"),
+        help="the checkpoint to compare with; left out when the file is missing",
+    )
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--out", default=str(REPO / "runs" / "gate"))
     ap.add_argument("--workers", type=int, default=2)
@@ -106,17 +120,26 @@ def main(argv=None) -> int:
                 rounds = args.held_out_rounds if row is HELD_OUT_ROW else args.rounds
                 summary, reused = run_row(tag, ckpt, sha, row, seed, rounds, out, args.workers)
                 results[(tag, seed, row[0])] = summary
-                print(f"{tag:9s} seed {seed} {row[0]:8s} {summary['success_rate']:5.1f} / "
-                      f"{summary['percent_cleared']:5.1f}{'  (reused)' if reused else ''}", flush=True)
+                print(
+                    f"{tag:9s} seed {seed} {row[0]:8s} {summary['success_rate']:5.1f} / "
+                    f"{summary['percent_cleared']:5.1f}{'  (reused)' if reused else ''}",
+                    flush=True,
+                )
 
     tags = [t for t, _ in runs]
     print("\n| row | seed | " + " | ".join(tags) + " |")
     print("| --- | --- |" + " --- |" * len(tags))
     for row in rows:
         for seed in args.seeds:
-            cells = [f"{results[(t, seed, row[0])]['success_rate']:.1f} / {results[(t, seed, row[0])]['percent_cleared']:.1f}"
-                     for t in tags]
-            print(f"| {row[0]}{' (held out)' if row is HELD_OUT_ROW else ''} | {seed} | " + " | ".join(cells) + " |")
+            cells = [
+                f"{results[(t, seed, row[0])]['success_rate']:.1f} / {results[(t, seed, row[0])]['percent_cleared']:.1f}"
+                for t in tags
+            ]
+            print(
+                f"| {row[0]}{' (held out)' if row is HELD_OUT_ROW else ''} | {seed} | "
+                + " | ".join(cells)
+                + " |"
+            )
     gate = {t: [results[(t, seed, r[0])] for seed in args.seeds for r in GATE_ROWS] for t in tags}
     cells = [f"{m[0]:.1f} / {m[1]:.1f}" for m in (mean(gate[t]) for t in tags)]
     print("| **mean of the gate rows** | all | " + " | ".join(cells) + " |\n")

@@ -1,6 +1,6 @@
 """Regenerate docs/screenshot.png: the app on the shipped checkpoint, in headless Chromium.
 
-    .venv/bin/python bench/screenshot.py [--out docs/screenshot.png]
+.venv/bin/python bench/screenshot.py [--out docs/screenshot.png]
 """
 
 from __future__ import annotations
@@ -10,8 +10,16 @@ import tempfile
 import time
 from pathlib import Path
 
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 
 
 def main() -> None:
@@ -30,8 +38,13 @@ def main() -> None:
     app.eps.value = args.threshold
     app.redraw()
     with sync_playwright() as p:
-        ctx = p.chromium.launch_persistent_context(user_data_dir=tempfile.mkdtemp(), executable_path="/usr/bin/chromium",
-                                                   headless=True, args=ARGS, viewport={"width": 1280, "height": 800})
+        ctx = p.chromium.launch_persistent_context(
+            user_data_dir=tempfile.mkdtemp(),
+            executable_path="/usr/bin/chromium",
+            headless=True,
+            args=ARGS,
+            viewport={"width": 1280, "height": 800},
+        )
         page = ctx.pages[0]
         page.goto(f"http://127.0.0.1:{server.get_port()}/")
         page.wait_for_function("() => !document.body.innerText.includes('Connecting...')", timeout=30000)

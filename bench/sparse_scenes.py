@@ -39,8 +39,11 @@ def main() -> None:
     ap.add_argument("--scenes", type=int, default=20, help="scenes per pile size")
     ap.add_argument("--sizes", type=int, nargs="+", default=[1, 2, 5])
     ap.add_argument("--threshold", type=float, default=0.9)
-    ap.add_argument("--execute", action="store_true",
-                    help="also execute each checkpoint's best grasp (any quality) in the benchmark's way")
+    ap.add_argument(
+        "--execute",
+        action="store_true",
+        help="also execute each checkpoint's best grasp (any quality) in the benchmark's way",
+    )
     args = ap.parse_args()
     torch.set_num_threads(1)
     names = [Path(c).name for c in args.checkpoint]
@@ -48,7 +51,10 @@ def main() -> None:
         names = list(args.checkpoint)
     nets = {name: load_network(c) for name, c in zip(names, args.checkpoint)}
     sim = ClutterSim("pile", args.objects)
-    smoothed, raw = DetectionParams(threshold=args.threshold), DetectionParams(threshold=args.threshold, sigma=0.0)
+    smoothed, raw = (
+        DetectionParams(threshold=args.threshold),
+        DetectionParams(threshold=args.threshold, sigma=0.0),
+    )
     best_params = DetectionParams(threshold=0.0, strategy="quality", top_k=1)
     rows: dict[str, list] = {k: [] for k in nets}
     tried: dict[str, list] = {k: [] for k in nets}
@@ -78,11 +84,19 @@ def main() -> None:
         out: list[tuple[str, ...]] = []
         for name in nets:
             r = np.array([x for x in rows[name] if x[0] == n], dtype=float)
-            out.append((name, f"no grasp in {int(np.sum(r[:, 1] == 0)):2d}/{len(r)}",
-                        f"median detections {np.median(r[:, 1]):4.1f}",
-                        f"median max quality {np.median(r[:, 2]):.3f} (unsmoothed {np.median(r[:, 3]):.3f})",
-                        f"median voxels >= ε {np.median(r[:, 4]):6.1f}"))
-        table(f"piles of {n} object(s) from {Path(args.objects).name}, ε {args.threshold}, {args.scenes} scans", out)
+            out.append(
+                (
+                    name,
+                    f"no grasp in {int(np.sum(r[:, 1] == 0)):2d}/{len(r)}",
+                    f"median detections {np.median(r[:, 1]):4.1f}",
+                    f"median max quality {np.median(r[:, 2]):.3f} (unsmoothed {np.median(r[:, 3]):.3f})",
+                    f"median voxels >= ε {np.median(r[:, 4]):6.1f}",
+                )
+            )
+        table(
+            f"piles of {n} object(s) from {Path(args.objects).name}, ε {args.threshold}, {args.scenes} scans",
+            out,
+        )
     if args.execute:
         out = []
         for name in nets:
@@ -91,9 +105,14 @@ def main() -> None:
                 sel = [x for x in t if lo <= x[1] < hi]
                 ok = sum(bool(x[2]) for x in sel)
                 why = Counter(str(x[3]) for x in sel if not x[2])
-                out.append((name, f"best grasp q in [{lo:.2f}, {min(hi, 1.0):.2f})",
-                            f"{ok}/{len(sel)} succeeded" + (f" ({ok / len(sel) * 100:.0f} %)" if sel else ""),
-                            ", ".join(f"{k} {v}" for k, v in sorted(why.items()))))
+                out.append(
+                    (
+                        name,
+                        f"best grasp q in [{lo:.2f}, {min(hi, 1.0):.2f})",
+                        f"{ok}/{len(sel)} succeeded" + (f" ({ok / len(sel) * 100:.0f} %)" if sel else ""),
+                        ", ".join(f"{k} {v}" for k, v in sorted(why.items())),
+                    )
+                )
         table("each scan's best grasp (any quality), executed as the benchmark does, all pile sizes", out)
 
 

@@ -102,7 +102,11 @@ def bowl(rng):
     for k in range(n):
         a = 2 * np.pi * k / n
         rr = 0.82 * r
-        parts.append(Part("box", (t, chord, h), T((rr * np.cos(a), rr * np.sin(a), 0.0), rz=a) @ T(rx=0.0) @ _tilt(0.35)))
+        parts.append(
+            Part(
+                "box", (t, chord, h), T((rr * np.cos(a), rr * np.sin(a), 0.0), rz=a) @ T(rx=0.0) @ _tilt(0.35)
+            )
+        )
     return parts
 
 
@@ -128,17 +132,33 @@ def mug(rng):
 def tool(rng):
     L, w = rng.uniform(0.12, 0.18), rng.uniform(0.018, 0.028)
     head = (rng.uniform(0.025, 0.04), rng.uniform(0.05, 0.08), rng.uniform(0.02, 0.035))
-    return [Part("box", (w, L, w * 0.8)), Part("box", head, T((0, L / 2 + head[0] / 2 - 0.005, 0), rz=np.pi / 2))]
+    return [
+        Part("box", (w, L, w * 0.8)),
+        Part("box", head, T((0, L / 2 + head[0] / 2 - 0.005, 0), rz=np.pi / 2)),
+    ]
 
 
 def bracket(rng):
-    a, b, t, d = rng.uniform(0.06, 0.1), rng.uniform(0.05, 0.08), rng.uniform(0.012, 0.02), rng.uniform(0.025, 0.045)
+    a, b, t, d = (
+        rng.uniform(0.06, 0.1),
+        rng.uniform(0.05, 0.08),
+        rng.uniform(0.012, 0.02),
+        rng.uniform(0.025, 0.045),
+    )
     return [Part("box", (a, t, d), T((a / 2, t / 2, 0))), Part("box", (t, b, d), T((t / 2, b / 2 + t, 0)))]
 
 
 KINDS = {"box": box, "can": can, "bottle": bottle, "bowl": bowl, "mug": mug, "tool": tool, "bracket": bracket}
-COLOURS = ["0.85 0.3 0.25 1", "0.25 0.55 0.85 1", "0.9 0.7 0.2 1", "0.3 0.75 0.35 1", "0.6 0.35 0.75 1",
-           "0.95 0.5 0.15 1", "0.2 0.7 0.7 1", "0.5 0.5 0.5 1"]
+COLOURS = [
+    "0.85 0.3 0.25 1",
+    "0.25 0.55 0.85 1",
+    "0.9 0.7 0.2 1",
+    "0.3 0.75 0.35 1",
+    "0.6 0.35 0.75 1",
+    "0.95 0.5 0.15 1",
+    "0.2 0.7 0.7 1",
+    "0.5 0.5 0.5 1",
+]
 
 
 def make(name: str, parts: list[Part], rgba: str, folder: Path) -> None:
@@ -152,7 +172,8 @@ def make(name: str, parts: list[Part], rgba: str, folder: Path) -> None:
     mass = float(np.clip(DENSITY * volume, 0.02, 0.4))
     mesh.export(folder / f"{name}.obj")
     (folder / f"{name}.urdf").write_text(
-        HEADER.format(name=name, mass=mass, rgba=rgba, collisions="\n".join(p.urdf() for p in parts)))
+        HEADER.format(name=name, mass=mass, rgba=rgba, collisions="\n".join(p.urdf() for p in parts))
+    )
 
 
 def main() -> None:

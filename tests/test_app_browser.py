@@ -15,8 +15,16 @@ from vgn.grasp import SCHEMA_PATH
 pytestmark = pytest.mark.browser
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 
 
 def wait_for(cond, timeout=30.0, what="condition"):
@@ -32,7 +40,9 @@ def wait_for(cond, timeout=30.0, what="condition"):
 def app_server(good_ckpt):
     from app.main import start
 
-    server, session, app = start(["--port", "0", "--checkpoint", str(good_ckpt), "--n-objects", "4", "--seed", "10"])
+    server, session, app = start(
+        ["--port", "0", "--checkpoint", str(good_ckpt), "--n-objects", "4", "--seed", "10"]
+    )
     session.set_params(threshold=0.5)
     app.eps.value = 0.5
     app.redraw()
@@ -47,9 +57,14 @@ def page(app_server):
         pytest.skip("Debian chromium is not installed")
     server, session, app = app_server
     with sync_api.sync_playwright() as p:
-        ctx = p.chromium.launch_persistent_context(user_data_dir=tempfile.mkdtemp(), executable_path=CHROMIUM,
-                                                   headless=True, args=ARGS, viewport={"width": 1280, "height": 800},
-                                                   accept_downloads=True)
+        ctx = p.chromium.launch_persistent_context(
+            user_data_dir=tempfile.mkdtemp(),
+            executable_path=CHROMIUM,
+            headless=True,
+            args=ARGS,
+            viewport={"width": 1280, "height": 800},
+            accept_downloads=True,
+        )
         pg = ctx.pages[0]
         pg.goto(f"http://127.0.0.1:{server.get_port()}/")
         pg.wait_for_function("() => !document.body.innerText.includes('Connecting...')", timeout=30000)
@@ -72,8 +87,11 @@ def test_page_shows_scene_and_grasps(page, app_server):
 
 
 def slider_input(page, label: str):
-    return (page.locator("label", has_text=label).first
-            .locator("xpath=ancestor::div[contains(@class,'Flex-root')][1]").locator("input:not([type='hidden'])"))
+    return (
+        page.locator("label", has_text=label)
+        .first.locator("xpath=ancestor::div[contains(@class,'Flex-root')][1]")
+        .locator("input:not([type='hidden'])")
+    )
 
 
 def test_epsilon_slider_changes_the_grippers_drawn(page, app_server):
@@ -100,8 +118,9 @@ def test_execute_shows_an_outcome(page, app_server):
     page.get_by_role("tab", name="Execute").click()
     page.get_by_role("button", name="Execute selected grasp").click()
     reasons = ("success", "collision_pregrasp", "collision_approach", "nothing_grasped", "slipped")
-    page.wait_for_function("(rs) => rs.some(r => document.body.innerText.includes(r))", arg=list(reasons),
-                           timeout=60000)
+    page.wait_for_function(
+        "(rs) => rs.some(r => document.body.innerText.includes(r))", arg=list(reasons), timeout=60000
+    )
     wait_for(lambda: session.busy is None, timeout=60, what="the execution to finish")
     assert session.last_result is not None and session.last_result.reason in reasons
 
@@ -120,6 +139,7 @@ def test_malformed_upload_shows_an_error(page, app_server):
     before = session.sim.get_state()["objects"]
     page.get_by_role("tab", name="Scene").click()
     page.locator(f"[id='file_upload_{app.up_scene._impl.uuid}']").set_input_files(
-        files=[{"name": "broken.json", "mimeType": "application/json", "buffer": b"{this is not json"}])
+        files=[{"name": "broken.json", "mimeType": "application/json", "buffer": b"{this is not json"}]
+    )
     page.wait_for_function("() => document.body.innerText.includes('not a JSON scene file')", timeout=30000)
     assert len(session.sim.get_state()["objects"]) == len(before)

@@ -15,8 +15,11 @@ from vgn.observation import Observation, save_observation
 def same_scene(a: dict, b: dict) -> bool:
     oa, ob = a["objects"], b["objects"]
     return len(oa) == len(ob) and all(
-        x["name"] == y["name"] and np.allclose(x["position"], y["position"], atol=1e-9)
-        and np.allclose(x["orientation_xyzw"], y["orientation_xyzw"], atol=1e-9) for x, y in zip(oa, ob))
+        x["name"] == y["name"]
+        and np.allclose(x["position"], y["position"], atol=1e-9)
+        and np.allclose(x["orientation_xyzw"], y["orientation_xyzw"], atol=1e-9)
+        for x, y in zip(oa, ob)
+    )
 
 
 @pytest.fixture(scope="module")
@@ -113,8 +116,11 @@ def test_failure_inspection_opens_an_attempt(session):
 def test_bad_inputs_leave_the_state_alone(session, tmp_path):
     before = session.sim.get_state()
     n_det = len(session.detections)
-    for data, msg in [(b"{nope", "not a JSON scene"), (b'{"format": "x"}', "format"),
-                      ("\u00ff".encode("latin-1"), "not a JSON scene")]:
+    for data, msg in [
+        (b"{nope", "not a JSON scene"),
+        (b'{"format": "x"}', "format"),
+        ("\u00ff".encode("latin-1"), "not a JSON scene"),
+    ]:
         with pytest.raises(AppError, match=msg):
             session.load_scene(data, name="bad.json")
         assert same_scene(session.sim.get_state(), before) and len(session.detections) == n_det
@@ -148,16 +154,27 @@ def test_benchmark_run_directory(session, good_ckpt):
     from vgn.benchmark import BenchmarkConfig, run_benchmark
 
     out = session.root / "run"
-    run_benchmark(BenchmarkConfig(checkpoint=str(good_ckpt), out=str(out), rounds=1, seed=5, objects_per_round=3,
-                                  threshold=0.5, progress=False), print_table=False)
+    run_benchmark(
+        BenchmarkConfig(
+            checkpoint=str(good_ckpt),
+            out=str(out),
+            rounds=1,
+            seed=5,
+            objects_per_round=3,
+            threshold=0.5,
+            progress=False,
+        ),
+        print_table=False,
+    )
     n = session.load_run(out)
     assert n == len(session.attempts) > 0 and session.run_summary["rounds"] == 1
     a = session.open_attempt(0)
     assert session.selected is not None
     # the attempt's own detections (its payload), with the executed grasp among them
     assert len(session.detections) == a.n_detections
-    np.testing.assert_allclose(session.detections[session.selected].pose.translation, a.grasp.pose.translation,
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        session.detections[session.selected].pose.translation, a.grasp.pose.translation, atol=1e-6
+    )
 
 
 def test_no_checkpoint_runs_without_detection(tmp_path):

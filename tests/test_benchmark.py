@@ -8,16 +8,35 @@ from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, run_benchmark
 
 
 def cfg(out, ckpt, **kw):
-    base = dict(checkpoint=str(ckpt), out=str(out), scene="pile", objects="blocks", rounds=2, seed=3,
-                objects_per_round=3, threshold=0.5, strategy="quality", progress=False)
+    base = dict(
+        checkpoint=str(ckpt),
+        out=str(out),
+        scene="pile",
+        objects="blocks",
+        rounds=2,
+        seed=3,
+        objects_per_round=3,
+        threshold=0.5,
+        strategy="quality",
+        progress=False,
+    )
     base.update(kw)
     return BenchmarkConfig(**base)
 
 
 def test_toy_benchmark_output_and_determinism(tmp_path, good_ckpt):
     s1 = run_benchmark(cfg(tmp_path / "w1", good_ckpt), print_table=False)
-    for key in ("success_rate", "percent_cleared", "planning_time_ms", "integration_time_ms", "rounds", "attempts",
-                "outcomes", "config", "mean_ms_per_round"):
+    for key in (
+        "success_rate",
+        "percent_cleared",
+        "planning_time_ms",
+        "integration_time_ms",
+        "rounds",
+        "attempts",
+        "outcomes",
+        "config",
+        "mean_ms_per_round",
+    ):
         assert key in s1
     assert s1["rounds"] == 2 and s1["config"]["seed"] == 3
     assert s1["renderer"] == "raycast"  # what rendered (the test session's renderer)
@@ -48,7 +67,9 @@ def test_toy_benchmark_output_and_determinism(tmp_path, good_ckpt):
     # the same seed and a deterministic strategy give the same results with 2 workers
     s2 = run_benchmark(cfg(tmp_path / "w2", good_ckpt, workers=2), print_table=False)
     assert s2["success_rate"] == s1["success_rate"] and s2["percent_cleared"] == s1["percent_cleared"]
-    assert [(a.round, a.reason) for a in load_attempts(tmp_path / "w2")] == [(a.round, a.reason) for a in recs]
+    assert [(a.round, a.reason) for a in load_attempts(tmp_path / "w2")] == [
+        (a.round, a.reason) for a in recs
+    ]
 
 
 def test_bad_checkpoint_fails_before_any_work(tmp_path):
@@ -83,13 +104,29 @@ def test_gate_verdict_needs_both_measures():
     ok, text = gate.verdict([{"success_rate": 86.0, "percent_cleared": 76.0}] * 2, ref)
     assert ok and "MET" in text
     ok, text = gate.verdict([{"success_rate": 90.0, "percent_cleared": 74.0}] * 2, ref)
-    assert not ok and "cleared 74.0 against 75.0 (not met)" in text and "success 90.0 against 85.0 (met)" in text
+    assert (
+        not ok and "cleared 74.0 against 75.0 (not met)" in text and "success 90.0 against 85.0 (met)" in text
+    )
 
 
 def test_gate_toy_run_reports_and_resumes(tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys):
     gate = _gate_module()
-    argv = ["--checkpoint", str(good_ckpt), "--reference", str(reference_ckpt), "--seeds", "3", "--rounds", "1",
-            "--held-out-rounds", "1", "--workers", "1", "--out", str(tmp_path)]
+    argv = [
+        "--checkpoint",
+        str(good_ckpt),
+        "--reference",
+        str(reference_ckpt),
+        "--seeds",
+        "3",
+        "--rounds",
+        "1",
+        "--held-out-rounds",
+        "1",
+        "--workers",
+        "1",
+        "--out",
+        str(tmp_path),
+    ]
     assert gate.main(argv) == 0
     first = capsys.readouterr().out
     assert "(reused)" not in first and "gate " in first and "| everyday (held out) | 3 |" in first

@@ -57,8 +57,10 @@ def test_the_approach_test_without_stepping_the_scene_answers_as_the_dynamic_app
         normal = rng.normal(size=3)
         normal[2] = abs(normal[2]) + 0.3
         normal /= np.linalg.norm(normal)
-        pose = Transform(grasp_frame(normal) * Rotation.from_euler("z", rng.uniform(0, np.pi)),
-                         centre + rng.uniform(-0.04, 0.04, 3) + normal * rng.uniform(0.0, 0.08))
+        pose = Transform(
+            grasp_frame(normal) * Rotation.from_euler("z", rng.uniform(0, np.pi)),
+            centre + rng.uniform(-0.04, 0.04, 3) + normal * rng.uniform(0.0, 0.08),
+        )
         sim.world.restore_state(state)
         fast = trials.approach_collision(pose, motion)
         sim.world.restore_state(state)
@@ -76,8 +78,18 @@ def test_the_approach_test_without_stepping_the_scene_answers_as_the_dynamic_app
 
 
 def small_cfg(out, **kw):
-    return GenerateConfig(out=str(out), scene="pile", objects="blocks", grasps=kw.pop("grasps", 16), seed=7,
-                          workers=1, grasps_per_scene=8, scenes_per_shard=1, progress=False, **kw)
+    return GenerateConfig(
+        out=str(out),
+        scene="pile",
+        objects="blocks",
+        grasps=kw.pop("grasps", 16),
+        seed=7,
+        workers=1,
+        grasps_per_scene=8,
+        scenes_per_shard=1,
+        progress=False,
+        **kw,
+    )
 
 
 def test_shards_manifest_resume_and_determinism(tmp_path):
@@ -103,8 +115,17 @@ def test_shards_manifest_resume_and_determinism(tmp_path):
 
 def test_resume_with_other_settings_is_refused(tmp_path):
     generate(small_cfg(tmp_path / "a", grasps=8))
-    bad = GenerateConfig(out=str(tmp_path / "a"), scene="pile", objects="blocks", grasps=8, seed=8, workers=1,
-                         grasps_per_scene=8, scenes_per_shard=1, progress=False)
+    bad = GenerateConfig(
+        out=str(tmp_path / "a"),
+        scene="pile",
+        objects="blocks",
+        grasps=8,
+        seed=8,
+        workers=1,
+        grasps_per_scene=8,
+        scenes_per_shard=1,
+        progress=False,
+    )
     with pytest.raises(ValueError, match="other settings"):
         generate(bad)
 
@@ -134,8 +155,18 @@ def test_a_dataset_keeps_one_renderer(tmp_path):
 def test_ray_local_cluster_makes_the_same_shards(tmp_path):
     pytest.importorskip("ray")
     ref = generate(small_cfg(tmp_path / "local", grasps=8))
-    cfg = GenerateConfig(out=str(tmp_path / "ray"), scene="pile", objects="blocks", grasps=8, seed=7, workers=1,
-                         ray="auto", grasps_per_scene=8, scenes_per_shard=1, progress=False)
+    cfg = GenerateConfig(
+        out=str(tmp_path / "ray"),
+        scene="pile",
+        objects="blocks",
+        grasps=8,
+        seed=7,
+        workers=1,
+        ray="auto",
+        grasps_per_scene=8,
+        scenes_per_shard=1,
+        progress=False,
+    )
     m = generate(cfg)
     assert m["labels"] == ref["labels"] == 8
     a, b = read_shard(shard_path(tmp_path / "local", 0)), read_shard(shard_path(tmp_path / "ray", 0))
@@ -192,7 +223,9 @@ def test_object_count_option_sets_the_scene_size_and_is_part_of_the_dataset(tmp_
     assert {draw_object_count("1-3", rng) for _ in range(200)} == {1, 2, 3}
     assert {draw_object_count("2", rng) for _ in range(20)} == {2}
     # the default is the original's Poisson(4) + 1, drawn with the same call as before the option
-    assert draw_object_count("poisson", np.random.default_rng(7)) == int(np.random.default_rng(7).poisson(4)) + 1
+    assert (
+        draw_object_count("poisson", np.random.default_rng(7)) == int(np.random.default_rng(7).poisson(4)) + 1
+    )
     for bad in ("0", "3-1", "many", "1-30"):
         with pytest.raises(ValueError, match="object count"):
             GenerateConfig(out=str(tmp_path / "x"), object_count=bad)
@@ -220,13 +253,19 @@ def two_blocks(trials: GraspTrials, gap_y: float):
     path = {u.stem: u for u in blocks.urdfs}
     sim = trials.sim
     sim.clear()
-    bar = sim.add_object(path["block_bar"], Transform(translation=[0.15, 0.15, TABLE_HEIGHT + 0.0155]), 1.0).uid
+    bar = sim.add_object(
+        path["block_bar"], Transform(translation=[0.15, 0.15, TABLE_HEIGHT + 0.0155]), 1.0
+    ).uid
     cube_y = 0.15 + 0.03 + gap_y + 0.015  # the bar is 6 cm along y, the cube 3 cm
-    cube = sim.add_object(path["block_cube"], Transform(translation=[0.15, cube_y, TABLE_HEIGHT + 0.0155]), 1.0).uid
+    cube = sim.add_object(
+        path["block_cube"], Transform(translation=[0.15, cube_y, TABLE_HEIGHT + 0.0155]), 1.0
+    ).uid
     sim.wait_for_rest()
     # TCP 3 cm above the bar's top: lower, the fingertips touch the table on the way in
-    grasp = Transform(Rotation.from_euler("x", np.pi) * Rotation.from_euler("z", np.pi / 2),
-                      [0.15, 0.15, TABLE_HEIGHT + 0.06])
+    grasp = Transform(
+        Rotation.from_euler("x", np.pi) * Rotation.from_euler("z", np.pi / 2),
+        [0.15, 0.15, TABLE_HEIGHT + 0.06],
+    )
     return sim, bar, cube, grasp
 
 

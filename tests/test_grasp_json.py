@@ -17,9 +17,18 @@ from vgn.grasp import (
 
 
 def sample() -> Detections:
-    g = [Grasp(Transform(Rotation.from_euler("xyz", [np.pi, 0.1, 0.2]), [0.1, 0.12, 0.08]), 0.04, 0.97, (13, 16, 11)),
-         Grasp(Transform(Rotation.identity(), [0.2, 0.1, 0.1]), 0.02, 0.91, None)]
-    return Detections(g, {"integration": 12.0, "network": 20.5, "postprocess": 3.1}, {"threshold": 0.9, "sigma": 1.0})
+    g = [
+        Grasp(
+            Transform(Rotation.from_euler("xyz", [np.pi, 0.1, 0.2]), [0.1, 0.12, 0.08]),
+            0.04,
+            0.97,
+            (13, 16, 11),
+        ),
+        Grasp(Transform(Rotation.identity(), [0.2, 0.1, 0.1]), 0.02, 0.91, None),
+    ]
+    return Detections(
+        g, {"integration": 12.0, "network": 20.5, "postprocess": 3.1}, {"threshold": 0.9, "sigma": 1.0}
+    )
 
 
 def test_round_trip_and_schema(tmp_path):
@@ -42,17 +51,23 @@ def mutate(path, fn):
     path.write_text(json.dumps(doc))
 
 
-@pytest.mark.parametrize("fn,field", [
-    (lambda d: d.pop("grasps"), "grasps"),
-    (lambda d: d["grasps"][1].pop("width"), r"grasps\[1\].width"),
-    (lambda d: d["grasps"][0].__setitem__("position", [0, 1]), r"grasps\[0\].position"),
-    (lambda d: d["grasps"][0].__setitem__("orientation_xyzw", [0, 0, 0, 3]), r"grasps\[0\].orientation_xyzw"),
-    (lambda d: d["grasps"][0].__setitem__("quality", 1.5), r"grasps\[0\].quality"),
-    (lambda d: d["grasps"][0].__setitem__("width", "wide"), r"grasps\[0\].width"),
-    (lambda d: d.__setitem__("format", "other"), "format"),
-    (lambda d: d["timings_ms"].pop("network"), "timings_ms.network"),
-    (lambda d: d.__setitem__("frame", "camera"), "frame"),
-])
+@pytest.mark.parametrize(
+    "fn,field",
+    [
+        (lambda d: d.pop("grasps"), "grasps"),
+        (lambda d: d["grasps"][1].pop("width"), r"grasps\[1\].width"),
+        (lambda d: d["grasps"][0].__setitem__("position", [0, 1]), r"grasps\[0\].position"),
+        (
+            lambda d: d["grasps"][0].__setitem__("orientation_xyzw", [0, 0, 0, 3]),
+            r"grasps\[0\].orientation_xyzw",
+        ),
+        (lambda d: d["grasps"][0].__setitem__("quality", 1.5), r"grasps\[0\].quality"),
+        (lambda d: d["grasps"][0].__setitem__("width", "wide"), r"grasps\[0\].width"),
+        (lambda d: d.__setitem__("format", "other"), "format"),
+        (lambda d: d["timings_ms"].pop("network"), "timings_ms.network"),
+        (lambda d: d.__setitem__("frame", "camera"), "frame"),
+    ],
+)
 def test_malformed_files_name_the_field(tmp_path, fn, field):
     p = tmp_path / "bad.json"
     mutate(p, fn)

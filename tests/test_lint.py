@@ -12,7 +12,22 @@ def test_ruff_check_passes():
     ruff = shutil.which("ruff") or str(Path(sys.executable).parent / "ruff")
     if not Path(ruff).exists():
         pytest.skip("ruff is not installed (pip install -e '.[dev]')")
-    r = subprocess.run([ruff, "check", "vgn", "app", "tests", "bench", "scenes"], cwd=REPO, capture_output=True, text=True)
+    r = subprocess.run(
+        [ruff, "check", "vgn", "app", "tests", "bench", "scenes"], cwd=REPO, capture_output=True, text=True
+    )
+    assert r.returncode == 0, r.stdout[-3000:]
+
+
+def test_the_tree_is_ruff_formatted():
+    ruff = shutil.which("ruff") or str(Path(sys.executable).parent / "ruff")
+    if not Path(ruff).exists():
+        pytest.skip("ruff is not installed (pip install -e '.[dev]')")
+    r = subprocess.run(
+        [ruff, "format", "--check", "vgn", "app", "tests", "bench", "scenes"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stdout[-3000:]
 
 

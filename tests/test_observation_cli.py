@@ -20,8 +20,21 @@ def observation(blocks_scene, tmp_path_factory):
 
 def test_detect_cli_writes_grasps(observation, tmp_path, good_ckpt, capsys):
     out = tmp_path / "g.json"
-    rc = main(["detect", "--observation", str(observation), "--checkpoint", str(good_ckpt), "--out", str(out),
-               "--threshold", "0.5", "--strategy", "quality"])
+    rc = main(
+        [
+            "detect",
+            "--observation",
+            str(observation),
+            "--checkpoint",
+            str(good_ckpt),
+            "--out",
+            str(out),
+            "--threshold",
+            "0.5",
+            "--strategy",
+            "quality",
+        ]
+    )
     assert rc == 0
     det, rest = load_grasps(out)
     assert len(det) > 0
@@ -34,15 +47,39 @@ def test_original_raw_scene_layout(blocks_scene, tmp_path, good_ckpt):
     sim, depth, views, _ = blocks_scene
     root = tmp_path / "raw"
     (root / "scenes").mkdir(parents=True)
-    (root / "setup.json").write_text(json.dumps({"size": 0.3, "intrinsic": sim.intrinsic.to_dict(),
-                                                 "max_opening_width": 0.08, "finger_depth": 0.05}))
-    np.savez_compressed(root / "scenes" / "abc.npz", depth_imgs=depth, extrinsics=np.stack([v.to_list() for v in views]))
+    (root / "setup.json").write_text(
+        json.dumps(
+            {
+                "size": 0.3,
+                "intrinsic": sim.intrinsic.to_dict(),
+                "max_opening_width": 0.08,
+                "finger_depth": 0.05,
+            }
+        )
+    )
+    np.savez_compressed(
+        root / "scenes" / "abc.npz", depth_imgs=depth, extrinsics=np.stack([v.to_list() for v in views])
+    )
     obs = load_observation(root / "scenes" / "abc.npz")
     assert obs.depth_imgs.shape == depth.shape
     np.testing.assert_allclose(obs.extrinsics[1].as_matrix(), views[1].as_matrix(), atol=1e-9)
     out = tmp_path / "g.json"
-    assert main(["detect", "--observation", str(root / "scenes" / "abc.npz"), "--checkpoint", str(good_ckpt),
-                 "--out", str(out), "--threshold", "0.5"]) == 0
+    assert (
+        main(
+            [
+                "detect",
+                "--observation",
+                str(root / "scenes" / "abc.npz"),
+                "--checkpoint",
+                str(good_ckpt),
+                "--out",
+                str(out),
+                "--threshold",
+                "0.5",
+            ]
+        )
+        == 0
+    )
 
 
 def bad(tmp_path, **arrays):
@@ -58,7 +95,10 @@ def test_bad_observations(tmp_path, blocks_scene):
     cases = [
         (bad(tmp_path, depth_imgs=depth, extrinsics=ex), "no 'intrinsic'"),
         (bad(tmp_path, depth_imgs=depth[0], extrinsics=ex, intrinsic=intr), r"\(n, H, W\)"),
-        (bad(tmp_path, depth_imgs=depth, extrinsics=ex[:2], intrinsic=intr), "6 depth images but 2 extrinsics"),
+        (
+            bad(tmp_path, depth_imgs=depth, extrinsics=ex[:2], intrinsic=intr),
+            "6 depth images but 2 extrinsics",
+        ),
         (bad(tmp_path, depth_imgs=depth, extrinsics=ex[:, :3], intrinsic=intr), "extrinsics must be"),
         (bad(tmp_path, depth_imgs=depth[:, :100], extrinsics=ex, intrinsic=intr), "intrinsic says"),
         (bad(tmp_path, extrinsics=ex, intrinsic=intr), "missing array 'depth_imgs'"),
@@ -78,9 +118,23 @@ def test_bad_observations(tmp_path, blocks_scene):
 
 def test_cli_errors_are_clear_and_write_nothing(tmp_path, observation):
     out = tmp_path / "g.json"
-    r = subprocess.run([sys.executable, "-m", "vgn.cli", "detect", "--observation", str(observation),
-                        "--checkpoint", str(tmp_path / "missing.pt"), "--out", str(out)],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "vgn.cli",
+            "detect",
+            "--observation",
+            str(observation),
+            "--checkpoint",
+            str(tmp_path / "missing.pt"),
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 2
     assert "missing.pt: checkpoint file not found" in r.stderr
     assert not out.exists()

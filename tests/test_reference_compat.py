@@ -20,7 +20,9 @@ def test_reference_grasps_close_across_the_narrow_side_of_boxes(reference_ckpt):
     sim.wait_for_rest()
     depth, views = sim.scan(6)
     grid = fuse(depth, sim.intrinsic, views).grid()
-    det = Detector(load_network(reference_ckpt), DetectionParams(threshold=0.9, strategy="quality")).detect(grid, 0.3 / 40)
+    det = Detector(load_network(reference_ckpt), DetectionParams(threshold=0.9, strategy="quality")).detect(
+        grid, 0.3 / 40
+    )
     assert len(det) >= 3
     for uid in sim.objects:
         T = sim.world.get_pose(uid)

@@ -108,16 +108,50 @@ def test_scene_json_round_trip(tmp_path, kind):
     np.testing.assert_allclose(d1, d2, atol=1e-5)
 
 
-@pytest.mark.parametrize("bad,msg", [
-    ({"format": "x"}, "format"),
-    ({"format": "vgn-scene", "objects": [{"urdf": "nope.urdf", "scale": 1, "position": [0, 0, 0],
-                                          "orientation_xyzw": [0, 0, 0, 1]}]}, "not found"),
-    ({"format": "vgn-scene", "objects": [{"urdf": "scenes/blocks/block_cube.urdf", "scale": 1,
-                                          "position": [0, 0, "a"], "orientation_xyzw": [0, 0, 0, 1]}]}, "numbers"),
-    ({"format": "vgn-scene", "objects": [{"urdf": "scenes/blocks/block_cube.urdf", "scale": 1,
-                                          "position": [0, 0, 0], "orientation_xyzw": [0, 0, 0, 2]}]}, "unit quaternion"),
-    ({"format": "vgn-scene", "objects": [{"scale": 1}]}, "urdf: missing"),
-])
+@pytest.mark.parametrize(
+    "bad,msg",
+    [
+        ({"format": "x"}, "format"),
+        (
+            {
+                "format": "vgn-scene",
+                "objects": [
+                    {"urdf": "nope.urdf", "scale": 1, "position": [0, 0, 0], "orientation_xyzw": [0, 0, 0, 1]}
+                ],
+            },
+            "not found",
+        ),
+        (
+            {
+                "format": "vgn-scene",
+                "objects": [
+                    {
+                        "urdf": "scenes/blocks/block_cube.urdf",
+                        "scale": 1,
+                        "position": [0, 0, "a"],
+                        "orientation_xyzw": [0, 0, 0, 1],
+                    }
+                ],
+            },
+            "numbers",
+        ),
+        (
+            {
+                "format": "vgn-scene",
+                "objects": [
+                    {
+                        "urdf": "scenes/blocks/block_cube.urdf",
+                        "scale": 1,
+                        "position": [0, 0, 0],
+                        "orientation_xyzw": [0, 0, 0, 2],
+                    }
+                ],
+            },
+            "unit quaternion",
+        ),
+        ({"format": "vgn-scene", "objects": [{"scale": 1}]}, "urdf: missing"),
+    ],
+)
 def test_malformed_scenes_leave_the_scene_as_it_was(tmp_path, bad, msg):
     sim = ClutterSim("pile", "blocks")
     sim.reset(3, np.random.default_rng(1))
@@ -179,7 +213,9 @@ def test_egl_tiny_and_raycast_renderers_give_the_same_depth():
     import sys
 
     env = dict(os.environ, VGN_RENDERER="auto")
-    r = subprocess.run([sys.executable, "-c", EGL_CHECK], capture_output=True, text=True, timeout=120, env=env)
+    r = subprocess.run(
+        [sys.executable, "-c", EGL_CHECK], capture_output=True, text=True, timeout=120, env=env
+    )
     if r.returncode == 77:
         pytest.skip("EGL renderer not available here")
     assert r.returncode == 0, r.stderr[-2000:]

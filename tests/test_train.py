@@ -48,9 +48,16 @@ def synthetic_dataset(root, n_scenes=12, seed=0):
             lab.append(np.uint8(good))
             sidx.append(s)
     buf = io.BytesIO()
-    np.savez_compressed(buf, grids=np.stack(grids), scene_index=np.array(sidx, np.int32), positions=np.stack(pos),
-                        orientations=np.stack(ori), widths=np.array(wid), labels=np.array(lab),
-                        meta=np.array(json.dumps({"scenes": [], "index": 0})))
+    np.savez_compressed(
+        buf,
+        grids=np.stack(grids),
+        scene_index=np.array(sidx, np.int32),
+        positions=np.stack(pos),
+        orientations=np.stack(ori),
+        widths=np.array(wid),
+        labels=np.array(lab),
+        meta=np.array(json.dumps({"scenes": [], "index": 0})),
+    )
     (root / "shards" / "shard_000000.npz").write_bytes(buf.getvalue())
     return root
 
@@ -82,9 +89,15 @@ def test_sparse_head_loss_equals_dense_heads():
     samples = []
     for _ in range(2):
         idx = rng.integers(0, 40, (5, 3))
-        samples.append((rng.random((40, 40, 40)).astype(np.float32), idx,
-                        Rotation.random(5, random_state=2).as_quat().astype(np.float32),
-                        rng.uniform(1, 8, 5).astype(np.float32), (rng.random(5) < 0.5).astype(np.float32)))
+        samples.append(
+            (
+                rng.random((40, 40, 40)).astype(np.float32),
+                idx,
+                Rotation.random(5, random_state=2).as_quat().astype(np.float32),
+                rng.uniform(1, 8, 5).astype(np.float32),
+                (rng.random(5) < 0.5).astype(np.float32),
+            )
+        )
     b = collate(samples, "cpu")
     loss, _ = scene_loss(net, b, pos_weight=2.0, width_weight=0.01)
     loss.backward()
@@ -97,9 +110,11 @@ def test_sparse_head_loss_equals_dense_heads():
     wt = torch.where(lab > 0.5, 2.0, 1.0)
     bce = torch.nn.functional.binary_cross_entropy(qual, lab, reduction="none")
     qq = b["quat"]
-    flipped = torch.tensor((Rotation.from_quat(qq.numpy()) * Rotation.from_euler("z", np.pi)).as_quat(), dtype=torch.float32)
+    flipped = torch.tensor(
+        (Rotation.from_quat(qq.numpy()) * Rotation.from_euler("z", np.pi)).as_quat(), dtype=torch.float32
+    )
     lr = torch.minimum(1 - (rot * qq).sum(1).abs(), 1 - (rot * flipped).sum(1).abs())
-    dense = ((wt * (bce + lab * (lr + 0.01 * (width - b["width"]) ** 2))).sum() / wt.sum())
+    dense = (wt * (bce + lab * (lr + 0.01 * (width - b["width"]) ** 2))).sum() / wt.sum()
     assert float(dense) == pytest.approx(float(loss), rel=1e-5)
     dense.backward()
     assert torch.allclose(net.conv_rot.weight.grad, g_sparse, atol=1e-6)
@@ -117,9 +132,17 @@ def test_positive_weight_equals_repeating_positives():
     width = rng.uniform(1, 8, 8).astype(np.float32)
     label = np.array([1, 0, 0, 1, 0, 0, 0, 1], np.float32)
     grid = rng.random((40, 40, 40)).astype(np.float32)
-    loss_w, _ = scene_loss(net, collate([(grid, idx, quat, width, label)], "cpu"), pos_weight=3.0, width_weight=0.01)
+    loss_w, _ = scene_loss(
+        net, collate([(grid, idx, quat, width, label)], "cpu"), pos_weight=3.0, width_weight=0.01
+    )
     rep = np.where(label > 0.5, 3, 1)
-    dup = (grid, np.repeat(idx, rep, 0), np.repeat(quat, rep, 0), np.repeat(width, rep), np.repeat(label, rep))
+    dup = (
+        grid,
+        np.repeat(idx, rep, 0),
+        np.repeat(quat, rep, 0),
+        np.repeat(width, rep),
+        np.repeat(label, rep),
+    )
     loss_d, _ = scene_loss(net, collate([dup], "cpu"), pos_weight=1.0, width_weight=0.01)
     assert float(loss_w) == pytest.approx(float(loss_d), rel=1e-5)
     # the gradients agree too, the rotation head's included
@@ -133,13 +156,24 @@ def test_positive_weight_equals_repeating_positives():
 def test_each_dataset_is_balanced_on_its_own():
     """With --balance dataset, each dataset's positives get that dataset's n_neg / n_pos, and a
     batch mixing datasets has the loss of each scene's positives repeated that many times."""
+
     def scene(source, labels):
         lab = np.asarray(labels, np.float32)
-        return Scene(np.zeros((40, 40, 40), np.float16), np.zeros((len(lab), 3), np.int64),
-                     np.tile([0, 0, 0, 1.0], (len(lab), 1)).astype(np.float32), np.ones(len(lab), np.float32),
-                     lab, source, source)
-    scenes = [scene("pile", [1, 0, 0, 0, 0, 0, 0, 0]), scene("pile", [1, 0, 0, 0]),
-              scene("packed", [1, 1, 0, 0, 0, 0])]
+        return Scene(
+            np.zeros((40, 40, 40), np.float16),
+            np.zeros((len(lab), 3), np.int64),
+            np.tile([0, 0, 0, 1.0], (len(lab), 1)).astype(np.float32),
+            np.ones(len(lab), np.float32),
+            lab,
+            source,
+            source,
+        )
+
+    scenes = [
+        scene("pile", [1, 0, 0, 0, 0, 0, 0, 0]),
+        scene("pile", [1, 0, 0, 0]),
+        scene("packed", [1, 1, 0, 0, 0, 0]),
+    ]
     assert dataset_weights(scenes) == {"pile": 5.0, "packed": 2.0}
     assert dataset_weights(scenes, "global") == {"pile": 3.5, "packed": 3.5}
     # --balance objects: datasets of the same scene kind and object set share one weight
@@ -164,7 +198,15 @@ def test_each_dataset_is_balanced_on_its_own():
         grid = rng.random((40, 40, 40)).astype(np.float32)
         samples.append((grid, idx, quat, width, label, float(k)))
         rep = np.where(label > 0.5, k, 1)
-        dup.append((grid, np.repeat(idx, rep, 0), np.repeat(quat, rep, 0), np.repeat(width, rep), np.repeat(label, rep)))
+        dup.append(
+            (
+                grid,
+                np.repeat(idx, rep, 0),
+                np.repeat(quat, rep, 0),
+                np.repeat(width, rep),
+                np.repeat(label, rep),
+            )
+        )
     loss_w, _ = scene_loss(net, collate(samples, "cpu"), pos_weight=1.0, width_weight=0.01)
     loss_d, _ = scene_loss(net, collate(dup, "cpu"), pos_weight=1.0, width_weight=0.01)
     assert float(loss_w) == pytest.approx(float(loss_d), rel=1e-5)
@@ -177,7 +219,9 @@ def test_train_learns_logs_and_resumes(tmp_path):
     data = synthetic_dataset(tmp_path / "d")
     assert len(load_scenes([data])) == 12
     out = tmp_path / "ck" / "net.pt"
-    cfg = TrainConfig(data=[str(data)], out=str(out), epochs=6, batch_size=4, lr=3e-3, val_fraction=0.2, threads=1)
+    cfg = TrainConfig(
+        data=[str(data)], out=str(out), epochs=6, batch_size=4, lr=3e-3, val_fraction=0.2, threads=1
+    )
     train(cfg, log=lambda *_: None)
     last = out.with_name("net.last.pt")
     _, meta_last = read_checkpoint(last)
@@ -189,8 +233,16 @@ def test_train_learns_logs_and_resumes(tmp_path):
     _, meta = read_checkpoint(out)
     best = min(hist, key=lambda h: h["val_loss"])
     assert meta["epoch"] == best["epoch"]  # `out` holds the epoch with the lowest validation loss
-    more = TrainConfig(data=[str(data)], out=str(out), epochs=7, batch_size=4, lr=3e-3, val_fraction=0.2,
-                       threads=1, resume=str(last))
+    more = TrainConfig(
+        data=[str(data)],
+        out=str(out),
+        epochs=7,
+        batch_size=4,
+        lr=3e-3,
+        val_fraction=0.2,
+        threads=1,
+        resume=str(last),
+    )
     train(more, log=lambda *_: None)
     _, meta2 = read_checkpoint(last)
     assert [h["epoch"] for h in meta2["history"]] == list(range(1, 8))
@@ -199,12 +251,27 @@ def test_train_learns_logs_and_resumes(tmp_path):
 def test_fine_tuning_starts_from_the_given_weights(tmp_path):
     data = synthetic_dataset(tmp_path / "d")
     first = tmp_path / "a.pt"
-    train(TrainConfig(data=[str(data)], out=str(first), epochs=3, batch_size=4, lr=3e-3, val_fraction=0.2, threads=1),
-          log=lambda *_: None)
+    train(
+        TrainConfig(
+            data=[str(data)], out=str(first), epochs=3, batch_size=4, lr=3e-3, val_fraction=0.2, threads=1
+        ),
+        log=lambda *_: None,
+    )
     start, _ = read_checkpoint(first.with_name("a.last.pt"))
     tuned = tmp_path / "b.pt"
-    train(TrainConfig(data=[str(data)], out=str(tuned), epochs=1, batch_size=4, lr=1e-9, val_fraction=0.2, threads=1,
-                      init=str(first.with_name("a.last.pt"))), log=lambda *_: None)
+    train(
+        TrainConfig(
+            data=[str(data)],
+            out=str(tuned),
+            epochs=1,
+            batch_size=4,
+            lr=1e-9,
+            val_fraction=0.2,
+            threads=1,
+            init=str(first.with_name("a.last.pt")),
+        ),
+        log=lambda *_: None,
+    )
     sd, meta = read_checkpoint(tuned.with_name("b.last.pt"))
     assert meta["epoch"] == 1 and len(meta["history"]) == 1  # a fresh run, not a resumed one
     assert meta["training"]["init_sha256"] == file_sha256(first.with_name("a.last.pt"))
@@ -244,8 +311,12 @@ def test_dataset_groups_come_from_the_manifests(tmp_path):
     objs = tmp_path / "objs"
     objs.mkdir()
     dirs = {}
-    for name, scene, objects in [("a", "pile", str(objs)), ("b", "pile", str(tmp_path / "." / "objs")),
-                                 ("c", "packed", str(objs)), ("d", "pile", "blocks")]:
+    for name, scene, objects in [
+        ("a", "pile", str(objs)),
+        ("b", "pile", str(tmp_path / "." / "objs")),
+        ("c", "packed", str(objs)),
+        ("d", "pile", "blocks"),
+    ]:
         d = tmp_path / name
         d.mkdir()
         (d / "manifest.json").write_text(json.dumps({"config": {"scene": scene, "objects": objects}}))
@@ -269,8 +340,20 @@ def test_positive_scale_weights_positives_and_raises_quality(tmp_path):
     nets, metas = {}, {}
     for s in (1.0, 3.0):
         out = tmp_path / f"s{s:g}.pt"
-        train(TrainConfig(data=[str(data)], out=str(out), epochs=6, batch_size=4, lr=1e-3, val_fraction=0.2,
-                          threads=1, balance="global", positive_scale=f"{s:g}"), log=lambda *_: None)
+        train(
+            TrainConfig(
+                data=[str(data)],
+                out=str(out),
+                epochs=6,
+                batch_size=4,
+                lr=1e-3,
+                val_fraction=0.2,
+                threads=1,
+                balance="global",
+                positive_scale=f"{s:g}",
+            ),
+            log=lambda *_: None,
+        )
         sd, metas[s] = read_checkpoint(out.with_name(f"s{s:g}.last.pt"))
         nets[s] = ConvNet()
         nets[s].load_state_dict(sd)
@@ -302,9 +385,16 @@ def test_positive_scale_per_scene_kind(tmp_path):
     base = {dirs["a"]: 10.0, dirs["b"]: 5.0, dirs["c"]: 8.0}
     assert parse_positive_scale("pile=1.5") == {"pile": 1.5}
     assert parse_positive_scale(" 2 ") == {"*": 2.0}
-    assert scale_weights(base, parse_positive_scale("pile=1.5")) == {dirs["a"]: 15.0, dirs["b"]: 5.0, dirs["c"]: 12.0}
-    assert scale_weights(base, parse_positive_scale("pile=2,packed=0.5")) == {dirs["a"]: 20.0, dirs["b"]: 2.5,
-                                                                             dirs["c"]: 16.0}
+    assert scale_weights(base, parse_positive_scale("pile=1.5")) == {
+        dirs["a"]: 15.0,
+        dirs["b"]: 5.0,
+        dirs["c"]: 12.0,
+    }
+    assert scale_weights(base, parse_positive_scale("pile=2,packed=0.5")) == {
+        dirs["a"]: 20.0,
+        dirs["b"]: 2.5,
+        dirs["c"]: 16.0,
+    }
     assert scale_weights(base, parse_positive_scale("3")) == {k: 3 * v for k, v in base.items()}
     (tmp_path / "a" / "manifest.json").write_text(json.dumps({"config": {"objects": "blocks"}}))
     with pytest.raises(DatasetError, match="a/manifest.json"):

@@ -61,7 +61,9 @@ class AttemptPayload:
             grid=np.asarray(self.grid).astype(np.float16),
             extrinsics=np.asarray(self.extrinsics, dtype=np.float32).reshape(-1, 4, 4),
             positions=det.positions.astype(np.float32),
-            orientations_xyzw=np.array([g.pose.rotation.as_quat() for g in det], dtype=np.float32).reshape(-1, 4),
+            orientations_xyzw=np.array([g.pose.rotation.as_quat() for g in det], dtype=np.float32).reshape(
+                -1, 4
+            ),
             widths=np.array([g.width for g in det], dtype=np.float32),
             qualities=det.qualities.astype(np.float32),
             executed=np.array(self.executed),
@@ -72,11 +74,15 @@ class AttemptPayload:
     def from_npz_bytes(cls, data: bytes, *, name: str = "attempt payload") -> AttemptPayload:
         try:
             with np.load(io.BytesIO(data), allow_pickle=False) as z:
-                grasps = [Grasp(Transform(Rotation.from_quat(q), p), float(w), float(s))
-                          for p, q, w, s in zip(z["positions"], z["orientations_xyzw"], z["widths"], z["qualities"])]
+                grasps = [
+                    Grasp(Transform(Rotation.from_quat(q), p), float(w), float(s))
+                    for p, q, w, s in zip(z["positions"], z["orientations_xyzw"], z["widths"], z["qualities"])
+                ]
                 return cls(z["grid"], z["extrinsics"], Detections(grasps, {}, {}), int(z["executed"]))
         except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
-            raise AttemptError(f"{name}: not a readable attempt payload ({type(exc).__name__}: {exc})") from exc
+            raise AttemptError(
+                f"{name}: not a readable attempt payload ({type(exc).__name__}: {exc})"
+            ) from exc
 
 
 @dataclass(frozen=True)
@@ -126,13 +132,31 @@ class Attempt:
         g = rec["grasp"]
         try:
             vi = g.get("voxel_index")
-            grasp = Grasp(Transform(Rotation.from_quat(g["orientation_xyzw"]), g["position"]), float(g["width"]),
-                          float(g.get("quality", 0.0)), tuple(vi) if vi else None)
+            grasp = Grasp(
+                Transform(Rotation.from_quat(g["orientation_xyzw"]), g["position"]),
+                float(g["width"]),
+                float(g.get("quality", 0.0)),
+                tuple(vi) if vi else None,
+            )
         except (AttributeError, KeyError, TypeError, ValueError) as exc:
-            raise AttemptError(f"{where}: grasp: expected position, orientation_xyzw and width ({exc})") from None
-        return cls(rec["round"], int(rec["attempt"]), bool(rec["success"]), str(rec["reason"]),
-                   float(rec.get("width", 0.0)), rec.get("removed"), grasp, int(rec.get("n_detections", 0)),
-                   dict(rec.get("timings_ms") or {}), rec["scene"], rec.get("file"), None, run_dir)
+            raise AttemptError(
+                f"{where}: grasp: expected position, orientation_xyzw and width ({exc})"
+            ) from None
+        return cls(
+            rec["round"],
+            int(rec["attempt"]),
+            bool(rec["success"]),
+            str(rec["reason"]),
+            float(rec.get("width", 0.0)),
+            rec.get("removed"),
+            grasp,
+            int(rec.get("n_detections", 0)),
+            dict(rec.get("timings_ms") or {}),
+            rec["scene"],
+            rec.get("file"),
+            None,
+            run_dir,
+        )
 
     def load_payload(self) -> AttemptPayload | None:
         """The payload: the one in memory, else the run directory's file; None if there is none."""

@@ -49,7 +49,15 @@ ROUND_ENDS = {
     "nothing_visible": "nothing visible",
 }
 
-__all__ = ["ROUND_ENDS", "BenchmarkConfig", "RoundRecord", "run_benchmark", "run_round", "round_end", "summarize"]
+__all__ = [
+    "ROUND_ENDS",
+    "BenchmarkConfig",
+    "RoundRecord",
+    "run_benchmark",
+    "run_round",
+    "round_end",
+    "summarize",
+]
 
 
 @dataclass(frozen=True)
@@ -112,8 +120,9 @@ class _Runner:
         self.cfg = cfg
         self.sim = ClutterSim(cfg.scene, cfg.objects)
         self.net = load_network(cfg.checkpoint, device="auto")
-        self.detector = Detector(self.net, DetectionParams(threshold=cfg.threshold, sigma=cfg.sigma,
-                                                           strategy=cfg.strategy))
+        self.detector = Detector(
+            self.net, DetectionParams(threshold=cfg.threshold, sigma=cfg.sigma, strategy=cfg.strategy)
+        )
 
     def round(self, r: int) -> RoundRecord:
         return run_round(self.sim, self.detector, self.cfg, r)
@@ -136,9 +145,16 @@ class RoundRecord:
 
     def to_json(self) -> dict:
         """The rounds.jsonl line."""
-        return {"round": self.round, "seed": self.seed, "placed": self.placed, "removed": self.removed,
-                "end": self.end, "scene_ms": self.scene_ms, "renderer": self.renderer,
-                "attempts": len(self.attempts)}
+        return {
+            "round": self.round,
+            "seed": self.seed,
+            "placed": self.placed,
+            "removed": self.removed,
+            "end": self.end,
+            "scene_ms": self.scene_ms,
+            "renderer": self.renderer,
+            "attempts": len(self.attempts),
+        }
 
 
 def round_end(num_objects: int, failures_in_row: int) -> str | None:
@@ -188,19 +204,29 @@ def run_round(sim: ClutterSim, detector: Detector, cfg: BenchmarkConfig, r: int)
         payload = None
         if cfg.save_attempts:
             payload = AttemptPayload(fused.grid, np.stack([v.as_matrix() for v in views]), det, executed=0)
-        attempts.append(Attempt(
-            round=r, attempt=a, success=bool(res.success), reason=res.reason, width=float(res.width),
-            removed=res.removed, grasp=grasp, n_detections=len(det),
-            timings_ms={
-                "render": t_render * 1000,
-                "integration": fused.integration_ms,
-                "network": det.timings_ms["network"],
-                "postprocess": det.timings_ms["postprocess"],
-                "planning": det.timings_ms["network"] + det.timings_ms["postprocess"],
-                "execution": t_exec * 1000,
-            },
-            scene=state, file=attempt_file(r, a), payload=payload,
-        ))
+        attempts.append(
+            Attempt(
+                round=r,
+                attempt=a,
+                success=bool(res.success),
+                reason=res.reason,
+                width=float(res.width),
+                removed=res.removed,
+                grasp=grasp,
+                n_detections=len(det),
+                timings_ms={
+                    "render": t_render * 1000,
+                    "integration": fused.integration_ms,
+                    "network": det.timings_ms["network"],
+                    "postprocess": det.timings_ms["postprocess"],
+                    "planning": det.timings_ms["network"] + det.timings_ms["postprocess"],
+                    "execution": t_exec * 1000,
+                },
+                scene=state,
+                file=attempt_file(r, a),
+                payload=payload,
+            )
+        )
     removed = sum(a.success for a in attempts)
     return RoundRecord(r, scene_seed, placed, removed, end, attempts, t_scene * 1000, sim.renderer)
 
@@ -236,8 +262,10 @@ def summarize(rounds: list[RoundRecord], cfg: BenchmarkConfig | None = None) -> 
 
     per_round = {
         "scene_generation": float(np.mean([rd.scene_ms for rd in rounds])) if rounds else 0.0,
-        **{k: float(np.sum([a.timings_ms[k] for a in attempts]) / max(len(rounds), 1))
-           for k in ("render", "integration", "network", "postprocess", "execution")},
+        **{
+            k: float(np.sum([a.timings_ms[k] for a in attempts]) / max(len(rounds), 1))
+            for k in ("render", "integration", "network", "postprocess", "execution")
+        },
     }
     return {
         "success_rate": 100.0 * n_success / max(len(attempts), 1),

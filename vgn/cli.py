@@ -1,10 +1,10 @@
 """``vgn``: the command line. Options are generated from the configuration dataclasses.
 
-    vgn detect    --observation OBS.npz --checkpoint CKPT --out GRASPS.json
-    vgn generate  --out DIR --scene pile --objects blocks --grasps N --seed S
-    vgn train     --data DIR [DIR ...] --out CKPT
-    vgn benchmark --checkpoint CKPT --scene pile --objects blocks --rounds N --seed S --out DIR
-    vgn objects
+vgn detect    --observation OBS.npz --checkpoint CKPT --out GRASPS.json
+vgn generate  --out DIR --scene pile --objects blocks --grasps N --seed S
+vgn train     --data DIR [DIR ...] --out CKPT
+vgn benchmark --checkpoint CKPT --scene pile --objects blocks --rounds N --seed S --out DIR
+vgn objects
 """
 
 from __future__ import annotations
@@ -56,8 +56,9 @@ def _base_type(tp) -> tuple[type, bool, tuple | None]:
     return tp, False, None
 
 
-def add_dataclass_args(parser: argparse.ArgumentParser, cls, *, skip: tuple[str, ...] = (),
-                       required: tuple[str, ...] = ()) -> None:
+def add_dataclass_args(
+    parser: argparse.ArgumentParser, cls, *, skip: tuple[str, ...] = (), required: tuple[str, ...] = ()
+) -> None:
     """One option per field of the configuration dataclass ``cls``: its type (a ``Literal``
     gives the choices), its default and its help from the docstring's ``Attributes:``."""
     docs = _field_docs(cls)
@@ -122,9 +123,11 @@ def _cmd_generate(args) -> int:
     cfg = _config(GenerateConfig, args)
     m = generate(cfg, command=" ".join(shlex.quote(a) for a in ["vgn"] + sys.argv[1:]))
     rate = m["labels"] / max(m["generation_seconds"], 1e-9) * 3600
-    print(f"{cfg.out}: {m['labels']} labels ({m['positives']} positive, "
-          f"{100 * m['positives'] / max(m['labels'], 1):.1f} %) in {m['scenes']} scenes; "
-          f"{rate:,.0f} labels per worker-hour")
+    print(
+        f"{cfg.out}: {m['labels']} labels ({m['positives']} positive, "
+        f"{100 * m['positives'] / max(m['labels'], 1):.1f} %) in {m['scenes']} scenes; "
+        f"{rate:,.0f} labels per worker-hour"
+    )
     return 0
 
 
@@ -157,7 +160,9 @@ def build_parser() -> argparse.ArgumentParser:
     from vgn.observation import DetectConfig
     from vgn.train import TrainConfig
 
-    parser = argparse.ArgumentParser(prog="vgn", description="VGN grasp detection: data, training, benchmark, detection")
+    parser = argparse.ArgumentParser(
+        prog="vgn", description="VGN grasp detection: data, training, benchmark, detection"
+    )
     sub = parser.add_subparsers(dest="command", required=True)
     for name, cls, func, summary in (
         ("detect", DetectConfig, _cmd_detect, "detect grasps in a recorded observation"),

@@ -142,8 +142,14 @@ def select(
         rots = Rotation.from_quat(quats)
         for n, (i, j, k) in enumerate(idx):
             pose = Transform(rots[n], np.array([i, j, k], dtype=np.float64) * vol.voxel_size)
-            grasps.append(Grasp(pose, float(vol.width[i, j, k]) * vol.voxel_size, float(q[i, j, k]),
-                                (int(i), int(j), int(k))))
+            grasps.append(
+                Grasp(
+                    pose,
+                    float(vol.width[i, j, k]) * vol.voxel_size,
+                    float(q[i, j, k]),
+                    (int(i), int(j), int(k)),
+                )
+            )
     if params.strategy == "random":
         rng = rng if rng is not None else np.random.default_rng()
         order = rng.permutation(len(grasps))
@@ -175,8 +181,15 @@ class Detector:
         self._mask: np.ndarray | None = None
         self.integration_ms = 0.0
 
-    def detect(self, grid: np.ndarray, voxel_size: float, *, rng: np.random.Generator | None = None,
-               integration_ms: float = 0.0, params: DetectionParams | None = None) -> Detections:
+    def detect(
+        self,
+        grid: np.ndarray,
+        voxel_size: float,
+        *,
+        rng: np.random.Generator | None = None,
+        integration_ms: float = 0.0,
+        params: DetectionParams | None = None,
+    ) -> Detections:
         grid = np.asarray(grid, dtype=np.float32)
         if grid.ndim != 4 or grid.shape[0] != 1 or len(set(grid.shape[1:])) != 1:
             raise ValueError(f"expected a grid of shape (1, N, N, N), got {grid.shape}")
@@ -185,13 +198,22 @@ class Detector:
         self.integration_ms = integration_ms
         return self.redetect(params, rng=rng)
 
-    def detect_fused(self, fused: FusedGrid, *, rng: np.random.Generator | None = None,
-                     params: DetectionParams | None = None) -> Detections:
+    def detect_fused(
+        self,
+        fused: FusedGrid,
+        *,
+        rng: np.random.Generator | None = None,
+        params: DetectionParams | None = None,
+    ) -> Detections:
         """:meth:`detect` on a scan fused by :func:`vgn.tsdf.fuse_grid` (its voxel size and
         integration time go with it)."""
-        return self.detect(fused.grid, fused.voxel_size, rng=rng, integration_ms=fused.integration_ms, params=params)
+        return self.detect(
+            fused.grid, fused.voxel_size, rng=rng, integration_ms=fused.integration_ms, params=params
+        )
 
-    def redetect(self, params: DetectionParams | None = None, *, rng: np.random.Generator | None = None) -> Detections:
+    def redetect(
+        self, params: DetectionParams | None = None, *, rng: np.random.Generator | None = None
+    ) -> Detections:
         """Post-process the kept volumes again (no network)."""
         if self.volumes is None:
             raise RuntimeError("redetect() needs a detect() first")

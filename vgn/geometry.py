@@ -42,8 +42,11 @@ class Transform:
 
     def __init__(self, rotation: Rotation | None = None, translation: ArrayLike | None = None) -> None:
         self.rotation = Rotation.identity() if rotation is None else rotation
-        self.translation = np.zeros(3) if translation is None else (
-            np.asarray(translation, dtype=np.float64).reshape(3).copy())
+        self.translation = (
+            np.zeros(3)
+            if translation is None
+            else (np.asarray(translation, dtype=np.float64).reshape(3).copy())
+        )
         if not isinstance(self.rotation, Rotation):
             raise TypeError("rotation must be a scipy Rotation")
 

@@ -109,7 +109,7 @@ def detections_to_dict(
         "detection": dict(det.params),
         "checkpoint_sha256": checkpoint_sha256,
         "scene": scene,
-        "timestamp": timestamp or _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "timestamp": timestamp or _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "timings_ms": timings,
     }
 
@@ -172,7 +172,11 @@ def detections_from_dict(doc: Any) -> tuple[Detections, dict[str, Any]]:
         quality = _number(_require(g, "quality", where), f"{where}.quality", 0.0, 1.0)
         vi = g.get("voxel_index")
         if vi is not None:
-            if not isinstance(vi, list) or len(vi) != 3 or not all(isinstance(x, int) and not isinstance(x, bool) for x in vi):
+            if (
+                not isinstance(vi, list)
+                or len(vi) != 3
+                or not all(isinstance(x, int) and not isinstance(x, bool) for x in vi)
+            ):
                 raise GraspFileError(f"{where}.voxel_index: expected 3 integers or null")
             vi = tuple(vi)
         grasps.append(Grasp(Transform(Rotation.from_quat(q / nq), pos), width, quality, vi))

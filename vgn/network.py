@@ -213,8 +213,7 @@ def _check_state_dict(sd: Any, path: Path) -> dict[str, torch.Tensor]:
     for key, value in ref.items():
         if tuple(sd[key].shape) != tuple(value.shape):
             raise CheckpointError(
-                f"{path}: parameter {key} has shape {tuple(sd[key].shape)}, "
-                f"expected {tuple(value.shape)}"
+                f"{path}: parameter {key} has shape {tuple(sd[key].shape)}, expected {tuple(value.shape)}"
             )
         if not torch.all(torch.isfinite(sd[key])):
             raise CheckpointError(f"{path}: parameter {key} holds NaN or inf values")
@@ -233,7 +232,9 @@ def read_checkpoint(path: str | Path) -> tuple[dict[str, torch.Tensor], dict]:
     try:
         obj = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # truncated, not a torch file, unsafe pickle ...
-        raise CheckpointError(f"{path}: cannot be read as a checkpoint ({type(exc).__name__}: {exc})") from exc
+        raise CheckpointError(
+            f"{path}: cannot be read as a checkpoint ({type(exc).__name__}: {exc})"
+        ) from exc
     if isinstance(obj, dict) and obj.get("format") == CHECKPOINT_FORMAT:
         version = obj.get("version")
         if version != CHECKPOINT_VERSION:
@@ -269,7 +270,9 @@ def load_network(path: str | Path, device: str | torch.device = "cpu") -> ConvNe
     return net
 
 
-def save_checkpoint(path: str | Path, net: ConvNet, metadata: dict | None = None, *, extra: dict | None = None) -> None:
+def save_checkpoint(
+    path: str | Path, net: ConvNet, metadata: dict | None = None, *, extra: dict | None = None
+) -> None:
     """Write a checkpoint atomically (temp file + rename): the weights and ``metadata``
     (plain JSON-like values). ``extra`` (optimizer state etc.) is stored alongside."""
     path = Path(path)

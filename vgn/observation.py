@@ -28,8 +28,15 @@ from vgn.geometry import Transform
 from vgn.grasp import Detections
 from vgn.tsdf import fuse_grid
 
-__all__ = ["Observation", "ObservationError", "DetectConfig", "load_observation", "save_observation",
-           "detect_observation", "detect_file"]
+__all__ = [
+    "Observation",
+    "ObservationError",
+    "DetectConfig",
+    "load_observation",
+    "save_observation",
+    "detect_observation",
+    "detect_file",
+]
 
 
 class ObservationError(VGNError):
@@ -47,15 +54,23 @@ class Observation:
     def __post_init__(self) -> None:
         d = np.asarray(self.depth_imgs)
         if d.ndim != 3:
-            raise ObservationError(f"{self.source or 'observation'}: depth_imgs must be (n, H, W), got shape {d.shape}")
+            raise ObservationError(
+                f"{self.source or 'observation'}: depth_imgs must be (n, H, W), got shape {d.shape}"
+            )
         if len(self.extrinsics) != d.shape[0]:
-            raise ObservationError(f"{self.source or 'observation'}: {d.shape[0]} depth images but "
-                                   f"{len(self.extrinsics)} extrinsics")
+            raise ObservationError(
+                f"{self.source or 'observation'}: {d.shape[0]} depth images but "
+                f"{len(self.extrinsics)} extrinsics"
+            )
         if d.shape[1:] != (self.intrinsic.height, self.intrinsic.width):
-            raise ObservationError(f"{self.source or 'observation'}: depth images are {d.shape[2]}x{d.shape[1]} "
-                                   f"but the intrinsic says {self.intrinsic.width}x{self.intrinsic.height}")
+            raise ObservationError(
+                f"{self.source or 'observation'}: depth images are {d.shape[2]}x{d.shape[1]} "
+                f"but the intrinsic says {self.intrinsic.width}x{self.intrinsic.height}"
+            )
         if not (np.isfinite(self.size) and self.size > 0):
-            raise ObservationError(f"{self.source or 'observation'}: size must be a positive number, got {self.size}")
+            raise ObservationError(
+                f"{self.source or 'observation'}: size must be a positive number, got {self.size}"
+            )
         self.depth_imgs = d.astype(np.float32, copy=False)
 
 
@@ -84,7 +99,9 @@ def _extrinsics(ex: np.ndarray, src: str) -> list[Transform]:
             if abs(np.linalg.norm(v[:4]) - 1.0) > 1e-3:
                 raise ObservationError(f"{src}: extrinsics[{i}] quaternion is not unit length")
         return [Transform.from_list(v) for v in ex]
-    raise ObservationError(f"{src}: extrinsics must be (n, 4, 4) matrices or (n, 7) [qx qy qz qw x y z], got {ex.shape}")
+    raise ObservationError(
+        f"{src}: extrinsics must be (n, 4, 4) matrices or (n, 7) [qx qy qz qw x y z], got {ex.shape}"
+    )
 
 
 def _open_npz(path: Path):
@@ -116,7 +133,9 @@ def load_observation(path: str | Path) -> Observation:
                 intrinsic = CameraIntrinsic.from_dict(s["intrinsic"])
                 size = float(s["size"])
             except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
-                raise ObservationError(f"{setup}: not a VGN setup.json ({type(exc).__name__}: {exc})") from None
+                raise ObservationError(
+                    f"{setup}: not a VGN setup.json ({type(exc).__name__}: {exc})"
+                ) from None
             src = f"{src} (with {setup})"
         else:
             raise ObservationError(f"{src}: no 'intrinsic' array and no setup.json at {setup}")
@@ -129,13 +148,19 @@ def load_observation(path: str | Path) -> Observation:
 def save_observation(path: str | Path, obs: Observation) -> None:
     """Write an observation as an ``.npz`` (layout 1; atomically)."""
     buf = io.BytesIO()
-    np.savez_compressed(buf, depth_imgs=obs.depth_imgs, intrinsic=np.asarray(obs.intrinsic.to_list()),
-                        extrinsics=np.stack([e.as_matrix() for e in obs.extrinsics]), size=np.float64(obs.size))
+    np.savez_compressed(
+        buf,
+        depth_imgs=obs.depth_imgs,
+        intrinsic=np.asarray(obs.intrinsic.to_list()),
+        extrinsics=np.stack([e.as_matrix() for e in obs.extrinsics]),
+        size=np.float64(obs.size),
+    )
     write_atomic(path, buf.getvalue())
 
 
-def detect_observation(obs: Observation, detector: Detector, *,
-                       rng: np.random.Generator | None = None) -> tuple[Detections, np.ndarray]:
+def detect_observation(
+    obs: Observation, detector: Detector, *, rng: np.random.Generator | None = None
+) -> tuple[Detections, np.ndarray]:
     """Fuse an observation at the grid resolution and detect; returns (Detections, grid)."""
     fused = fuse_grid(obs.depth_imgs, obs.intrinsic, obs.extrinsics, size=obs.size)
     return detector.detect_fused(fused, rng=rng), fused.grid
@@ -177,8 +202,14 @@ def detect_file(cfg: DetectConfig, *, log=print) -> Detections:
     net = load_network(cfg.checkpoint, device="auto")
     params = DetectionParams(threshold=cfg.threshold, sigma=cfg.sigma, strategy=cfg.strategy)
     det, _ = detect_observation(obs, Detector(net, params), rng=np.random.default_rng(cfg.seed))
-    export_grasps(cfg.out, det, checkpoint_sha256=net.metadata["sha256"],
-                  scene={"observation": str(Path(cfg.observation).resolve())})
-    log(f"{cfg.out}: {len(det)} grasps (network {det.timings_ms['network']:.1f} ms, "
-        f"post-processing {det.timings_ms['postprocess']:.1f} ms)")
+    export_grasps(
+        cfg.out,
+        det,
+        checkpoint_sha256=net.metadata["sha256"],
+        scene={"observation": str(Path(cfg.observation).resolve())},
+    )
+    log(
+        f"{cfg.out}: {len(det)} grasps (network {det.timings_ms['network']:.1f} ms, "
+        f"post-processing {det.timings_ms['postprocess']:.1f} ms)"
+    )
     return det

@@ -161,9 +161,17 @@ def load_scenes(dirs: Sequence[str | Path], *, max_scenes: int = 0) -> list[Scen
                 if not m.any():
                     continue
                 idx = np.clip(np.round(pos[m] / VOXEL).astype(np.int64), 0, N - 1)
-                scenes.append(Scene(s["grids"][i], idx, s["orientations"][m].astype(np.float32),
-                                    (s["widths"][m] / VOXEL).astype(np.float32),
-                                    s["labels"][m].astype(np.float32), f"{d.name}/{f.stem}/{i}", str(d.resolve())))
+                scenes.append(
+                    Scene(
+                        s["grids"][i],
+                        idx,
+                        s["orientations"][m].astype(np.float32),
+                        (s["widths"][m] / VOXEL).astype(np.float32),
+                        s["labels"][m].astype(np.float32),
+                        f"{d.name}/{f.stem}/{i}",
+                        str(d.resolve()),
+                    )
+                )
                 if max_scenes and len(scenes) >= max_scenes:
                     return scenes
     return scenes
@@ -184,8 +192,9 @@ def mirror_grasps(rot: Rotation) -> Rotation:
     return Rotation.from_matrix(_MIRROR @ m @ _MIRROR)
 
 
-def augment_scene(sc: Scene, rng: np.random.Generator, *, mirror: bool = True
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def augment_scene(
+    sc: Scene, rng: np.random.Generator, *, mirror: bool = True
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Rotate (k x 90 deg about z through the centre), mirror in x (half the time) and
     z-shift a scene and its grasps.
 
@@ -229,7 +238,8 @@ def collate(samples, device) -> dict[str, torch.Tensor]:
     }
     if all(len(s) > 5 for s in samples):
         out["pos_weight"] = torch.from_numpy(
-            np.concatenate([np.full(len(s[4]), s[5], np.float32) for s in samples])).to(device)
+            np.concatenate([np.full(len(s[4]), s[5], np.float32) for s in samples])
+        ).to(device)
     return out
 
 
@@ -240,8 +250,15 @@ def _flip_quat(q: torch.Tensor) -> torch.Tensor:
     return torch.stack([y, -x, w, -z], dim=-1)
 
 
-def scene_loss(net: ConvNet, b: dict, *, pos_weight: float, width_weight: float,
-               channels_last: bool = False, bf16: bool = False) -> tuple[torch.Tensor, dict]:
+def scene_loss(
+    net: ConvNet,
+    b: dict,
+    *,
+    pos_weight: float,
+    width_weight: float,
+    channels_last: bool = False,
+    bf16: bool = False,
+) -> tuple[torch.Tensor, dict]:
     """The training loss of a batch; its positives are weighted by ``b["pos_weight"]`` (per
     label) when the batch has one, else by ``pos_weight``."""
     x = b["grid"]
@@ -264,7 +281,12 @@ def scene_loss(net: ConvNet, b: dict, *, pos_weight: float, width_weight: float,
     l_width = (out["width"] - b["width"]) ** 2
     per = w * (loss_qual + label * (l_rot + width_weight * l_width))
     loss = per.sum() / w.sum()
-    return loss, {"qual": out["qual"].detach(), "label": label.detach(), "rot_err": l_rot.detach(), "w": w.detach()}
+    return loss, {
+        "qual": out["qual"].detach(),
+        "label": label.detach(),
+        "rot_err": l_rot.detach(),
+        "w": w.detach(),
+    }
 
 
 def _metrics(qual: np.ndarray, label: np.ndarray) -> dict:
@@ -286,8 +308,9 @@ def class_balance(scenes: list[Scene]) -> tuple[int, float, float]:
     return n_all, n_pos, (n_all - n_pos) / max(n_pos, 1.0)
 
 
-def dataset_weights(scenes: list[Scene], mode: str = "dataset",
-                    groups: dict[str, str] | None = None) -> dict[str, float]:
+def dataset_weights(
+    scenes: list[Scene], mode: str = "dataset", groups: dict[str, str] | None = None
+) -> dict[str, float]:
     """The positive weight of each dataset (``Scene.source``) from these (training) scenes:
     its own n_neg / n_pos (``dataset``), that of its group (``objects``: ``groups`` maps a
     source to its group, see :func:`dataset_groups`; a source it lacks is a group of its own)
@@ -312,7 +335,9 @@ def dataset_groups(sources) -> dict[str, str]:
     for src in dict.fromkeys(sources):
         cfg = read_manifest(src).get("config", {})
         if "scene" not in cfg or "objects" not in cfg:
-            raise DatasetError(f"{src}/manifest.json: no scene and objects in its config, which --balance objects needs")
+            raise DatasetError(
+                f"{src}/manifest.json: no scene and objects in its config, which --balance objects needs"
+            )
         objects = str(cfg["objects"])
         if "/" in objects and Path(objects).is_dir():  # a folder of URDFs, not a set name
             objects = str(Path(objects).resolve())
@@ -331,10 +356,14 @@ def parse_positive_scale(spec: str | float) -> dict[str, float]:
     for part in text.split(",") if per_kind else [text]:
         kind, eq, value = part.rpartition("=")
         if per_kind and not (eq and kind.strip()):
-            raise ConfigError(f"positive_scale: {part.strip()!r} in {text!r} names no scene kind (give KIND=S for each)")
+            raise ConfigError(
+                f"positive_scale: {part.strip()!r} in {text!r} names no scene kind (give KIND=S for each)"
+            )
         kind = kind.strip() or "*"
         if kind != "*" and kind not in SCENE_KINDS:
-            raise ConfigError(f"positive_scale: unknown scene kind {kind!r} in {text!r} (known: {', '.join(SCENE_KINDS)})")
+            raise ConfigError(
+                f"positive_scale: unknown scene kind {kind!r} in {text!r} (known: {', '.join(SCENE_KINDS)})"
+            )
         if kind in out:
             raise ConfigError(f"positive_scale: {kind!r} is given twice in {text!r}")
         try:
@@ -356,7 +385,9 @@ def scale_weights(weights: dict[str, float], scales: dict[str, float]) -> dict[s
     for src, w in weights.items():
         scene = read_manifest(src).get("config", {}).get("scene")
         if scene is None:
-            raise DatasetError(f"{src}/manifest.json: no scene kind in its config, which a per-kind --positive-scale needs")
+            raise DatasetError(
+                f"{src}/manifest.json: no scene kind in its config, which a per-kind --positive-scale needs"
+            )
         out[src] = w * scales.get(scene, 1.0)
     return out
 
@@ -409,7 +440,9 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
     """Train and write ``cfg.out``; returns the final metrics row."""
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
-    device = torch.device("cuda" if (cfg.device == "auto" and torch.cuda.is_available()) or cfg.device == "cuda" else "cpu")
+    device = torch.device(
+        "cuda" if (cfg.device == "auto" and torch.cuda.is_available()) or cfg.device == "cuda" else "cpu"
+    )
     torch.manual_seed(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
     scenes = load_scenes(cfg.data, max_scenes=cfg.max_scenes)
@@ -438,10 +471,15 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
     # on a CPU, bf16 autocast and channels_last_3d together (bench/bench_train.py)
     bf16_channels_last = device.type == "cpu"
     out = Path(cfg.out)
-    log(f"train: {len(tr)} scenes ({n_all} labels, {100 * n_pos / max(n_all, 1):.1f} % positive), "
+    log(
+        f"train: {len(tr)} scenes ({n_all} labels, {100 * n_pos / max(n_all, 1):.1f} % positive), "
         f"validation: {len(val)} scenes; device {device}; positive weight {pos_weight:.2f} overall"
-        + ("" if cfg.balance == "global" else
-           "; per dataset " + ", ".join(f"{Path(k).name} {v:.2f}" for k, v in weights.items())))
+        + (
+            ""
+            if cfg.balance == "global"
+            else "; per dataset " + ", ".join(f"{Path(k).name} {v:.2f}" for k, v in weights.items())
+        )
+    )
     for epoch in range(start_epoch, cfg.epochs):
         net.train()
         t0 = time.perf_counter()
@@ -456,39 +494,69 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
             samples = []
             for i in order[s : s + cfg.batch_size]:
                 sc = tr[i]
-                x = (augment_scene(sc, rng) if cfg.augment else
-                     (sc.grid.astype(np.float32), sc.index, sc.quat, sc.width, sc.label))
+                x = (
+                    augment_scene(sc, rng)
+                    if cfg.augment
+                    else (sc.grid.astype(np.float32), sc.index, sc.quat, sc.width, sc.label)
+                )
                 samples.append((*x, weights[sc.source]))  # every training scene's dataset has a weight
             samples = [x for x in samples if len(x[1])]
             if not samples:
                 continue
             b = collate(samples, device)
-            loss, _ = scene_loss(net, b, pos_weight=pos_weight, width_weight=cfg.width_weight,
-                                 channels_last=bf16_channels_last, bf16=bf16_channels_last)
+            loss, _ = scene_loss(
+                net,
+                b,
+                pos_weight=pos_weight,
+                width_weight=cfg.width_weight,
+                channels_last=bf16_channels_last,
+                bf16=bf16_channels_last,
+            )
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
             tot += float(loss.detach()) * len(b["label"])
             n_labels += len(b["label"])
         train_s = time.perf_counter() - t0
-        row = {"epoch": epoch + 1, "train_loss": tot / max(n_labels, 1), "train_labels_per_s": n_labels / train_s,
-               "epoch_s": train_s}
-        row.update(evaluate(net, val, device, pos_weight=weights, width_weight=cfg.width_weight,
-                            bf16_channels_last=bf16_channels_last))
+        row = {
+            "epoch": epoch + 1,
+            "train_loss": tot / max(n_labels, 1),
+            "train_labels_per_s": n_labels / train_s,
+            "epoch_s": train_s,
+        }
+        row.update(
+            evaluate(
+                net,
+                val,
+                device,
+                pos_weight=weights,
+                width_weight=cfg.width_weight,
+                bf16_channels_last=bf16_channels_last,
+            )
+        )
         rows.append(row)
-        log(f"epoch {epoch + 1}/{cfg.epochs}: train loss {row['train_loss']:.4f}, val loss {row['val_loss']:.4f}, "
+        log(
+            f"epoch {epoch + 1}/{cfg.epochs}: train loss {row['train_loss']:.4f}, val loss {row['val_loss']:.4f}, "
             f"val acc@0.5 {row['val_accuracy@0.5']:.3f}, prec@0.9 {row['val_precision@0.9']:.3f}, "
             f"rec@0.9 {row['val_recall@0.9']:.3f}, rot err {row['val_rot_err_deg']:.1f} deg; "
-            f"{row['train_labels_per_s']:.0f} labels/s")
+            f"{row['train_labels_per_s']:.0f} labels/s"
+        )
         meta = {
             "epoch": epoch + 1,
             "history": rows,
-            "training": {"data": [str(Path(d).resolve()) for d in cfg.data], "command": command,
-                         "config": asdict(cfg), "train_scenes": len(tr), "val_scenes": len(val),
-                         "train_labels": n_all, "train_positives": int(n_pos),
-                         "balance": cfg.balance, "positive_scale": cfg.positive_scale,
-                         "positive_weights": weights,
-                         "init_sha256": file_sha256(cfg.init) if cfg.init else None},
+            "training": {
+                "data": [str(Path(d).resolve()) for d in cfg.data],
+                "command": command,
+                "config": asdict(cfg),
+                "train_scenes": len(tr),
+                "val_scenes": len(val),
+                "train_labels": n_all,
+                "train_positives": int(n_pos),
+                "balance": cfg.balance,
+                "positive_scale": cfg.positive_scale,
+                "positive_weights": weights,
+                "init_sha256": file_sha256(cfg.init) if cfg.init else None,
+            },
             "metrics": {k: v for k, v in row.items() if k.startswith("val_")},
         }
         last = out.with_name(out.stem + ".last.pt")
@@ -510,19 +578,46 @@ def _write_log(rows: list[dict], out: Path) -> None:
 
 
 @torch.no_grad()
-def evaluate(net: ConvNet, scenes: list[Scene], device, *, pos_weight: float | dict[str, float], width_weight: float,
-             bf16_channels_last: bool = False, batch_size: int = 32, keep_predictions: bool = False) -> dict:
+def evaluate(
+    net: ConvNet,
+    scenes: list[Scene],
+    device,
+    *,
+    pos_weight: float | dict[str, float],
+    width_weight: float,
+    bf16_channels_last: bool = False,
+    batch_size: int = 32,
+    keep_predictions: bool = False,
+) -> dict:
     """Validation loss and metrics; with ``keep_predictions`` also ``"predictions"``: the
     predicted quality and the label of every validation grasp. ``pos_weight``: one weight,
     or one per dataset (:func:`dataset_weights`; a dataset without one gets their mean)."""
     net.eval()
-    default = float(np.mean(list(pos_weight.values()))) if isinstance(pos_weight, dict) and pos_weight else 1.0
+    default = (
+        float(np.mean(list(pos_weight.values()))) if isinstance(pos_weight, dict) and pos_weight else 1.0
+    )
     quals, labels, rot_errs, tot, wsum = [], [], [], 0.0, 0.0
     for s in range(0, len(scenes), batch_size):
-        samples = [(sc.grid.astype(np.float32), sc.index, sc.quat, sc.width, sc.label, _weight_of(pos_weight, sc, default))
-                   for sc in scenes[s : s + batch_size]]
+        samples = [
+            (
+                sc.grid.astype(np.float32),
+                sc.index,
+                sc.quat,
+                sc.width,
+                sc.label,
+                _weight_of(pos_weight, sc, default),
+            )
+            for sc in scenes[s : s + batch_size]
+        ]
         b = collate(samples, device)
-        loss, aux = scene_loss(net, b, pos_weight=1.0, width_weight=width_weight, channels_last=bf16_channels_last, bf16=bf16_channels_last)
+        loss, aux = scene_loss(
+            net,
+            b,
+            pos_weight=1.0,
+            width_weight=width_weight,
+            channels_last=bf16_channels_last,
+            bf16=bf16_channels_last,
+        )
         w = float(aux["w"].sum())
         tot += float(loss) * w
         wsum += w
@@ -530,12 +625,20 @@ def evaluate(net: ConvNet, scenes: list[Scene], device, *, pos_weight: float | d
         labels.append(aux["label"].cpu().numpy())
         rot_errs.append(aux["rot_err"][aux["label"] > 0.5].float().cpu().numpy())
     if not quals:
-        return {"val_loss": math.nan, "val_rot_err_deg": math.nan,
-                **{f"val_{k}": math.nan for k in _metrics(np.zeros(1), np.zeros(1))}}
+        return {
+            "val_loss": math.nan,
+            "val_rot_err_deg": math.nan,
+            **{f"val_{k}": math.nan for k in _metrics(np.zeros(1), np.zeros(1))},
+        }
     m = _metrics(np.concatenate(quals), np.concatenate(labels))
     extra = {"predictions": (np.concatenate(quals), np.concatenate(labels))} if keep_predictions else {}
     # the median angle between the predicted and the labelled grasp orientation (the nearer of
     # its two symmetric quaternions) over the positives: 1 - |<q, q'>| = 1 - cos(angle / 2)
     rot = np.concatenate(rot_errs)
     rot_deg = float(np.degrees(2 * np.arccos(np.clip(1 - np.median(rot), -1, 1)))) if len(rot) else math.nan
-    return {"val_loss": tot / max(wsum, 1e-9), "val_rot_err_deg": rot_deg, **{f"val_{k}": v for k, v in m.items()}, **extra}
+    return {
+        "val_loss": tot / max(wsum, 1e-9),
+        "val_rot_err_deg": rot_deg,
+        **{f"val_{k}": v for k, v in m.items()},
+        **extra,
+    }

@@ -18,8 +18,17 @@ import open3d as o3d
 from vgn.camera import CameraIntrinsic
 from vgn.geometry import Transform
 
-__all__ = ["TSDFVolume", "fuse", "fuse_grid", "fuse_surface", "FusedGrid", "grid_from_tsdf_weight", "sanitize_depth",
-           "GRID_RESOLUTION", "SURFACE_RESOLUTION"]
+__all__ = [
+    "TSDFVolume",
+    "fuse",
+    "fuse_grid",
+    "fuse_surface",
+    "FusedGrid",
+    "grid_from_tsdf_weight",
+    "sanitize_depth",
+    "GRID_RESOLUTION",
+    "SURFACE_RESOLUTION",
+]
 
 _DEPTH_TRUNC = 2.0
 #: voxels per side of the network's input grid (the original's, which its checkpoints expect)

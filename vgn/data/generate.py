@@ -40,8 +40,15 @@ from vgn.sim.world import Renderer, renderer_choice
 if TYPE_CHECKING:
     from vgn.data.labels import SceneLabels
 
-__all__ = ["GenerateConfig", "generate", "read_shard", "read_manifest", "shard_path", "DatasetError",
-           "LABELLING_VERSION"]
+__all__ = [
+    "GenerateConfig",
+    "generate",
+    "read_shard",
+    "read_manifest",
+    "shard_path",
+    "DatasetError",
+    "LABELLING_VERSION",
+]
 
 #: The version of the labelling procedure (vgn.data.labels), recorded in the manifest as
 #: ``generator``; a dataset is resumed only by the version that began it. 1: approaches
@@ -114,9 +121,14 @@ class GenerateConfig:
 
     def identity(self) -> dict:
         """The settings that determine shard contents (must match to resume)."""
-        ident = {"scene": self.scene, "objects": self.objects, "seed": self.seed,
-                 "grasps_per_scene": self.grasps_per_scene, "scenes_per_shard": self.scenes_per_shard,
-                 "generator": LABELLING_VERSION}
+        ident = {
+            "scene": self.scene,
+            "objects": self.objects,
+            "seed": self.seed,
+            "grasps_per_scene": self.grasps_per_scene,
+            "scenes_per_shard": self.scenes_per_shard,
+            "generator": LABELLING_VERSION,
+        }
         if self.object_count != "poisson":  # datasets made before the option record none
             ident["object_count"] = self.object_count
         return ident
@@ -152,15 +164,26 @@ def _make_shard(cfg_dict: dict, index: int, write: bool = True):
     while len(grids) < cfg.scenes_per_shard and attempts < 4 * cfg.scenes_per_shard:
         attempts += 1
         scene_seed = int(rng.integers(1 << 31))
-        res = label_scene(runner, np.random.default_rng(scene_seed), cfg.grasps_per_scene, seed=scene_seed,
-                          object_count=cfg.object_count)
+        res = label_scene(
+            runner,
+            np.random.default_rng(scene_seed),
+            cfg.grasps_per_scene,
+            seed=scene_seed,
+            object_count=cfg.object_count,
+        )
         if res is None:
             continue
         trials += res.trials
         parts.append((len(grids), res))
         grids.append(res.grid[0].astype(np.float16))
-        metas.append({"scene": res.scene, "extrinsics": res.extrinsics.tolist(),
-                      "intrinsic": sim.intrinsic.to_list(), "seed": scene_seed})
+        metas.append(
+            {
+                "scene": res.scene,
+                "extrinsics": res.extrinsics.tolist(),
+                "intrinsic": sim.intrinsic.to_list(),
+                "seed": scene_seed,
+            }
+        )
     if not grids:
         raise DatasetError(f"shard {index}: no scene with visible objects in {attempts} attempts")
     arrays: dict[str, np.ndarray] = {
@@ -170,13 +193,27 @@ def _make_shard(cfg_dict: dict, index: int, write: bool = True):
         "orientations": np.concatenate([r.orientations for _, r in parts]),
         "widths": np.concatenate([r.widths for _, r in parts]),
         "labels": np.concatenate([r.labels for _, r in parts]),
-        "meta": np.array(json.dumps({"scenes": metas, "index": index, "trials": trials,
-                                     "renderer": sim.renderer, "seconds": time.perf_counter() - t0})),
+        "meta": np.array(
+            json.dumps(
+                {
+                    "scenes": metas,
+                    "index": index,
+                    "trials": trials,
+                    "renderer": sim.renderer,
+                    "seconds": time.perf_counter() - t0,
+                }
+            )
+        ),
     }
     buf = io.BytesIO()
     np.savez_compressed(buf, allow_pickle=False, **arrays)
-    counts = {"index": index, "labels": int(len(arrays["labels"])), "positives": int(arrays["labels"].sum()),
-              "scenes": len(grids), "seconds": time.perf_counter() - t0}
+    counts = {
+        "index": index,
+        "labels": int(len(arrays["labels"])),
+        "positives": int(arrays["labels"].sum()),
+        "scenes": len(grids),
+        "seconds": time.perf_counter() - t0,
+    }
     if not write:
         return counts, buf.getvalue()
     write_atomic(path, buf.getvalue())
@@ -220,8 +257,13 @@ def _counts(path: Path) -> dict:
     with np.load(path, allow_pickle=False) as z:
         labels = z["labels"]
         meta = json.loads(str(z["meta"]))
-        return {"index": int(meta["index"]), "labels": int(len(labels)), "positives": int(labels.sum()),
-                "scenes": int(z["grids"].shape[0]), "seconds": float(meta.get("seconds", 0.0))}
+        return {
+            "index": int(meta["index"]),
+            "labels": int(len(labels)),
+            "positives": int(labels.sum()),
+            "scenes": int(z["grids"].shape[0]),
+            "seconds": float(meta.get("seconds", 0.0)),
+        }
 
 
 def read_manifest(root: str | Path) -> dict:
@@ -270,7 +312,10 @@ class _Progress:
         pos = sum(s["positives"] for s in shards.values())
         self.bar.n = min(labels, self.total)
         rate = done.get("labels", 0)
-        self.bar.set_postfix(positive=f"{100 * pos / max(labels, 1):.1f}%", last_shard_lps=f"{rate / max(done.get('seconds', 1e-9), 1e-9):.1f}")
+        self.bar.set_postfix(
+            positive=f"{100 * pos / max(labels, 1):.1f}%",
+            last_shard_lps=f"{rate / max(done.get('seconds', 1e-9), 1e-9):.1f}",
+        )
         self.bar.refresh()
 
     def close(self):
@@ -287,19 +332,27 @@ def generate(cfg: GenerateConfig, *, command: str = "") -> dict:
     if mpath.exists():
         old = read_manifest(root)
         old_cfg = old.get("config", {})
-        old_id = {"generator": 1} | {k: v for k, v in old_cfg.items() if k not in ("grasps_target", "renderer")}
+        old_id = {"generator": 1} | {
+            k: v for k, v in old_cfg.items() if k not in ("grasps_target", "renderer")
+        }
         if old_id["generator"] != LABELLING_VERSION:
-            raise DatasetError(f"{root}: was made by labelling procedure version {old_id['generator']}, and this "
-                               f"is version {LABELLING_VERSION} (see vgn.data.generate.LABELLING_VERSION); use another --out "
-                               f"(its shards stay valid for training)")
+            raise DatasetError(
+                f"{root}: was made by labelling procedure version {old_id['generator']}, and this "
+                f"is version {LABELLING_VERSION} (see vgn.data.generate.LABELLING_VERSION); use another --out "
+                f"(its shards stay valid for training)"
+            )
         if old_id != cfg.identity():
-            raise DatasetError(f"{root}: holds a dataset made with other settings {old_id}; "
-                               f"use another --out to make {cfg.identity()}")
+            raise DatasetError(
+                f"{root}: holds a dataset made with other settings {old_id}; "
+                f"use another --out to make {cfg.identity()}"
+            )
         # datasets made before the renderer was recorded do not say which one they used
         if old_cfg.get("renderer", cfg.renderer) != cfg.renderer:
-            raise DatasetError(f"{root}: its shards were rendered with {old_cfg['renderer']!r}, not "
-                               f"{cfg.renderer!r}; resume with --renderer {old_cfg['renderer']} "
-                               f"(or VGN_RENDERER) or use another --out")
+            raise DatasetError(
+                f"{root}: its shards were rendered with {old_cfg['renderer']!r}, not "
+                f"{cfg.renderer!r}; resume with --renderer {old_cfg['renderer']} "
+                f"(or VGN_RENDERER) or use another --out"
+            )
     # what exists already
     shards: dict[int, dict] = {}
     for p in sorted((root / "shards").glob("shard_*.npz")):

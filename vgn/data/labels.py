@@ -30,8 +30,18 @@ from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
 from vgn.tsdf import fuse_grid, fuse_surface
 
-__all__ = ["SceneLabels", "label_scene", "parse_object_count", "draw_object_count", "grasp_frame",
-           "evaluate_grasp_point", "widest_run", "decided", "CROP_LOWER", "CROP_UPPER"]
+__all__ = [
+    "SceneLabels",
+    "label_scene",
+    "parse_object_count",
+    "draw_object_count",
+    "grasp_frame",
+    "evaluate_grasp_point",
+    "widest_run",
+    "decided",
+    "CROP_LOWER",
+    "CROP_UPPER",
+]
 
 CROP_LOWER = np.array([0.02, 0.02, 0.055])
 CROP_UPPER = np.array([0.28, 0.28, 0.30])
@@ -100,9 +110,16 @@ def decided(known: list[bool | None]) -> bool:
     return True
 
 
-def evaluate_grasp_point(trials: GraspTrials, state: int, position: np.ndarray, normal: np.ndarray,
-                         n_yaws: int = N_YAWS, *, motion: SceneMotion | None = None,
-                         isolate: bool = True) -> tuple[Rotation, float, int, int]:
+def evaluate_grasp_point(
+    trials: GraspTrials,
+    state: int,
+    position: np.ndarray,
+    normal: np.ndarray,
+    n_yaws: int = N_YAWS,
+    *,
+    motion: SceneMotion | None = None,
+    isolate: bool = True,
+) -> tuple[Rotation, float, int, int]:
     """Try ``n_yaws`` yaws about the approach axis; returns (orientation, width, label,
     trials that stepped the scene).
 
@@ -163,8 +180,15 @@ def draw_object_count(spec: str, rng: np.random.Generator) -> int:
     return int(rng.integers(span[0], span[1] + 1))
 
 
-def label_scene(trials: GraspTrials, rng: np.random.Generator, n_grasps: int = 120, *,
-                seed: int | None = None, object_count: str = "poisson", isolate: bool = True) -> SceneLabels | None:
+def label_scene(
+    trials: GraspTrials,
+    rng: np.random.Generator,
+    n_grasps: int = 120,
+    *,
+    seed: int | None = None,
+    object_count: str = "poisson",
+    isolate: bool = True,
+) -> SceneLabels | None:
     """Make one scene in ``trials.sim`` and label ``n_grasps`` grasps in it. None if nothing
     is visible. ``object_count``: how many objects the scene gets (``draw_object_count``);
     ``isolate``: see :func:`evaluate_grasp_point`."""

@@ -104,8 +104,9 @@ class GraspTrials:
             self._free_hand = None
 
     # the trial ---------------------------------------------------------------------------------
-    def trial(self, grasp: Transform, state: int, *, motion: SceneMotion | None = None,
-              isolate: bool = True) -> ExecutionResult:
+    def trial(
+        self, grasp: Transform, state: int, *, motion: SceneMotion | None = None, isolate: bool = True
+    ) -> ExecutionResult:
         """One trial of data generation from saved ``state`` (the scene is restored to it
         first): the approach tested without stepping the scene (with the scene's ``motion``
         from ``state``), a certain failure stopped early, and with ``isolate`` the objects
@@ -119,12 +120,15 @@ class GraspTrials:
 
         hooks = Isolation(self) if isolate else None
         try:
-            return execute_grasp(sim, grasp, allow_contact=False, remove=False, early_exit=True, approach=approach,
-                                 hooks=hooks)
+            return execute_grasp(
+                sim, grasp, allow_contact=False, remove=False, early_exit=True, approach=approach, hooks=hooks
+            )
         except _RunAgain:
             self.isolation["run_again"] += 1
             sim.world.restore_state(state)
-            return execute_grasp(sim, grasp, allow_contact=False, remove=False, early_exit=True, approach=approach)
+            return execute_grasp(
+                sim, grasp, allow_contact=False, remove=False, early_exit=True, approach=approach
+            )
 
     # the approach ---------------------------------------------------------------------------------
     def approach_collision(self, grasp: Transform, motion: SceneMotion | None = None) -> Outcome | None:
@@ -261,7 +265,11 @@ class GraspTrials:
         for k in range(1, n + 1):
             for b, (pos, orn) in poses.items():
                 p.resetBasePositionAndOrientation(b, (np.asarray(pos) + way * (k / n)).tolist(), orn)
-            in_way.update(u for u in others if u not in in_way and (self._near(hand, u, gap) or self._near(held, u, gap)))
+            in_way.update(
+                u
+                for u in others
+                if u not in in_way and (self._near(hand, u, gap) or self._near(held, u, gap))
+            )
         for b, (pos, orn) in poses.items():
             p.resetBasePositionAndOrientation(b, pos, orn)
         self.set_aside(in_way | {held})

@@ -23,8 +23,16 @@ from vgn.grasp import Grasp
 if TYPE_CHECKING:
     from vgn.sim.scene import ClutterSim
 
-__all__ = ["Outcome", "FAILURE_REASONS", "Recording", "ExecutionResult", "CloseHooks", "execute_grasp",
-           "pregrasp_pose", "retreat_pose"]
+__all__ = [
+    "Outcome",
+    "FAILURE_REASONS",
+    "Recording",
+    "ExecutionResult",
+    "CloseHooks",
+    "execute_grasp",
+    "pregrasp_pose",
+    "retreat_pose",
+]
 
 
 class Outcome(StrEnum):
@@ -40,7 +48,12 @@ class Outcome(StrEnum):
     SLIPPED = "slipped"  # something was between the fingers, but not after lifting
 
 
-FAILURE_REASONS = (Outcome.COLLISION_PREGRASP, Outcome.COLLISION_APPROACH, Outcome.NOTHING_GRASPED, Outcome.SLIPPED)
+FAILURE_REASONS = (
+    Outcome.COLLISION_PREGRASP,
+    Outcome.COLLISION_APPROACH,
+    Outcome.NOTHING_GRASPED,
+    Outcome.SLIPPED,
+)
 
 
 @dataclass
@@ -62,7 +75,9 @@ class Recording:
         return {
             "gripper": np.asarray(self.gripper, dtype=np.float32).reshape(-1, 7),
             "width": np.asarray(self.width, dtype=np.float32),
-            "objects": np.asarray(self.objects, dtype=np.float32).reshape(len(self.gripper), len(self.object_names), 7),
+            "objects": np.asarray(self.objects, dtype=np.float32).reshape(
+                len(self.gripper), len(self.object_names), 7
+            ),
         }
 
 
@@ -140,7 +155,9 @@ def execute_grasp(
     T_world_pregrasp = pregrasp_pose(T_world_grasp)
     T_world_retreat = retreat_pose(T_world_grasp)
     if approach is not None and (allow_contact or record):
-        raise ValueError("a replaced approach is data generation's: it needs allow_contact=False, record=False")
+        raise ValueError(
+            "a replaced approach is data generation's: it needs allow_contact=False, record=False"
+        )
 
     rec = None
     on_step = None
@@ -154,8 +171,11 @@ def execute_grasp(
             rec.gripper.append(g.tcp_pose().to_list())
             rec.width.append(g.read_width())
             # a removed object (the one grasped, or one that fell off) is recorded as NaN
-            rec.objects.append(np.array([world.get_pose(u).to_list() if u in sim.objects
-                                         else np.full(7, np.nan) for u in uids]).reshape(-1, 7))
+            rec.objects.append(
+                np.array(
+                    [world.get_pose(u).to_list() if u in sim.objects else np.full(7, np.nan) for u in uids]
+                ).reshape(-1, 7)
+            )
 
         def on_step() -> None:
             counter[0] += 1

@@ -75,8 +75,12 @@ _TEMPLATE = """<?xml version="1.0" ?>
 
 def hand_mesh_paths() -> dict[str, Path]:
     root = Path(pybullet_data.getDataPath()) / "franka_panda" / "meshes"
-    return {"hand": root / "visual" / "hand.obj", "finger": root / "visual" / "finger.obj",
-            "hand_collision": root / "collision" / "hand.obj", "finger_collision": root / "collision" / "finger.obj"}
+    return {
+        "hand": root / "visual" / "hand.obj",
+        "finger": root / "visual" / "finger.obj",
+        "hand_collision": root / "collision" / "hand.obj",
+        "finger_collision": root / "collision" / "finger.obj",
+    }
 
 
 def hand_urdf_path() -> Path:
@@ -131,16 +135,27 @@ class Gripper:
         self.j1 = self.joints["panda_finger_joint1"]
         self.j2 = self.joints["panda_finger_joint2"]
         self.constraint = p.createConstraint(
-            parentBodyUniqueId=self.uid, parentLinkIndex=-1, childBodyUniqueId=-1, childLinkIndex=-1,
-            jointType=pybullet.JOINT_FIXED, jointAxis=[0, 0, 0],
-            parentFramePosition=[0, 0, 0], childFramePosition=PARK.translation.tolist(),
-            parentFrameOrientation=[0, 0, 0, 1], childFrameOrientation=[0, 0, 0, 1],
+            parentBodyUniqueId=self.uid,
+            parentLinkIndex=-1,
+            childBodyUniqueId=-1,
+            childLinkIndex=-1,
+            jointType=pybullet.JOINT_FIXED,
+            jointAxis=[0, 0, 0],
+            parentFramePosition=[0, 0, 0],
+            childFramePosition=PARK.translation.tolist(),
+            parentFrameOrientation=[0, 0, 0, 1],
+            childFrameOrientation=[0, 0, 0, 1],
         )
         p.changeConstraint(self.constraint, maxForce=300)
         gear = p.createConstraint(
-            parentBodyUniqueId=self.uid, parentLinkIndex=self.j1, childBodyUniqueId=self.uid, childLinkIndex=self.j2,
-            jointType=pybullet.JOINT_GEAR, jointAxis=[1, 0, 0],
-            parentFramePosition=[0, 0, 0], childFramePosition=[0, 0, 0],
+            parentBodyUniqueId=self.uid,
+            parentLinkIndex=self.j1,
+            childBodyUniqueId=self.uid,
+            childLinkIndex=self.j2,
+            jointType=pybullet.JOINT_GEAR,
+            jointAxis=[1, 0, 0],
+            parentFramePosition=[0, 0, 0],
+            childFramePosition=[0, 0, 0],
         )
         p.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=50)
         self.T_world_tcp = PARK * self.T_body_tcp
@@ -152,7 +167,9 @@ class Gripper:
         for j in (self.j1, self.j2):
             if kinematic:
                 p.resetJointState(self.uid, j, half_width)
-            p.setJointMotorControl2(self.uid, j, pybullet.POSITION_CONTROL, targetPosition=half_width, force=20)
+            p.setJointMotorControl2(
+                self.uid, j, pybullet.POSITION_CONTROL, targetPosition=half_width, force=20
+            )
 
     def _hold(self, T_world_body: Transform) -> None:
         self.world.p.changeConstraint(
@@ -212,7 +229,9 @@ class Gripper:
         p = self.world.p
         return float(p.getJointState(self.uid, self.j1)[0] + p.getJointState(self.uid, self.j2)[0])
 
-    def _line(self, T: Transform, target: Transform, eef_step: float, vel: float) -> tuple[int, np.ndarray, int]:
+    def _line(
+        self, T: Transform, target: Transform, eef_step: float, vel: float
+    ) -> tuple[int, np.ndarray, int]:
         """The straight move from ``T`` to ``target``'s position: (waypoints, step between
         them, physics steps per waypoint)."""
         diff = target.translation - T.translation
@@ -231,13 +250,25 @@ class Gripper:
         change, constraint = self.world.p.changeConstraint, self.constraint
 
         def hold(position: np.ndarray) -> None:
-            change(constraint, jointChildPivot=(position + offset).tolist(), jointChildFrameOrientation=quat,
-                   maxForce=300)
+            change(
+                constraint,
+                jointChildPivot=(position + offset).tolist(),
+                jointChildFrameOrientation=quat,
+                maxForce=300,
+            )
 
         return hold
 
-    def move_tcp_xyz(self, target: Transform, *, eef_step: float = 0.002, vel: float = 0.10,
-                     abort_on_contact: bool = True, on_step=None, abort_if=None) -> bool:
+    def move_tcp_xyz(
+        self,
+        target: Transform,
+        *,
+        eef_step: float = 0.002,
+        vel: float = 0.10,
+        abort_on_contact: bool = True,
+        on_step=None,
+        abort_if=None,
+    ) -> bool:
         """Move the TCP in a straight line to ``target``'s position in ``eef_step`` steps at
         ``vel`` m/s. Returns True if it stopped early, on a contact (``abort_on_contact``) or
         because ``abort_if()`` said so after a step."""
@@ -277,8 +308,15 @@ class Gripper:
         p.resetBaseVelocity(self.uid, lin, ang)
         self.set_finger_states(tuple((q, 0.0 if pose_only else dq) for q, dq in fingers))
 
-    def free_approach(self, T_pregrasp: Transform, T_grasp: Transform, *, eef_step: float = 0.002,
-                      vel: float = 0.10, stop=None) -> tuple[list[tuple[int, tuple]], tuple, int, Transform] | None:
+    def free_approach(
+        self,
+        T_pregrasp: Transform,
+        T_grasp: Transform,
+        *,
+        eef_step: float = 0.002,
+        vel: float = 0.10,
+        stop=None,
+    ) -> tuple[list[tuple[int, tuple]], tuple, int, Transform] | None:
         """Simulate :meth:`move_tcp_xyz` from ``T_pregrasp`` to ``T_grasp`` (the same
         waypoints, steps and hold) in this hand's world, which must hold nothing else.
         Returns ``(checks, final, steps, T_world_tcp)``: for each waypoint's contact test

@@ -85,8 +85,9 @@ def _valid_urdf(path: Path) -> bool:
     return root.tag == "robot" and root.find("link") is not None
 
 
-def _from_dir(name: str, folder: Path, *, global_scale: float = 1.0, description: str = "",
-              select=None) -> ObjectSet:
+def _from_dir(
+    name: str, folder: Path, *, global_scale: float = 1.0, description: str = "", select=None
+) -> ObjectSet:
     if not folder.is_dir():
         raise ObjectSetError(f"object set {name!r}: {folder} is not a directory")
     urdfs = sorted(folder.glob("*.urdf"))
@@ -111,17 +112,31 @@ def _random_set(split: str) -> ObjectSet:
             urdfs.extend(u for u in sorted(d.glob("*.urdf")) if _valid_urdf(u))
     if not urdfs:
         raise ObjectSetError(f"no URDF in {root}")
-    return ObjectSet(f"random/{split}", tuple(urdfs), 0.5,
-                     f"pybullet_data random_urdfs, {split} split (id % 5 {'==' if split == 'test' else '!='} 0), x0.5")
+    return ObjectSet(
+        f"random/{split}",
+        tuple(urdfs),
+        0.5,
+        f"pybullet_data random_urdfs, {split} split (id % 5 {'==' if split == 'test' else '!='} 0), x0.5",
+    )
 
 
 REGISTRY = {
-    "blocks": lambda: _from_dir("blocks", SCENES_DIR / "blocks", global_scale=1.67,
-                                description="primitive shapes of our own (cuboids, cylinders, prisms), x1.67"),
-    "everyday/train": lambda: _from_dir("everyday/train", SCENES_DIR / "everyday" / "train",
-                                        description="procedural everyday objects, train split"),
-    "everyday/test": lambda: _from_dir("everyday/test", SCENES_DIR / "everyday" / "test",
-                                       description="procedural everyday objects, test split"),
+    "blocks": lambda: _from_dir(
+        "blocks",
+        SCENES_DIR / "blocks",
+        global_scale=1.67,
+        description="primitive shapes of our own (cuboids, cylinders, prisms), x1.67",
+    ),
+    "everyday/train": lambda: _from_dir(
+        "everyday/train",
+        SCENES_DIR / "everyday" / "train",
+        description="procedural everyday objects, train split",
+    ),
+    "everyday/test": lambda: _from_dir(
+        "everyday/test",
+        SCENES_DIR / "everyday" / "test",
+        description="procedural everyday objects, test split",
+    ),
     "random/train": lambda: _random_set("train"),
     "random/test": lambda: _random_set("test"),
 }

@@ -37,7 +37,9 @@ class RaycastCamera:
         self._geometry: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         self._pixels: dict[tuple, np.ndarray] = {}
 
-    def grid_pixels(self, extrinsic: Transform, size: float, resolution: int, eps: float = 0.01) -> np.ndarray:
+    def grid_pixels(
+        self, extrinsic: Transform, size: float, resolution: int, eps: float = 0.01
+    ) -> np.ndarray:
         """Flat indices (v * W + u) of the pixels that integrating one view into a TSDF of
         the cube [0, size]^3 at ``resolution`` reads. Open3D takes voxel centre ``c`` to
         pixel ``int(f * x / z + c + 0.5)`` in float32; where that lies within ``eps`` of a
@@ -138,7 +140,7 @@ class RaycastCamera:
                 y = np.broadcast_to(self._ys[:, None], (k.height, k.width)).reshape(-1)
             else:
                 x, y = self._xs[px % k.width], self._ys[px // k.width]
-            block = rays[i:i + n]
+            block = rays[i : i + n]
             block[:, :3] = c
             block[:, 3:] = np.outer(x, R[:, 0]) + np.outer(y, R[:, 1]) + R[:, 2]
             i += n
@@ -148,8 +150,8 @@ class RaycastCamera:
         i = 0
         for img, px, n in zip(out, pixels, counts):
             if px is None:
-                img[:] = t[i:i + n]
+                img[:] = t[i : i + n]
             else:
-                img[px] = t[i:i + n]
+                img[px] = t[i : i + n]
             i += n
         return out.reshape(-1, k.height, k.width)

@@ -84,7 +84,9 @@ class ClutterSim:
         if choice == "egl" and not egl:
             choice = "tiny"
         self.world = World(gui=gui, egl=choice == "egl")
-        self.camera = RaycastCamera(self.world, intrinsic) if choice == "raycast" else Camera(self.world, intrinsic)
+        self.camera = (
+            RaycastCamera(self.world, intrinsic) if choice == "raycast" else Camera(self.world, intrinsic)
+        )
         self.intrinsic = intrinsic
         self.objects: dict[int, SceneObject] = {}
         self.seed: int | None = None
@@ -96,8 +98,11 @@ class ClutterSim:
         self.world.reset()
         self.objects = {}
         self.table = self.world.load_urdf(
-            ASSETS_DIR / "table.urdf", Transform(Rotation.identity(), [0.15, 0.15, TABLE_HEIGHT]),
-            fixed=True, track=False, name="table",
+            ASSETS_DIR / "table.urdf",
+            Transform(Rotation.identity(), [0.15, 0.15, TABLE_HEIGHT]),
+            fixed=True,
+            track=False,
+            name="table",
         )
         self.gripper = Gripper(self.world)
 
@@ -131,13 +136,19 @@ class ClutterSim:
             self._generate_packed(n_objects, rng)
 
     def _generate_pile(self, n: int, rng: np.random.Generator) -> None:
-        box = self.world.load_urdf(ASSETS_DIR / "pile_box.urdf",
-                                   Transform(Rotation.identity(), [0.02, 0.02, TABLE_HEIGHT]), fixed=True, track=False)
+        box = self.world.load_urdf(
+            ASSETS_DIR / "pile_box.urdf",
+            Transform(Rotation.identity(), [0.02, 0.02, TABLE_HEIGHT]),
+            fixed=True,
+            track=False,
+        )
         for urdf in self.object_set.choose(rng, n):
             rotation = Rotation.from_quat(_random_quat(rng))
             xy = rng.uniform(self.size / 3, 2 * self.size / 3, 2)
             scale = rng.uniform(0.8, 1.0)
-            self.add_object(urdf, Transform(rotation, np.r_[xy, TABLE_HEIGHT + 0.2]), self.object_set.global_scale * scale)
+            self.add_object(
+                urdf, Transform(rotation, np.r_[xy, TABLE_HEIGHT + 0.2]), self.object_set.global_scale * scale
+            )
             self.wait_for_rest(timeout=1.0)
         self.world.p.removeBody(box.uid)
         self.remove_and_wait()
@@ -151,7 +162,9 @@ class ClutterSim:
             angle = rng.uniform(0.0, 2 * np.pi)
             rotation = Rotation.from_rotvec([0.0, 0.0, angle])
             scale = rng.uniform(0.7, 0.9)
-            obj = self.add_object(urdf, Transform(rotation, [x, y, 1.0]), self.object_set.global_scale * scale)
+            obj = self.add_object(
+                urdf, Transform(rotation, [x, y, 1.0]), self.object_set.global_scale * scale
+            )
             lo, hi = self.world.get_aabb(obj.uid)
             z = TABLE_HEIGHT + 0.5 * (hi[2] - lo[2]) + 0.002
             self.world.set_pose(obj.uid, Transform(rotation, [x, y, z]))
@@ -200,13 +213,15 @@ class ClutterSim:
         objs = []
         for uid, o in self.objects.items():
             pose = self.world.get_pose(uid)
-            objs.append({
-                "name": o.name,
-                "urdf": portable_path(o.urdf),
-                "scale": o.scale,
-                "position": pose.translation.tolist(),
-                "orientation_xyzw": pose.rotation.as_quat().tolist(),
-            })
+            objs.append(
+                {
+                    "name": o.name,
+                    "urdf": portable_path(o.urdf),
+                    "scale": o.scale,
+                    "position": pose.translation.tolist(),
+                    "orientation_xyzw": pose.rotation.as_quat().tolist(),
+                }
+            )
         return {
             "format": SCENE_FORMAT,
             "version": 1,
@@ -259,7 +274,9 @@ class ClutterSim:
             return self.camera.render_many(extrinsics, uids, pixels=pixels)
         return np.stack([self.camera.render(e) for e in extrinsics])
 
-    def scan(self, n_views: int = 6, *, grid_resolution: int | None = 40) -> tuple[np.ndarray, list[Transform]]:
+    def scan(
+        self, n_views: int = 6, *, grid_resolution: int | None = 40
+    ) -> tuple[np.ndarray, list[Transform]]:
         """The benchmark scan: ``n_views`` views on a circle (FACTS.md), rendered for a
         TSDF at ``grid_resolution`` (None: whole images; see :meth:`render`)."""
         views = circle_views(self.size, n_views)

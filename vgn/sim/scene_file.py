@@ -22,8 +22,16 @@ from vgn.files import write_atomic
 from vgn.geometry import Rotation, Transform
 from vgn.paths import REPO_DIR
 
-__all__ = ["SCENE_FORMAT", "SceneError", "PlacedObject", "validate_scene", "read_scene_file", "write_scene_file",
-           "portable_path", "resolve_path"]
+__all__ = [
+    "SCENE_FORMAT",
+    "SceneError",
+    "PlacedObject",
+    "validate_scene",
+    "read_scene_file",
+    "write_scene_file",
+    "portable_path",
+    "resolve_path",
+]
 
 SCENE_FORMAT = "vgn-scene"
 
@@ -92,7 +100,9 @@ def validate_scene(state: Any) -> list[PlacedObject]:
             raise SceneError(f"{where}.scale: must be positive")
         if abs(np.linalg.norm(q) - 1.0) > 1e-3:
             raise SceneError(f"{where}.orientation_xyzw: not a unit quaternion")
-        out.append(PlacedObject(path, scale, str(o.get("name", path.stem)), Transform(Rotation.from_quat(q), pos)))
+        out.append(
+            PlacedObject(path, scale, str(o.get("name", path.stem)), Transform(Rotation.from_quat(q), pos))
+        )
     return out
 
 

@@ -74,10 +74,15 @@ def gripper_parts(detail: str = "collision") -> dict[str, trimesh.Trimesh]:
 
     paths = hand_mesh_paths()
     suffix = "_collision" if detail == "collision" else ""
-    hand: Any = trimesh.load(paths["hand" + suffix], force="mesh", process=False)  # Trimesh, with force="mesh"
+    hand: Any = trimesh.load(
+        paths["hand" + suffix], force="mesh", process=False
+    )  # Trimesh, with force="mesh"
     finger: Any = trimesh.load(paths["finger" + suffix], force="mesh", process=False)
     tcp = GRIPPER.T_body_tcp.translation[2]
-    hand = trimesh.Trimesh(np.asarray(hand.vertices) + [0, 0, GRIPPER.mesh_z - tcp], hand.faces, process=False)
-    finger = trimesh.Trimesh(np.asarray(finger.vertices) + [0, 0, GRIPPER.finger_joint_z - tcp], finger.faces,
-                             process=False)
+    hand = trimesh.Trimesh(
+        np.asarray(hand.vertices) + [0, 0, GRIPPER.mesh_z - tcp], hand.faces, process=False
+    )
+    finger = trimesh.Trimesh(
+        np.asarray(finger.vertices) + [0, 0, GRIPPER.finger_joint_z - tcp], finger.faces, process=False
+    )
     return {"hand": hand, "finger": finger}

@@ -163,8 +163,16 @@ class World:
         self.close()
 
     # bodies -------------------------------------------------------------------------------
-    def load_urdf(self, urdf: str | Path, pose: Transform, *, scale: float = 1.0, fixed: bool = False,
-                  track: bool = True, name: str = "") -> Body:
+    def load_urdf(
+        self,
+        urdf: str | Path,
+        pose: Transform,
+        *,
+        scale: float = 1.0,
+        fixed: bool = False,
+        track: bool = True,
+        name: str = "",
+    ) -> Body:
         """Load a URDF and place its base (centre-of-mass frame) at ``pose``."""
         uid = self.p.loadURDF(
             str(urdf),
@@ -173,7 +181,9 @@ class World:
             globalScaling=float(scale),
             useFixedBase=fixed,
         )
-        self.p.resetBasePositionAndOrientation(uid, pose.translation.tolist(), pose.rotation.as_quat().tolist())
+        self.p.resetBasePositionAndOrientation(
+            uid, pose.translation.tolist(), pose.rotation.as_quat().tolist()
+        )
         body = Body(uid, str(urdf), float(scale), name or Path(urdf).stem)
         if track:
             self.bodies[uid] = body
@@ -188,7 +198,9 @@ class World:
         return Transform(Rotation.from_quat(ori), pos)
 
     def set_pose(self, uid: int, pose: Transform) -> None:
-        self.p.resetBasePositionAndOrientation(uid, pose.translation.tolist(), pose.rotation.as_quat().tolist())
+        self.p.resetBasePositionAndOrientation(
+            uid, pose.translation.tolist(), pose.rotation.as_quat().tolist()
+        )
 
     def get_velocity(self, uid: int) -> tuple[np.ndarray, np.ndarray]:
         lin, ang = self.p.getBaseVelocity(uid)
@@ -229,7 +241,9 @@ class World:
 class Camera:
     """Renders depth images from a world with a pinhole camera (OpenCV extrinsics)."""
 
-    def __init__(self, world: World, intrinsic: CameraIntrinsic, near: float = NEAR, far: float = FAR) -> None:
+    def __init__(
+        self, world: World, intrinsic: CameraIntrinsic, near: float = NEAR, far: float = FAR
+    ) -> None:
         self.world = world
         self.intrinsic = intrinsic
         self.near, self.far = near, far
@@ -251,10 +265,16 @@ class Camera:
         nothing hold the far plane."""
         view = np.diag([1.0, -1.0, -1.0, 1.0]) @ extrinsic.as_matrix()  # OpenCV -> GL camera axes
         w, h = self.intrinsic.width, self.intrinsic.height
-        renderer = pybullet.ER_BULLET_HARDWARE_OPENGL if self.world.egl_plugin >= 0 else pybullet.ER_TINY_RENDERER
+        renderer = (
+            pybullet.ER_BULLET_HARDWARE_OPENGL if self.world.egl_plugin >= 0 else pybullet.ER_TINY_RENDERER
+        )
         res = self.world.p.getCameraImage(
-            w, h, view.flatten(order="F").tolist(), self._proj,
-            renderer=renderer, flags=pybullet.ER_NO_SEGMENTATION_MASK,
+            w,
+            h,
+            view.flatten(order="F").tolist(),
+            self._proj,
+            renderer=renderer,
+            flags=pybullet.ER_NO_SEGMENTATION_MASK,
         )
         zbuf = np.asarray(res[3], dtype=np.float64).reshape(h, w)
         depth = self.far * self.near / (self.far - (self.far - self.near) * zbuf)
