@@ -53,6 +53,22 @@ def random_ckpt(tmp_path) -> Path:
     return path
 
 
+@pytest.fixture
+def make_sim():
+    """``make_sim(*args, **kw)`` builds a :class:`ClutterSim`; every one is closed after the test."""
+    from vgn.sim.scene import ClutterSim
+
+    made = []
+
+    def make(*args, **kw):
+        made.append(ClutterSim(*args, **kw))
+        return made[-1]
+
+    yield make
+    for sim in made:
+        sim.close()
+
+
 @pytest.fixture(scope="session")
 def blocks_scene():
     """A rendered and fused pile of 4 blocks: (sim, depth, views, grid)."""
@@ -63,4 +79,5 @@ def blocks_scene():
     sim.reset(4, np.random.default_rng(3), seed=3)
     depth, views = sim.scan(6, grid_resolution=None)  # whole images, as a camera records them
     grid = fuse(depth, sim.intrinsic, views).grid()
-    return sim, depth, views, grid
+    yield sim, depth, views, grid
+    sim.close()

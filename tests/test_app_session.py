@@ -10,6 +10,7 @@ from app.session import MAX_ATTEMPTS, AppError, Session
 from vgn.benchmark import ROUND_ENDS
 from vgn.grasp import SCHEMA_PATH
 from vgn.observation import Observation, save_observation
+from vgn.sim.execution import FAILURE_REASONS
 
 
 def same_scene(a: dict, b: dict) -> bool:
@@ -83,8 +84,8 @@ def test_select_execute_reset_and_export(session):
 
 def test_clutter_removal_step_and_rounds(session):
     session.new_scene(seed=11)
-    r = session.step()
-    assert r is None or r.reason
+    r = session.step()  # a new scene at ε 0.5 has grasps: the step executes the strategy's first
+    assert r is not None and r.reason in ("success", *FAILURE_REASONS)
     # step until the round is over: it then says why, and a further step does nothing
     for _ in range(12):
         if session.step() is None:

@@ -6,12 +6,12 @@ from vgn.detection import DetectionParams, Detector
 from vgn.geometry import Rotation, Transform
 from vgn.network import load_network
 from vgn.sim.objects import get_object_set
-from vgn.sim.scene import TABLE_HEIGHT, ClutterSim
-from vgn.tsdf import fuse
+from vgn.sim.scene import TABLE_HEIGHT
+from vgn.tsdf import fuse_grid
 
 
-def test_reference_grasps_close_across_the_narrow_side_of_boxes(reference_ckpt):
-    sim = ClutterSim("pile", "blocks", egl=False)
+def test_reference_grasps_close_across_the_narrow_side_of_boxes(reference_ckpt, make_sim):
+    sim = make_sim("pile", "blocks", egl=False)
     sim.clear()
     bar = next(u for u in get_object_set("blocks").urdfs if u.stem == "block_bar")  # 3 x 6 x 3 cm
     boxes = [((0.09, 0.10), 0.3), ((0.20, 0.12), 1.2), ((0.14, 0.21), -0.5)]
@@ -19,10 +19,10 @@ def test_reference_grasps_close_across_the_narrow_side_of_boxes(reference_ckpt):
         sim.add_object(bar, Transform(Rotation.from_euler("z", yaw), [x, y, TABLE_HEIGHT + 0.0151]), 1.0)
     sim.wait_for_rest()
     depth, views = sim.scan(6)
-    grid = fuse(depth, sim.intrinsic, views).grid()
-    det = Detector(load_network(reference_ckpt), DetectionParams(threshold=0.9, strategy="quality")).detect(
-        grid, 0.3 / 40
-    )
+    fused = fuse_grid(depth, sim.intrinsic, views, size=sim.size)
+    det = Detector(
+        load_network(reference_ckpt), DetectionParams(threshold=0.9, strategy="quality")
+    ).detect_fused(fused)
     assert len(det) >= 3
     for uid in sim.objects:
         T = sim.world.get_pose(uid)

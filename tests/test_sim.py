@@ -8,15 +8,15 @@ from vgn.geometry import Rotation, Transform
 from vgn.sim.execution import Outcome, execute_grasp
 from vgn.sim.gripper import GRIPPER, Gripper
 from vgn.sim.objects import REGISTRY, ObjectSetError, get_object_set
-from vgn.sim.scene import TABLE_HEIGHT, ClutterSim
+from vgn.sim.scene import TABLE_HEIGHT
 from vgn.sim.scene_file import SceneError
 from vgn.sim.world import Camera, World
 
 TOP_DOWN = Rotation.from_euler("x", np.pi)  # grasp z (approach) pointing down
 
 
-def single_block_sim(urdf="block_bar", yaw=0.0):
-    sim = ClutterSim("pile", "blocks")
+def single_block_sim(make_sim, urdf="block_bar", yaw=0.0):
+    sim = make_sim("pile", "blocks")
     sim.clear()
     path = get_object_set("blocks").urdfs[[u.stem for u in get_object_set("blocks").urdfs].index(urdf)]
     sim.add_object(path, Transform(Rotation.from_euler("z", yaw), [0.15, 0.15, TABLE_HEIGHT + 0.0155]), 1.0)
@@ -54,21 +54,23 @@ def test_gripper_dimensions_measured_in_the_sim():
     assert np.linalg.norm(frames[0] - frames[1]) == pytest.approx(0.08, abs=1e-4)
     tip_z = frames[0][2] - 0.0538
     assert 0.5 - tip_z == pytest.approx(GRIPPER.finger_depth, abs=1e-3)
-    assert GRIPPER.T_body_tcp.translation[2] == pytest.approx(0.022)
+    # the TCP is 0.022 m along the hand's approach from its body frame (FACTS.md): the hand
+    # held at a TCP pose pointing down has its body 0.022 m above it
+    assert w.get_pose(g.uid).translation[2] == pytest.approx(0.5 + 0.022, abs=1e-9)
+    np.testing.assert_allclose(g.tcp_pose().translation, T.translation, atol=1e-9)
     w.close()
 
 
 @pytest.mark.parametrize("name", sorted(REGISTRY))
-def test_every_registered_set_builds_a_scene(name):
+def test_every_registered_set_builds_a_scene(name, make_sim):
     s = get_object_set(name)
     assert len(s) >= 5
-    sim = ClutterSim("pile", name)
+    sim = make_sim("pile", name)
     sim.reset(3, np.random.default_rng(0))
     assert 1 <= sim.num_objects <= 3
     for uid in sim.objects:
         p = sim.world.get_pose(uid).translation
         assert np.all(p >= 0) and np.all(p <= 0.3)
-    sim.close()
 
 
 def test_unknown_or_empty_object_sets(tmp_path):
@@ -89,13 +91,13 @@ def test_original_folder_by_path(vgn_data):
 
 
 @pytest.mark.parametrize("kind", ["pile", "packed"])
-def test_scene_json_round_trip(tmp_path, kind):
-    sim = ClutterSim(kind, "blocks", egl=False)
+def test_scene_json_round_trip(tmp_path, kind, make_sim):
+    sim = make_sim(kind, "blocks", egl=False)
     sim.reset(4, np.random.default_rng(5), seed=5)
     path = tmp_path / "scene.json"
     sim.save(path)
     before = json.loads(path.read_text())["objects"]
-    other = ClutterSim(kind, "blocks", egl=False)
+    other = make_sim(kind, "blocks", egl=False)
     other.load(path)
     assert other.num_objects == sim.num_objects == len(before)
     for (uid, obj), ref in zip(other.objects.items(), before):
@@ -152,8 +154,8 @@ def test_scene_json_round_trip(tmp_path, kind):
         ({"format": "vgn-scene", "objects": [{"scale": 1}]}, "urdf: missing"),
     ],
 )
-def test_malformed_scenes_leave_the_scene_as_it_was(tmp_path, bad, msg):
-    sim = ClutterSim("pile", "blocks")
+def test_malformed_scenes_leave_the_scene_as_it_was(tmp_path, bad, msg, make_sim):
+    sim = make_sim("pile", "blocks")
     sim.reset(3, np.random.default_rng(1))
     before = sim.get_state()
     p = tmp_path / "bad.json"
@@ -166,8 +168,8 @@ def test_malformed_scenes_leave_the_scene_as_it_was(tmp_path, bad, msg):
         sim.load(p)
 
 
-def test_depth_back_projects_onto_the_table():
-    sim = ClutterSim("pile", "blocks")
+def test_depth_back_projects_onto_the_table(make_sim):
+    sim = make_sim("pile", "blocks")
     cam = Camera(sim.world, DEFAULT_INTRINSIC)
     from vgn.camera import circle_views
 
@@ -230,11 +232,11 @@ def test_egl_tiny_and_raycast_renderers_give_the_same_depth():
     assert within_rc > 0.99
 
 
-def _compare_renderers(kind, objects, seed):
+def _compare_renderers(make_sim, kind, objects, seed):
     from vgn.tsdf import fuse
 
-    a = ClutterSim(kind, objects, renderer="raycast")
-    b = ClutterSim(kind, objects, renderer="tiny")
+    a = make_sim(kind, objects, renderer="raycast")
+    b = make_sim(kind, objects, renderer="tiny")
     assert (a.renderer, b.renderer) == ("raycast", "tiny")
     a.reset(4, np.random.default_rng(seed))
     b.set_state(a.get_state())
@@ -246,9 +248,9 @@ def _compare_renderers(kind, objects, seed):
     return err, np.abs(ga - gb)
 
 
-def test_raycast_renderer_gives_pybullets_depth():
+def test_raycast_renderer_gives_pybullets_depth(make_sim):
     # the default renderer casts rays at the visual meshes; TinyRenderer is what the original used
-    err, grid_err = _compare_renderers("pile", "blocks", 2)
+    err, grid_err = _compare_renderers(make_sim, "pile", "blocks", 2)
     # as close as EGL and TinyRenderer are to each other (TinyRenderer's depth is 0.3 mm off
     # both on flat faces; EGL and ray casting agree to 0.01 mm, test below)
     assert np.median(err) < 1e-3
@@ -256,33 +258,33 @@ def test_raycast_renderer_gives_pybullets_depth():
     assert np.mean(grid_err > 0.05) < 0.01
 
 
-def test_raycast_renderer_on_mesh_objects(vgn_data):
-    err, grid_err = _compare_renderers("packed", str(vgn_data / "packed" / "train"), 5)
+def test_raycast_renderer_on_mesh_objects(vgn_data, make_sim):
+    err, grid_err = _compare_renderers(make_sim, "packed", str(vgn_data / "packed" / "train"), 5)
     assert np.median(err) < 1e-3
     assert np.mean(err < 2e-3) > 0.97
     assert np.mean(grid_err > 0.05) < 0.01
 
 
-def test_casting_only_the_pixels_a_grid_reads_gives_the_same_grid():
+def test_casting_only_the_pixels_a_grid_reads_gives_the_same_grid(make_sim):
     from vgn.camera import circle_views, random_views
     from vgn.tsdf import fuse
 
-    sim = ClutterSim("pile", "blocks", renderer="raycast")
+    sim = make_sim("pile", "blocks", renderer="raycast")
     sim.reset(4, np.random.default_rng(7))
     rng = np.random.default_rng(0)
     for views in (circle_views(sim.size, 6), random_views(sim.size, rng), random_views(sim.size, rng)):
         full = sim.render(views)
+        # at the network's 40^3 most pixels are not cast...
+        assert np.mean(sim.render(views, grid_resolution=40) == full) < 0.6
         for res in (40, 120):
             part = sim.render(views, grid_resolution=res)
-            if res == 40:
-                assert np.mean(part == full) < 0.6  # most pixels were not cast...
             g_full = fuse(full, sim.intrinsic, views, resolution=res).grid()
             g_part = fuse(part, sim.intrinsic, views, resolution=res).grid()
             np.testing.assert_array_equal(g_part, g_full)  # ...and no voxel reads them
 
 
-def test_top_down_grasp_lifts_a_block_and_records_motion():
-    sim = single_block_sim("block_bar")
+def test_top_down_grasp_lifts_a_block_and_records_motion(make_sim):
+    sim = single_block_sim(make_sim, "block_bar")
     # the bar is 3 cm wide along x and 6 cm along y: close across x (grasp y along world x)
     T = Transform(TOP_DOWN * Rotation.from_euler("z", np.pi / 2), [0.15, 0.15, TABLE_HEIGHT + 0.02])
     res = execute_grasp(sim, T, record=True)
@@ -295,8 +297,8 @@ def test_top_down_grasp_lifts_a_block_and_records_motion():
     assert np.isnan(arr["objects"][-1, 0, 0])  # and was removed
 
 
-def test_failure_reasons():
-    sim = single_block_sim("block_bar")
+def test_failure_reasons(make_sim):
+    sim = single_block_sim(make_sim, "block_bar")
     state = sim.get_state()
     # closing along the bar's 6 cm length from above: fingers land on top of it -> approach contact
     T = Transform(TOP_DOWN, [0.15, 0.15, TABLE_HEIGHT + 0.02])
