@@ -57,6 +57,32 @@ def _schematic_hand() -> tuple[trimesh.Trimesh, trimesh.Trimesh, trimesh.Trimesh
     return palm, stem, finger
 
 
+def _objects(n: int) -> str:
+    return f"{n} object{'' if n == 1 else 's'}"
+
+
+def _attempt_where(round_index: int | None) -> str:
+    return "this session" if round_index is None else f"round {round_index}"
+
+
+def rounds_text(summary: dict | None, this_scene: dict, objects_left: int) -> str:
+    """The Clutter removal panel's text: the last Run rounds' metrics (they stay until the
+    next run) and the current scene's counts."""
+    lines = []
+    if summary is not None:
+        ends = ", ".join(f"{ROUND_ENDS[k]}: {v}" for k, v in summary["round_ends"].items() if v)
+        lines.append(
+            f"**Last run:** {summary['rounds']} rounds, {summary['attempts']} attempts · success "
+            f"{summary['success_rate']:.1f} % · cleared {summary['percent_cleared']:.1f} % · ended by {ends}"
+        )
+    if this_scene.get("attempts"):
+        lines.append(
+            f"This scene: {this_scene['successes']} of {this_scene['attempts']} grasps succeeded, "
+            f"{_objects(objects_left)} of {this_scene.get('placed', 0)} left"
+        )
+    return "  \n".join(lines)
+
+
 def _wxyz(T: Transform) -> tuple:
     return tuple(xyzw_to_wxyz(T.rotation.as_quat()))
 
@@ -338,7 +364,7 @@ class GraspApp:
 
         def job():
             m = self.session.run_rounds(int(self.n_rounds.value), progress=progress, stop=self.stop_rounds)
-            ends = ", ".join(f"{ROUND_ENDS[k]} {v}" for k, v in m["round_ends"].items() if v)
+            ends = ", ".join(f"{ROUND_ENDS[k]}: {v}" for k, v in m["round_ends"].items() if v)
             self.notify(
                 "Rounds done",
                 f"success {m['success_rate']:.1f} %, cleared {m['percent_cleared']:.1f} %; "
@@ -632,22 +658,21 @@ class GraspApp:
                 f"<span style='color:{colour}'>**{r.reason}**</span> · width {1000 * r.width:.1f} mm"
                 + (f" · removed `{r.removed}`" if r.removed else "")
             )
+        else:
+            self.outcome.content = "No grasp executed on this scene yet."
         can_exec = s.mode == "sim" and s.net is not None
         self.btn_exec.disabled = bool(s.busy) or not can_exec or s.selected is None
         self.btn_step.disabled = bool(s.busy) or not can_exec
-        rs = s.round_stats
-        if rs.get("attempts"):
-            self.metrics.content = (
-                f"This scene: {rs['successes']}/{rs['attempts']} grasps succeeded, "
-                f"{s.sim.num_objects if s.sim else 0} of {rs.get('placed', 0)} objects left"
-            )
+        self.btn_reset.disabled = bool(s.busy) or not s.can_undo
+        self.metrics.content = rounds_text(s.rounds_summary, s.round_stats, s.sim.num_objects if s.sim else 0)
         self._refresh_attempts()
         self._draw_plot()
 
     def _refresh_attempts(self) -> None:
         idx = self.session.filter_attempts(outcome=self.f_outcome.value, reason=self.f_reason.value)
         opts = tuple(
-            f"#{i} r{self.session.attempts[i].round} {self.session.attempts[i].reason}" for i in idx
+            f"#{i} {_attempt_where(self.session.attempts[i].round)} {self.session.attempts[i].reason}"
+            for i in idx
         ) or ("(none)",)
         if tuple(self.f_list.options) != opts:
             self.f_list.options = opts

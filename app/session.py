@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
+import pybullet_data
 
 from vgn.attempts import Attempt, AttemptError, AttemptPayload, load_attempts
 from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, round_end, run_round
@@ -32,6 +33,7 @@ from vgn.geometry import Transform
 from vgn.grasp import Detections, Grasp, detections_to_dict
 from vgn.network import CheckpointError, ConvNet, load_network
 from vgn.observation import Observation, ObservationError, load_observation
+from vgn.paths import SCENES_DIR
 from vgn.sim.execution import ExecutionResult, execute_grasp
 from vgn.sim.objects import ObjectSetError, get_object_set
 from vgn.sim.scene import SCENE_KINDS, ClutterSim, SceneKind
@@ -60,6 +62,33 @@ class View:
     integration_ms: float = 0.0
     render_ms: float = 0.0
     source: str = ""
+    scene: dict | None = None  # the scene document scanned (simulated scenes)
+
+
+@dataclass
+class _Undo:
+    """What undoing the last execution puts back."""
+
+    scene: dict
+    round_stats: Counter[str]
+    outcomes: Counter[str]
+    failures: int
+    detect_seed: int  # the random strategy's seed of the scan before the execution
+    attempt: Attempt | None = None
+
+
+def _seed_text(seed: int | None) -> str:
+    return "seed unknown (a loaded scene)" if seed is None else f"seed {seed}"
+
+
+def _failures_at_end(attempts: Sequence[Attempt]) -> int:
+    """How many of the last attempts failed in a row."""
+    n = 0
+    for a in reversed(attempts):
+        if a.success:
+            break
+        n += 1
+    return n
 
 
 class Session:
@@ -103,6 +132,13 @@ class Session:
         self.state_before_execute: dict | None = None
         self.attempts: deque[Attempt] = deque(maxlen=MAX_ATTEMPTS)
         self.run_summary: dict | None = None
+        self.rounds_summary: dict | None = None  # the metrics of the last Run rounds
+        self._undo: _Undo | None = None
+        #: the folders object files may come from: our object sets, pybullet_data's, the
+        #: folders the server may read, and the --objects folder when it is one
+        self.object_dirs = [SCENES_DIR, Path(pybullet_data.getDataPath()), *self.roots]
+        if Path(str(objects)).expanduser().is_dir():
+            self.object_dirs.append(Path(str(objects)).expanduser().resolve())
         self.round_stats: Counter[str] = Counter()
         self.outcomes: Counter[str] = Counter()
         self._failures_in_row = 0
@@ -153,25 +189,45 @@ class Session:
         return None if self.net is None else self.net.metadata.get("sha256")
 
     # scenes -------------------------------------------------------------------------------
-    def _ensure_sim(self, kind: str, objects: str) -> ClutterSim:
-        """The simulator for scenes of ``kind`` and object set ``objects`` (made anew when
-        either changes)."""
+    def _sim_for(self, kind: str, objects: str) -> ClutterSim:
+        """A simulator for scenes of ``kind`` and object set ``objects``: the current one if
+        it fits, else a new one, not yet installed (:meth:`_install`), so that a scene that
+        fails to load in it leaves the session as it was."""
         if kind not in SCENE_KINDS:
             raise AppError(f"unknown scene kind {kind!r}")
         try:
-            get_object_set(objects)
+            object_set = get_object_set(objects)
         except ObjectSetError as exc:
             raise AppError(str(exc)) from None
-        if (
-            self.sim is None
-            or self.sim.kind != kind
-            or self.sim.object_set.name != get_object_set(objects).name
-        ):
+        if self.sim is not None and self.sim.kind == kind and self.sim.object_set.name == object_set.name:
+            return self.sim
+        return ClutterSim(cast(SceneKind, kind), object_set)
+
+    def _install(self, sim: ClutterSim, objects: str) -> ClutterSim:
+        if sim is not self.sim:
             if self.sim is not None:
                 self.sim.close()
-            self.sim = ClutterSim(cast(SceneKind, kind), objects)
-        self.kind, self.objects_name = kind, objects
-        return self.sim
+            self.sim = sim
+        self.kind, self.objects_name = sim.kind, objects
+        return sim
+
+    def _ensure_sim(self, kind: str, objects: str) -> ClutterSim:
+        """The simulator for scenes of ``kind`` and object set ``objects``, installed (made
+        anew when either changes)."""
+        return self._install(self._sim_for(kind, objects), objects)
+
+    def _set_scene(self, kind: str, objects: str, state: dict, *, name: str) -> ClutterSim:
+        """Rebuild the scene document ``state`` (validated, object files only from
+        :attr:`object_dirs`) and install its simulator; on any problem an :class:`AppError`
+        naming it, and the session as it was."""
+        sim = self._sim_for(kind, objects)
+        try:
+            sim.set_state(state, allowed_dirs=self.object_dirs)
+        except SceneError as exc:
+            if sim is not self.sim:
+                sim.close()
+            raise AppError(f"{name}: {exc}") from None
+        return self._install(sim, objects)
 
     def _require_sim(self) -> ClutterSim:
         if self.sim is None or self.mode != "sim":
@@ -215,7 +271,7 @@ class Session:
                 name = str(path)
             try:
                 state = json.loads(data.decode("utf-8"))
-                validate_scene(state)
+                validate_scene(state, allowed_dirs=self.object_dirs)
             except (UnicodeDecodeError, json.JSONDecodeError) as exc:
                 raise AppError(f"{name}: not a JSON scene file ({exc})") from None
             except SceneError as exc:
@@ -226,10 +282,12 @@ class Session:
                 get_object_set(objects)
             except ObjectSetError:
                 objects = self.objects_name  # the scene lists its own URDF files; the set only names it
-            sim = self._ensure_sim(kind, objects)
-            sim.set_state(state)
+            sim = self._set_scene(kind, objects, state, name=name)
             self.mode = "sim"
+            self.last_result = None
+            self._undo = None
             self.round_stats = Counter(placed=sim.num_objects)
+            self._failures_in_row = 0
             self.scan()
 
     def export_scene(self) -> bytes:
@@ -288,6 +346,7 @@ class Session:
             render_ms = (time.perf_counter() - t) * 1000
             fused = fuse_grid(depth, self.sim.intrinsic, views, size=self.sim.size)
             cloud, _ = fuse_surface(depth, self.sim.intrinsic, views, size=self.sim.size)
+            scene = self.sim.get_state()
             self.view = View(
                 fused.grid,
                 cloud,
@@ -295,7 +354,8 @@ class Session:
                 self.sim.size,
                 fused.integration_ms,
                 render_ms,
-                f"simulated {self.kind} / {self.objects_name}, seed {self.seed}",
+                f"simulated {self.kind} / {self.objects_name}, {_seed_text(self.sim.seed)}",
+                scene,
             )
             self._detect_rng_seed += 1
             self._detect()
@@ -360,6 +420,13 @@ class Session:
         t = time.perf_counter()
         res = execute_grasp(sim, grasp, allow_contact=True, remove=True, record=record)
         exec_ms = (time.perf_counter() - t) * 1000
+        self._undo = _Undo(
+            before,
+            Counter(self.round_stats),
+            Counter(self.outcomes),
+            self._failures_in_row,
+            self._detect_rng_seed,
+        )
         self.last_result = res
         self.outcomes[res.reason] += 1
         self.round_stats["attempts"] += 1
@@ -372,31 +439,46 @@ class Session:
             self.detections,
             executed=index,
         )
-        self.attempts.append(
-            Attempt(
-                round=None,
-                attempt=len(self.attempts),
-                success=res.success,
-                reason=res.reason,
-                width=res.width,
-                removed=res.removed,
-                grasp=grasp,
-                n_detections=len(self.detections),
-                timings_ms=dict(self.detections.timings_ms, execution=exec_ms),
-                scene=before,
-                payload=payload,
-            )
+        self._undo.attempt = Attempt(
+            round=None,
+            attempt=len(self.attempts),
+            success=res.success,
+            reason=res.reason,
+            width=res.width,
+            removed=res.removed,
+            grasp=grasp,
+            n_detections=len(self.detections),
+            timings_ms=dict(self.detections.timings_ms, execution=exec_ms),
+            scene=before,
+            payload=payload,
         )
+        self.attempts.append(self._undo.attempt)
         self.scan()
         return res
 
+    @property
+    def can_undo(self) -> bool:
+        """Whether :meth:`reset_scene` has an execution to undo."""
+        return self._undo is not None and self.sim is not None and self.mode == "sim"
+
     def reset_scene(self) -> None:
-        """Put back the scene as it was before the last execution."""
+        """Undo the last execution: the scene as it was before it, and the counters and the
+        attempt list as if it had not run."""
         with self._both():
-            if self.state_before_execute is None or self.sim is None:
-                raise AppError("nothing to reset: no grasp was executed yet")
-            self.sim.set_state(self.state_before_execute)
+            undo = self._undo
+            if undo is None or self.sim is None or self.mode != "sim":
+                raise AppError("nothing to undo: no grasp was executed on this scene yet")
+            self.sim.set_state(undo.scene)
+            self.round_stats, self.outcomes, self._failures_in_row = (
+                undo.round_stats,
+                undo.outcomes,
+                undo.failures,
+            )
+            if self.attempts and self.attempts[-1] is undo.attempt:
+                self.attempts.pop()
+            self._undo = None
             self.last_result = None
+            self._detect_rng_seed = undo.detect_seed - 1  # the scan counts it up again: the same grasps
             self.scan()
 
     # clutter removal ---------------------------------------------------------------------------------
@@ -458,6 +540,12 @@ class Session:
                 for a in rd.attempts:
                     self.attempts.append(a)
                     self.outcomes[a.reason] += 1
+                # the scene now shown is this round's last: its counts are this round's
+                self.round_stats = Counter(
+                    placed=rd.placed, attempts=len(rd.attempts), successes=sum(a.success for a in rd.attempts)
+                )
+                self._failures_in_row = _failures_at_end(rd.attempts)
+                self.last_result, self._undo = None, None
                 totals["placed"] += rd.placed
                 totals["removed"] += rd.removed
                 totals["attempts"] += len(rd.attempts)
@@ -466,8 +554,10 @@ class Session:
                 totals["end_" + rd.end] += 1
             if progress is not None:
                 progress(r + 1, n, self._metrics(totals))
-        self.scan()
-        return self._metrics(totals)
+        with self._both():
+            self.rounds_summary = self._metrics(totals)
+            self.scan()
+        return self.rounds_summary
 
     @staticmethod
     def _metrics(c: Counter) -> dict:
@@ -517,9 +607,9 @@ class Session:
                 payload = a.load_payload()
             except (SceneError, AttemptError) as exc:
                 raise AppError(f"attempt {i}: {exc}") from None
-            sim = self._ensure_sim(a.scene.get("kind", self.kind), self.objects_name)
-            sim.set_state(a.scene)
+            self._set_scene(a.scene.get("kind", self.kind), self.objects_name, a.scene, name=f"attempt {i}")
             self.mode = "sim"
+            self.last_result, self._undo = None, None
             self.scan()  # TSDF and volumes of the restored scene
             if payload is not None:
                 self.detections = payload.detections
@@ -552,11 +642,8 @@ class Session:
     # export --------------------------------------------------------------------------------------------
     def export_grasps(self) -> bytes:
         with self.lock:
-            scene = (
-                {"seed": self.seed, "kind": self.kind, "object_set": self.objects_name}
-                if self.mode == "sim"
-                else {"observation": self.view.source}
-            )
+            # the scene the detections were made on: its document, which rebuilds it
+            scene = self.view.scene if self.mode == "sim" else {"observation": self.view.source}
             doc = detections_to_dict(self.detections, checkpoint_sha256=self.checkpoint_sha256, scene=scene)
             return json.dumps(doc, indent=2).encode()
 
@@ -574,8 +661,10 @@ class Session:
                 name = self.checkpoint.name if self.checkpoint is not None else "?"
                 lines.append(f"Checkpoint `{name}` (sha256 {meta['sha256'][:12]}…)")
             if self.mode == "sim" and self.sim is not None:
+                n = self.sim.num_objects
                 lines.append(
-                    f"Scene: {self.kind} / {self.objects_name}, seed {self.seed}, {self.sim.num_objects} objects"
+                    f"Scene: {self.kind} / {self.objects_name}, {_seed_text(self.sim.seed)}, "
+                    f"{n} object{'' if n == 1 else 's'}"
                 )
             else:
                 lines.append(f"Observation: {self.view.source}")

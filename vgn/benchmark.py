@@ -38,13 +38,14 @@ from vgn.detection import STRATEGIES, DetectionParams, Detector, Strategy
 from vgn.errors import ConfigError
 from vgn.files import write_atomic
 from vgn.sim.execution import FAILURE_REASONS, Outcome, execute_grasp
+from vgn.sim.objects import get_object_set
 from vgn.sim.scene import SCENE_KINDS, ClutterSim, SceneKind
 from vgn.tsdf import fuse_grid
 
 #: why a round ended (``end`` in rounds.jsonl, counted in summary.json's ``round_ends``)
 ROUND_ENDS = {
-    "cleared": "no object left",
-    "no_grasp": "no grasp reached the threshold",
+    "cleared": "cleared (no object left)",
+    "no_grasp": "no grasp above the threshold",
     "two_failures": "two failures in a row",
     "nothing_visible": "nothing visible",
 }
@@ -290,6 +291,7 @@ def run_benchmark(cfg: BenchmarkConfig, *, print_table: bool = True) -> dict:
     from vgn.network import read_checkpoint
 
     _, meta = read_checkpoint(cfg.checkpoint)  # fail early, with the file named, on a bad checkpoint
+    get_object_set(cfg.objects)  # and on an unknown object set, before anything is created
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "attempts").mkdir(exist_ok=True)
@@ -362,5 +364,6 @@ def format_summary(s: dict) -> str:
 
 
 def _format_end(key: str, counts: dict) -> str:
-    left = f" ({counts['objects_left']} objects left)" if counts["objects_left"] else ""
-    return f"{ROUND_ENDS[key]} {counts['rounds']}{left}"
+    n, left = counts["rounds"], counts["objects_left"]
+    tail = f", {left} object{'' if left == 1 else 's'} left" if left else ""
+    return f"{ROUND_ENDS[key]}: {n} round{'' if n == 1 else 's'}{tail}"

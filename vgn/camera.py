@@ -7,6 +7,7 @@ the transform from world to camera coordinates, with OpenCV camera axes (+z forw
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +25,9 @@ __all__ = [
 
 @dataclass(frozen=True)
 class CameraIntrinsic:
-    """Pinhole intrinsics in pixels."""
+    """Pinhole intrinsics in pixels. Accepted: every value finite, a size of 1 to 16384
+    pixels a side, positive focal lengths, and the principal point inside the image
+    (0 <= cx <= width, 0 <= cy <= height)."""
 
     width: int
     height: int
@@ -34,10 +37,18 @@ class CameraIntrinsic:
     cy: float
 
     def __post_init__(self) -> None:
-        if self.width <= 0 or self.height <= 0:
-            raise ValueError(f"camera size must be positive, got {self.width}x{self.height}")
+        values = (self.width, self.height, self.fx, self.fy, self.cx, self.cy)
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"intrinsic values must be finite, got {list(values)}")
+        if not (1 <= self.width <= 16384 and 1 <= self.height <= 16384):
+            raise ValueError(f"camera size must be 1 to 16384 pixels a side, got {self.width}x{self.height}")
         if self.fx <= 0 or self.fy <= 0:
             raise ValueError(f"focal lengths must be positive, got fx={self.fx}, fy={self.fy}")
+        if not (0 <= self.cx <= self.width and 0 <= self.cy <= self.height):
+            raise ValueError(
+                f"the principal point ({self.cx}, {self.cy}) lies outside the "
+                f"{self.width}x{self.height} image"
+            )
 
     @property
     def K(self) -> np.ndarray:

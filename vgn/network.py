@@ -220,6 +220,15 @@ def _check_state_dict(sd: Any, path: Path) -> dict[str, torch.Tensor]:
     return sd
 
 
+def _reason(exc: Exception) -> str:
+    """What torch.load's failure says about the file, in words (for a text file or a
+    truncated one it raises internal errors such as ``KeyError: 101``)."""
+    text = str(exc)
+    if isinstance(exc, KeyError | IndexError | EOFError) or not text:
+        return "it is truncated or of another format"
+    return text.splitlines()[0][:200]
+
+
 def read_checkpoint(path: str | Path) -> tuple[dict[str, torch.Tensor], dict]:
     """Read a checkpoint file: ``(state_dict, metadata)``.
 
@@ -231,9 +240,9 @@ def read_checkpoint(path: str | Path) -> tuple[dict[str, torch.Tensor], dict]:
         raise CheckpointError(f"{path}: checkpoint file not found")
     try:
         obj = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # truncated, not a torch file, unsafe pickle ...
+    except Exception as exc:  # truncated, not a torch file, unsafe pickle ...: none is a checkpoint
         raise CheckpointError(
-            f"{path}: cannot be read as a checkpoint ({type(exc).__name__}: {exc})"
+            f"{path}: not a checkpoint file (PyTorch cannot read it: {_reason(exc)})"
         ) from exc
     if isinstance(obj, dict) and obj.get("format") == CHECKPOINT_FORMAT:
         version = obj.get("version")

@@ -43,8 +43,17 @@ class ObservationError(VGNError):
     """A malformed observation file; the message names the file and the problem."""
 
 
+#: the workspace sizes (m) an observation may give: around the table's scale (0.3 m), so
+#: that the network's 40^3 grid has voxels of 2.5 to 25 mm
+SIZE_RANGE = (0.1, 1.0)
+
+
 @dataclass
 class Observation:
+    """Depth images (metres; NaN, inf and non-positive pixels are missing) with their
+    cameras (T_cam_world, OpenCV axes) and the side of the workspace cube they look at (m,
+    corner at the origin, within :data:`SIZE_RANGE`)."""
+
     depth_imgs: np.ndarray  # (n, H, W) float32 metres
     intrinsic: CameraIntrinsic
     extrinsics: list[Transform]  # T_cam_world
@@ -67,17 +76,38 @@ class Observation:
                 f"{self.source or 'observation'}: depth images are {d.shape[2]}x{d.shape[1]} "
                 f"but the intrinsic says {self.intrinsic.width}x{self.intrinsic.height}"
             )
-        if not (np.isfinite(self.size) and self.size > 0):
+        lo, hi = SIZE_RANGE
+        if not (np.isfinite(self.size) and lo <= self.size <= hi):
             raise ObservationError(
-                f"{self.source or 'observation'}: size must be a positive number, got {self.size}"
+                f"{self.source or 'observation'}: size (the workspace's side) must be {lo} to {hi} m, "
+                f"got {self.size}"
             )
         self.depth_imgs = d.astype(np.float32, copy=False)
+
+    def points_in_workspace(self) -> int:
+        """How many valid depth pixels see a point inside the workspace cube."""
+        h, w = self.depth_imgs.shape[1:]
+        k = self.intrinsic
+        u, v = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+        rays = np.stack([(u - k.cx) / k.fx, (v - k.cy) / k.fy, np.ones_like(u)], axis=-1).reshape(-1, 3)
+        n = 0
+        for depth, T_cam_world in zip(self.depth_imgs, self.extrinsics):
+            z = depth.reshape(-1).astype(np.float64)
+            ok = np.isfinite(z) & (z > 0)
+            points = T_cam_world.inverse().apply(rays[ok] * z[ok, None])
+            n += int(np.sum(np.all((points >= 0.0) & (points <= self.size), axis=1)))
+        return n
 
 
 def _arr(z, key: str, src: str) -> np.ndarray:
     if key not in z.files:
         raise ObservationError(f"{src}: missing array {key!r} (has {sorted(z.files)})")
-    return z[key]
+    try:
+        return z[key]
+    except ValueError:  # an array of Python objects, which is never read
+        raise ObservationError(
+            f"{src}: not an observation file ({key!r} is not an array of numbers)"
+        ) from None
 
 
 def _extrinsics(ex: np.ndarray, src: str) -> list[Transform]:
@@ -142,7 +172,13 @@ def load_observation(path: str | Path) -> Observation:
     depth = np.asarray(depth)
     if depth.dtype.kind not in "fiu":
         raise ObservationError(f"{src}: depth_imgs must be numeric, got {depth.dtype}")
-    return Observation(depth.astype(np.float32), intrinsic, _extrinsics(ex, src), size, src)
+    obs = Observation(depth.astype(np.float32), intrinsic, _extrinsics(ex, src), size, src)
+    if obs.points_in_workspace() == 0:
+        raise ObservationError(
+            f"{src}: no valid depth pixel sees a point inside the {size} m workspace cube (check the depth "
+            f"units, metres, and that the extrinsics are world -> camera)"
+        )
+    return obs
 
 
 def save_observation(path: str | Path, obs: Observation) -> None:

@@ -23,12 +23,13 @@ from pathlib import Path
 import numpy as np
 import pybullet_data
 
+from vgn.errors import VGNError
 from vgn.paths import SCENES_DIR
 
-__all__ = ["ObjectSet", "get_object_set", "list_object_sets", "ObjectSetError", "REGISTRY"]
+__all__ = ["ObjectSet", "get_object_set", "list_object_sets", "ObjectSetError", "REGISTRY", "is_urdf_file"]
 
 
-class ObjectSetError(ValueError):
+class ObjectSetError(VGNError):
     """An unknown object set, or a folder without loadable URDFs."""
 
 
@@ -77,7 +78,8 @@ class ObjectSet:
         return [self.urdfs[i] for i in idx]
 
 
-def _valid_urdf(path: Path) -> bool:
+def is_urdf_file(path: Path) -> bool:
+    """Whether ``path`` parses as a URDF: XML with a ``robot`` root that has a link."""
     try:
         root = ET.parse(path).getroot()
     except (ET.ParseError, OSError):
@@ -93,7 +95,7 @@ def _from_dir(
     urdfs = sorted(folder.glob("*.urdf"))
     if select is not None:
         urdfs = [u for u in urdfs if select(u)]
-    valid = tuple(u for u in urdfs if _valid_urdf(u))
+    valid = tuple(u for u in urdfs if is_urdf_file(u))
     if not valid:
         raise ObjectSetError(f"object set {name!r}: no loadable URDF file in {folder}")
     return ObjectSet(name, valid, global_scale, description)
@@ -109,7 +111,7 @@ def _random_set(split: str) -> ObjectSet:
             continue
         is_test = int(d.name) % 5 == 0
         if is_test == (split == "test"):
-            urdfs.extend(u for u in sorted(d.glob("*.urdf")) if _valid_urdf(u))
+            urdfs.extend(u for u in sorted(d.glob("*.urdf")) if is_urdf_file(u))
     if not urdfs:
         raise ObjectSetError(f"no URDF in {root}")
     return ObjectSet(

@@ -8,11 +8,13 @@ Scene files: :mod:`vgn.sim.scene_file`; grasp execution: :mod:`vgn.sim.execution
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, get_args
 
 import numpy as np
+import pybullet
 
 from vgn.camera import DEFAULT_INTRINSIC, CameraIntrinsic, circle_views
 from vgn.geometry import Rotation, Transform
@@ -22,6 +24,7 @@ from vgn.sim.objects import ObjectSet, get_object_set
 from vgn.sim.raycast import RaycastCamera
 from vgn.sim.scene_file import (
     SCENE_FORMAT,
+    PlacedObject,
     SceneError,
     portable_path,
     read_scene_file,
@@ -233,10 +236,13 @@ class ClutterSim:
             "objects": objs,
         }
 
-    def set_state(self, state: dict[str, Any]) -> None:
-        """Rebuild a scene from :meth:`get_state`'s dict. Validates everything first, so a
-        malformed scene raises :class:`SceneError` and leaves the current scene as it was."""
-        objs = validate_scene(state)
+    def set_state(self, state: dict[str, Any], *, allowed_dirs: Sequence[str | Path] | None = None) -> None:
+        """Rebuild a scene from :meth:`get_state`'s dict. Validates everything first
+        (:func:`~vgn.sim.scene_file.validate_scene`, with ``allowed_dirs``, and every object
+        file loaded once in a world of its own), so a bad scene raises :class:`SceneError`
+        and leaves the current scene as it was."""
+        objs = validate_scene(state, allowed_dirs=allowed_dirs)
+        check_loadable(objs)
         self.clear()
         self.seed = state.get("seed")
         for o in objs:
@@ -281,6 +287,24 @@ class ClutterSim:
         TSDF at ``grid_resolution`` (None: whole images; see :meth:`render`)."""
         views = circle_views(self.size, n_views)
         return self.render(views, grid_resolution=grid_resolution), views
+
+
+def check_loadable(objs: Sequence[PlacedObject]) -> None:
+    """Load every object file of a validated scene once, at its scale, in a world of its
+    own; raises :class:`SceneError` naming the first that PyBullet cannot load."""
+    world = World()
+    try:
+        seen = set()
+        for i, o in enumerate(objs):
+            if (o.path, o.scale) in seen:
+                continue
+            seen.add((o.path, o.scale))
+            try:
+                world.remove_body(world.load_urdf(o.path, Transform(), scale=o.scale).uid)
+            except pybullet.error as exc:
+                raise SceneError(f"objects[{i}].urdf: PyBullet cannot load {o.path} ({exc})") from None
+    finally:
+        world.close()
 
 
 def _random_quat(rng: np.random.Generator) -> np.ndarray:

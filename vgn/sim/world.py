@@ -23,6 +23,7 @@ from pybullet_utils import bullet_client
 from vgn.camera import FAR, NEAR, CameraIntrinsic
 from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
+from vgn.sim.quiet import c_output_silenced
 
 __all__ = ["World", "Body", "Contact", "Camera", "Renderer", "RENDERERS", "renderer_choice"]
 
@@ -115,13 +116,15 @@ class World:
     def _connect(self) -> None:
         gui, egl = self._gui, self._want_egl
         mode = pybullet.GUI if gui else pybullet.DIRECT
-        self.p = _Client(connection_mode=mode)
+        with c_output_silenced():  # PyBullet prints "argv[0]=" at every connection
+            self.p = _Client(connection_mode=mode)
         self.egl_plugin = -1
         if egl and not gui and not _EGL_OWNER:
             spec = importlib.util.find_spec("eglRenderer")
             if spec is not None and spec.origin is not None:
                 try:
-                    self.egl_plugin = self.p.loadPlugin(spec.origin, "_eglRendererPlugin")
+                    with c_output_silenced():
+                        self.egl_plugin = self.p.loadPlugin(spec.origin, "_eglRendererPlugin")
                 except Exception:  # pragma: no cover - depends on the machine's EGL
                     self.egl_plugin = -1
             if self.egl_plugin >= 0:
@@ -174,13 +177,14 @@ class World:
         name: str = "",
     ) -> Body:
         """Load a URDF and place its base (centre-of-mass frame) at ``pose``."""
-        uid = self.p.loadURDF(
-            str(urdf),
-            pose.translation.tolist(),
-            pose.rotation.as_quat().tolist(),
-            globalScaling=float(scale),
-            useFixedBase=fixed,
-        )
+        with c_output_silenced():  # a file it cannot parse makes PyBullet print b3Error lines
+            uid = self.p.loadURDF(
+                str(urdf),
+                pose.translation.tolist(),
+                pose.rotation.as_quat().tolist(),
+                globalScaling=float(scale),
+                useFixedBase=fixed,
+            )
         self.p.resetBasePositionAndOrientation(
             uid, pose.translation.tolist(), pose.rotation.as_quat().tolist()
         )

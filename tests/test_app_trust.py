@@ -1,0 +1,257 @@
+"""The app's state can be trusted: a bad load changes nothing, object files come only from
+the object sets' folders, values that make no physical sense are refused, the scene the page
+names is the scene it shows, and the counters follow undo and rounds."""
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from app.gui import rounds_text
+from app.session import AppError, Session
+from vgn.cli import main as vgn_main
+from vgn.observation import Observation, ObservationError, load_observation, save_observation
+from vgn.paths import SCENES_DIR
+from vgn.sim.scene import ClutterSim
+
+
+@pytest.fixture(scope="module")
+def session(good_ckpt, tmp_path_factory):
+    root = tmp_path_factory.mktemp("root")
+    s = Session(checkpoints=[good_ckpt], scene="pile", objects="blocks", n_objects=4, seed=20, roots=[root])
+    s.root = root
+    s.new_scene(seed=20)
+    s.set_params(threshold=0.5)
+    yield s
+    s.close()
+
+
+def snapshot(s):
+    """Everything a failed load must leave as it was."""
+    return {
+        "scene": s.sim.get_state(),
+        "uids": list(s.sim.objects),
+        "detections": [(g.pose.translation.tolist(), g.quality) for g in s.detections],
+        "attempts": len(s.attempts),
+        "round_stats": dict(s.round_stats),
+        "outcomes": dict(s.outcomes),
+        "status": s.status_markdown(),
+        "mode": s.mode,
+    }
+
+
+def scene_with(session, **change):
+    doc = session.sim.get_state()
+    doc["objects"][0].update(change)
+    return doc
+
+
+def test_a_scene_whose_object_file_is_not_a_urdf_changes_nothing(session):
+    fake = session.root / "fake.urdf"
+    fake.write_text("this is not a URDF\n")
+    before = snapshot(session)
+    with pytest.raises(AppError, match=r"objects\[0\]\.urdf: .*fake\.urdf is not a URDF file"):
+        session.load_scene(json.dumps(scene_with(session, urdf=str(fake))).encode(), name="bad.json")
+    assert snapshot(session) == before
+    # a file that parses as XML but that PyBullet cannot load (a mesh it names is missing)
+    broken = session.root / "broken.urdf"
+    broken.write_text(
+        '<robot name="b"><link name="l"><visual><geometry><mesh filename="missing.obj"/></geometry></visual>'
+        '<collision><geometry><mesh filename="missing.obj"/></geometry></collision>'
+        '<inertial><mass value="0.1"/><inertia ixx="1e-4" iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/>'
+        "</inertial></link></robot>"
+    )
+    doc = scene_with(session, urdf=str(broken))
+    try:
+        session.load_scene(json.dumps(doc).encode(), name="broken.json")
+    except AppError as exc:
+        assert "objects[0].urdf" in str(exc)
+        assert snapshot(session) == before
+    else:  # PyBullet loaded it without the mesh: then the scene is the one asked for
+        assert session.sim.num_objects == len(doc["objects"])
+        session.new_scene(seed=20)
+
+
+def test_object_files_come_only_from_the_object_sets_folders(session, tmp_path):
+    before = snapshot(session)
+    outside = tmp_path / "elsewhere.urdf"
+    shutil.copy(SCENES_DIR / "blocks" / "block_cube.urdf", outside)
+    messages = []
+    for path in (outside, tmp_path / "missing.urdf", "/etc/hostname"):
+        with pytest.raises(AppError, match="not a file of an object set's folder") as info:
+            session.load_scene(json.dumps(scene_with(session, urdf=str(path))).encode(), name="s.json")
+        messages.append(str(info.value).replace(str(path), "PATH"))
+        assert snapshot(session) == before
+    assert len(set(messages)) == 1  # the same answer whether the file exists or not
+
+
+@pytest.mark.parametrize(
+    "change,msg",
+    [
+        ({"position": [5.0, 0.1, 0.1]}, "position"),
+        ({"position": [0.1, 0.1, -1.0]}, "position"),
+        ({"scale": 40.0}, "scale"),
+        ({"scale": 1e-4}, "scale"),
+    ],
+)
+def test_values_that_make_no_physical_sense_are_refused(session, change, msg):
+    before = snapshot(session)
+    with pytest.raises(AppError, match=rf"objects\[0\]\.{msg}"):
+        session.load_scene(json.dumps(scene_with(session, **change)).encode(), name="s.json")
+    assert snapshot(session) == before
+
+
+def test_a_workspace_far_from_the_tables_scale_is_refused(session):
+    doc = session.sim.get_state()
+    doc["size"] = 30.0
+    with pytest.raises(AppError, match="size"):
+        session.load_scene(json.dumps(doc).encode(), name="s.json")
+
+
+def observation_file(tmp_path, blocks_scene, name="o.npz", **change):
+    sim, depth, views, _ = blocks_scene
+    arrays = {
+        "depth_imgs": depth,
+        "intrinsic": np.asarray(sim.intrinsic.to_list(), np.float64),
+        "extrinsics": np.stack([v.as_matrix() for v in views]),
+    }
+    arrays.update(change)
+    path = tmp_path / name
+    np.savez(path, **arrays)
+    return path
+
+
+@pytest.mark.parametrize(
+    "change,msg",
+    [
+        ({"intrinsic": np.array([640, 480, np.nan, 540, 320, 240.0])}, "finite"),
+        ({"intrinsic": np.array([640, 480, -540, 540, 320, 240.0])}, "focal"),
+        ({"intrinsic": np.array([640, 480, 540, 540, 5000, 240.0])}, "principal point"),
+        ({"size": np.float64(30.0)}, "size"),
+        ({"size": np.float64(0.0)}, "size"),
+    ],
+)
+def test_observations_that_make_no_physical_sense_are_refused(tmp_path, blocks_scene, change, msg):
+    with pytest.raises(ObservationError, match=msg):
+        load_observation(observation_file(tmp_path, blocks_scene, **change))
+
+
+def test_an_observation_that_sees_nothing_of_the_workspace_is_refused(
+    tmp_path, blocks_scene, good_ckpt, capsys
+):
+    sim, depth, views, _ = blocks_scene
+    path = observation_file(tmp_path, blocks_scene, depth_imgs=depth * 1000.0)  # millimetres, not metres
+    with pytest.raises(ObservationError, match="no valid depth pixel sees a point inside"):
+        load_observation(path)
+    out = tmp_path / "g.json"
+    argv = ["detect", "--observation", str(path), "--checkpoint", str(good_ckpt), "--out", str(out)]
+    assert vgn_main(argv) == 2
+    assert "no valid depth pixel" in capsys.readouterr().err and not out.exists()
+
+
+def test_pickled_observations_and_text_checkpoints_get_plain_answers(session, tmp_path, blocks_scene):
+    path = observation_file(tmp_path, blocks_scene, depth_imgs=np.array([{"a": 1}], dtype=object))
+    with pytest.raises(AppError, match="not an observation file") as info:
+        session.load_observation(path.read_bytes(), name="p.npz")
+    assert "pickle" not in str(info.value)
+    text = session.root / "notes.pt"
+    text.write_text("just some text\n")
+    with pytest.raises(AppError, match="not a checkpoint file") as info:
+        session.set_checkpoint(text)
+    assert "Error" not in str(info.value)  # no internal exception names
+
+
+def test_the_exported_grasps_rebuild_the_scene_they_were_detected_on(session):
+    session.new_scene(seed=21)
+    m = session.run_rounds(1)
+    assert m["rounds"] == 1
+    grasps = json.loads(session.export_grasps())
+    scene = json.loads(session.export_scene())
+    assert grasps["scene"]["format"] == "vgn-scene"
+    # the status names the scene that is shown: its own seed, the seed both files hold
+    assert f"seed {scene['seed']}" in session.status_markdown()
+    assert grasps["scene"]["seed"] == scene["seed"]
+    rebuilt = []
+    for doc in (grasps["scene"], scene):
+        sim = ClutterSim(doc["kind"], "blocks")
+        sim.set_state(doc)
+        rebuilt.append(sim.scan(6))
+        sim.close()
+    np.testing.assert_array_equal(rebuilt[0][0], rebuilt[1][0])  # the same depth images
+    # and it is the scene the detections were made on
+    shown, _ = session.sim.scan(6)
+    np.testing.assert_array_equal(shown, rebuilt[0][0])
+
+
+def test_undo_puts_the_counters_back(session):
+    session.new_scene(seed=22)
+    assert not session.can_undo
+    before = snapshot(session)
+    session.select(0)
+    session.execute()
+    assert session.last_result is not None and len(session.attempts) == before["attempts"] + 1
+    assert session.can_undo
+    session.reset_scene()
+    after = snapshot(session)
+    assert session.last_result is None and not session.can_undo
+    for key in ("attempts", "round_stats", "outcomes", "detections"):
+        assert after[key] == before[key], key
+    with pytest.raises(AppError, match="nothing to undo"):
+        session.reset_scene()
+
+
+def test_the_rounds_summary_stays_in_the_panel(session):
+    m = session.run_rounds(1)
+    assert session.rounds_summary == m
+    text = rounds_text(session.rounds_summary, session.round_stats, session.sim.num_objects)
+    assert f"success {m['success_rate']:.1f} %" in text and "1 rounds" in text
+    assert "None" not in text
+
+
+def test_benchmark_on_a_missing_object_folder_creates_nothing(tmp_path, good_ckpt, capsys):
+    out = tmp_path / "run"
+    argv = [
+        "benchmark",
+        "--checkpoint",
+        str(good_ckpt),
+        "--objects",
+        str(tmp_path / "missing"),
+        "--rounds",
+        "1",
+    ]
+    assert vgn_main(argv + ["--out", str(out)]) == 2
+    assert "missing" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_observation_round_trip_still_loads(tmp_path, blocks_scene):
+    sim, depth, views, _ = blocks_scene
+    save_observation(tmp_path / "ok.npz", Observation(depth, sim.intrinsic, views))
+    assert load_observation(tmp_path / "ok.npz").points_in_workspace() > 1000
+
+
+def test_every_error_of_the_project_is_a_vgn_error():
+    """The command line and the app report VGNError as a problem with the input; an error
+    class outside it would surface as a bug (a traceback)."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    import app
+    import vgn
+    from vgn.errors import VGNError
+
+    found = []
+    for pkg in (vgn, app):
+        for info in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + "."):
+            module = importlib.import_module(info.name)
+            for _, cls in inspect.getmembers(module, inspect.isclass):
+                if (
+                    cls.__module__ == module.__name__
+                    and issubclass(cls, Exception)
+                    and cls.__name__.endswith("Error")
+                ):
+                    found.append(cls)
+    assert len(found) >= 9
+    assert [c.__qualname__ for c in found if not issubclass(c, VGNError)] == []
