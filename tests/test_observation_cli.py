@@ -140,17 +140,42 @@ def test_cli_errors_are_clear_and_write_nothing(tmp_path, observation):
     assert not out.exists()
 
 
-def test_cli_help_comes_from_whole_attribute_docs():
-    """Every --help text is its attribute's whole description: each documented name is a field
-    (a wrapped line that holds a colon is not taken for a new attribute) and is not cut short."""
-    import dataclasses
+def test_every_option_has_its_whole_help():
+    """Every option of every command has help, and none is cut short: each ends its
+    sentence (a wrapped docstring line that holds a colon once cut the help there)."""
+    import argparse
 
-    from vgn.benchmark import BenchmarkConfig
-    from vgn.cli import _field_docs
-    from vgn.data.generate import GenerateConfig
-    from vgn.train import TrainConfig
+    from vgn.cli import _CONFIG_COMMANDS, build_parser
 
-    for cls in (GenerateConfig, TrainConfig, BenchmarkConfig):
-        docs = _field_docs(cls)
-        assert set(docs) <= {f.name for f in dataclasses.fields(cls)}, cls.__name__
-    assert _field_docs(TrainConfig)["positive_scale"].endswith("balanced quality 0.857).")
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    seen = 0
+    for name in _CONFIG_COMMANDS:
+        for action in sub.choices[name]._actions:
+            if action.dest == "help":
+                continue
+            text = action.help or ""
+            text = text.removesuffix(f" (default: {action.default})")  # what the CLI adds
+            assert text.endswith((".", ")")), f"vgn {name} {action.option_strings[0]}: {action.help!r}"
+            seen += 1
+    assert seen > 40
+
+
+def test_help_and_objects_start_without_the_heavy_parts():
+    code = "import sys; from vgn.cli import main; main(['objects']); print(sorted(m for m in ('torch', 'open3d') if m in sys.modules))"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().splitlines()[-1] == "[]"
+    assert "pybullet build time" not in r.stdout + r.stderr and "argv[0]" not in r.stdout + r.stderr
+
+
+def test_record_then_detect_in_two_commands(tmp_path, good_ckpt, capsys):
+    obs = tmp_path / "obs.npz"
+    assert main(["record", "--out", str(obs), "--n-objects", "3", "--seed", "4"]) == 0
+    scene = json.loads(obs.with_suffix(".scene.json").read_text())
+    assert scene["format"] == "vgn-scene" and scene["seed"] == 4 and 1 <= len(scene["objects"]) <= 3
+    out = tmp_path / "g.json"
+    argv = ["detect", "--observation", str(obs), "--checkpoint", str(good_ckpt), "--out", str(out)]
+    assert main(argv + ["--threshold", "0.5"]) == 0
+    det, _ = load_grasps(out)
+    assert len(det) > 0

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import importlib
 import re
 import shlex
 import sys
@@ -138,6 +139,13 @@ def _cmd_detect(args) -> int:
     return 0
 
 
+def _cmd_record(args) -> int:
+    from vgn.observation import RecordConfig, record_observation
+
+    record_observation(_config(RecordConfig, args))
+    return 0
+
+
 def _cmd_train(args) -> int:
     from vgn.train import TrainConfig, train
 
@@ -154,25 +162,33 @@ def _cmd_benchmark(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    from vgn.benchmark import BenchmarkConfig
-    from vgn.data.generate import GenerateConfig
-    from vgn.observation import DetectConfig
-    from vgn.train import TrainConfig
+#: the commands made from configuration dataclasses: (module, class, handler, summary)
+_CONFIG_COMMANDS = {
+    "detect": ("vgn.observation", "DetectConfig", "_cmd_detect", "detect grasps in a recorded observation"),
+    "record": (
+        "vgn.observation",
+        "RecordConfig",
+        "_cmd_record",
+        "record an observation of a simulated scene",
+    ),
+    "generate": ("vgn.data.generate", "GenerateConfig", "_cmd_generate", "generate a labelled dataset"),
+    "train": ("vgn.train", "TrainConfig", "_cmd_train", "train a network on datasets"),
+    "benchmark": ("vgn.benchmark", "BenchmarkConfig", "_cmd_benchmark", "clutter-removal benchmark"),
+}
 
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser; with ``command`` only that command's options are built (and only its
+    modules imported), so that ``vgn --help`` and ``vgn objects`` start at once."""
     parser = argparse.ArgumentParser(
         prog="vgn", description="VGN grasp detection: data, training, benchmark, detection"
     )
     sub = parser.add_subparsers(dest="command", required=True)
-    for name, cls, func, summary in (
-        ("detect", DetectConfig, _cmd_detect, "detect grasps in a recorded observation"),
-        ("generate", GenerateConfig, _cmd_generate, "generate a labelled dataset"),
-        ("train", TrainConfig, _cmd_train, "train a network on datasets"),
-        ("benchmark", BenchmarkConfig, _cmd_benchmark, "clutter-removal benchmark"),
-    ):
+    for name, (module, cls, handler, summary) in _CONFIG_COMMANDS.items():
         p = sub.add_parser(name, help=summary)
-        add_dataclass_args(p, cls)
-        p.set_defaults(func=func)
+        if command is None or command == name:
+            add_dataclass_args(p, getattr(importlib.import_module(module), cls))
+        p.set_defaults(func=globals()[handler])
 
     p = sub.add_parser("objects", help="list the object sets")
     p.set_defaults(func=_cmd_objects)
@@ -185,8 +201,9 @@ def main(argv: list[str] | None = None) -> int:
     keeps its traceback."""
     from vgn.errors import VGNError
 
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = sys.argv[1:] if argv is None else argv
+    command = next((a for a in argv if not a.startswith("-")), "")
+    args = build_parser(command).parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except (VGNError, OSError) as exc:
