@@ -83,6 +83,21 @@ def rounds_text(summary: dict | None, this_scene: dict, objects_left: int) -> st
     return "  \n".join(lines)
 
 
+def run_text(run_dir, summary: dict | None, n_attempts: int) -> str:
+    """The Failures tab's line: whose attempts it browses, and the run's summary."""
+    if run_dir is None:
+        return f"Browsing this session's attempts ({n_attempts})."
+    line = f"Browsing the run `{run_dir}` ({n_attempts} attempts"
+    if summary is None:
+        return line + "; it has no summary.json)."
+    c = summary.get("config") or {}
+    return (
+        line
+        + f"): {summary.get('rounds')} rounds of {c.get('scene')} / {c.get('objects')}, seed {c.get('seed')} · "
+        f"success {summary.get('success_rate', 0):.1f} % · cleared {summary.get('percent_cleared', 0):.1f} %"
+    )
+
+
 def _wxyz(T: Transform) -> tuple:
     return tuple(xyzw_to_wxyz(T.rotation.as_quat()))
 
@@ -290,6 +305,7 @@ class GraspApp:
             self.btn_replay = gui.add_button("Replay attempt (re-simulate)", icon=viser.Icon.PLAYER_PLAY)
             self.btn_replay.on_click(lambda _: self.run_long("replay attempt", self._replay_attempt))
             self.attempt_info = gui.add_markdown("")
+            self.run_info = gui.add_markdown("")
             self._long_buttons += [self.btn_open, self.btn_replay]
 
         with tabs.add_tab("Export", viser.Icon.DOWNLOAD):
@@ -363,7 +379,12 @@ class GraspApp:
             self._draw_plot()
 
         def job():
-            m = self.session.run_rounds(int(self.n_rounds.value), progress=progress, stop=self.stop_rounds)
+            m = self.session.run_rounds(
+                int(self.n_rounds.value),
+                progress=progress,
+                stop=self.stop_rounds,
+                on_attempt=lambda _: self.redraw(),
+            )
             ends = ", ".join(f"{ROUND_ENDS[k]}: {v}" for k, v in m["round_ends"].items() if v)
             self.notify(
                 "Rounds done",
@@ -664,6 +685,8 @@ class GraspApp:
         self.btn_exec.disabled = bool(s.busy) or not can_exec or s.selected is None
         self.btn_step.disabled = bool(s.busy) or not can_exec
         self.btn_reset.disabled = bool(s.busy) or not s.can_undo
+        self.btn_stop.disabled = s.busy != "rounds"
+        self.run_info.content = run_text(s.run_dir, s.run_summary, len(s.attempts))
         self.metrics.content = rounds_text(s.rounds_summary, s.round_stats, s.sim.num_objects if s.sim else 0)
         self._refresh_attempts()
         self._draw_plot()
@@ -676,6 +699,8 @@ class GraspApp:
         ) or ("(none)",)
         if tuple(self.f_list.options) != opts:
             self.f_list.options = opts
+        chosen = str(self.f_list.value).startswith("#")
+        self.btn_open.disabled = self.btn_replay.disabled = bool(self.session.busy) or not chosen
 
     _plot_key = None
 

@@ -55,27 +55,26 @@ def start(argv: list[str] | None = None):
         scene=args.scene,
         objects=args.objects,
         n_objects=args.n_objects,
-        seed=args.seed - 1,
+        seed=args.seed,
         roots=roots,
     )
-    if session.net is None:
+    if session.net is None:  # the status says so too, in the page
         print(
-            f"vgn-app: no usable checkpoint ({session.checkpoint_error}); the app runs without detection",
-            file=sys.stderr,
+            f"vgn-app: no usable checkpoint ({session.checkpoint_error}); detection is off", file=sys.stderr
         )
-    server = viser.ViserServer(host=args.host, port=args.port, label="VGN grasp inspection", verbose=False)
     try:
-        session.new_scene()
+        session.new_scene(seed=args.seed)
     except AppError as exc:
-        print(f"vgn-app: {exc}", file=sys.stderr)
-    app = GraspApp(server, session)
+        session.problems.append(f"the first scene could not be made: {exc}")
     if args.run:
         try:
             session.load_run(args.run)
         except AppError as exc:
-            app.notify("Run not loaded", str(exc), error=True)
-            print(f"vgn-app: {exc}", file=sys.stderr)
-        app.redraw()
+            session.problems.append(f"--run not loaded: {exc}")
+    for problem in session.problems:
+        print(f"vgn-app: {problem}", file=sys.stderr)
+    server = viser.ViserServer(host=args.host, port=args.port, label="VGN grasp inspection", verbose=False)
+    app = GraspApp(server, session)
     print(f"vgn-app: open http://{args.host}:{server.get_port()}/", flush=True)
     return server, session, app
 

@@ -132,6 +132,10 @@ class Session:
         self.state_before_execute: dict | None = None
         self.attempts: deque[Attempt] = deque(maxlen=MAX_ATTEMPTS)
         self.run_summary: dict | None = None
+        self.run_dir: Path | None = None  # the benchmark run whose attempts are browsed
+        #: problems found while starting (an unusable --checkpoint, --objects or --run): the
+        #: status shows them until the server stops
+        self.problems: list[str] = []
         self.rounds_summary: dict | None = None  # the metrics of the last Run rounds
         self._undo: _Undo | None = None
         #: the folders object files may come from: our object sets, pybullet_data's, the
@@ -452,6 +456,8 @@ class Session:
             scene=before,
             payload=payload,
         )
+        if self.run_dir is not None:  # the failure browser showed a loaded run: now this session's
+            self.attempts, self.run_dir, self.run_summary = deque(maxlen=MAX_ATTEMPTS), None, None
         self.attempts.append(self._undo.attempt)
         self.scan()
         return res
@@ -506,9 +512,13 @@ class Session:
             end = "no_grasp"
         return end
 
-    def run_rounds(self, n: int, *, progress=None, stop: threading.Event | None = None) -> dict:
+    def run_rounds(
+        self, n: int, *, progress=None, stop: threading.Event | None = None, on_attempt=None
+    ) -> dict:
         """Play ``n`` full rounds of the benchmark on new scenes (library code:
-        :func:`vgn.benchmark.run_round`); returns the pooled metrics."""
+        :func:`vgn.benchmark.run_round`); returns the pooled metrics. ``progress(done, n,
+        metrics)`` is called after each round and ``on_attempt(attempt)`` after each attempt,
+        in the calling thread, holding the simulator's lock."""
         if not 1 <= n <= 1000:
             raise AppError(f"rounds must be between 1 and 1000, got {n}")
         with self._both():
@@ -535,7 +545,7 @@ class Session:
             if stop is not None and stop.is_set():
                 break
             with self.sim_lock:
-                rd = run_round(sim, detector, cfg, r)
+                rd = run_round(sim, detector, cfg, r, on_attempt=on_attempt)
             with self.lock:
                 for a in rd.attempts:
                     self.attempts.append(a)
@@ -576,11 +586,14 @@ class Session:
             path = self._check_path(run_dir)
             try:
                 recs = load_attempts(path)
+                s = path / "summary.json"
+                summary = json.loads(s.read_text()) if s.is_file() else None
             except AttemptError as exc:
                 raise AppError(str(exc)) from None
+            except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+                raise AppError(f"{path / 'summary.json'}: not a readable summary ({exc})") from None
             self.attempts = deque(recs[-MAX_ATTEMPTS:], maxlen=MAX_ATTEMPTS)
-            s = path / "summary.json"
-            self.run_summary = json.loads(s.read_text()) if s.is_file() else None
+            self.run_summary, self.run_dir = summary, path
             return len(recs)
 
     def filter_attempts(self, *, outcome: str = "all", reason: str = "all") -> list[int]:
@@ -650,7 +663,7 @@ class Session:
     # status ------------------------------------------------------------------------------------------------
     def status_markdown(self) -> str:
         with self.lock:
-            lines = []
+            lines = [f"**Start-up problem:** {p}" for p in self.problems]
             if self.net is None:
                 lines.append(
                     "**No checkpoint loaded: detection is off.** "

@@ -51,26 +51,33 @@ def app_server(good_ckpt):
 
 
 @pytest.fixture(scope="module")
-def page(app_server):
+def pw():
+    """One Playwright for the module (a second one in the same thread is refused)."""
     sync_api = pytest.importorskip("playwright.sync_api")
     if not shutil.which("chromium") and not shutil.os.path.exists(CHROMIUM):
         pytest.skip("Debian chromium is not installed")
-    server, session, app = app_server
     with sync_api.sync_playwright() as p:
-        ctx = p.chromium.launch_persistent_context(
-            user_data_dir=tempfile.mkdtemp(),
-            executable_path=CHROMIUM,
-            headless=True,
-            args=ARGS,
-            viewport={"width": 1280, "height": 800},
-            accept_downloads=True,
-        )
-        pg = ctx.pages[0]
-        pg.goto(f"http://127.0.0.1:{server.get_port()}/")
-        pg.wait_for_function("() => !document.body.innerText.includes('Connecting...')", timeout=30000)
-        wait_for(lambda: len(server.get_clients()) > 0, what="a connected client")
-        yield pg
-        ctx.close()
+        yield p
+
+
+def open_page(pw, port: int, **kw):
+    """A fresh headless Chromium on the app at ``port``; returns (context, page)."""
+    ctx = pw.chromium.launch_persistent_context(
+        user_data_dir=tempfile.mkdtemp(), executable_path=CHROMIUM, headless=True, args=ARGS, **kw
+    )
+    pg = ctx.pages[0]
+    pg.goto(f"http://127.0.0.1:{port}/")
+    pg.wait_for_function("() => !document.body.innerText.includes('Connecting...')", timeout=30000)
+    return ctx, pg
+
+
+@pytest.fixture(scope="module")
+def page(app_server, pw):
+    server, session, app = app_server
+    ctx, pg = open_page(pw, server.get_port(), viewport={"width": 1280, "height": 800}, accept_downloads=True)
+    wait_for(lambda: len(server.get_clients()) > 0, what="a connected client")
+    yield pg
+    ctx.close()
 
 
 def has_node(page, name: str) -> bool:
@@ -143,3 +150,49 @@ def test_malformed_upload_shows_an_error(page, app_server):
     )
     page.wait_for_function("() => document.body.innerText.includes('not a JSON scene file')", timeout=30000)
     assert len(session.sim.get_state()["objects"]) == len(before)
+
+
+def test_undo_clears_the_outcome_line_and_the_count(page, app_server):
+    _, session, app = app_server
+    page.get_by_role("tab", name="Execute").click()
+    if session.last_result is None:  # the execute test above ran first in this module; make sure of it
+        session.select(0)
+        app.run_long("execute", session.execute).result(timeout=120)
+    n = len(session.attempts)
+    assert session.can_undo and not app.btn_reset.disabled
+    page.get_by_role("button", name="Reset scene (undo last grasp)").click()
+    page.wait_for_function(
+        "() => document.body.innerText.includes('No grasp executed on this scene yet.')", timeout=60000
+    )
+    wait_for(lambda: session.busy is None, timeout=60, what="the undo to finish")
+    assert len(session.attempts) == n - 1 and not session.can_undo and app.btn_reset.disabled
+
+
+def test_start_up_problems_show_in_the_page(pw, good_ckpt, tmp_path):
+    from app.main import start
+
+    server, session, app = start(
+        [
+            "--port",
+            "0",
+            "--checkpoint",
+            str(good_ckpt),
+            "--objects",
+            str(tmp_path / "nonexistent"),
+            "--seed",
+            "3",
+        ]
+    )
+    try:
+        assert any("nonexistent" in p for p in session.problems)
+        assert app.seed.value == 3  # not the seed the first New scene would take minus one
+        ctx, pg = open_page(pw, server.get_port())
+        pg.wait_for_function(
+            "() => document.body.innerText.includes('Start-up problem') && "
+            "document.body.innerText.includes('nonexistent')",
+            timeout=30000,
+        )
+        ctx.close()
+    finally:
+        server.stop()
+        session.close()

@@ -8,7 +8,7 @@ import shutil
 import numpy as np
 import pytest
 
-from app.gui import rounds_text
+from app.gui import rounds_text, run_text
 from app.session import AppError, Session
 from vgn.cli import main as vgn_main
 from vgn.observation import Observation, ObservationError, load_observation, save_observation
@@ -255,3 +255,27 @@ def test_every_error_of_the_project_is_a_vgn_error():
                     found.append(cls)
     assert len(found) >= 9
     assert [c.__qualname__ for c in found if not issubclass(c, VGNError)] == []
+
+
+def test_the_failure_browser_says_which_run_it_shows(session, good_ckpt):
+    from vgn.benchmark import BenchmarkConfig, run_benchmark
+
+    out = session.root / "run_for_text"
+    run_benchmark(
+        BenchmarkConfig(
+            checkpoint=str(good_ckpt), out=str(out), rounds=1, seed=6, objects_per_round=2, progress=False
+        ),
+        print_table=False,
+    )
+    n = session.load_run(out)
+    text = run_text(session.run_dir, session.run_summary, len(session.attempts))
+    assert str(out) in text and f"({n} attempts" in text and "1 rounds of pile / blocks, seed 6" in text
+    (out / "summary.json").write_text("{not json")
+    with pytest.raises(AppError, match="summary.json"):
+        session.load_run(out)
+    assert session.run_dir == out and len(session.attempts) == n  # the run shown stays
+    session.new_scene(seed=23)
+    session.select(0)
+    session.execute()  # an attempt of this session: the browser shows this session's again
+    assert session.run_dir is None and len(session.attempts) == 1
+    assert run_text(session.run_dir, session.run_summary, 1) == "Browsing this session's attempts (1)."

@@ -28,6 +28,7 @@ from __future__ import annotations
 import json
 import time
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -169,9 +170,17 @@ def round_end(num_objects: int, failures_in_row: int) -> str | None:
     return None
 
 
-def run_round(sim: ClutterSim, detector: Detector, cfg: BenchmarkConfig, r: int) -> RoundRecord:
+def run_round(
+    sim: ClutterSim,
+    detector: Detector,
+    cfg: BenchmarkConfig,
+    r: int,
+    *,
+    on_attempt: Callable[[Attempt], None] | None = None,
+) -> RoundRecord:
     """Play round ``r``; returns its record with the attempts (their payloads in memory
-    when ``cfg.save_attempts``)."""
+    when ``cfg.save_attempts``). ``on_attempt`` is called after each attempt, in this
+    thread, with the scene as the attempt left it (the app redraws there)."""
     rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, r]))
     scene_seed = int(rng.integers(1 << 31))
     t = time.perf_counter()
@@ -228,6 +237,8 @@ def run_round(sim: ClutterSim, detector: Detector, cfg: BenchmarkConfig, r: int)
                 payload=payload,
             )
         )
+        if on_attempt is not None:
+            on_attempt(attempts[-1])
     removed = sum(a.success for a in attempts)
     return RoundRecord(r, scene_seed, placed, removed, end, attempts, t_scene * 1000, sim.renderer)
 
