@@ -109,7 +109,10 @@ class GraspApp:
         self.worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vgn-work")
         self.stop_rounds = threading.Event()
         self._drawn_objects: dict[int, viser.SceneNodeHandle] = {}
-        self._grasp_handles: list = []
+        self._grasp_handles: list = []  # the grippers' four batched meshes
+        self._grippers_cap = 0  # the instances they hold
+        self._drawn: dict[str, tuple] = {}  # layer -> (sources, values) it was drawn from
+        self._hand: tuple | None = None  # the selected grasp's Panda hand: (frame, left, right), made once
         self._updating_panels = False
         self.n_grippers_drawn = 0
         self._build_gui()
@@ -280,6 +283,11 @@ class GraspApp:
                 "Step (execute the strategy's grasp)", icon=viser.Icon.PLAYER_TRACK_NEXT
             )
             self.btn_step.on_click(lambda _: self.run_long("step", self._step))
+            self.replay_steps = gui.add_checkbox(
+                "Replay each step's motion",
+                False,
+                hint="off: a step shows its result at once (the Execute tab replays)",
+            )
             self.n_rounds = gui.add_number("Rounds", 5, min=1, max=1000, step=1)
             self.btn_rounds = gui.add_button("Run rounds", icon=viser.Icon.PLAYER_PLAY)
             self.btn_rounds.on_click(lambda _: self._start_rounds())
@@ -338,7 +346,7 @@ class GraspApp:
             self.redraw()
 
     def _grasp_clicked(self, ev) -> None:
-        if ev.instance_index is not None:
+        if ev.instance_index is not None and ev.instance_index < self.n_grippers_drawn:
             self._guard(self.session.select, int(ev.instance_index))
             self.redraw()
 
@@ -365,7 +373,8 @@ class GraspApp:
             why = ROUND_ENDS.get(self.session.round_end() or "", "no scene")
             self.notify("Round over", f"{why}: start a new scene")
             return
-        self.replay(res)
+        if self.replay_steps.value:
+            self.replay(res)
 
     def _start_rounds(self) -> None:
         self.stop_rounds.clear()
@@ -446,12 +455,37 @@ class GraspApp:
         )
 
     def redraw(self) -> None:
+        """Bring the page up to the session's state, sending only what changed: each layer
+        remembers what it last drew (a key of the state it drew from) and is sent again
+        only when that changes; a new selection recolours the grippers and moves the one
+        Panda hand instead of sending them anew."""
         with self.session.lock:
             self._draw_objects()
             self._draw_sensing()
             self._draw_quality()
             self._draw_grasps()
             self._update_panels()
+
+    def _changed(self, layer: str, sources: tuple, values: tuple = ()) -> bool:
+        """Whether ``layer`` must be drawn again: it was last drawn from other ``sources``
+        (objects, compared by identity; they are kept, so an identity is never reused) or
+        other ``values`` (compared by value). Remembers these."""
+        old = self._drawn.get(layer)
+        if old is not None and len(old[0]) == len(sources) and all(a is b for a, b in zip(old[0], sources)):
+            if old[1] == values:
+                return False
+        self._drawn[layer] = (sources, values)
+        return True
+
+    @staticmethod
+    def _set_content(handle, text: str) -> None:
+        """Set a markdown's text only when it changes (each assignment is sent)."""
+        if handle.content != text:
+            handle.content = text
+
+    def invalidate(self) -> None:
+        """Forget what was drawn: the next redraw sends every layer again."""
+        self._drawn = {}
 
     def _draw_objects(self) -> None:
         sim = self.session.sim if self.session.mode == "sim" else None
@@ -493,6 +527,14 @@ class GraspApp:
     def _draw_sensing(self) -> None:
         sc = self.server.scene
         v = self.session.view
+        t = self.session.detections.timings_ms
+        self._set_content(
+            self.timings,
+            f"render {v.render_ms:.0f} ms · integration {v.integration_ms:.0f} ms · "
+            f"network {t.get('network', 0):.0f} ms · post-processing {t.get('postprocess', 0):.1f} ms",
+        )
+        if not self._changed("sensing", (v,), (self.show_cloud.value, self.show_cams.value)):
+            return
         if v.cloud is not None and len(v.cloud) and self.show_cloud.value:
             sc.add_point_cloud(
                 "/tsdf/surface",
@@ -519,19 +561,16 @@ class GraspApp:
                     wxyz=_wxyz(T),
                     color=(40, 90, 200),
                 )
-        t = self.session.detections.timings_ms
-        self.timings.content = (
-            f"render {v.render_ms:.0f} ms · integration {v.integration_ms:.0f} ms · "
-            f"network {t.get('network', 0):.0f} ms · post-processing {t.get('postprocess', 0):.1f} ms"
-        )
 
     def _draw_quality(self) -> None:
         sc = self.server.scene
         d = self.session.detector
+        q = None if d is None else getattr(d, "processed_quality", None)
+        if not self._changed("quality", (d, q), (self.show_quality.value, float(self.quality_min.value))):
+            return
         if d is None or d.volumes is None or not self.show_quality.value:
             sc.remove_by_name("/quality")
             return
-        q = getattr(d, "processed_quality", None)
         if q is None:
             return
         idx = np.argwhere(q > float(self.quality_min.value))
@@ -548,63 +587,109 @@ class GraspApp:
             precision="float32",
         )
 
+    def _grasp_colors(self) -> np.ndarray:
+        colors = quality_colors(self.session.detections.qualities)
+        if self.session.selected is not None:
+            colors[self.session.selected] = HIGHLIGHT
+        return colors
+
     def _draw_grasps(self) -> None:
+        det = self.session.detections
+        if self._changed("grasps", (det,), (self.show_frames.value,)):
+            self._draw_grippers()
+            self._changed("selection", (det,), (self.session.selected,))
+        elif self._changed("selection", (det,), (self.session.selected,)):
+            colors = self._grasp_colors()
+            colors = np.concatenate([colors, np.zeros((self._grippers_cap - len(colors), 3), np.uint8)])
+            for h in self._grasp_handles:  # palm, stem, fingers: recoloured in place
+                h.batched_colors = colors
+        self._draw_selected_hand()
+
+    def _draw_selected_hand(self) -> None:
+        """The real Panda hand at the selected grasp: its meshes sent once, then moved."""
+        det, i = self.session.detections, self.session.selected
+        if i is None:
+            if self._hand is not None:
+                self._hand[0].visible = False
+            return
+        g = det[i]
+        if self._hand is None:
+            self._hand = self._draw_hand("/selected", g.pose, g.width, color=HIGHLIGHT, opacity=0.6)
+        frame, left, right = self._hand
+        frame.position, frame.wxyz = tuple(g.pose.translation), _wxyz(g.pose)
+        left.position, right.position = (0.0, g.width / 2, 0.0), (0.0, -g.width / 2, 0.0)
+        frame.visible = True
+
+    def _draw_grippers(self) -> None:
+        """A schematic hand per grasp (fingers, palm, stem), as four batched meshes, so that
+        many grasps stay readable; the selected grasp also gets the real Panda hand. The
+        batched meshes are made once for a capacity (a power of two, grown when needed) and
+        then updated in place, the instances beyond the grasps shrunk to nothing: making a batched mesh
+        anew costs the browser far more than updating it (``bench/bench_app.py``)."""
         sc = self.server.scene
-        for h in self._grasp_handles:
-            h.remove()
-        self._grasp_handles = []
-        sc.remove_by_name("/selected")
         det = self.session.detections
         n = len(det)
         self.n_grippers_drawn = n
-        if n == 0:
-            return
-        rots = Rotation.from_quat(np.array([g.pose.rotation.as_quat() for g in det]))
-        pos = np.array([g.pose.translation for g in det])
-        widths = np.array([g.width for g in det])
-        wxyz = np.asarray(xyzw_to_wxyz(rots.as_quat()), np.float32)
-        colors = quality_colors(det.qualities)
-        if self.session.selected is not None:
-            colors[self.session.selected] = HIGHLIGHT
-        y = rots.apply(np.array([0.0, 1.0, 0.0]))
-        # a schematic hand per grasp (fingers, palm, stem), so that many grasps stay readable;
-        # the selected grasp also gets the real Panda hand below
+        cap = max(16, 1 << max(n - 1, 0).bit_length(), self._grippers_cap)  # grows, never shrinks
+        rots = (
+            Rotation.from_quat(np.array([g.pose.rotation.as_quat() for g in det]).reshape(-1, 4))
+            if n
+            else None
+        )
+        pos = np.zeros((cap, 3), np.float32)
+        pos[:n] = np.array([g.pose.translation for g in det]).reshape(-1, 3)
+        widths = np.zeros(cap, np.float32)
+        widths[:n] = [g.width for g in det]
+        wxyz = np.tile(np.array([1.0, 0.0, 0.0, 0.0], np.float32), (cap, 1))
+        flip = wxyz.copy()
+        y = np.zeros((cap, 3), np.float32)
+        if rots is not None:
+            wxyz[:n] = xyzw_to_wxyz(rots.as_quat())
+            flip[:n] = xyzw_to_wxyz((rots * Rotation.from_euler("z", np.pi)).as_quat())
+            y[:n] = rots.apply(np.array([0.0, 1.0, 0.0]))
+        colors = np.zeros((cap, 3), np.uint8)
+        colors[:n] = self._grasp_colors()
+        unit = np.zeros((cap, 3), np.float32)
+        unit[:n] = 1.0  # the instances beyond the grasps have scale 0: not drawn, not clickable
+        palm_scale = unit.copy()
+        palm_scale[:n, 1] = widths[:n] + 0.008
         palm, stem, finger = _schematic_hand()
-        flip = np.asarray(xyzw_to_wxyz((rots * Rotation.from_euler("z", np.pi)).as_quat()), np.float32)
-        scales = np.ones((n, 3), np.float32)
-        scales[:, 1] = widths + 0.008
         specs = [
-            ("palm", palm, wxyz, pos, scales),
-            ("stem", stem, wxyz, pos, None),
-            ("finger_l", finger, wxyz, pos + y * widths[:, None] / 2, None),
-            ("finger_r", finger, flip, pos - y * widths[:, None] / 2, None),
+            ("palm", palm, wxyz, pos, palm_scale),
+            ("stem", stem, wxyz, pos, unit),
+            ("finger_l", finger, wxyz, pos + y * widths[:, None] / 2, unit),
+            ("finger_r", finger, flip, pos - y * widths[:, None] / 2, unit),
         ]
-        for name, mesh, q, p, sc_ in specs:
-            h = sc.add_batched_meshes_simple(
-                f"/grasps/{name}",
-                np.asarray(mesh.vertices, np.float32),
-                np.asarray(mesh.faces, np.uint32),
-                batched_wxyzs=q,
-                batched_positions=np.asarray(p, np.float32),
-                batched_scales=sc_,
-                batched_colors=colors,
-                lod="off",
-            )
-            h.on_click(self._grasp_clicked)
-            self._grasp_handles.append(h)
-        if self.show_frames.value:
-            self._grasp_handles.append(
-                sc.add_batched_axes(
-                    "/grasps/frames",
-                    batched_wxyzs=np.asarray(wxyz, np.float32),
-                    batched_positions=np.asarray(pos, np.float32),
-                    axes_length=0.02,
-                    axes_radius=0.001,
+        if len(self._grasp_handles) >= 4 and self._grippers_cap == cap:
+            for h, (_, _, q, p, scale) in zip(self._grasp_handles, specs):
+                h.batched_wxyzs, h.batched_positions, h.batched_scales, h.batched_colors = q, p, scale, colors
+        else:
+            for h in self._grasp_handles:
+                h.remove()
+            self._grasp_handles = []
+            for name, mesh, q, p, scale in specs:
+                h = sc.add_batched_meshes_simple(
+                    f"/grasps/{name}",
+                    np.asarray(mesh.vertices, np.float32),
+                    np.asarray(mesh.faces, np.uint32),
+                    batched_wxyzs=q,
+                    batched_positions=np.asarray(p, np.float32),
+                    batched_scales=scale,
+                    batched_colors=colors,
+                    lod="off",
                 )
+                h.on_click(self._grasp_clicked)
+                self._grasp_handles.append(h)
+            self._grippers_cap = cap
+        sc.remove_by_name("/grasps/frames")
+        if self.show_frames.value and n:
+            sc.add_batched_axes(
+                "/grasps/frames",
+                batched_wxyzs=wxyz[:n],
+                batched_positions=pos[:n],
+                axes_length=0.02,
+                axes_radius=0.001,
             )
-        if self.session.selected is not None:
-            g = det[self.session.selected]
-            self._draw_hand("/selected", g.pose, g.width, color=HIGHLIGHT, opacity=0.6)
 
     def _draw_hand(self, name: str, T: Transform, width: float, *, color, opacity=None):
         """Draw the Panda hand at TCP pose T opened to ``width``; returns (frame, left, right)."""
@@ -653,41 +738,48 @@ class GraspApp:
 
     def _fill_panels(self) -> None:
         s = self.session
-        self.status.content = s.status_markdown()
+        self._set_content(self.status, s.status_markdown())
         det = s.detections
         labels = tuple(f"#{i} q={g.quality:.3f} z={g.pose.translation[2]:.3f}" for i, g in enumerate(det))
-        self.grasp_list.options = ("(pick a grasp)",) + labels
-        if s.selected is None:
+        if tuple(self.grasp_list.options) != ("(pick a grasp)",) + labels:
+            self.grasp_list.options = ("(pick a grasp)",) + labels
+        if s.selected is None and self.grasp_list.value != "(pick a grasp)":
             self.grasp_list.value = "(pick a grasp)"  # type: ignore[misc]  # viser's stubs: a read-only property
         if s.selected is not None:
             g = det[s.selected]
             p = g.pose.translation
             q = g.pose.rotation.as_quat()
-            self.grasp_info.content = (
+            self._set_content(
+                self.grasp_info,
                 f"**Grasp #{s.selected}** · quality {g.quality:.3f} · width {1000 * g.width:.1f} mm  \n"
                 f"position [{p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}] m  \n"
-                f"orientation xyzw [{q[0]:.3f}, {q[1]:.3f}, {q[2]:.3f}, {q[3]:.3f}]  \nvoxel {g.voxel_index}"
+                f"orientation xyzw [{q[0]:.3f}, {q[1]:.3f}, {q[2]:.3f}, {q[3]:.3f}]  \nvoxel {g.voxel_index}",
             )
             if self.grasp_list.value != labels[s.selected]:
                 self.grasp_list.value = labels[s.selected]  # type: ignore[misc]
         else:
-            self.grasp_info.content = f"{len(det)} grasps. Click a gripper or pick one from the list."
+            self._set_content(
+                self.grasp_info, f"{len(det)} grasps. Click a gripper or pick one from the list."
+            )
         r = s.last_result
         if r is not None:
             colour = "green" if r.success else "red"
-            self.outcome.content = (
+            self._set_content(
+                self.outcome,
                 f"<span style='color:{colour}'>**{r.reason}**</span> · width {1000 * r.width:.1f} mm"
-                + (f" · removed `{r.removed}`" if r.removed else "")
+                + (f" · removed `{r.removed}`" if r.removed else ""),
             )
         else:
-            self.outcome.content = "No grasp executed on this scene yet."
+            self._set_content(self.outcome, "No grasp executed on this scene yet.")
         can_exec = s.mode == "sim" and s.net is not None
         self.btn_exec.disabled = bool(s.busy) or not can_exec or s.selected is None
         self.btn_step.disabled = bool(s.busy) or not can_exec
         self.btn_reset.disabled = bool(s.busy) or not s.can_undo
         self.btn_stop.disabled = s.busy != "rounds"
-        self.run_info.content = run_text(s.run_dir, s.run_summary, len(s.attempts))
-        self.metrics.content = rounds_text(s.rounds_summary, s.round_stats, s.sim.num_objects if s.sim else 0)
+        self._set_content(self.run_info, run_text(s.run_dir, s.run_summary, len(s.attempts)))
+        self._set_content(
+            self.metrics, rounds_text(s.rounds_summary, s.round_stats, s.sim.num_objects if s.sim else 0)
+        )
         self._refresh_attempts()
         self._draw_plot()
 
@@ -753,7 +845,8 @@ class GraspApp:
         # only the motion on screen: the detections belong to the scene before the grasp
         for name in ("/grasps", "/selected", "/quality", "/tsdf"):
             sc.remove_by_name(name)
-        self._grasp_handles = []
+        self._grasp_handles, self._hand, self._grippers_cap = [], None, 0
+        self.invalidate()  # the next redraw sends those layers again
         dt = rec.dt / max(float(self.replay_speed.value), 1e-3)
         frame, left, right = self._draw_hand(
             "/replay/hand", Transform.from_list(a["gripper"][0]), float(a["width"][0]), color=(240, 150, 40)

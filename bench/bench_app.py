@@ -1,22 +1,48 @@
-"""App server: epsilon / sigma change latency, new scene to grasps drawn, memory after 100 steps.
+"""The app as a user feels it, in a real browser, beside an earlier implementation measured
+in the same run.
 
-    .venv/bin/python bench/bench_app.py [--checkpoint CKPT] [--steps 100]
+    .venv/bin/python bench/bench_app.py [--baseline REF] [--repeats 15] [--steps 100]
 
-Server side, with a real viser server (no browser needed for these figures).
+For this checkout and for ``--baseline`` (a git revision, default 3d6e221: the app before the
+redraw that sends only what changed; checked out into a temporary worktree), one process
+each: the real viser server with the shipped checkpoint and a pile of 5 blocks (seed 10),
+driven in headless Chromium with Playwright:
+
+- an ε change: from typing the value (Enter) until the page shows the new grasp count;
+- a pick from the grasp list: from the click until the page shows the grasp's panel (the
+  same redraw moves the Panda hand there);
+- a clutter-removal step: from the click until the server is idle and the page shows the
+  step's attempt (execute, rescan, detect, redraw; this checkout's Step replays the motion
+  only when asked, the baseline's always did: that row is measured both ways here);
+- memory: the server's RSS before and after ``--steps`` steps, server side.
+
+Medians (and p90) over ``--repeats``; the machine is shared, so compare within a run.
 """
 
 from __future__ import annotations
 
 import argparse
-import resource
+import json
+import os
+import shutil
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from common import table  # noqa: E402
+REPO = Path(__file__).resolve().parents[1]
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 
 
 def rss_mb() -> float:
@@ -24,61 +50,205 @@ def rss_mb() -> float:
         for line in fh:
             if line.startswith("VmRSS"):
                 return int(line.split()[1]) / 1024
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return 0.0
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--checkpoint", default=None)
-    ap.add_argument("--steps", type=int, default=100)
-    args = ap.parse_args()
+def wait_for(cond, timeout=60.0):
+    t = time.time()
+    while time.time() - t < timeout:
+        if cond():
+            return
+        time.sleep(0.005)
+    raise TimeoutError
+
+
+def measure(repeats: int, steps: int, replay_variants: bool) -> dict:
+    """Runs in the child process (the checkout under test first on sys.path)."""
+    import numpy as np
+    from playwright.sync_api import sync_playwright
+
     from app.main import start
 
-    argv = ["--port", "0"] + (["--checkpoint", args.checkpoint] if args.checkpoint else [])
-    server, session, app = start(argv)
-    lat = []
-    for i in range(30):
-        t = time.perf_counter()
-        app.eps.value = 0.5 + 0.45 * (i % 10) / 10  # fires the same callback a browser change does
-        app.sigma.value = 0.5 + (i % 5) * 0.3
-        lat.append((time.perf_counter() - t) * 1000 / 2)
-    scene = []
-    for s in range(5):
-        t = time.perf_counter()
-        session.new_scene(seed=100 + s)
-        app.redraw()
-        scene.append((time.perf_counter() - t) * 1000)
+    server, session, app = start(["--port", "0", "--n-objects", "5", "--seed", "10"])
+    out: dict = {}
+    with sync_playwright() as p:
+        ctx = p.chromium.launch_persistent_context(
+            user_data_dir=tempfile.mkdtemp(),
+            executable_path=CHROMIUM,
+            headless=True,
+            args=ARGS,
+            viewport={"width": 1280, "height": 800},
+        )
+        page = ctx.pages[0]
+        page.goto(f"http://127.0.0.1:{server.get_port()}/")
+        page.wait_for_function("() => !document.body.innerText.includes('Connecting...')", timeout=60000)
+        wait_for(lambda: len(server.get_clients()) > 0)
+        time.sleep(2.0)
+
+        def shows(text: str, timeout=60000):
+            page.wait_for_function("(t) => document.body.innerText.includes(t)", arg=text, timeout=timeout, polling=10)
+
+        # ε changes, alternating between two values with different grasp counts
+        page.get_by_role("tab", name="Detection").click()
+        box = (
+            page.locator("label", has_text="Quality threshold")
+            .first.locator("xpath=ancestor::div[contains(@class,'Flex-root')][1]")
+            .locator("input:not([type='hidden'])")
+        )
+        eps = []
+        values = ("0.5", "0.95")
+        for k in range(repeats + 1):
+            v = values[k % 2]
+            n_before = len(session.detections)
+            t = time.perf_counter()
+            box.fill(v)
+            box.press("Enter")
+            wait_for(lambda: abs(session.params.threshold - float(v)) < 1e-6)
+            n = len(session.detections)
+            shows(f"{n} grasps ·")
+            if k > 0 and n != n_before:  # the first sets the start value
+                eps.append((time.perf_counter() - t) * 1000)
+        out["eps_ms"] = eps
+        # picks from the grasp list (at ε 0.5)
+        box.fill("0.5")
+        box.press("Enter")
+        wait_for(lambda: abs(session.params.threshold - 0.5) < 1e-6)
+        shows(f"{len(session.detections)} grasps ·")
+        page.get_by_role("tab", name="Grasps").click()
+        picks = []
+        for k in range(min(repeats, len(session.detections))):
+            page.locator(f"[id='{app.grasp_list._impl.uuid}']").click()
+            option = page.get_by_role("option").nth(1 + k)
+            t = time.perf_counter()
+            option.click()
+            shows(f"Grasp #{k}")
+            picks.append((time.perf_counter() - t) * 1000)
+        out["pick_ms"] = picks
+        # clutter-removal steps
+        page.get_by_role("tab", name="Clutter removal").click()
+
+        def steps_ms(n_steps: int) -> list:
+            times = []
+            for _ in range(n_steps):
+                if session.round_over():
+                    session.new_scene()
+                    app.redraw()
+                    time.sleep(0.5)
+                n = len(session.attempts)
+                t = time.perf_counter()
+                page.get_by_role("button", name="Step (execute the strategy's grasp)").click()
+                wait_for(lambda: len(session.attempts) > n and session.busy is None, timeout=120)
+                shows(f"{len(session.detections)} grasps ·")
+                times.append((time.perf_counter() - t) * 1000)
+            return times
+
+        replay = getattr(app, "replay_steps", None)
+        if replay is not None:
+            replay.value = False
+            out["step_ms"] = steps_ms(max(3, repeats // 2))
+            if replay_variants:
+                replay.value = True
+                out["step_replay_ms"] = steps_ms(max(3, repeats // 2))
+                replay.value = False
+        else:  # the baseline's Step always replayed the motion
+            out["step_replay_ms"] = steps_ms(max(3, repeats // 2))
+        ctx.close()
+    # memory over many steps, server side
     session.set_params(threshold=0.6)
     mem = [rss_mb()]
-    steps = 0
-    while steps < args.steps:
+    done = 0
+    while done < steps:
         if session.step() is None:
             session.new_scene()
         else:
-            steps += 1
+            done += 1
         app.redraw()
-        if steps % 25 == 0:
-            mem.append(rss_mb())
     mem.append(rss_mb())
+    out["rss_mb"] = mem
     server.stop()
-    table(
-        "app server",
-        [
-            (
-                "epsilon / sigma change -> grippers redrawn (median, p90)",
-                f"{np.median(lat):6.1f} ms",
-                f"{np.percentile(lat, 90):6.1f} ms",
-            ),
-            ("new scene -> scanned, detected, drawn (median)", f"{np.median(scene):6.0f} ms"),
-            (
-                f"server RSS before / after {args.steps} clutter-removal steps",
-                f"{mem[0]:6.0f} MB",
-                f"{mem[-1]:6.0f} MB",
-                "samples: " + ", ".join(f"{m:.0f}" for m in mem),
-            ),
-            ("attempts kept in memory (bounded)", f"{len(session.attempts)}"),
-        ],
+    out["p90"] = {k: float(np.percentile(v, 90)) for k, v in out.items() if k.endswith("_ms") and v}
+    return out
+
+
+def child_main(argv: list[str]) -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--src", required=True)
+    ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--steps", type=int, default=100)
+    args = ap.parse_args(argv)
+    # the checkout under test, not the editable install of this one
+    sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in repr(f).lower()]
+    sys.path.insert(0, args.src)
+    res = measure(args.repeats, args.steps, replay_variants=True)
+    print("RESULT " + json.dumps(res), flush=True)
+
+
+def run_child(src: Path, repeats: int, steps: int) -> dict:
+    cmd = [
+        sys.executable,
+        __file__,
+        "--child",
+        "--src",
+        str(src),
+        "--repeats",
+        str(repeats),
+        "--steps",
+        str(steps),
+    ]
+    r = subprocess.run(
+        cmd, capture_output=True, text=True, cwd=src, timeout=3600, env=os.environ | {"PYTHONPATH": ""}
     )
+    line = next((x for x in r.stdout.splitlines() if x.startswith("RESULT ")), None)
+    if line is None:
+        raise SystemExit(f"{src}: the measurement failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}")
+    return json.loads(line[len("RESULT ") :])
+
+
+def main() -> None:
+    if sys.argv[1:2] == ["--child"]:
+        child_main(sys.argv[2:])
+        return
+    import numpy as np
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from common import table
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--baseline", default="3d6e221", help="git revision measured beside this checkout")
+    ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--steps", type=int, default=100)
+    args = ap.parse_args()
+    tmp = Path(tempfile.mkdtemp(prefix="vgn-bench-app-")) / "baseline"
+    subprocess.run(
+        ["git", "worktree", "add", "--detach", str(tmp), args.baseline],
+        cwd=REPO,
+        check=True,
+        capture_output=True,
+    )
+    try:
+        base = run_child(tmp, args.repeats, args.steps)
+        ours = run_child(REPO, args.repeats, args.steps)
+    finally:
+        subprocess.run(["git", "worktree", "remove", "--force", str(tmp)], cwd=REPO, capture_output=True)
+
+    def cell(res: dict, key: str) -> str:
+        v = res.get(key)
+        if not v:
+            return "n/a"
+        return f"{np.median(v):7.0f} ms (p90 {np.percentile(v, 90):.0f}, n {len(v)})"
+
+    rows = [
+        ("ε change -> new grasp count in the page", cell(ours, "eps_ms"), cell(base, "eps_ms")),
+        ("pick from the grasp list -> its panel", cell(ours, "pick_ms"), cell(base, "pick_ms")),
+        ("step (execute, rescan, detect, redraw)", cell(ours, "step_ms"), "n/a (it always replayed)"),
+        ("step with the motion replayed", cell(ours, "step_replay_ms"), cell(base, "step_replay_ms")),
+        (
+            f"server RSS before / after {args.steps} steps",
+            "{:.0f} / {:.0f} MB".format(*ours["rss_mb"]),
+            "{:.0f} / {:.0f} MB".format(*base["rss_mb"]),
+        ),
+    ]
+    table(f"app in headless Chromium: this checkout | baseline {args.baseline} (same run)", rows)
 
 
 if __name__ == "__main__":

@@ -196,3 +196,26 @@ def test_start_up_problems_show_in_the_page(pw, good_ckpt, tmp_path):
     finally:
         server.stop()
         session.close()
+
+
+def test_an_epsilon_change_sends_only_the_grippers(app_server):
+    """A slider redoes the post-processing: the page gets the grippers' new instances, not
+    the TSDF surface, the quality volume (ε leaves it as it is) or new gripper meshes."""
+    _, session, app = app_server
+    app.eps.value = 0.5
+    sent = []
+    scene = app.server.scene
+    real = {
+        name: getattr(scene, name)
+        for name in ("add_point_cloud", "add_batched_meshes_simple", "add_mesh_simple")
+    }
+    for name, fn in real.items():
+        setattr(scene, name, lambda *a, _n=name, _f=fn, **k: sent.append(_n) or _f(*a, **k))
+    try:
+        for eps in (0.8, 0.5, 0.7):
+            app.eps.value = eps  # the callback a browser's change fires
+            assert app.n_grippers_drawn == len(session.detections)
+    finally:
+        for name, fn in real.items():
+            setattr(scene, name, fn)
+    assert sent == []

@@ -179,6 +179,7 @@ class Detector:
         self.fast = fast
         self.volumes: NetworkVolumes | None = None
         self._mask: np.ndarray | None = None
+        self._processed: tuple | None = None  # (volumes, (sigma, widths), processed quality)
         self.integration_ms = 0.0
 
     def detect(
@@ -220,7 +221,12 @@ class Detector:
         if params is not None:
             self.params = params
         t = time.perf_counter()
-        q = process(self.volumes, self.params, mask=self._mask)
+        # the processed volume depends on sigma and the width limits only: an epsilon (or NMS,
+        # strategy, top-k) change keeps it, the same array (the app then does not redraw it)
+        key = (self.params.sigma, self.params.min_width, self.params.max_width)
+        if self._processed is None or self._processed[0] is not self.volumes or self._processed[1] != key:
+            self._processed = (self.volumes, key, process(self.volumes, self.params, mask=self._mask))
+        q = self._processed[2]
         grasps = select(self.volumes, q, self.params, rng)
         post_ms = (time.perf_counter() - t) * 1000
         self.processed_quality = q
