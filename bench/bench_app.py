@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -32,17 +31,18 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
+
+
+def _headless():
+    """This checkout's app/headless.py, loaded by path under its own name, so that the
+    baseline's ``app`` package (which may not have it) is the one measured."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("_vgn_headless", REPO / "app" / "headless.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def rss_mb() -> float:
@@ -69,24 +69,19 @@ def measure(repeats: int, steps: int, replay_variants: bool) -> dict:
 
     from app.main import start
 
+    open_page = _headless().open_page  # this checkout's, whichever app is measured
+
     server, session, app = start(["--port", "0", "--n-objects", "5", "--seed", "10"])
     out: dict = {}
     with sync_playwright() as p:
-        ctx = p.chromium.launch_persistent_context(
-            user_data_dir=tempfile.mkdtemp(),
-            executable_path=CHROMIUM,
-            headless=True,
-            args=ARGS,
-            viewport={"width": 1280, "height": 800},
-        )
-        page = ctx.pages[0]
-        page.goto(f"http://127.0.0.1:{server.get_port()}/")
-        page.wait_for_function("() => !document.body.innerText.includes('Connecting...')", timeout=60000)
+        ctx, page = open_page(p, server.get_port(), viewport={"width": 1280, "height": 800})
         wait_for(lambda: len(server.get_clients()) > 0)
         time.sleep(2.0)
 
         def shows(text: str, timeout=60000):
-            page.wait_for_function("(t) => document.body.innerText.includes(t)", arg=text, timeout=timeout, polling=10)
+            page.wait_for_function(
+                "(t) => document.body.innerText.includes(t)", arg=text, timeout=timeout, polling=10
+            )
 
         # ε changes, alternating between two values with different grasp counts
         page.get_by_role("tab", name="Detection").click()

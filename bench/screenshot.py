@@ -6,20 +6,8 @@
 from __future__ import annotations
 
 import argparse
-import tempfile
 import time
 from pathlib import Path
-
-ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 
 
 def main() -> None:
@@ -31,6 +19,7 @@ def main() -> None:
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
+    from app.headless import open_page
     from app.main import start
 
     server, session, app = start(["--port", "0", "--seed", str(args.seed), "--objects", args.objects])
@@ -38,16 +27,7 @@ def main() -> None:
     app.eps.value = args.threshold
     app.redraw()
     with sync_playwright() as p:
-        ctx = p.chromium.launch_persistent_context(
-            user_data_dir=tempfile.mkdtemp(),
-            executable_path="/usr/bin/chromium",
-            headless=True,
-            args=ARGS,
-            viewport={"width": 1280, "height": 800},
-        )
-        page = ctx.pages[0]
-        page.goto(f"http://127.0.0.1:{server.get_port()}/")
-        page.wait_for_function("() => !document.body.innerText.includes('Connecting...')", timeout=30000)
+        ctx, page = open_page(p, server.get_port(), viewport={"width": 1280, "height": 800})
         time.sleep(3)
         note = page.locator(".mantine-Notification-root", has_text="Software WebGL")
         if note.count():

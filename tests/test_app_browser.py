@@ -10,21 +10,10 @@ import time
 import jsonschema
 import pytest
 
+from app.headless import CHROMIUM, open_page
 from vgn.grasp import SCHEMA_PATH
 
 pytestmark = pytest.mark.browser
-
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 
 
 def wait_for(cond, timeout=30.0, what="condition"):
@@ -58,17 +47,6 @@ def pw():
         pytest.skip("Debian chromium is not installed")
     with sync_api.sync_playwright() as p:
         yield p
-
-
-def open_page(pw, port: int, **kw):
-    """A fresh headless Chromium on the app at ``port``; returns (context, page)."""
-    ctx = pw.chromium.launch_persistent_context(
-        user_data_dir=tempfile.mkdtemp(), executable_path=CHROMIUM, headless=True, args=ARGS, **kw
-    )
-    pg = ctx.pages[0]
-    pg.goto(f"http://127.0.0.1:{port}/")
-    pg.wait_for_function("() => !document.body.innerText.includes('Connecting...')", timeout=30000)
-    return ctx, pg
 
 
 @pytest.fixture(scope="module")
