@@ -72,7 +72,8 @@ def rounds_text(summary: dict | None, this_scene: dict, objects_left: int) -> st
     if summary is not None:
         ends = ", ".join(f"{ROUND_ENDS[k]}: {v}" for k, v in summary["round_ends"].items() if v)
         lines.append(
-            f"**Last run:** {summary['rounds']} rounds, {summary['attempts']} attempts · success "
+            f"**Last run** (seed {summary.get('seed')}): {summary['rounds']} rounds, "
+            f"{summary['attempts']} attempts · success "
             f"{summary['success_rate']:.1f} % · cleared {summary['percent_cleared']:.1f} % · ended by {ends}"
         )
     if this_scene.get("attempts"):
@@ -289,6 +290,12 @@ class GraspApp:
                 hint="off: a step shows its result at once (the Execute tab replays)",
             )
             self.n_rounds = gui.add_number("Rounds", 5, min=1, max=1000, step=1)
+            self.rounds_seed = gui.add_number(
+                "Rounds seed",
+                self.session.rounds_seed,
+                step=1,
+                hint="the seed of the next run (vgn benchmark --seed replays it); each run advances it by one",
+            )
             self.btn_rounds = gui.add_button("Run rounds", icon=viser.Icon.PLAYER_PLAY)
             self.btn_rounds.on_click(lambda _: self._start_rounds())
             self.btn_stop = gui.add_button("Stop", icon=viser.Icon.PLAYER_STOP)
@@ -390,10 +397,12 @@ class GraspApp:
         def job():
             m = self.session.run_rounds(
                 int(self.n_rounds.value),
+                seed=int(self.rounds_seed.value),
                 progress=progress,
                 stop=self.stop_rounds,
                 on_attempt=lambda _: self.redraw(),
             )
+            self.rounds_seed.value = self.session.rounds_seed
             ends = ", ".join(f"{ROUND_ENDS[k]}: {v}" for k, v in m["round_ends"].items() if v)
             self.notify(
                 "Rounds done",
@@ -459,12 +468,30 @@ class GraspApp:
         remembers what it last drew (a key of the state it drew from) and is sent again
         only when that changes; a new selection recolours the grippers and moves the one
         Panda hand instead of sending them anew."""
-        with self.session.lock:
-            self._draw_objects()
-            self._draw_sensing()
-            self._draw_quality()
-            self._draw_grasps()
-            self._update_panels()
+        # The simulator is the worker's while it runs (rounds hold it for a whole round): a
+        # redraw from a callback (a slider) then leaves the objects as they are drawn and
+        # redoes the rest, which reads only the session's state; the worker redraws the
+        # objects itself after each attempt. The lock order is the session's: simulator first.
+        have_sim = self.session.sim_lock.acquire(blocking=False)
+        try:
+            with self.session.lock:
+                if have_sim:
+                    self._draw_objects()
+                self._draw_sensing()
+                self._draw_quality()
+                self._draw_grasps()
+                self._update_panels()
+        except Exception as exc:  # a bug: never silent, and the next redraw sends everything again
+            log.exception("redraw failed")
+            self.invalidate()
+            self.notify(
+                "Redraw failed",
+                f"internal error (a bug; the server log has the traceback): {type(exc).__name__}: {exc}",
+                error=True,
+            )
+        finally:
+            if have_sim:
+                self.session.sim_lock.release()
 
     def _changed(self, layer: str, sources: tuple, values: tuple = ()) -> bool:
         """Whether ``layer`` must be drawn again: it was last drawn from other ``sources``

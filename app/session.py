@@ -137,6 +137,9 @@ class Session:
         #: status shows them until the server stops
         self.problems: list[str] = []
         self.rounds_summary: dict | None = None  # the metrics of the last Run rounds
+        #: the seed the next Run rounds uses (round r: SeedSequence([seed, r]), as vgn
+        #: benchmark --seed); each run advances it by one, so runs do not repeat
+        self.rounds_seed = int(seed)
         self._undo: _Undo | None = None
         #: the folders object files may come from: our object sets, pybullet_data's, the
         #: folders the server may read, and the --objects folder when it is one
@@ -513,12 +516,19 @@ class Session:
         return end
 
     def run_rounds(
-        self, n: int, *, progress=None, stop: threading.Event | None = None, on_attempt=None
+        self,
+        n: int,
+        *,
+        seed: int | None = None,
+        progress=None,
+        stop: threading.Event | None = None,
+        on_attempt=None,
     ) -> dict:
         """Play ``n`` full rounds of the benchmark on new scenes (library code:
         :func:`vgn.benchmark.run_round`); returns the pooled metrics. ``progress(done, n,
         metrics)`` is called after each round and ``on_attempt(attempt)`` after each attempt,
-        in the calling thread, holding the simulator's lock."""
+        in the calling thread, holding the simulator's lock. ``seed``: the run's (default
+        :attr:`rounds_seed`); afterwards :attr:`rounds_seed` is the next one."""
         if not 1 <= n <= 1000:
             raise AppError(f"rounds must be between 1 and 1000, got {n}")
         with self._both():
@@ -531,7 +541,7 @@ class Session:
                 scene=sim.kind,
                 objects=self.objects_name,
                 rounds=n,
-                seed=self.seed,
+                seed=self.rounds_seed if seed is None else int(seed),
                 objects_per_round=self.n_objects,
                 threshold=self.params.threshold,
                 sigma=self.params.sigma,
@@ -540,6 +550,7 @@ class Session:
                 progress=False,
             )
             detector = Detector(self.net, self.params)
+            self.rounds_seed = cfg.seed + 1
         totals: Counter[str] = Counter()
         for r in range(n):
             if stop is not None and stop.is_set():
@@ -565,7 +576,7 @@ class Session:
             if progress is not None:
                 progress(r + 1, n, self._metrics(totals))
         with self._both():
-            self.rounds_summary = self._metrics(totals)
+            self.rounds_summary = self._metrics(totals) | {"seed": cfg.seed}
             self.scan()
         return self.rounds_summary
 

@@ -279,3 +279,107 @@ def test_the_failure_browser_says_which_run_it_shows(session, good_ckpt):
     session.execute()  # an attempt of this session: the browser shows this session's again
     assert session.run_dir is None and len(session.attempts) == 1
     assert run_text(session.run_dir, session.run_summary, 1) == "Browsing this session's attempts (1)."
+
+
+def test_runs_of_rounds_do_not_repeat_and_a_seed_replays_one(session):
+    m1 = session.run_rounds(1)
+    first = [(a.reason, a.grasp.pose.translation.tolist()) for a in session.attempts][-m1["attempts"] :]
+    scene1 = session.attempts[-1].scene
+    m2 = session.run_rounds(1)
+    assert m2["seed"] == m1["seed"] + 1 == session.rounds_seed - 1
+    assert session.attempts[-1].scene != scene1  # another scene
+    m3 = session.run_rounds(1, seed=m1["seed"])  # the seed shown before the first run replays it
+    again = [(a.reason, a.grasp.pose.translation.tolist()) for a in session.attempts][-m3["attempts"] :]
+    assert m3["seed"] == m1["seed"] and again == first
+
+
+def test_sliders_while_rounds_run_never_fail_a_redraw(good_ckpt):
+    """A slider's redraw from one thread while the worker plays rounds in another: the
+    simulator is the worker's meanwhile, and no redraw may fail (before, one read PyBullet
+    while the worker removed an object: GetBasePositionAndOrientation failed)."""
+    import threading
+
+    from app.main import start
+
+    server, s, app = start(
+        ["--port", "0", "--checkpoint", str(good_ckpt), "--n-objects", "6", "--seed", "30"]
+    )
+    failures, errors = [], []
+    real_redraw, real_notify = app.redraw, app.notify
+
+    def redraw():
+        try:
+            real_redraw()
+        except Exception as exc:  # what the redraw let through
+            errors.append(exc)
+            raise
+
+    def notify(title, body, *, error=False):
+        if error:
+            failures.append((title, body))
+        real_notify(title, body, error=error)
+
+    app.redraw, app.notify = redraw, notify
+    try:
+        s.set_params(threshold=0.6)
+        worker = threading.Thread(target=lambda: s.run_rounds(2))
+        worker.start()
+        k = 0
+        while worker.is_alive():
+            app.eps.value = (0.6, 0.7, 0.8)[k % 3]  # the callback a browser's change fires
+            app.sigma.value = (1.0, 1.5)[k % 2]
+            k += 1
+        worker.join()
+        assert k > 20  # the sliders moved all along the rounds
+        assert errors == [] and failures == []
+        assert app.n_grippers_drawn == len(s.detections)
+    finally:
+        server.stop()
+        s.close()
+
+
+def test_a_slider_does_not_read_the_simulator_while_the_worker_holds_it(good_ckpt):
+    """The deterministic form of the race: while another thread holds the simulator (as a
+    running round does), a slider's redraw reads nothing from PyBullet."""
+    import threading
+
+    from app.main import start
+
+    server, s, app = start(
+        ["--port", "0", "--checkpoint", str(good_ckpt), "--n-objects", "4", "--seed", "31"]
+    )
+    try:
+        reads = []
+        world = s.sim.world
+        real_get_pose = world.get_pose
+        main = threading.current_thread()
+
+        def get_pose(uid):
+            if threading.current_thread() is main:
+                reads.append(uid)
+            return real_get_pose(uid)
+
+        world.get_pose = get_pose
+        held, done = threading.Event(), threading.Event()
+
+        def worker():
+            with s.sim_lock:
+                held.set()
+                done.wait(30)
+
+        t = threading.Thread(target=worker)
+        t.start()
+        held.wait(30)
+        try:
+            for eps in (0.6, 0.8, 0.7):
+                app.eps.value = eps
+                assert app.n_grippers_drawn == len(s.detections)  # the rest of the page follows
+        finally:
+            done.set()
+            t.join()
+        assert reads == []
+        app.redraw()  # with the simulator free again, the objects are drawn from it
+        assert len(reads) == s.sim.num_objects > 0
+    finally:
+        server.stop()
+        s.close()

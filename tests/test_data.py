@@ -108,6 +108,17 @@ def test_shards_manifest_resume_and_determinism(tmp_path):
     s1b = read_shard(shard_path(a, 1))
     for k in ("grids", "positions", "orientations", "widths", "labels"):
         np.testing.assert_array_equal(s1[k], s1b[k])  # a shard depends only on its seed
+    # a truncated shard: the resume says what it found and did, and makes it again
+    s0 = read_shard(shard_path(a, 0))
+    full = shard_path(a, 0).read_bytes()
+    shard_path(a, 0).write_bytes(full[: len(full) // 2])
+    said = []
+    generate(small_cfg(a), log=said.append)
+    assert len(said) == 1 and "shard_000000.npz: unreadable" in said[0] and "made again" in said[0]
+    assert (a / "shards" / "shard_000000.corrupt").exists()
+    s0b = read_shard(shard_path(a, 0))
+    for k in ("grids", "positions", "labels"):
+        np.testing.assert_array_equal(s0[k], s0b[k])
     # growing the target appends shards
     m3 = generate(small_cfg(a, grasps=24))
     assert m3["labels"] == 24 and read_manifest(a)["labels"] == 24

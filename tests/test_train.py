@@ -59,7 +59,31 @@ def synthetic_dataset(root, n_scenes=12, seed=0):
         meta=np.array(json.dumps({"scenes": [], "index": 0})),
     )
     (root / "shards" / "shard_000000.npz").write_bytes(buf.getvalue())
+    manifest = {
+        "format": "vgn-dataset",
+        "version": 1,
+        "config": {"scene": "pile", "objects": "synthetic slabs"},
+    }
+    (root / "manifest.json").write_text(json.dumps(manifest))
     return root
+
+
+def test_train_refuses_what_is_not_a_dataset(tmp_path):
+    """A folder must say what it holds: its manifest names the generator, objects and
+    settings; a missing folder and a file are named as such, not as 'no shards'."""
+    data = synthetic_dataset(tmp_path / "data")
+    (data / "manifest.json").unlink()  # shards, but nothing saying what they are
+    with pytest.raises(DatasetError, match="no manifest.json: not a dataset made by vgn generate"):
+        load_scenes([data])
+    with pytest.raises(DatasetError, match="missing: does not exist"):
+        load_scenes([tmp_path / "missing"])
+    (tmp_path / "file.npz").write_bytes(b"x")
+    with pytest.raises(DatasetError, match="file.npz: is a file, not a dataset folder"):
+        load_scenes([tmp_path / "file.npz"])
+    out = tmp_path / "ckpt.pt"
+    with pytest.raises(DatasetError, match="no manifest.json"):
+        train(TrainConfig(data=[str(data)], out=str(out), epochs=1))
+    assert not out.exists()
 
 
 def test_augmentation_moves_grid_and_grasps_together():
@@ -282,12 +306,15 @@ def test_fine_tuning_starts_from_the_given_weights(tmp_path):
 
 
 def test_train_errors(tmp_path):
+    manifest = json.dumps({"format": "vgn-dataset", "version": 1, "config": {}})
     (tmp_path / "empty").mkdir()
+    (tmp_path / "empty" / "manifest.json").write_text(manifest)
     with pytest.raises(ValueError, match="no shards"):
         train(TrainConfig(data=[str(tmp_path / "empty")], out=str(tmp_path / "x.pt")), log=lambda *_: None)
     bad = tmp_path / "bad"
     (bad / "shards").mkdir(parents=True)
     (bad / "shards" / "shard_000000.npz").write_bytes(b"nope")
+    (bad / "manifest.json").write_text(manifest)
     with pytest.raises(ValueError, match="not a readable dataset shard"):
         train(TrainConfig(data=[str(bad)], out=str(tmp_path / "x.pt")), log=lambda *_: None)
     assert not (tmp_path / "x.pt").exists()

@@ -143,12 +143,30 @@ class Scene:
     source: str = ""  # the dataset directory it came from
 
 
+def check_dataset_dir(d: Path) -> dict:
+    """A dataset folder as ``vgn generate`` makes it, or a :class:`DatasetError` that says
+    what it is instead: missing, a file, or a folder without its manifest (whose generator,
+    objects and settings are then unknown). Returns the manifest."""
+    if not d.exists():
+        raise DatasetError(f"{d}: does not exist")
+    if not d.is_dir():
+        raise DatasetError(
+            f"{d}: is a file, not a dataset folder (vgn generate makes a folder with "
+            f"manifest.json and shards/)"
+        )
+    manifest = read_manifest(d)
+    if not isinstance(manifest, dict) or manifest.get("format") != "vgn-dataset":
+        raise DatasetError(f"{d}/manifest.json: not a vgn-dataset manifest")
+    return manifest
+
+
 def load_scenes(dirs: Sequence[str | Path], *, max_scenes: int = 0) -> list[Scene]:
     """All scenes of the datasets, cleaned: grasps whose position lies outside
     [0.02, 0.28] m on any axis are dropped (as the original did)."""
     scenes: list[Scene] = []
     for d in dirs:
         d = Path(d)
+        check_dataset_dir(d)
         files = sorted((d / "shards").glob("shard_*.npz"))
         if not files:
             raise DatasetError(f"{d}: no shards (expected {d}/shards/shard_*.npz)")

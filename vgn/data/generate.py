@@ -271,7 +271,10 @@ def read_manifest(root: str | Path) -> dict:
     try:
         return json.loads(path.read_text())
     except FileNotFoundError:
-        raise DatasetError(f"{root}: no manifest.json (not a dataset directory)") from None
+        raise DatasetError(
+            f"{root}: no manifest.json: not a dataset made by vgn generate (its generator, objects and "
+            f"settings are unknown)"
+        ) from None
     except json.JSONDecodeError as exc:
         raise DatasetError(f"{path}: corrupt manifest ({exc})") from None
 
@@ -323,8 +326,9 @@ class _Progress:
             self.bar.close()
 
 
-def generate(cfg: GenerateConfig, *, command: str = "") -> dict:
-    """Generate (or resume) a dataset; returns the manifest."""
+def generate(cfg: GenerateConfig, *, command: str = "", log=print) -> dict:
+    """Generate (or resume) a dataset; returns the manifest. ``log`` says what a resume
+    found and did (a corrupt shard renamed and made again)."""
     root = Path(cfg.out).expanduser()
     root.mkdir(parents=True, exist_ok=True)
     (root / "shards").mkdir(exist_ok=True)
@@ -359,8 +363,12 @@ def generate(cfg: GenerateConfig, *, command: str = "") -> dict:
         try:
             c = _counts(p)
             shards[c["index"]] = c
-        except _UNREADABLE:
+        except _UNREADABLE as exc:
             p.rename(p.with_suffix(".corrupt"))  # keep it for inspection, redo the shard
+            log(
+                f"{p}: unreadable ({type(exc).__name__}: {exc}); renamed to {p.with_suffix('.corrupt').name}, "
+                f"and it will be made again"
+            )
     for tmp in (root / "shards").glob(f"*{TMP_SUFFIX}"):
         tmp.unlink()
     todo = [i for i in range(cfg.n_shards) if i not in shards]
