@@ -1,0 +1,254 @@
+"""The app under load: several tabs on one server while clutter-removal rounds run, beside an
+earlier implementation measured in the same run.
+
+    .venv/bin/python bench/bench_load.py [--baseline REF] [--tabs 4] [--runs 3] [--rounds 5]
+
+For this checkout and for ``--baseline`` (a git revision, default 3d6e221, checked out into a
+temporary worktree), one process each: the real viser server (shipped checkpoint, piles of 5
+blocks) and ``--tabs`` pages in one headless Chromium. Tab 1 starts ``--runs`` runs of
+``--rounds`` rounds; meanwhile tab 2 keeps changing ε and the time until tab 2 shows the new
+grasp count is measured (busy), tab 3 changes σ, and the last tab is reloaded during the first
+run. Before the runs the same ε change is timed with nothing running (idle). Reported: the
+latencies (median, p90), whether every run finished, whether the tabs stayed connected and
+show the same status at the end, whether runs repeated each other (their success and cleared),
+the server's RSS before and after, and the failures the server logged.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _headless():
+    """This checkout's app/headless.py, loaded by path (the baseline's app may lack it)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("_vgn_headless", REPO / "app" / "headless.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def rss_mb() -> float:
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith("VmRSS"):
+                return int(line.split()[1]) / 1024
+    return 0.0
+
+
+def measure(tabs: int, runs: int, rounds: int) -> dict:
+    import numpy as np
+    from playwright.sync_api import sync_playwright
+
+    from app.main import start
+
+    headless = _headless()
+    errors: list[str] = []
+
+    class Catch(logging.Handler):
+        def emit(self, record):
+            if record.levelno >= logging.ERROR:
+                errors.append(record.getMessage())
+
+    logging.getLogger().addHandler(Catch())
+    server, session, app = start(["--port", "0", "--n-objects", "5", "--seed", "10"])
+    url = f"http://127.0.0.1:{server.get_port()}/"
+    out: dict = {"rss_mb": [rss_mb()]}
+    with sync_playwright() as p:
+        browser = p.chromium.launch(
+            executable_path=headless.CHROMIUM, headless=True, args=headless.CHROMIUM_ARGS
+        )
+        pages = [browser.new_page(viewport={"width": 1280, "height": 800}) for _ in range(tabs)]
+        for pg in pages:
+            pg.goto(url)
+            pg.wait_for_function("() => !document.body.innerText.includes('Connecting...')", timeout=120000)
+        time.sleep(2.0)
+
+        def slider(pg, label):
+            return (
+                pg.locator("label", has_text=label)
+                .first.locator("xpath=ancestor::div[contains(@class,'Flex-root')][1]")
+                .locator("input:not([type='hidden'])")
+            )
+
+        for pg in pages[1:3]:
+            pg.get_by_role("tab", name="Detection").click()
+        eps_box = slider(pages[1], "Quality threshold")
+        values = ("0.5", "0.95")
+        state = {"k": 0}
+
+        def eps_change() -> float | None:
+            """One ε change in tab 2; ms until tab 2 shows the new count (None: no change)."""
+            v = values[state["k"] % 2]
+            state["k"] += 1
+            n_before = len(session.detections)
+            t = time.perf_counter()
+            eps_box.fill(v)
+            eps_box.press("Enter")
+            t_end = time.time() + 60
+            while abs(session.params.threshold - float(v)) > 1e-6 and time.time() < t_end:
+                time.sleep(0.005)
+            n = len(session.detections)
+            pages[1].wait_for_function(
+                "(t) => document.body.innerText.includes(t)", arg=f"{n} grasps ·", timeout=120000, polling=10
+            )
+            return (time.perf_counter() - t) * 1000 if n != n_before else None
+
+        eps_change()  # the start value
+        out["idle_ms"] = [x for x in (eps_change() for _ in range(8)) if x is not None]
+        # runs from tab 1
+        pages[0].get_by_role("tab", name="Clutter removal").click()
+        n_box = (
+            pages[0]
+            .locator("label", has_text="Rounds")
+            .first.locator("xpath=ancestor::div[contains(@class,'Flex-root')][1]")
+            .locator("input:not([type='hidden'])")
+            .first
+        )
+        n_box.fill(str(rounds))
+        n_box.press("Enter")
+        busy, results, sigma = [], [], slider(pages[min(2, tabs - 1)], "Smoothing")
+        for r in range(runs):
+            pages[0].get_by_role("button", name="Run rounds").click()
+            t_end = time.time() + 60
+            while session.busy != "rounds" and time.time() < t_end:
+                time.sleep(0.01)
+            reloaded = False
+            while session.busy == "rounds":
+                x = eps_change()
+                if x is not None:
+                    busy.append(x)
+                sigma.fill(("1.0", "1.5")[len(busy) % 2])
+                sigma.press("Enter")
+                if r == 0 and not reloaded and tabs > 3:
+                    pages[-1].reload()
+                    reloaded = True
+            summary = getattr(session, "rounds_summary", None)
+            results.append(None if summary is None else (summary["success_rate"], summary["percent_cleared"]))
+            out["rss_mb"].append(rss_mb())
+        out["busy_ms"] = busy
+        out["runs"] = results
+        out["connected"] = len(server.get_clients())
+        time.sleep(3.0)
+        texts = [pg.evaluate("() => document.body.innerText").split("Scene:")[1][:120] for pg in pages]
+        out["same_state"] = len(set(texts)) == 1
+        browser.close()
+    server.stop()
+    out["errors"] = errors[:5]
+    out["p90"] = {k: float(np.percentile(out[k], 90)) for k in ("idle_ms", "busy_ms") if out[k]}
+    return out
+
+
+def child_main(argv: list[str]) -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--src", required=True)
+    ap.add_argument("--tabs", type=int, default=4)
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--rounds", type=int, default=5)
+    args = ap.parse_args(argv)
+    sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in repr(f).lower()]
+    sys.path.insert(0, args.src)
+    print("RESULT " + json.dumps(measure(args.tabs, args.runs, args.rounds)), flush=True)
+
+
+def run_child(src: Path, args) -> dict:
+    cmd = [
+        sys.executable,
+        __file__,
+        "--child",
+        "--src",
+        str(src),
+        "--tabs",
+        str(args.tabs),
+        "--runs",
+        str(args.runs),
+        "--rounds",
+        str(args.rounds),
+    ]
+    r = subprocess.run(
+        cmd, capture_output=True, text=True, cwd=src, timeout=3600, env=os.environ | {"PYTHONPATH": ""}
+    )
+    line = next((x for x in r.stdout.splitlines() if x.startswith("RESULT ")), None)
+    if line is None:
+        raise SystemExit(f"{src}: the measurement failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}")
+    res = json.loads(line[len("RESULT ") :])
+    res["tracebacks"] = r.stderr.count("Traceback")  # what went to the server's log as a traceback
+    return res
+
+
+def main() -> None:
+    if sys.argv[1:2] == ["--child"]:
+        child_main(sys.argv[2:])
+        return
+    import numpy as np
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from common import table
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--baseline", default="3d6e221", help="git revision measured beside this checkout")
+    ap.add_argument("--tabs", type=int, default=4)
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--rounds", type=int, default=5)
+    args = ap.parse_args()
+    tmp = Path(tempfile.mkdtemp(prefix="vgn-bench-load-")) / "baseline"
+    subprocess.run(
+        ["git", "worktree", "add", "--detach", str(tmp), args.baseline],
+        cwd=REPO,
+        check=True,
+        capture_output=True,
+    )
+    try:
+        base = run_child(tmp, args)
+        ours = run_child(REPO, args)
+    finally:
+        subprocess.run(["git", "worktree", "remove", "--force", str(tmp)], cwd=REPO, capture_output=True)
+
+    def lat(res, key):
+        v = res.get(key) or []
+        return f"{np.median(v):6.0f} ms (p90 {np.percentile(v, 90):.0f}, n {len(v)})" if v else "n/a"
+
+    def runs(res):
+        return ", ".join("?" if r is None else f"{r[0]:.1f} / {r[1]:.1f}" for r in res["runs"])
+
+    rows = [
+        ("ε change -> new count in another tab, idle", lat(ours, "idle_ms"), lat(base, "idle_ms")),
+        ("the same while rounds run", lat(ours, "busy_ms"), lat(base, "busy_ms")),
+        ("runs' success / cleared %", runs(ours), runs(base)),
+        (
+            "tabs connected at the end, same state",
+            f"{ours['connected']}, {ours['same_state']}",
+            f"{base['connected']}, {base['same_state']}",
+        ),
+        (
+            "server RSS over the runs",
+            " -> ".join(f"{m:.0f}" for m in ours["rss_mb"]) + " MB",
+            " -> ".join(f"{m:.0f}" for m in base["rss_mb"]) + " MB",
+        ),
+        (
+            "tracebacks / errors in the server's log",
+            f"{ours['tracebacks']} / {len(ours['errors'])}",
+            f"{base['tracebacks']} / {len(base['errors'])}",
+        ),
+    ]
+    table(
+        f"app under load, {args.tabs} tabs, {args.runs} runs of {args.rounds} rounds: this checkout | baseline "
+        f"{args.baseline} (same run)",
+        rows,
+    )
+
+
+if __name__ == "__main__":
+    main()
