@@ -22,35 +22,12 @@ Medians (and p90) over ``--repeats``; the machine is shared, so compare within a
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-
-
-def _headless():
-    """This checkout's app/headless.py, loaded by path under its own name, so that the
-    baseline's ``app`` package (which may not have it) is the one measured."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("_vgn_headless", REPO / "app" / "headless.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def rss_mb() -> float:
-    with open("/proc/self/status") as fh:
-        for line in fh:
-            if line.startswith("VmRSS"):
-                return int(line.split()[1]) / 1024
-    return 0.0
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import beside_baseline, headless, report, rss_mb, table, use_checkout  # noqa: E402
 
 
 def wait_for(cond, timeout=60.0):
@@ -69,7 +46,7 @@ def measure(repeats: int, steps: int, replay_variants: bool) -> dict:
 
     from app.main import start
 
-    open_page = _headless().open_page  # this checkout's, whichever app is measured
+    open_page = headless().open_page  # this checkout's, whichever app is measured
 
     server, session, app = start(["--port", "0", "--n-objects", "5", "--seed", "10"])
     out: dict = {}
@@ -171,32 +148,8 @@ def child_main(argv: list[str]) -> None:
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--steps", type=int, default=100)
     args = ap.parse_args(argv)
-    # the checkout under test, not the editable install of this one
-    sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in repr(f).lower()]
-    sys.path.insert(0, args.src)
-    res = measure(args.repeats, args.steps, replay_variants=True)
-    print("RESULT " + json.dumps(res), flush=True)
-
-
-def run_child(src: Path, repeats: int, steps: int) -> dict:
-    cmd = [
-        sys.executable,
-        __file__,
-        "--child",
-        "--src",
-        str(src),
-        "--repeats",
-        str(repeats),
-        "--steps",
-        str(steps),
-    ]
-    r = subprocess.run(
-        cmd, capture_output=True, text=True, cwd=src, timeout=3600, env=os.environ | {"PYTHONPATH": ""}
-    )
-    line = next((x for x in r.stdout.splitlines() if x.startswith("RESULT ")), None)
-    if line is None:
-        raise SystemExit(f"{src}: the measurement failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}")
-    return json.loads(line[len("RESULT ") :])
+    use_checkout(args.src)  # the checkout under test, not the editable install of this one
+    report(measure(args.repeats, args.steps, replay_variants=True))
 
 
 def main() -> None:
@@ -205,26 +158,14 @@ def main() -> None:
         return
     import numpy as np
 
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from common import table
-
     ap = argparse.ArgumentParser()
     ap.add_argument("--baseline", default="3d6e221", help="git revision measured beside this checkout")
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--steps", type=int, default=100)
     args = ap.parse_args()
-    tmp = Path(tempfile.mkdtemp(prefix="vgn-bench-app-")) / "baseline"
-    subprocess.run(
-        ["git", "worktree", "add", "--detach", str(tmp), args.baseline],
-        cwd=REPO,
-        check=True,
-        capture_output=True,
+    base, ours = beside_baseline(
+        __file__, args.baseline, ["--repeats", str(args.repeats), "--steps", str(args.steps)]
     )
-    try:
-        base = run_child(tmp, args.repeats, args.steps)
-        ours = run_child(REPO, args.repeats, args.steps)
-    finally:
-        subprocess.run(["git", "worktree", "remove", "--force", str(tmp)], cwd=REPO, capture_output=True)
 
     def cell(res: dict, key: str) -> str:
         v = res.get(key)

@@ -17,35 +17,13 @@ the server's RSS before and after, and the failures the server logged.
 from __future__ import annotations
 
 import argparse
-import json
 import logging
-import os
-import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-
-
-def _headless():
-    """This checkout's app/headless.py, loaded by path (the baseline's app may lack it)."""
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("_vgn_headless", REPO / "app" / "headless.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def rss_mb() -> float:
-    with open("/proc/self/status") as fh:
-        for line in fh:
-            if line.startswith("VmRSS"):
-                return int(line.split()[1]) / 1024
-    return 0.0
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import beside_baseline, headless, report, rss_mb, table, use_checkout  # noqa: E402
 
 
 def measure(tabs: int, runs: int, rounds: int) -> dict:
@@ -54,7 +32,7 @@ def measure(tabs: int, runs: int, rounds: int) -> dict:
 
     from app.main import start
 
-    headless = _headless()
+    browser_kit = headless()
     errors: list[str] = []
 
     class Catch(logging.Handler):
@@ -68,7 +46,7 @@ def measure(tabs: int, runs: int, rounds: int) -> dict:
     out: dict = {"rss_mb": [rss_mb()]}
     with sync_playwright() as p:
         browser = p.chromium.launch(
-            executable_path=headless.CHROMIUM, headless=True, args=headless.CHROMIUM_ARGS
+            executable_path=browser_kit.CHROMIUM, headless=True, args=browser_kit.CHROMIUM_ARGS
         )
         pages = [browser.new_page(viewport={"width": 1280, "height": 800}) for _ in range(tabs)]
         for pg in pages:
@@ -158,34 +136,8 @@ def child_main(argv: list[str]) -> None:
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args(argv)
-    sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in repr(f).lower()]
-    sys.path.insert(0, args.src)
-    print("RESULT " + json.dumps(measure(args.tabs, args.runs, args.rounds)), flush=True)
-
-
-def run_child(src: Path, args) -> dict:
-    cmd = [
-        sys.executable,
-        __file__,
-        "--child",
-        "--src",
-        str(src),
-        "--tabs",
-        str(args.tabs),
-        "--runs",
-        str(args.runs),
-        "--rounds",
-        str(args.rounds),
-    ]
-    r = subprocess.run(
-        cmd, capture_output=True, text=True, cwd=src, timeout=3600, env=os.environ | {"PYTHONPATH": ""}
-    )
-    line = next((x for x in r.stdout.splitlines() if x.startswith("RESULT ")), None)
-    if line is None:
-        raise SystemExit(f"{src}: the measurement failed:\n{r.stdout[-3000:]}\n{r.stderr[-3000:]}")
-    res = json.loads(line[len("RESULT ") :])
-    res["tracebacks"] = r.stderr.count("Traceback")  # what went to the server's log as a traceback
-    return res
+    use_checkout(args.src)  # the checkout under test, not the editable install of this one
+    report(measure(args.tabs, args.runs, args.rounds))
 
 
 def main() -> None:
@@ -194,27 +146,17 @@ def main() -> None:
         return
     import numpy as np
 
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from common import table
-
     ap = argparse.ArgumentParser()
     ap.add_argument("--baseline", default="3d6e221", help="git revision measured beside this checkout")
     ap.add_argument("--tabs", type=int, default=4)
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args()
-    tmp = Path(tempfile.mkdtemp(prefix="vgn-bench-load-")) / "baseline"
-    subprocess.run(
-        ["git", "worktree", "add", "--detach", str(tmp), args.baseline],
-        cwd=REPO,
-        check=True,
-        capture_output=True,
+    base, ours = beside_baseline(
+        __file__,
+        args.baseline,
+        ["--tabs", str(args.tabs), "--runs", str(args.runs), "--rounds", str(args.rounds)],
     )
-    try:
-        base = run_child(tmp, args)
-        ours = run_child(REPO, args)
-    finally:
-        subprocess.run(["git", "worktree", "remove", "--force", str(tmp)], cwd=REPO, capture_output=True)
 
     def lat(res, key):
         v = res.get(key) or []
