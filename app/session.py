@@ -261,7 +261,7 @@ class Session:
             self.seed = int(self.seed + 1 if seed is None else seed)
             sim.reset(n, np.random.default_rng(self.seed), seed=self.seed)
             self.mode = "sim"
-            self.last_result = None
+            self.last_result, self._undo = None, None  # nothing on this scene to undo
             self.round_stats = Counter(placed=sim.num_objects)
             self._failures_in_row = 0
             self.scan()
@@ -334,7 +334,7 @@ class Session:
         cloud, _ = fuse_surface(obs.depth_imgs, obs.intrinsic, obs.extrinsics, size=obs.size)
         self.view = View(fused.grid, cloud, list(obs.extrinsics), obs.size, fused.integration_ms, 0.0, source)
         self.mode = "observation"
-        self.last_result = None
+        self.last_result, self._undo = None, None
         self._detect()
 
     # sensing --------------------------------------------------------------------------------

@@ -199,6 +199,13 @@ def test_undo_puts_the_counters_back(session):
         assert after[key] == before[key], key
     with pytest.raises(AppError, match="nothing to undo"):
         session.reset_scene()
+    # a new scene leaves nothing to undo: the grasp executed on the old one is not undone on it
+    session.select(0)
+    session.execute()
+    session.new_scene(seed=24)
+    assert not session.can_undo
+    with pytest.raises(AppError, match="nothing to undo"):
+        session.reset_scene()
 
 
 def test_the_rounds_summary_stays_in_the_panel(session):
