@@ -592,7 +592,7 @@ class GraspApp:
     def _draw_quality(self) -> None:
         sc = self.server.scene
         d = self.session.detector
-        q = None if d is None else getattr(d, "processed_quality", None)
+        q = None if d is None else d.processed_quality
         if not self._changed("quality", (d, q), (self.show_quality.value, float(self.quality_min.value))):
             return
         if d is None or d.volumes is None or not self.show_quality.value:

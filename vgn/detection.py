@@ -182,6 +182,12 @@ class Detector:
         self._processed: tuple | None = None  # (volumes, (sigma, widths), processed quality)
         self.integration_ms = 0.0
 
+    @property
+    def processed_quality(self) -> np.ndarray | None:
+        """The post-processed quality volume of the last :meth:`redetect` (the same array
+        while sigma and the width limits stay), or None before any detection."""
+        return None if self._processed is None else self._processed[2]
+
     def detect(
         self,
         grid: np.ndarray,
@@ -229,7 +235,6 @@ class Detector:
         q = self._processed[2]
         grasps = select(self.volumes, q, self.params, rng)
         post_ms = (time.perf_counter() - t) * 1000
-        self.processed_quality = q
         return Detections(
             grasps,
             {"integration": self.integration_ms, "network": self.volumes.network_ms, "postprocess": post_ms},
