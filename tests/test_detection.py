@@ -126,6 +126,6 @@ def test_redetect_does_not_run_the_network():
     assert len(d1) == 2 and net.calls == 1
     d2 = det.redetect(DetectionParams(threshold=0.95, sigma=0.0))
     assert len(d2) == 1 and net.calls == 1
-    assert set(d2.timings_ms) == {"integration", "network", "postprocess"}
+    assert set(d2.timings_ms) == {"integration", "network", "postprocess", "collision"}
     with pytest.raises(ValueError, match="shape"):
         det.detect(np.zeros((40, 40, 40), np.float32), VS)

@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from vgn.attempts import Attempt, AttemptPayload, attempt_file
-from vgn.detection import STRATEGIES, DetectionParams, Detector, Strategy
+from vgn.detection import DetectionOptions, Detector
 from vgn.errors import ConfigError
 from vgn.files import write_atomic
 from vgn.sim.execution import FAILURE_REASONS, Outcome, execute_grasp
@@ -63,8 +63,9 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class BenchmarkConfig:
-    """Configuration of ``vgn benchmark``.
+class BenchmarkConfig(DetectionOptions):
+    """Configuration of ``vgn benchmark`` (with the detection settings of
+    :class:`~vgn.detection.DetectionOptions`).
 
     Attributes:
         checkpoint: network checkpoint (ours or the original release's).
@@ -74,9 +75,6 @@ class BenchmarkConfig:
         rounds: number of rounds.
         seed: base seed; round r uses SeedSequence([seed, r]).
         objects_per_round: objects placed per round.
-        threshold: quality threshold epsilon.
-        sigma: Gaussian smoothing of quality (voxels).
-        strategy: grasp choice: random (the paper), quality or highest.
         views: views on the scan circle.
         workers: processes (rounds are shared out; results do not depend on it).
         threads: torch threads per worker.
@@ -91,9 +89,6 @@ class BenchmarkConfig:
     rounds: int = 100
     seed: int = 1
     objects_per_round: int = 5
-    threshold: float = 0.9
-    sigma: float = 1.0
-    strategy: Strategy = "random"
     views: int = 6
     workers: int = 1
     threads: int = 1
@@ -103,11 +98,9 @@ class BenchmarkConfig:
     def __post_init__(self) -> None:
         if self.scene not in SCENE_KINDS:
             raise ConfigError(f"unknown scene {self.scene!r}: expected one of {SCENE_KINDS}")
-        if self.strategy not in STRATEGIES:
-            raise ConfigError(f"unknown strategy {self.strategy!r}: expected one of {STRATEGIES}")
         if self.rounds < 1 or self.objects_per_round < 1 or self.views < 1 or self.workers < 1:
             raise ConfigError("rounds, objects_per_round, views and workers must be positive")
-        DetectionParams(threshold=self.threshold, sigma=self.sigma, strategy=self.strategy)
+        super().__post_init__()
 
 
 class _Runner:
@@ -122,9 +115,7 @@ class _Runner:
         self.cfg = cfg
         self.sim = ClutterSim(cfg.scene, cfg.objects)
         self.net = load_network(cfg.checkpoint, device="auto")
-        self.detector = Detector(
-            self.net, DetectionParams(threshold=cfg.threshold, sigma=cfg.sigma, strategy=cfg.strategy)
-        )
+        self.detector = Detector(self.net, cfg.detection_params())
 
     def round(self, r: int) -> RoundRecord:
         return run_round(self.sim, self.detector, self.cfg, r)
@@ -229,7 +220,10 @@ def run_round(
                     "integration": fused.integration_ms,
                     "network": det.timings_ms["network"],
                     "postprocess": det.timings_ms["postprocess"],
-                    "planning": det.timings_ms["network"] + det.timings_ms["postprocess"],
+                    "collision": det.timings_ms.get("collision", 0.0),
+                    "planning": det.timings_ms["network"]
+                    + det.timings_ms["postprocess"]
+                    + det.timings_ms.get("collision", 0.0),
                     "execution": t_exec * 1000,
                 },
                 scene=state,

@@ -22,9 +22,12 @@ __all__ = ["main"]
 
 
 def _field_docs(cls) -> dict[str, str]:
-    """Parse the ``Attributes:`` section of a dataclass docstring."""
-    doc = cls.__doc__ or ""
+    """Parse the ``Attributes:`` sections of a dataclass's docstring and its bases'."""
     out: dict[str, str] = {}
+    for base in reversed(cls.__mro__):
+        if base is not cls and dataclasses.is_dataclass(base):
+            out.update(_field_docs(base))
+    doc = cls.__dict__.get("__doc__") or ""
     if "Attributes:" not in doc:
         return out
     body = doc.split("Attributes:", 1)[1]
@@ -64,7 +67,18 @@ def add_dataclass_args(
     gives the choices), its default and its help from the docstring's ``Attributes:``."""
     docs = _field_docs(cls)
     hints = typing.get_type_hints(cls)
-    for f in dataclasses.fields(cls):
+    fields = dataclasses.fields(cls)
+    # the required ones first (a base class's fields, such as the detection settings, come
+    # first in the dataclass)
+    fields = tuple(
+        sorted(
+            fields,
+            key=lambda f: (
+                f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
+            ),
+        )
+    )
+    for f in fields:
         if f.name in skip:
             continue
         tp, is_list, choices = _base_type(hints[f.name])

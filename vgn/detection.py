@@ -14,12 +14,13 @@ volumes (see :meth:`Detector.redetect`): the app's sliders rely on that.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
 from scipy import ndimage
 
+from vgn.collision import check_grasps, occupied_points
 from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
 from vgn.grasp import Detections, Grasp
@@ -29,6 +30,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DetectionParams",
+    "DetectionOptions",
     "NetworkVolumes",
     "Detector",
     "predict",
@@ -37,11 +39,18 @@ __all__ = [
     "surface_mask",
     "STRATEGIES",
     "Strategy",
+    "CollisionMode",
+    "COLLISION_MODES",
 ]
 
 #: the order of the grasps: at random (the paper's benchmark), by quality, or by height
 Strategy = Literal["random", "quality", "highest"]
 STRATEGIES: tuple[str, ...] = get_args(Strategy)
+#: what the collision check (:mod:`vgn.collision`) does with a grasp whose hand would hit the
+#: observed surface: nothing (``off``, the original), order it after every clear grasp
+#: (``rank``), or leave it out (``reject``)
+CollisionMode = Literal["off", "rank", "reject"]
+COLLISION_MODES: tuple[str, ...] = get_args(CollisionMode)
 
 
 @dataclass(frozen=True)
@@ -56,6 +65,15 @@ class DetectionParams:
         strategy: order of the grasps: ``random`` (the paper's benchmark), ``quality``
             (descending), ``highest`` (by height, descending, as in its robot experiments).
         top_k: keep at most this many grasps (None = all).
+        collision: the collision check's use (:data:`CollisionMode`); ``off`` is the
+            original's post-processing.
+        collision_margin: how much the hand's boxes grow for the check, in metres.
+        border: grasps in the outermost ``border`` voxels of the grid's sides are dropped
+            (0 = none, the original). The network sees zero padding beyond the grid, and
+            there it scores the bare table: README, "Grasps on the bare table".
+        floor: the adaptive threshold: when no grasp reaches ``threshold`` (after the
+            collision check's rejections), the grasps at or above ``floor`` are returned,
+            best first (None = off, the original's protocol: nothing above epsilon, no grasp).
     """
 
     threshold: float = 0.9
@@ -65,6 +83,10 @@ class DetectionParams:
     nms_size: int = 4
     strategy: Strategy = "random"
     top_k: int | None = None
+    collision: CollisionMode = "off"
+    collision_margin: float = 0.0
+    border: int = 0
+    floor: float | None = None
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.threshold <= 1.0:
@@ -79,9 +101,58 @@ class DetectionParams:
             raise ConfigError(f"unknown strategy {self.strategy!r}: expected one of {STRATEGIES}")
         if self.top_k is not None and self.top_k < 1:
             raise ConfigError(f"top_k must be >= 1 or None, got {self.top_k}")
+        if self.collision not in COLLISION_MODES:
+            raise ConfigError(f"unknown collision mode {self.collision!r}: expected one of {COLLISION_MODES}")
+        if not 0 <= self.border <= 8:
+            raise ConfigError(f"border must be in [0, 8] voxels, got {self.border}")
+        if self.floor is not None and not 0.0 <= self.floor <= self.threshold:
+            raise ConfigError(f"floor must be in [0, threshold = {self.threshold}], got {self.floor}")
+        if not -0.01 <= self.collision_margin <= 0.02:
+            raise ConfigError(f"collision_margin must be in [-0.01, 0.02] m, got {self.collision_margin}")
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+@dataclass(frozen=True, kw_only=True)
+class DetectionOptions:
+    """The detection settings a command takes (a base of the commands' configurations).
+
+    Attributes:
+        threshold: quality threshold epsilon.
+        sigma: Gaussian smoothing of quality, voxels.
+        strategy: grasp order: random (the paper's benchmark), quality or highest.
+        collision: the collision check: off (the original's post-processing), rank (grasps
+            whose hand would hit the observed surface go last) or reject (they are left out).
+        collision_margin: growth of the hand's boxes for the collision check, metres.
+        border: grasps within this many voxels of the grid's sides are dropped (0 = none,
+            the original; the network sees zero padding there and scores the bare table).
+        floor: adaptive threshold: when no grasp reaches epsilon, return those at or above
+            this quality, best first (unset = the original's protocol).
+    """
+
+    threshold: float = DetectionParams.threshold
+    sigma: float = DetectionParams.sigma
+    strategy: Strategy = DetectionParams.strategy
+    collision: CollisionMode = DetectionParams.collision
+    collision_margin: float = DetectionParams.collision_margin
+    border: int = DetectionParams.border
+    floor: float | None = DetectionParams.floor
+
+    def __post_init__(self) -> None:
+        self.detection_params()
+
+    def detection_params(self) -> DetectionParams:
+        """These settings as :class:`DetectionParams` (raises ConfigError when invalid)."""
+        return DetectionParams(
+            threshold=self.threshold,
+            sigma=self.sigma,
+            strategy=self.strategy,
+            collision=self.collision,
+            collision_margin=self.collision_margin,
+            border=self.border,
+            floor=self.floor,
+        )
 
 
 @dataclass
@@ -122,6 +193,9 @@ def process(vol: NetworkVolumes, params: DetectionParams, *, mask: np.ndarray | 
         mask = surface_mask(vol.grid)
     q[~mask] = 0.0
     q[(vol.width < params.min_width) | (vol.width > params.max_width)] = 0.0
+    if params.border > 0:
+        b = params.border
+        q[:b], q[-b:], q[:, :b], q[:, -b:], q[:, :, :b], q[:, :, -b:] = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     return q
 
 
@@ -180,6 +254,7 @@ class Detector:
         self.volumes: NetworkVolumes | None = None
         self._mask: np.ndarray | None = None
         self._processed: tuple | None = None  # (volumes, (sigma, widths), processed quality)
+        self._surface: tuple | None = None  # (volumes, occupied points) for the collision check
         self.integration_ms = 0.0
 
     @property
@@ -227,16 +302,56 @@ class Detector:
         if params is not None:
             self.params = params
         t = time.perf_counter()
-        # the processed volume depends on sigma and the width limits only: an epsilon (or NMS,
-        # strategy, top-k) change keeps it, the same array (the app then does not redraw it)
-        key = (self.params.sigma, self.params.min_width, self.params.max_width)
+        # the processed volume depends on sigma, the width limits and the border only: an
+        # epsilon (or NMS, strategy, top-k, collision) change keeps it, the same array (the
+        # app then does not redraw it)
+        key = (self.params.sigma, self.params.min_width, self.params.max_width, self.params.border)
         if self._processed is None or self._processed[0] is not self.volumes or self._processed[1] != key:
             self._processed = (self.volumes, key, process(self.volumes, self.params, mask=self._mask))
         q = self._processed[2]
-        grasps = select(self.volumes, q, self.params, rng)
+        grasps = select(self.volumes, q, replace(self.params, top_k=None), rng)
         post_ms = (time.perf_counter() - t) * 1000
+        t = time.perf_counter()
+        grasps, rejected = self._check_collisions(grasps)
+        collision_ms = (time.perf_counter() - t) * 1000
+        floor = self.params.floor
+        if not grasps and floor is not None:
+            # the adaptive threshold: the grasps between the floor and epsilon, best first
+            t = time.perf_counter()
+            low = select(
+                self.volumes, q, replace(self.params, threshold=floor, strategy="quality", top_k=None)
+            )
+            low = [g for g in low if g.quality < self.params.threshold]
+            post_ms += (time.perf_counter() - t) * 1000
+            t = time.perf_counter()
+            grasps, low_rejected = self._check_collisions(low)
+            rejected += low_rejected
+            collision_ms += (time.perf_counter() - t) * 1000
+        if self.params.top_k is not None:
+            grasps = grasps[: self.params.top_k]
         return Detections(
             grasps,
-            {"integration": self.integration_ms, "network": self.volumes.network_ms, "postprocess": post_ms},
+            {
+                "integration": self.integration_ms,
+                "network": self.volumes.network_ms,
+                "postprocess": post_ms,
+                "collision": collision_ms,
+            },
             self.params.to_dict(),
+            rejected,
         )
+
+    def _check_collisions(self, grasps: list[Grasp]) -> tuple[list[Grasp], list[Grasp]]:
+        """The grasps in the order the collision mode gives, and those it left out; each
+        checked grasp's ``collision`` names what its hand would hit (None when clear)."""
+        if self.params.collision == "off" or not grasps:
+            return grasps, []
+        assert self.volumes is not None
+        if self._surface is None or self._surface[0] is not self.volumes:
+            self._surface = (self.volumes, occupied_points(self.volumes.grid, self.volumes.voxel_size))
+        report = check_grasps([g.pose for g in grasps], self._surface[1], self.params.collision_margin)
+        for n, g in enumerate(grasps):
+            g.collision = report.reason(n)
+        clear = [g for g in grasps if g.collision is None]
+        hit = [g for g in grasps if g.collision is not None]
+        return (clear + hit, []) if self.params.collision == "rank" else (clear, hit)

@@ -44,13 +44,15 @@ class GraspFileError(VGNError):
 
 @dataclass
 class Grasp:
-    """One grasp: TCP pose ``T_world_grasp``, opening ``width`` (m), ``quality`` in [0, 1]
-    and the voxel it came from (or None)."""
+    """One grasp: TCP pose ``T_world_grasp``, opening ``width`` (m), ``quality`` in [0, 1],
+    the voxel it came from (or None), and what the collision check found (:mod:`vgn.collision`:
+    a sentence naming what the hand would hit, or None when it is clear or was not checked)."""
 
     pose: Transform
     width: float
     quality: float = 0.0
     voxel_index: tuple[int, int, int] | None = None
+    collision: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -59,16 +61,19 @@ class Grasp:
             "width": float(self.width),
             "quality": float(self.quality),
             "voxel_index": None if self.voxel_index is None else [int(v) for v in self.voxel_index],
+            "collision": self.collision,
         }
 
 
 @dataclass
 class Detections:
-    """The output of detection: grasps in selection order, and timings in ms."""
+    """The output of detection: grasps in selection order, timings in ms, the parameters,
+    and the grasps the collision check left out (``rejected``, in the same order)."""
 
     grasps: list[Grasp] = field(default_factory=list)
     timings_ms: dict[str, float] = field(default_factory=dict)
     params: dict[str, Any] = field(default_factory=dict)
+    rejected: list[Grasp] = field(default_factory=list)
 
     def __len__(self) -> int:
         return len(self.grasps)
@@ -99,13 +104,16 @@ def detections_to_dict(
     timestamp: str | None = None,
 ) -> dict[str, Any]:
     """The JSON document for ``det`` (see the schema)."""
-    timings = {k: float(det.timings_ms.get(k, 0.0)) for k in ("integration", "network", "postprocess")}
+    timings = {
+        k: float(det.timings_ms.get(k, 0.0)) for k in ("integration", "network", "postprocess", "collision")
+    }
     return {
         "format": GRASP_FORMAT,
         "version": GRASP_FORMAT_VERSION,
         "frame": "world",
         "units": {"position": "m", "width": "m", "orientation": "quaternion xyzw"},
         "grasps": [g.to_dict() for g in det.grasps],
+        "rejected": [g.to_dict() for g in det.rejected],
         "detection": dict(det.params),
         "checkpoint_sha256": checkpoint_sha256,
         "scene": scene,
@@ -160,34 +168,45 @@ def detections_from_dict(doc: Any) -> tuple[Detections, dict[str, Any]]:
     grasps_raw = _require(doc, "grasps", "document")
     if not isinstance(grasps_raw, list):
         raise GraspFileError("grasps: expected a list")
-    grasps = []
-    for i, g in enumerate(grasps_raw):
-        where = f"grasps[{i}]"
-        pos = _numbers(_require(g, "position", where), 3, f"{where}.position")
-        q = _numbers(_require(g, "orientation_xyzw", where), 4, f"{where}.orientation_xyzw")
-        nq = np.linalg.norm(q)
-        if abs(nq - 1.0) > 1e-3:
-            raise GraspFileError(f"{where}.orientation_xyzw: not a unit quaternion (norm {nq:.4f})")
-        width = _number(_require(g, "width", where), f"{where}.width", 0.0, 1.0)
-        quality = _number(_require(g, "quality", where), f"{where}.quality", 0.0, 1.0)
-        vi = g.get("voxel_index")
-        if vi is not None:
-            if (
-                not isinstance(vi, list)
-                or len(vi) != 3
-                or not all(isinstance(x, int) and not isinstance(x, bool) for x in vi)
-            ):
-                raise GraspFileError(f"{where}.voxel_index: expected 3 integers or null")
-            vi = tuple(vi)
-        grasps.append(Grasp(Transform(Rotation.from_quat(q / nq), pos), width, quality, vi))
+    grasps = [_grasp_from_dict(g, f"grasps[{i}]") for i, g in enumerate(grasps_raw)]
+    rejected_raw = doc.get("rejected", [])  # since the collision check; older files have none
+    if not isinstance(rejected_raw, list):
+        raise GraspFileError("rejected: expected a list")
+    rejected = [_grasp_from_dict(g, f"rejected[{i}]") for i, g in enumerate(rejected_raw)]
     timings = _require(doc, "timings_ms", "document")
     if not isinstance(timings, dict):
         raise GraspFileError("timings_ms: expected an object")
     for k in ("integration", "network", "postprocess"):
         _number(_require(timings, k, "timings_ms"), f"timings_ms.{k}", 0.0)
-    det = Detections(grasps, {k: float(v) for k, v in timings.items()}, dict(doc.get("detection") or {}))
-    rest = {k: v for k, v in doc.items() if k not in ("grasps", "timings_ms", "detection")}
+    det = Detections(
+        grasps, {k: float(v) for k, v in timings.items()}, dict(doc.get("detection") or {}), rejected
+    )
+    rest = {k: v for k, v in doc.items() if k not in ("grasps", "rejected", "timings_ms", "detection")}
     return det, rest
+
+
+def _grasp_from_dict(g: Any, where: str) -> Grasp:
+    """One grasp of a document; raises :class:`GraspFileError` naming the field."""
+    pos = _numbers(_require(g, "position", where), 3, f"{where}.position")
+    q = _numbers(_require(g, "orientation_xyzw", where), 4, f"{where}.orientation_xyzw")
+    nq = np.linalg.norm(q)
+    if abs(nq - 1.0) > 1e-3:
+        raise GraspFileError(f"{where}.orientation_xyzw: not a unit quaternion (norm {nq:.4f})")
+    width = _number(_require(g, "width", where), f"{where}.width", 0.0, 1.0)
+    quality = _number(_require(g, "quality", where), f"{where}.quality", 0.0, 1.0)
+    vi = g.get("voxel_index")
+    if vi is not None:
+        if (
+            not isinstance(vi, list)
+            or len(vi) != 3
+            or not all(isinstance(x, int) and not isinstance(x, bool) for x in vi)
+        ):
+            raise GraspFileError(f"{where}.voxel_index: expected 3 integers or null")
+        vi = tuple(vi)
+    collision = g.get("collision")
+    if collision is not None and not isinstance(collision, str):
+        raise GraspFileError(f"{where}.collision: expected a string or null")
+    return Grasp(Transform(Rotation.from_quat(q / nq), pos), width, quality, vi, collision)
 
 
 def export_grasps(path: str | Path, det: Detections, **kwargs) -> dict[str, Any]:

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from vgn.camera import CameraIntrinsic
-from vgn.detection import DetectionParams, Detector, Strategy
+from vgn.detection import DetectionOptions, Detector
 from vgn.errors import ConfigError, VGNError
 from vgn.files import write_atomic
 from vgn.geometry import Transform
@@ -206,30 +206,22 @@ def detect_observation(
 
 
 @dataclass(frozen=True)
-class DetectConfig:
-    """Configuration of ``vgn detect``.
+class DetectConfig(DetectionOptions):
+    """Configuration of ``vgn detect`` (with the detection settings of
+    :class:`~vgn.detection.DetectionOptions`).
 
     Attributes:
         observation: an .npz observation (depth_imgs, intrinsic, extrinsics[, size]), or an
             original VGN raw scene file ROOT/scenes/<id>.npz next to ROOT/setup.json.
         checkpoint: checkpoint file (ours, or the original release's .pth).
         out: grasp JSON file to write.
-        threshold: quality threshold epsilon.
-        sigma: Gaussian smoothing of quality, voxels.
-        strategy: grasp order: random, quality or highest.
         seed: seed of the random strategy.
     """
 
     observation: str
     checkpoint: str
     out: str
-    threshold: float = 0.9
-    sigma: float = 1.0
-    strategy: Strategy = "random"
     seed: int = 0
-
-    def __post_init__(self) -> None:
-        DetectionParams(threshold=self.threshold, sigma=self.sigma, strategy=self.strategy)
 
 
 def detect_file(cfg: DetectConfig, *, log=print) -> Detections:
@@ -239,8 +231,9 @@ def detect_file(cfg: DetectConfig, *, log=print) -> Detections:
 
     obs = load_observation(cfg.observation)
     net = load_network(cfg.checkpoint, device="auto")
-    params = DetectionParams(threshold=cfg.threshold, sigma=cfg.sigma, strategy=cfg.strategy)
-    det, _ = detect_observation(obs, Detector(net, params), rng=np.random.default_rng(cfg.seed))
+    det, _ = detect_observation(
+        obs, Detector(net, cfg.detection_params()), rng=np.random.default_rng(cfg.seed)
+    )
     export_grasps(
         cfg.out,
         det,

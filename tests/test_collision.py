@@ -1,0 +1,159 @@
+"""The collision check (vgn.collision) and its use in detection."""
+
+import numpy as np
+import pytest
+
+from vgn.collision import APPROACH_DISTANCE, check_grasps, occupied_points
+from vgn.detection import DetectionParams, Detector
+from vgn.geometry import Rotation, Transform
+from vgn.grasp import detections_from_dict, detections_to_dict
+
+VS = 0.3 / 40
+DOWN = Rotation.from_rotvec([np.pi, 0.0, 0.0])  # approach (z) straight down, closing along -y
+
+
+def plane_grid(height: float) -> np.ndarray:
+    """The network input of a horizontal surface at ``height`` m seen from above."""
+    z = (np.arange(40) + 0.5) * VS
+    tsdf = np.clip((z - height) / (4 * VS), -1.0, 1.0)
+    g = np.where(np.abs(tsdf) < 0.98, (tsdf + 1) / 2, 0.0).astype(np.float32)
+    return np.broadcast_to(g, (40, 40, 40))[None].copy()
+
+
+def test_occupied_points_lie_on_the_surface():
+    pts = occupied_points(plane_grid(0.1), VS)
+    assert len(pts) == 40 * 40  # one per surface voxel
+    np.testing.assert_allclose(pts[:, 2], 0.1, atol=1e-4)
+    assert occupied_points(np.zeros((1, 40, 40, 40), np.float32), VS).shape == (0, 3)
+
+
+def test_check_by_hand():
+    at = Transform(DOWN, [0.15, 0.15, 0.2])
+    # a point between the open fingers, 2 cm past the TCP: what a grasp holds
+    assert not check_grasps([at], np.array([[0.15, 0.15, 0.18]])).hit[0]
+    # under the left finger (y of the hand = -y of the world): the finger meets it first
+    r = check_grasps([at], np.array([[0.15, 0.15 - 0.05, 0.17]]))
+    assert r.hit[0] and r.part[0] == "finger"
+    # the finger tips start 5 cm above their end (0.15 m): the point at 0.17 is met after 3 cm
+    assert r.travel[0] == pytest.approx(0.03, abs=1e-3)
+    assert "finger" in r.reason(0) and "3.0 of 5 cm" in r.reason(0)
+    # something above the palm where the hand starts: hit at the pre-grasp pose
+    r = check_grasps([at], np.array([[0.15, 0.15, 0.29]]))
+    assert r.hit[0] and r.part[0] == "palm" and r.travel[0] == 0.0 and "pre-grasp" in r.reason(0)
+    # the margin grows the boxes: a point 2 mm beside the finger is hit with a 3 mm margin
+    beside = np.array([[0.15 + 0.0105 + 0.002, 0.15 - 0.05, 0.17]])
+    assert not check_grasps([at], beside).hit[0]
+    assert check_grasps([at], beside, margin=0.003).hit[0]
+    # many grasps at once give the answers one at a time gives
+    poses = [
+        Transform(Rotation.from_rotvec(v), [0.15, 0.15, 0.2])
+        for v in np.random.default_rng(0).normal(size=(30, 3))
+    ]
+    pts = np.random.default_rng(1).uniform(0.0, 0.3, size=(500, 3))
+    together = check_grasps(poses, pts)
+    alone = [check_grasps([p], pts) for p in poses]
+    assert together.hit.tolist() == [a.hit[0] for a in alone]
+    np.testing.assert_allclose(together.travel, [a.travel[0] for a in alone])
+
+
+def test_the_check_agrees_with_the_simulator_on_the_table(make_sim):
+    """A grasp whose finger tips end 1.5 cm into the table hits it after 3.5 cm of the
+    approach in the check, and in PyBullet; one that ends 1.5 cm above it is clear in both."""
+    from vgn.sim.execution import Outcome, execute_grasp
+    from vgn.sim.scene import TABLE_HEIGHT
+    from vgn.tsdf import fuse_grid
+
+    sim = make_sim("pile", "blocks")  # a new simulator holds the bare table
+    depth, views = sim.scan(6)
+    fused = fuse_grid(depth, sim.intrinsic, views, size=sim.size)
+    pts = occupied_points(fused.grid, fused.voxel_size)
+    into = Transform(DOWN, [0.15, 0.15, TABLE_HEIGHT + 0.05 - 0.015])
+    above = Transform(DOWN, [0.15, 0.15, TABLE_HEIGHT + 0.05 + 0.015])
+    r = check_grasps([into, above], pts)
+    assert r.hit.tolist() == [True, False]
+    assert r.part[0] == "finger" and r.travel[0] == pytest.approx(APPROACH_DISTANCE - 0.015, abs=0.003)
+    assert execute_grasp(sim, into, allow_contact=False, remove=False).reason == Outcome.COLLISION_APPROACH
+    assert execute_grasp(sim, above, allow_contact=False, remove=False).reason == Outcome.NOTHING_GRASPED
+
+
+class FixedNet:
+    """A network stand-in that returns given volumes (detection's input is what is tested)."""
+
+    def __init__(self, q: np.ndarray, rot: np.ndarray) -> None:
+        self.q, self.rot = q, rot
+
+    def predict(self, grid, fast=True):
+        return self.q, self.rot, np.full(self.q.shape, 4.0, np.float32)
+
+
+def table_detector(params: DetectionParams) -> tuple[Detector, np.ndarray]:
+    """Two grasps straight down over a table at z = 0.05 m: voxel (20, 20, 15) holds its finger
+    tips 1.2 cm above the table (clear), voxel (10, 30, 9) 3.3 cm into it (q 0.97, higher)."""
+    q = np.zeros((40, 40, 40), np.float32)
+    q[20, 20, 15], q[10, 30, 9] = 0.95, 0.97
+    rot = np.zeros((4, 40, 40, 40), np.float32)
+    rot[:, ...] = np.asarray(DOWN.as_quat(), np.float32)[:, None, None, None]
+    det = Detector(FixedNet(q, rot), params)
+    grid = plane_grid(0.05)
+    grid[0, :, :, 8:] = np.maximum(grid[0, :, :, 8:], 0.75)  # free space above: grasps may be there
+    return det, grid
+
+
+def test_detection_ranks_or_rejects_what_would_collide():
+    base = DetectionParams(sigma=0.0, strategy="quality")
+    det, grid = table_detector(base)
+    off = det.detect(grid, VS)
+    assert [g.voxel_index for g in off] == [(10, 30, 9), (20, 20, 15)] and off.rejected == []
+    assert all(g.collision is None for g in off)
+    ranked = det.redetect(DetectionParams(sigma=0.0, strategy="quality", collision="rank"))
+    assert [g.voxel_index for g in ranked] == [(20, 20, 15), (10, 30, 9)]
+    assert ranked[0].collision is None and "finger" in ranked[1].collision
+    assert ranked.timings_ms["collision"] > 0
+    rejected = det.redetect(DetectionParams(sigma=0.0, strategy="quality", collision="reject"))
+    assert [g.voxel_index for g in rejected] == [(20, 20, 15)]
+    assert [g.voxel_index for g in rejected.rejected] == [(10, 30, 9)]
+    # the grasp file keeps what the check found, and what it left out
+    back, _ = detections_from_dict(detections_to_dict(rejected))
+    assert back.params["collision"] == "reject"
+    assert [g.voxel_index for g in back.rejected] == [(10, 30, 9)]
+    assert back.rejected[0].collision == rejected.rejected[0].collision
+    # an older file without the fields still reads
+    doc = detections_to_dict(off)
+    del doc["rejected"]
+    for g in doc["grasps"]:
+        del g["collision"]
+    assert len(detections_from_dict(doc)[0]) == 2
+
+
+def test_border_drops_grasps_at_the_grid_sides():
+    det, grid = table_detector(DetectionParams(sigma=0.0))
+    assert len(det.detect(grid, VS)) == 2
+    q = det.net.q
+    q[1, 20, 15] = 0.99  # at the side: where the network sees zero padding
+    det = Detector(det.net, DetectionParams(sigma=0.0))
+    assert (1, 20, 15) in [g.voxel_index for g in det.detect(grid, VS)]
+    assert (1, 20, 15) not in [g.voxel_index for g in det.redetect(DetectionParams(sigma=0.0, border=3))]
+
+
+def test_floor_is_used_only_when_nothing_reaches_epsilon():
+    det, grid = table_detector(DetectionParams(sigma=0.0, threshold=0.98))
+    assert len(det.detect(grid, VS)) == 0
+    low = det.redetect(DetectionParams(sigma=0.0, threshold=0.98, floor=0.9, strategy="random"))
+    assert [g.voxel_index for g in low] == [(10, 30, 9), (20, 20, 15)]  # best first
+    # with the collision check rejecting one, the floor's grasps are checked too
+    low = det.redetect(DetectionParams(sigma=0.0, threshold=0.98, floor=0.9, collision="reject"))
+    assert [g.voxel_index for g in low] == [(20, 20, 15)]
+    # above epsilon, the floor changes nothing
+    high = det.redetect(DetectionParams(sigma=0.0, threshold=0.96, floor=0.5))
+    assert [g.voxel_index for g in high] == [(10, 30, 9)]
+
+
+def test_bad_settings_are_refused():
+    from vgn.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="collision mode"):
+        DetectionParams(collision="maybe")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="floor"):
+        DetectionParams(threshold=0.8, floor=0.9)
+    with pytest.raises(ConfigError, match="border"):
+        DetectionParams(border=-1)

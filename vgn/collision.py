@@ -1,0 +1,189 @@
+"""Collision-aware selection: the open hand's motion against the observed geometry.
+
+Before a grasp is executed the open hand appears 5 cm back along the approach (the
+pre-grasp pose) and moves in along its z axis to the grasp (:mod:`vgn.sim.execution`).
+:func:`check_grasps` tests that motion against what the scan saw, for many grasps at once:
+
+- **The hand** is four boxes in the TCP frame (z the approach, y the closing direction),
+  from the Panda hand's collision meshes: the palm's body, the narrower palm face that
+  reaches 4 mm past the TCP, and the two fingers **fully open** (8 cm), as execution opens
+  them whatever the predicted width (a check at the predicted width would pass grasps that
+  the executed hand hits). Each box is grown by ``margin`` on every side.
+- **The motion** is each box swept 5 cm back along z: a point hits the hand somewhere
+  between the pre-grasp pose and the grasp if it lies in a swept box, and the hand travels
+  ``travel`` metres (0 at the pre-grasp pose) before it touches it.
+- **The observed geometry** comes from the network's input grid (:func:`occupied_points`):
+  the surface where the TSDF crosses zero between two observed voxels (interpolated along
+  the grid's axes, to a millimetre or so) and the observed voxels within one voxel behind
+  it. That includes the table top.
+- **Unobserved space counts as free**: occluded gaps between objects and the far sides of
+  objects are not known to be occupied, and calling them occupied would reject most grasps
+  between objects, where the network is often right. So the check removes only grasps that
+  would hit something the cameras saw.
+
+Positions are metres in the grid's frame (the world frame of the scan: voxel ``i`` of the
+grid describes the point ``(i + 0.5) * voxel_size``; a grasp's position is its own).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from vgn.geometry import Transform
+from vgn.sim.gripper import FINGER_DEPTH, MAX_OPENING_WIDTH
+
+__all__ = [
+    "HandBoxes",
+    "CollisionReport",
+    "occupied_points",
+    "check_grasps",
+    "hand_boxes",
+    "APPROACH_DISTANCE",
+]
+
+#: how far back along the approach the open hand starts (m): execution's pre-grasp offset
+APPROACH_DISTANCE = 0.05
+#: the Panda hand's collision geometry in the TCP frame (m), from its meshes' bounds:
+#: name -> (lower corner, upper corner), for the fingers at ``MAX_OPENING_WIDTH``
+_PALM_BODY = ((-0.0316, -0.104, -0.088), (0.0316, 0.104, -0.020))
+_PALM_FACE = ((-0.019, -0.101, -0.020), (0.019, 0.101, 0.004))
+_FINGER_X, _FINGER_Y, _FINGER_Z0 = 0.0105, 0.0264, -0.0036
+
+
+@dataclass(frozen=True)
+class HandBoxes:
+    """Axis-aligned boxes in the TCP frame: ``lo``, ``hi`` (B, 3) metres, and their
+    ``names`` ("palm" or "finger")."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    names: tuple[str, ...]
+
+
+def hand_boxes(margin: float = 0.0, opening: float = MAX_OPENING_WIDTH) -> HandBoxes:
+    """The open hand's boxes, each grown by ``margin`` (m) on every side."""
+    half = opening / 2
+    boxes = [
+        ("palm", _PALM_BODY),
+        ("palm", _PALM_FACE),
+        (
+            "finger",
+            (
+                (-_FINGER_X, half, _FINGER_Z0),
+                (_FINGER_X, half + _FINGER_Y, _FINGER_Z0 + FINGER_DEPTH + 0.0038),
+            ),
+        ),
+        (
+            "finger",
+            (
+                (-_FINGER_X, -half - _FINGER_Y, _FINGER_Z0),
+                (_FINGER_X, -half, _FINGER_Z0 + FINGER_DEPTH + 0.0038),
+            ),
+        ),
+    ]
+    lo = np.array([b[1][0] for b in boxes], dtype=np.float64) - margin
+    hi = np.array([b[1][1] for b in boxes], dtype=np.float64) + margin
+    return HandBoxes(lo, hi, tuple(b[0] for b in boxes))
+
+
+def occupied_points(grid: np.ndarray, voxel_size: float) -> np.ndarray:
+    """The observed surface of a network input grid (see
+    :func:`vgn.tsdf.grid_from_tsdf_weight`: 0 unobserved, 0.5 the surface, below 0.5 behind
+    it) as (P, 3) float32 points in metres: where the TSDF crosses 0.5 between two observed
+    neighbours along each axis (interpolated), averaged to one point per voxel. Points lie
+    at most a voxel apart on the surface, so no box thicker than a voxel (each part of the
+    hand is at least 2.8 voxels thick) passes through a surface without holding one."""
+    g = np.asarray(grid, dtype=np.float32)
+    n = g.shape[-1]
+    g = g.reshape(n, n, n)
+    observed = g > 1e-3
+    pts = []
+    for axis in range(3):
+        a, o = np.moveaxis(g, axis, 0), np.moveaxis(observed, axis, 0)
+        lo, hi = a[:-1], a[1:]
+        ok = o[:-1] & o[1:] & ((lo - 0.5) * (hi - 0.5) < 0)
+        idx = np.argwhere(ok).astype(np.float32)  # columns: (axis, the other two in order)
+        idx[:, 0] += (0.5 - lo[ok]) / (hi[ok] - lo[ok])
+        order = [axis] + [d for d in range(3) if d != axis]
+        pts.append(idx[:, np.argsort(order)])
+    p = np.concatenate(pts) + 0.5  # voxel i describes the point (i + 0.5) * voxel_size
+    if len(p) == 0:
+        return np.zeros((0, 3), np.float32)
+    cell = np.clip(np.floor(p).astype(np.int64), 0, n - 1)
+    _, inverse, counts = np.unique(
+        (cell[:, 0] * n + cell[:, 1]) * n + cell[:, 2], return_inverse=True, return_counts=True
+    )
+    mean = np.stack([np.bincount(inverse, p[:, d]) for d in range(3)], 1) / counts[:, None]
+    return (mean * voxel_size).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class CollisionReport:
+    """Per grasp (K,): whether the hand's motion hits the observed geometry (``hit``), the
+    part that touches first (``part``: "palm", "finger" or "" when clear) and how far the
+    hand moves in from the pre-grasp pose before it touches (``travel``, m; 0 = already at
+    the pre-grasp pose, NaN when clear)."""
+
+    hit: np.ndarray
+    part: list[str]
+    travel: np.ndarray
+
+    def reason(self, k: int) -> str | None:
+        """A sentence for grasp ``k``'s rejection, or None when it is clear."""
+        if not self.hit[k]:
+            return None
+        t = float(self.travel[k])
+        where = (
+            "at the pre-grasp pose"
+            if t <= 1e-9
+            else f"after {t * 100:.1f} of {APPROACH_DISTANCE * 100:.0f} cm of the approach"
+        )
+        return f"the {self.part[k]} would hit the observed surface {where}"
+
+
+def check_grasps(poses: list[Transform], points: np.ndarray, margin: float = 0.0) -> CollisionReport:
+    """Test the open hand's motion to each of ``poses`` (TCP poses, grid frame) against
+    ``points`` ((P, 3), from :func:`occupied_points`). Vectorised over grasps and points."""
+    k = len(poses)
+    if k == 0 or len(points) == 0:
+        return CollisionReport(np.zeros(k, bool), [""] * k, np.full(k, np.nan))
+    boxes = hand_boxes(margin)
+    lo, hi = boxes.lo.copy(), boxes.hi.copy()
+    lo[:, 2] -= APPROACH_DISTANCE  # each box swept back to the pre-grasp pose
+    rot = np.stack([p.rotation.as_matrix() for p in poses]).astype(np.float32)  # (K, 3, 3): hand axes
+    pos = np.stack([np.asarray(p.translation, dtype=np.float64) for p in poses]).astype(np.float32)
+    pts = np.asarray(points, dtype=np.float32)
+    # every point in every grasp's TCP frame with one product: local[p, k] = (x_p - t_k) R_k
+    local = (pts @ rot.transpose(1, 0, 2).reshape(3, 3 * k)).reshape(len(pts), k, 3)
+    local -= np.einsum("ki,kij->kj", pos, rot)[None]
+    # keep the pairs inside the boxes' union (a few percent), then test each box on those
+    ulo, uhi = lo.min(0).astype(np.float32), hi.max(0).astype(np.float32)
+    near = np.abs(local[..., 0]) <= max(-ulo[0], uhi[0])
+    near &= (local[..., 1] >= ulo[1]) & (local[..., 1] <= uhi[1])
+    near &= (local[..., 2] >= ulo[2]) & (local[..., 2] <= uhi[2])
+    pi, ki = np.nonzero(near)
+    hit = np.zeros(k, bool)
+    part = [""] * k
+    travel = np.full(k, np.nan)
+    if len(pi) == 0:
+        return CollisionReport(hit, part, travel)
+    local = local[pi, ki].astype(np.float64)
+    inside = np.all((local[:, None, :] >= lo[None]) & (local[:, None, :] <= hi[None]), axis=2)  # (N, B)
+    # the hand at s metres back holds [lo_z - s, hi_z - s]: moving in from s = 5 cm, it first
+    # touches a point at z when s = min(5 cm, hi_z - z); it has then travelled 5 cm - s
+    t = APPROACH_DISTANCE - np.minimum(APPROACH_DISTANCE, hi[None, :, 2] - local[:, None, 2])
+    t = np.where(inside, t, np.inf)
+    best_box = np.argmin(t, axis=1)
+    best_t = t[np.arange(len(t)), best_box]
+    touching = np.isfinite(best_t)
+    # the first contact of each grasp: sort by (grasp, travel), keep each grasp's first row
+    n = np.nonzero(touching)[0]
+    n = n[np.lexsort((best_t[n], ki[n]))]
+    first = n[np.r_[True, ki[n][1:] != ki[n][:-1]]] if len(n) else n
+    hit[ki[first]] = True
+    travel[ki[first]] = best_t[first]
+    for f in first:
+        part[ki[f]] = boxes.names[best_box[f]]
+    return CollisionReport(hit, part, travel)
