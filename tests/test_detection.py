@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from vgn.detection import DetectionParams, Detector, NetworkVolumes, process, select, surface_mask
+from vgn.errors import ConfigError
 
 VS = 0.3 / 40
 
@@ -129,3 +130,45 @@ def test_redetect_does_not_run_the_network():
     assert set(d2.timings_ms) == {"integration", "network", "postprocess", "collision"}
     with pytest.raises(ValueError, match="shape"):
         det.detect(np.zeros((40, 40, 40), np.float32), VS)
+
+
+class GridNet:
+    """Quality = a function of the input voxel (so turning the grid turns the output);
+    ``bias_x`` adds a term that grows with x, which a turned grid does not turn."""
+
+    def __init__(self, bias_x: float = 0.0) -> None:
+        self.bias_x, self.calls = bias_x, 0
+
+    def predict(self, grid, fast=True):
+        self.calls += 1
+        g = np.asarray(grid)[0]
+        n = g.shape[0]
+        q = (g + self.bias_x * np.arange(n)[:, None, None] / n).astype(np.float32)
+        rot = np.zeros((4, n, n, n), np.float32)
+        rot[3] = 1
+        return q, rot, np.full((n, n, n), 4.0, np.float32)
+
+
+def test_test_time_augmentation_turns_the_outputs_back_and_averages():
+    from vgn.detection import predict
+
+    grid = np.random.default_rng(0).uniform(0, 1, (1, 12, 12, 12)).astype(np.float32)
+    plain = predict(GridNet(), grid, VS)
+    for tta in (2, 4, 8):
+        net = GridNet()
+        aug = predict(net, grid, VS, tta=tta)
+        assert net.calls == tta and aug.tta == tta
+        np.testing.assert_allclose(aug.quality, plain.quality, atol=1e-6)  # a voxel-wise net: no change
+    # a term tied to the grid's x axis is averaged over the turns: half of it is left in the middle
+    biased = predict(GridNet(bias_x=1.0), grid, VS, tta=4)
+    np.testing.assert_allclose(biased.quality - plain.quality, 0.5 * 11 / 12, atol=1e-5)
+    # the detector runs the network again only when tta changes
+    net = GridNet()
+    det = Detector(net, DetectionParams(sigma=0.0))
+    det.detect(grid, VS)
+    det.redetect(DetectionParams(sigma=0.0, threshold=0.5))
+    assert net.calls == 1
+    det.redetect(DetectionParams(sigma=0.0, tta=4))
+    assert net.calls == 5 and det.volumes is not None and det.volumes.tta == 4
+    with pytest.raises(ConfigError, match="tta"):
+        DetectionParams(tta=3)

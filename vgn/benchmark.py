@@ -31,9 +31,11 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Literal, get_args
 
 import numpy as np
 
+from vgn.antipodal import AntipodalPlanner
 from vgn.attempts import Attempt, AttemptPayload, attempt_file
 from vgn.detection import DetectionOptions, Detector
 from vgn.errors import ConfigError
@@ -42,6 +44,10 @@ from vgn.sim.execution import FAILURE_REASONS, Outcome, execute_grasp
 from vgn.sim.objects import get_object_set
 from vgn.sim.scene import SCENE_KINDS, ClutterSim, SceneKind
 from vgn.tsdf import fuse_grid
+
+#: who proposes the grasps: the network, or the geometric baseline (vgn.antipodal)
+Planner = Literal["vgn", "antipodal"]
+PLANNERS: tuple[str, ...] = get_args(Planner)
 
 #: why a round ended (``end`` in rounds.jsonl, counted in summary.json's ``round_ends``)
 ROUND_ENDS = {
@@ -53,6 +59,8 @@ ROUND_ENDS = {
 
 __all__ = [
     "ROUND_ENDS",
+    "PLANNERS",
+    "Planner",
     "BenchmarkConfig",
     "RoundRecord",
     "run_benchmark",
@@ -68,7 +76,11 @@ class BenchmarkConfig(DetectionOptions):
     :class:`~vgn.detection.DetectionOptions`).
 
     Attributes:
-        checkpoint: network checkpoint (ours or the original release's).
+        checkpoint: network checkpoint (ours or the original release's); needed by the vgn
+            planner, unused by the antipodal one.
+        planner: vgn (the network) or antipodal (the geometric baseline of
+            :mod:`vgn.antipodal`, which needs no checkpoint; the detection settings other
+            than strategy do not apply to it).
         out: output directory for summary.json, rounds.jsonl, attempts.jsonl, attempts/.
         scene: ``pile`` or ``packed``.
         objects: object set name or folder of URDFs.
@@ -82,8 +94,9 @@ class BenchmarkConfig(DetectionOptions):
         save_attempts: write the per-attempt npz files.
     """
 
-    checkpoint: str
     out: str
+    checkpoint: str | None = None
+    planner: Planner = "vgn"
     scene: SceneKind = "pile"
     objects: str = "blocks"
     rounds: int = 100
@@ -98,6 +111,10 @@ class BenchmarkConfig(DetectionOptions):
     def __post_init__(self) -> None:
         if self.scene not in SCENE_KINDS:
             raise ConfigError(f"unknown scene {self.scene!r}: expected one of {SCENE_KINDS}")
+        if self.planner not in PLANNERS:
+            raise ConfigError(f"unknown planner {self.planner!r}: expected one of {PLANNERS}")
+        if self.planner == "vgn" and not self.checkpoint:
+            raise ConfigError("the vgn planner needs a checkpoint (--checkpoint FILE)")
         if self.rounds < 1 or self.objects_per_round < 1 or self.views < 1 or self.workers < 1:
             raise ConfigError("rounds, objects_per_round, views and workers must be positive")
         super().__post_init__()
@@ -114,8 +131,12 @@ class _Runner:
         torch.set_num_threads(cfg.threads)
         self.cfg = cfg
         self.sim = ClutterSim(cfg.scene, cfg.objects)
-        self.net = load_network(cfg.checkpoint, device="auto")
-        self.detector = Detector(self.net, cfg.detection_params())
+        self.detector: Detector | AntipodalPlanner
+        if cfg.planner == "antipodal":
+            self.detector = AntipodalPlanner()
+        else:
+            assert cfg.checkpoint is not None
+            self.detector = Detector(load_network(cfg.checkpoint, device="auto"), cfg.detection_params())
 
     def round(self, r: int) -> RoundRecord:
         return run_round(self.sim, self.detector, self.cfg, r)
@@ -163,7 +184,7 @@ def round_end(num_objects: int, failures_in_row: int) -> str | None:
 
 def run_round(
     sim: ClutterSim,
-    detector: Detector,
+    detector: Detector | AntipodalPlanner,
     cfg: BenchmarkConfig,
     r: int,
     *,
@@ -295,7 +316,10 @@ def run_benchmark(cfg: BenchmarkConfig, *, print_table: bool = True) -> dict:
     """Run the benchmark and write its output directory; returns the summary."""
     from vgn.network import read_checkpoint
 
-    _, meta = read_checkpoint(cfg.checkpoint)  # fail early, with the file named, on a bad checkpoint
+    sha = None
+    if cfg.checkpoint is not None and cfg.planner == "vgn":
+        _, meta = read_checkpoint(cfg.checkpoint)  # fail early, with the file named, on a bad checkpoint
+        sha = meta["sha256"]
     get_object_set(cfg.objects)  # and on an unknown object set, before anything is created
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -342,7 +366,7 @@ def run_benchmark(cfg: BenchmarkConfig, *, print_table: bool = True) -> dict:
     write_atomic(out / "attempts.jsonl", "".join(line + "\n" for line in lines))
     write_atomic(out / "rounds.jsonl", "".join(json.dumps(rd.to_json()) + "\n" for rd in rounds))
     summary = summarize(rounds, cfg)
-    summary["checkpoint_sha256"] = meta["sha256"]
+    summary["checkpoint_sha256"] = sha
     # what rendered (EGL falls back to TinyRenderer where it does not load)
     summary["renderer"] = ",".join(sorted({rd.renderer for rd in rounds}))
     summary["wall_time_s"] = time.perf_counter() - t0

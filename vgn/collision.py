@@ -39,6 +39,7 @@ __all__ = [
     "CollisionReport",
     "occupied_points",
     "check_grasps",
+    "check_poses",
     "hand_boxes",
     "APPROACH_DISTANCE",
 ]
@@ -146,14 +147,26 @@ class CollisionReport:
 def check_grasps(poses: list[Transform], points: np.ndarray, margin: float = 0.0) -> CollisionReport:
     """Test the open hand's motion to each of ``poses`` (TCP poses, grid frame) against
     ``points`` ((P, 3), from :func:`occupied_points`). Vectorised over grasps and points."""
-    k = len(poses)
+    if not poses:
+        return check_poses(np.zeros((0, 3, 3)), np.zeros((0, 3)), points, margin)
+    rot = np.stack([p.rotation.as_matrix() for p in poses])
+    pos = np.stack([np.asarray(p.translation, dtype=np.float64) for p in poses])
+    return check_poses(rot, pos, points, margin)
+
+
+def check_poses(
+    rotations: np.ndarray, positions: np.ndarray, points: np.ndarray, margin: float = 0.0
+) -> CollisionReport:
+    """:func:`check_grasps` for poses given as arrays: ``rotations`` (K, 3, 3) whose
+    columns are the hand's axes, ``positions`` (K, 3) TCP positions (m)."""
+    k = len(rotations)
     if k == 0 or len(points) == 0:
         return CollisionReport(np.zeros(k, bool), [""] * k, np.full(k, np.nan))
     boxes = hand_boxes(margin)
     lo, hi = boxes.lo.copy(), boxes.hi.copy()
     lo[:, 2] -= APPROACH_DISTANCE  # each box swept back to the pre-grasp pose
-    rot = np.stack([p.rotation.as_matrix() for p in poses]).astype(np.float32)  # (K, 3, 3): hand axes
-    pos = np.stack([np.asarray(p.translation, dtype=np.float64) for p in poses]).astype(np.float32)
+    rot = np.asarray(rotations, dtype=np.float32)
+    pos = np.asarray(positions, dtype=np.float32)
     pts = np.asarray(points, dtype=np.float32)
     # every point in every grasp's TCP frame with one product: local[p, k] = (x_p - t_k) R_k
     local = (pts @ rot.transpose(1, 0, 2).reshape(3, 3 * k)).reshape(len(pts), k, 3)

@@ -53,6 +53,17 @@ CollisionMode = Literal["off", "rank", "reject"]
 COLLISION_MODES: tuple[str, ...] = get_args(CollisionMode)
 
 
+#: test-time augmentations: the grid turned about z by these quarter turns, mirrored (in x)
+#: or not, for ``tta`` = 1, 2, 4, 8
+_AUGMENTATIONS = {
+    1: [(0, False)],
+    2: [(0, False), (2, False)],
+    4: [(0, False), (1, False), (2, False), (3, False)],
+    8: [(k, m) for m in (False, True) for k in range(4)],
+}
+TTA_CHOICES = tuple(_AUGMENTATIONS)
+
+
 @dataclass(frozen=True)
 class DetectionParams:
     """Post-processing and selection settings (the original's defaults).
@@ -74,6 +85,9 @@ class DetectionParams:
         floor: the adaptive threshold: when no grasp reaches ``threshold`` (after the
             collision check's rejections), the grasps at or above ``floor`` are returned,
             best first (None = off, the original's protocol: nothing above epsilon, no grasp).
+        tta: test-time augmentation (:func:`predict`): 1 (off), 2, 4 or 8 network passes.
+            Used when the network runs: :meth:`Detector.redetect` with another ``tta``
+            runs it again.
     """
 
     threshold: float = 0.9
@@ -87,6 +101,7 @@ class DetectionParams:
     collision_margin: float = 0.0
     border: int = 0
     floor: float | None = None
+    tta: int = 1
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.threshold <= 1.0:
@@ -103,6 +118,8 @@ class DetectionParams:
             raise ConfigError(f"top_k must be >= 1 or None, got {self.top_k}")
         if self.collision not in COLLISION_MODES:
             raise ConfigError(f"unknown collision mode {self.collision!r}: expected one of {COLLISION_MODES}")
+        if self.tta not in TTA_CHOICES:
+            raise ConfigError(f"tta must be one of {TTA_CHOICES}, got {self.tta}")
         if not 0 <= self.border <= 8:
             raise ConfigError(f"border must be in [0, 8] voxels, got {self.border}")
         if self.floor is not None and not 0.0 <= self.floor <= self.threshold:
@@ -129,6 +146,8 @@ class DetectionOptions:
             the original; the network sees zero padding there and scores the bare table).
         floor: adaptive threshold: when no grasp reaches epsilon, return those at or above
             this quality, best first (unset = the original's protocol).
+        tta: test-time augmentation: 1 (off), 2, 4 or 8 network passes on the grid turned
+            about z (and mirrored), averaged.
     """
 
     threshold: float = DetectionParams.threshold
@@ -138,6 +157,7 @@ class DetectionOptions:
     collision_margin: float = DetectionParams.collision_margin
     border: int = DetectionParams.border
     floor: float | None = DetectionParams.floor
+    tta: int = DetectionParams.tta
 
     def __post_init__(self) -> None:
         self.detection_params()
@@ -152,13 +172,15 @@ class DetectionOptions:
             collision_margin=self.collision_margin,
             border=self.border,
             floor=self.floor,
+            tta=self.tta,
         )
 
 
 @dataclass
 class NetworkVolumes:
     """What the network said about one grid: quality (N, N, N), rotation (4, N, N, N)
-    quaternions xyzw, width (N, N, N) in voxels, plus the input grid (1, N, N, N)."""
+    quaternions xyzw, width (N, N, N) in voxels, plus the input grid (1, N, N, N), the
+    network's time (ms) and the test-time augmentation it was run with."""
 
     grid: np.ndarray
     quality: np.ndarray
@@ -166,6 +188,7 @@ class NetworkVolumes:
     width: np.ndarray
     voxel_size: float
     network_ms: float = 0.0
+    tta: int = 1
 
 
 def surface_mask(grid: np.ndarray) -> np.ndarray:
@@ -177,11 +200,30 @@ def surface_mask(grid: np.ndarray) -> np.ndarray:
     return ndimage.binary_dilation(outside, iterations=2, mask=~inside)
 
 
-def predict(net, grid: np.ndarray, voxel_size: float, *, fast: bool = True) -> NetworkVolumes:
+def predict(net, grid: np.ndarray, voxel_size: float, *, fast: bool = True, tta: int = 1) -> NetworkVolumes:
+    """Run the network on ``grid`` (1, N, N, N). With ``tta`` > 1 (test-time augmentation)
+    it also runs on the grid turned by quarter turns about z (and mirrored in x, for 8),
+    turns each output back, and averages the quality and width volumes; the orientations
+    are the unturned pass's (an average of orientations is not one of them)."""
+    if tta not in _AUGMENTATIONS:
+        raise ConfigError(f"tta must be one of {TTA_CHOICES}, got {tta}")
     t = time.perf_counter()
-    q, r, w = net.predict(grid, fast=fast)
+    g = np.asarray(grid, dtype=np.float32)
+    q, r, w = net.predict(g, fast=fast)
+    if tta > 1:
+        q, w = q.astype(np.float32, copy=True), w.astype(np.float32, copy=True)
+        for k, mirror in _AUGMENTATIONS[tta][1:]:
+            a = g[0, ::-1] if mirror else g[0]
+            qa, _, wa = net.predict(np.ascontiguousarray(np.rot90(a, k, axes=(0, 1)))[None], fast=fast)
+            qa, wa = np.rot90(qa, -k, axes=(0, 1)), np.rot90(wa, -k, axes=(0, 1))
+            if mirror:
+                qa, wa = qa[::-1], wa[::-1]
+            q += qa
+            w += wa
+        q /= tta
+        w /= tta
     ms = (time.perf_counter() - t) * 1000
-    return NetworkVolumes(np.asarray(grid, dtype=np.float32).reshape((1,) + q.shape), q, r, w, voxel_size, ms)
+    return NetworkVolumes(g.reshape((1,) + q.shape), q, r, w, voxel_size, ms, tta)
 
 
 def process(vol: NetworkVolumes, params: DetectionParams, *, mask: np.ndarray | None = None) -> np.ndarray:
@@ -275,7 +317,8 @@ class Detector:
         grid = np.asarray(grid, dtype=np.float32)
         if grid.ndim != 4 or grid.shape[0] != 1 or len(set(grid.shape[1:])) != 1:
             raise ValueError(f"expected a grid of shape (1, N, N, N), got {grid.shape}")
-        self.volumes = predict(self.net, grid, voxel_size, fast=self.fast)
+        tta = (params or self.params).tta
+        self.volumes = predict(self.net, grid, voxel_size, fast=self.fast, tta=tta)
         self._mask = surface_mask(grid)
         self.integration_ms = integration_ms
         return self.redetect(params, rng=rng)
@@ -301,6 +344,10 @@ class Detector:
             raise RuntimeError("redetect() needs a detect() first")
         if params is not None:
             self.params = params
+        if self.volumes.tta != self.params.tta:  # another augmentation: the network again
+            self.volumes = predict(
+                self.net, self.volumes.grid, self.volumes.voxel_size, fast=self.fast, tta=self.params.tta
+            )
         t = time.perf_counter()
         # the processed volume depends on sigma, the width limits and the border only: an
         # epsilon (or NMS, strategy, top-k, collision) change keeps it, the same array (the
