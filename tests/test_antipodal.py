@@ -53,4 +53,4 @@ def test_benchmark_runs_the_antipodal_planner_without_a_checkpoint(tmp_path):
     with pytest.raises(ConfigError, match="needs a checkpoint"):
         BenchmarkConfig(out=str(tmp_path / "x"), planner="vgn")
     with pytest.raises(ConfigError, match="planner"):
-        BenchmarkConfig(out=str(tmp_path / "x"), planner="gpd")  # type: ignore[arg-type]
+        BenchmarkConfig(out=str(tmp_path / "x"), planner="gpd")

@@ -152,7 +152,7 @@ def test_bad_settings_are_refused():
     from vgn.errors import ConfigError
 
     with pytest.raises(ConfigError, match="collision mode"):
-        DetectionParams(collision="maybe")  # type: ignore[arg-type]
+        DetectionParams(collision="maybe")
     with pytest.raises(ConfigError, match="floor"):
         DetectionParams(threshold=0.8, floor=0.9)
     with pytest.raises(ConfigError, match="border"):
