@@ -19,8 +19,8 @@ import trimesh
 import viser
 
 from app.session import AppError, Session
-from vgn.benchmark import ROUND_ENDS
-from vgn.detection import STRATEGIES
+from vgn.benchmark import PLANNERS, ROUND_ENDS
+from vgn.detection import COLLISION_MODES, STRATEGIES, TTA_CHOICES
 from vgn.errors import VGNError
 from vgn.geometry import Rotation, Transform, xyzw_to_wxyz
 from vgn.sim.execution import FAILURE_REASONS, Outcome
@@ -33,6 +33,9 @@ from vgn.sim.world import World
 __all__ = ["GraspApp", "quality_colors"]
 
 HIGHLIGHT = (255, 0, 255)
+REJECTED = (120, 120, 120)  # grasps the collision check left out, drawn faded
+#: the border (voxels) the "drop grasps at the grid's sides" box sets
+SIDE_BORDER = 3
 #: objects whose meshes carry no colour of their own (white) are drawn in this one
 DEFAULT_OBJECT_COLOR = (120, 160, 200)
 log = logging.getLogger("vgn.app")
@@ -111,6 +114,7 @@ class GraspApp:
         self.stop_rounds = threading.Event()
         self._drawn_objects: dict[int, viser.SceneNodeHandle] = {}
         self._grasp_handles: list = []  # the grippers' four batched meshes
+        self._rejected_handles: list = []  # the rejected grasps' batched meshes
         self._grippers_cap = 0  # the instances they hold
         self._drawn: dict[str, tuple] = {}  # layer -> (sources, values) it was drawn from
         self._hand: tuple | None = None  # the selected grasp's Panda hand: (frame, left, right), made once
@@ -252,8 +256,48 @@ class GraspApp:
                 "Strategy", STRATEGIES, initial_value=self.session.params.strategy
             )
             self.top_k = gui.add_slider("Top-k (0 = all)", 0, 100, 1, 0)
-            for h in (self.eps, self.sigma, self.nms, self.strategy, self.top_k):
+            p = self.session.params
+            self.collision = gui.add_dropdown(
+                "Collision check",
+                COLLISION_MODES,
+                initial_value=p.collision,
+                hint=(
+                    "The open hand's motion against the observed surface: off (the original), "
+                    "rank (grasps that would hit go last) or reject (left out, drawn faded)"
+                ),
+            )
+            self.border = gui.add_checkbox(
+                "Drop grasps at the grid's sides",
+                p.border > 0,
+                hint=f"the outer {SIDE_BORDER} voxels, where the network sees zero padding and scores the bare table",
+            )
+            self.floor = gui.add_slider(
+                "Adaptive floor (0 = off)",
+                0.0,
+                0.9,
+                0.05,
+                p.floor or 0.0,
+                hint="when no grasp reaches ε, the clear grasps at or above this quality, best first",
+            )
+            self.tta = gui.add_dropdown(
+                "Test-time augmentation",
+                tuple(str(t) for t in TTA_CHOICES),
+                initial_value=str(p.tta),
+                hint="network passes on the grid turned about z (and mirrored), averaged",
+            )
+            self._vgn_controls = (self.eps, self.sigma, self.nms, self.strategy, self.top_k,
+                                  self.collision, self.border, self.floor, self.tta)  # fmt: skip
+            for h in self._vgn_controls:
                 h.on_update(lambda _: self._params_changed())
+            self.planner = gui.add_dropdown(
+                "Planner",
+                PLANNERS,
+                initial_value=self.session.planner,
+                hint="vgn: the network with the settings above; antipodal: the geometric baseline",
+            )
+            self.planner.on_update(lambda _: self._planner_changed())
+            self.show_rejected = gui.add_checkbox("Show rejected grasps", True)
+            self.show_rejected.on_update(lambda _: self.redraw())
             self.show_quality = gui.add_checkbox("Show quality volume", True)
             self.quality_min = gui.add_slider("Show quality above", 0.0, 1.0, 0.05, 0.7)
             self.show_quality.on_update(lambda _: self.redraw())
@@ -341,7 +385,17 @@ class GraspApp:
             nms_size=int(self.nms.value),
             strategy=str(self.strategy.value),
             top_k=k or None,
+            collision=str(self.collision.value),
+            border=SIDE_BORDER if self.border.value else 0,
+            floor=min(float(self.floor.value), float(self.eps.value)) or None,
+            tta=int(self.tta.value),
         )
+        self.redraw()
+
+    def _planner_changed(self) -> None:
+        self._guard(self.session.set_planner, str(self.planner.value))
+        for h in self._vgn_controls:  # the network's settings do not apply to the baseline
+            h.disabled = self.session.planner != "vgn"
         self.redraw()
 
     def _pick_from_list(self) -> None:
@@ -622,6 +676,8 @@ class GraspApp:
 
     def _draw_grasps(self) -> None:
         det = self.session.detections
+        if self._changed("rejected", (det,), (self.show_rejected.value,)):
+            self._draw_rejected()
         if self._changed("grasps", (det,), (self.show_frames.value,)):
             self._draw_grippers()
             self._changed("selection", (det,), (self.session.selected,))
@@ -647,6 +703,77 @@ class GraspApp:
         left.position, right.position = (0.0, g.width / 2, 0.0), (0.0, -g.width / 2, 0.0)
         frame.visible = True
 
+    def _draw_rejected(self) -> None:
+        """The grasps the collision check left out, faded and grey; a click names what the
+        hand would hit."""
+        sc = self.server.scene
+        for h in self._rejected_handles:
+            h.remove()
+        self._rejected_handles = []
+        rejected = self.session.detections.rejected if self.show_rejected.value else []
+        if not rejected:
+            return
+        colors = np.tile(np.array(REJECTED, np.uint8), (len(rejected), 1))
+        for name, mesh, q, p, scale in self._schematic_specs(rejected, len(rejected)):
+            h = sc.add_batched_meshes_simple(
+                f"/rejected/{name}",
+                np.asarray(mesh.vertices, np.float32),
+                np.asarray(mesh.faces, np.uint32),
+                batched_wxyzs=q,
+                batched_positions=np.asarray(p, np.float32),
+                batched_scales=scale,
+                batched_colors=colors,
+                opacity=0.35,
+                lod="off",
+                cast_shadow=False,
+            )
+            h.on_click(self._rejected_clicked)
+            self._rejected_handles.append(h)
+
+    def _rejected_clicked(self, ev) -> None:
+        rejected = self.session.detections.rejected
+        i = ev.instance_index
+        if i is not None and i < len(rejected):
+            g = rejected[i]
+            self._set_content(
+                self.grasp_info,
+                f"**Rejected grasp** · quality {g.quality:.3f} · width {1000 * g.width:.1f} mm  \n"
+                f"collision check: {g.collision}",
+            )
+
+    @staticmethod
+    def _schematic_specs(grasps, cap: int) -> list[tuple]:
+        """(name, mesh, wxyz, positions, scales) of the schematic hands (palm, stem and the
+        two fingers) of ``grasps``, padded to ``cap`` instances of scale 0."""
+        n = len(grasps)
+        rots = (
+            Rotation.from_quat(np.array([g.pose.rotation.as_quat() for g in grasps]).reshape(-1, 4))
+            if n
+            else None
+        )
+        pos = np.zeros((cap, 3), np.float32)
+        pos[:n] = np.array([g.pose.translation for g in grasps]).reshape(-1, 3)
+        widths = np.zeros(cap, np.float32)
+        widths[:n] = [g.width for g in grasps]
+        wxyz = np.tile(np.array([1.0, 0.0, 0.0, 0.0], np.float32), (cap, 1))
+        flip = wxyz.copy()
+        y = np.zeros((cap, 3), np.float32)
+        if rots is not None:
+            wxyz[:n] = xyzw_to_wxyz(rots.as_quat())
+            flip[:n] = xyzw_to_wxyz((rots * Rotation.from_euler("z", np.pi)).as_quat())
+            y[:n] = rots.apply(np.array([0.0, 1.0, 0.0]))
+        unit = np.zeros((cap, 3), np.float32)
+        unit[:n] = 1.0  # the instances beyond the grasps have scale 0: not drawn, not clickable
+        palm_scale = unit.copy()
+        palm_scale[:n, 1] = widths[:n] + 0.008
+        palm, stem, finger = _schematic_hand()
+        return [
+            ("palm", palm, wxyz, pos, palm_scale),
+            ("stem", stem, wxyz, pos, unit),
+            ("finger_l", finger, wxyz, pos + y * widths[:, None] / 2, unit),
+            ("finger_r", finger, flip, pos - y * widths[:, None] / 2, unit),
+        ]
+
     def _draw_grippers(self) -> None:
         """A schematic hand per grasp (fingers, palm, stem), as four batched meshes, so that
         many grasps stay readable; the selected grasp also gets the real Panda hand. The
@@ -658,35 +785,9 @@ class GraspApp:
         n = len(det)
         self.n_grippers_drawn = n
         cap = max(16, 1 << max(n - 1, 0).bit_length(), self._grippers_cap)  # grows, never shrinks
-        rots = (
-            Rotation.from_quat(np.array([g.pose.rotation.as_quat() for g in det]).reshape(-1, 4))
-            if n
-            else None
-        )
-        pos = np.zeros((cap, 3), np.float32)
-        pos[:n] = np.array([g.pose.translation for g in det]).reshape(-1, 3)
-        widths = np.zeros(cap, np.float32)
-        widths[:n] = [g.width for g in det]
-        wxyz = np.tile(np.array([1.0, 0.0, 0.0, 0.0], np.float32), (cap, 1))
-        flip = wxyz.copy()
-        y = np.zeros((cap, 3), np.float32)
-        if rots is not None:
-            wxyz[:n] = xyzw_to_wxyz(rots.as_quat())
-            flip[:n] = xyzw_to_wxyz((rots * Rotation.from_euler("z", np.pi)).as_quat())
-            y[:n] = rots.apply(np.array([0.0, 1.0, 0.0]))
         colors = np.zeros((cap, 3), np.uint8)
         colors[:n] = self._grasp_colors()
-        unit = np.zeros((cap, 3), np.float32)
-        unit[:n] = 1.0  # the instances beyond the grasps have scale 0: not drawn, not clickable
-        palm_scale = unit.copy()
-        palm_scale[:n, 1] = widths[:n] + 0.008
-        palm, stem, finger = _schematic_hand()
-        specs = [
-            ("palm", palm, wxyz, pos, palm_scale),
-            ("stem", stem, wxyz, pos, unit),
-            ("finger_l", finger, wxyz, pos + y * widths[:, None] / 2, unit),
-            ("finger_r", finger, flip, pos - y * widths[:, None] / 2, unit),
-        ]
+        specs = self._schematic_specs(list(det), cap)
         if len(self._grasp_handles) >= 4 and self._grippers_cap == cap:
             for h, (_, _, q, p, scale) in zip(self._grasp_handles, specs):
                 h.batched_wxyzs, h.batched_positions, h.batched_scales, h.batched_colors = q, p, scale, colors
@@ -712,8 +813,8 @@ class GraspApp:
         if self.show_frames.value and n:
             sc.add_batched_axes(
                 "/grasps/frames",
-                batched_wxyzs=wxyz[:n],
-                batched_positions=pos[:n],
+                batched_wxyzs=specs[0][2][:n],
+                batched_positions=specs[0][3][:n],
                 axes_length=0.02,
                 axes_radius=0.001,
             )
@@ -767,7 +868,10 @@ class GraspApp:
         s = self.session
         self._set_content(self.status, s.status_markdown())
         det = s.detections
-        labels = tuple(f"#{i} q={g.quality:.3f} z={g.pose.translation[2]:.3f}" for i, g in enumerate(det))
+        labels = tuple(
+            f"#{i} q={g.quality:.3f} z={g.pose.translation[2]:.3f}{' ⚠ would collide' if g.collision else ''}"
+            for i, g in enumerate(det)
+        )
         if tuple(self.grasp_list.options) != ("(pick a grasp)",) + labels:
             self.grasp_list.options = ("(pick a grasp)",) + labels
         if s.selected is None and self.grasp_list.value != "(pick a grasp)":
@@ -780,7 +884,8 @@ class GraspApp:
                 self.grasp_info,
                 f"**Grasp #{s.selected}** · quality {g.quality:.3f} · width {1000 * g.width:.1f} mm  \n"
                 f"position [{p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}] m  \n"
-                f"orientation xyzw [{q[0]:.3f}, {q[1]:.3f}, {q[2]:.3f}, {q[3]:.3f}]  \nvoxel {g.voxel_index}",
+                f"orientation xyzw [{q[0]:.3f}, {q[1]:.3f}, {q[2]:.3f}, {q[3]:.3f}]  \nvoxel {g.voxel_index}"
+                + (f"  \n⚠ collision check: {g.collision}" if g.collision else ""),
             )
             if self.grasp_list.value != labels[s.selected]:
                 self.grasp_list.value = labels[s.selected]  # type: ignore[misc]
@@ -798,7 +903,7 @@ class GraspApp:
             )
         else:
             self._set_content(self.outcome, "No grasp executed on this scene yet.")
-        can_exec = s.mode == "sim" and s.net is not None
+        can_exec = s.mode == "sim" and (s.net is not None or s.planner == "antipodal")
         self.btn_exec.disabled = bool(s.busy) or not can_exec or s.selected is None
         self.btn_step.disabled = bool(s.busy) or not can_exec
         self.btn_reset.disabled = bool(s.busy) or not s.can_undo

@@ -24,10 +24,11 @@ from typing import Any, cast
 import numpy as np
 import pybullet_data
 
+from vgn.antipodal import AntipodalPlanner
 from vgn.attempts import Attempt, AttemptError, AttemptPayload, load_attempts
-from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, round_end, run_round
+from vgn.benchmark import PLANNERS, ROUND_ENDS, BenchmarkConfig, round_end, run_round
 from vgn.camera import circle_views
-from vgn.detection import DetectionParams, Detector
+from vgn.detection import DetectionOptions, DetectionParams, Detector
 from vgn.errors import VGNError
 from vgn.geometry import Transform
 from vgn.grasp import Detections, Grasp, detections_to_dict
@@ -120,6 +121,8 @@ class Session:
         self.checkpoint: Path | None = None
         self.checkpoint_error: str | None = None
         self.params = DetectionParams()
+        #: who proposes grasps: "vgn" (the network, with self.params) or "antipodal"
+        self.planner = "vgn"
         self.detector: Detector | None = None
         self.detections = Detections()
         self.selected: int | None = None
@@ -370,17 +373,34 @@ class Session:
     # detection ----------------------------------------------------------------------------------
     def _detect(self) -> None:
         self.selected = None
-        if self.detector is None or self.view.grid is None:
+        planner = self._planner()
+        if planner is None or self.view.grid is None:
             self.detections = Detections()
         else:
             fused = FusedGrid(self.view.grid, self.view.size, self.view.integration_ms)
-            self.detections = self.detector.detect_fused(
+            self.detections = planner.detect_fused(
                 fused, rng=np.random.default_rng(self._detect_rng_seed), params=self.params
             )
 
+    def _planner(self) -> Detector | AntipodalPlanner | None:
+        """What detects grasps now (None: the vgn planner without a checkpoint)."""
+        return AntipodalPlanner() if self.planner == "antipodal" else self.detector
+
+    def set_planner(self, name: str) -> None:
+        """Detect with the network ("vgn") or the geometric baseline ("antipodal"); the scan
+        shown is detected again."""
+        if name not in PLANNERS:
+            raise AppError(f"unknown planner {name!r}: expected one of {PLANNERS}")
+        with self.lock:
+            self.planner = name
+            if self.view.grid is not None:
+                self._detect()
+
     def set_params(self, **changes: Any) -> float:
-        """Change detection parameters (threshold, sigma, nms_size, strategy, top_k); only the
-        post-processing runs again. Returns the server-side time in ms."""
+        """Change the network planner's detection parameters (:class:`DetectionParams`: threshold,
+        sigma, nms_size, strategy, top_k, collision, border, floor, tta); only the
+        post-processing runs again (the network too for another ``tta``). Returns the
+        server-side time in ms."""
         t = time.perf_counter()
         with self.lock:
             try:
@@ -388,7 +408,7 @@ class Session:
             except (TypeError, ValueError) as exc:
                 raise AppError(f"bad detection parameter: {exc}") from None
             self.params = params
-            if self.detector is not None and self.detector.volumes is not None:
+            if self.planner == "vgn" and self.detector is not None and self.detector.volumes is not None:
                 self.detections = self.detector.redetect(
                     params, rng=np.random.default_rng(self._detect_rng_seed)
                 )
@@ -532,24 +552,26 @@ class Session:
         if not 1 <= n <= 1000:
             raise AppError(f"rounds must be between 1 and 1000, got {n}")
         with self._both():
-            if self.detector is None:
+            if self.planner == "vgn" and self.detector is None:
                 raise AppError("no checkpoint loaded: detection is off")
             sim = self._ensure_sim(self.kind, self.objects_name)
+            options = {f: getattr(self.params, f) for f in DetectionOptions.__dataclass_fields__}
             cfg = BenchmarkConfig(
-                checkpoint=str(self.checkpoint),
+                checkpoint=None if self.checkpoint is None else str(self.checkpoint),
+                planner=cast(Any, self.planner),
                 out="",
                 scene=sim.kind,
                 objects=self.objects_name,
                 rounds=n,
                 seed=self.rounds_seed if seed is None else int(seed),
                 objects_per_round=self.n_objects,
-                threshold=self.params.threshold,
-                sigma=self.params.sigma,
-                strategy=self.params.strategy,
                 views=self.n_views,
                 progress=False,
+                **options,
             )
-            detector = Detector(self.net, self.params)
+            detector: Detector | AntipodalPlanner = (
+                AntipodalPlanner() if self.planner == "antipodal" else Detector(self.net, self.params)
+            )
             self.rounds_seed = cfg.seed + 1
         totals: Counter[str] = Counter()
         for r in range(n):
@@ -675,7 +697,9 @@ class Session:
     def status_markdown(self) -> str:
         with self.lock:
             lines = [f"**Start-up problem:** {p}" for p in self.problems]
-            if self.net is None:
+            if self.planner == "antipodal":
+                lines.append("Planner: antipodal (the geometric baseline; no network)")
+            elif self.net is None:
                 lines.append(
                     "**No checkpoint loaded: detection is off.** "
                     + (self.checkpoint_error or "Start with `--checkpoint FILE`.")
@@ -697,7 +721,13 @@ class Session:
                 lines.append(
                     f"{len(self.detections)} grasps · integration {t.get('integration', 0):.0f} ms · "
                     f"network {t.get('network', 0):.0f} ms · post-processing {t.get('postprocess', 0):.1f} ms"
+                    + (f" · collision check {t['collision']:.1f} ms" if t.get("collision") else "")
                 )
+                if self.detections.rejected:
+                    n = len(self.detections.rejected)
+                    lines.append(
+                        f"{n} grasp{'' if n == 1 else 's'} rejected by the collision check (drawn faded)"
+                    )
             if self.busy:
                 lines.append(f"*Working: {self.busy}…*")
             return "  \n".join(lines)

@@ -1,20 +1,29 @@
-"""The shipped checkpoint's quality gate: our clutter-removal benchmark for a checkpoint
-beside the original one, over several seeds, with the verdict.
+"""The quality gate: the clutter-removal benchmark for the shipped checkpoint beside the
+original one, each with this project's detection defaults and with the original
+post-processing, and the antipodal baseline, over train and held-out rows and several seeds.
 
     .venv/bin/python bench/gate.py [--checkpoint checkpoints/vgn_ours.pt]
-        [--reference ../shared/reference/vgn_conv.pth] [--seeds 1 2] [--out runs/gate]
-        [--workers 2] [--rounds 100] [--held-out-rounds 50]
+        [--reference ../shared/reference/vgn_conv.pth] [--seeds 11 12 13] [--rounds 50]
+        [--out runs/gate] [--workers 2] [--only ROW ...] [--no-antipodal]
 
-The gate rows (5 objects, ε 0.9, strategy random, 6 views, ``--rounds`` rounds): pile of
-blocks, pile of pile/train objects, packed packed/train objects (from ../shared/vgn-data),
-plus a pile of our held-out everyday/test objects (``--held-out-rounds``; 0 leaves it out),
-reported but not part of the verdict. Each run is a ``vgn benchmark`` output directory
-``OUT/<tag>_s<seed>_<row>``; a run whose summary.json is there with the same checkpoint
-(sha256) and settings is read, not run again, so a stopped gate resumes.
+Rows (5 objects, epsilon 0.9, strategy random, 6 views, ``--rounds`` rounds each):
 
-The verdict is the gate's: over the gate rows and all seeds, the checkpoint's mean success
-rate and mean percent cleared must each match or beat the reference's. One seed of 100 rounds
-moves by up to 10 points on pile/train, so judge on two seeds or more.
+- train rows, on object sets the checkpoints were trained on (from ../shared/vgn-data):
+  a pile of blocks, a pile of pile/train objects, packed packed/train objects;
+- held-out rows, on object sets that no training set holds (the product's own
+  ``everyday/test`` and ``random/test``), each as a pile and as packed.
+
+Columns: ``ours`` and ``reference`` with the detection defaults (``new``) and with the
+original post-processing (``orig``: :data:`vgn.detection.ORIGINAL`), and ``antipodal``
+(:mod:`vgn.antipodal`). Each run is a ``vgn benchmark`` output directory
+``OUT/<column>_s<seed>_<row>``; one whose summary.json holds the same checkpoint (sha256)
+and settings is read, not run again, so a stopped gate resumes.
+
+The verdict: ours with the new defaults against the reference with the original
+post-processing, on the held-out pile rows and on the held-out packed rows (means over
+their rows and seeds): success must be 3 points higher or more, and percent cleared not
+lower, for both. The seeds (11, 12, 13) were fixed before any gate run; the defaults were
+chosen on seed 1 (README, "Planner").
 """
 
 from __future__ import annotations
@@ -22,35 +31,44 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import asdict
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from vgn.benchmark import BenchmarkConfig, run_benchmark  # noqa: E402
+from vgn.detection import ORIGINAL  # noqa: E402
 from vgn.network import file_sha256  # noqa: E402
 
 SHARED = REPO.parent / "shared"
 URDFS = SHARED / "vgn-data" / "urdfs"
-#: (row name, scene kind, object set)
-GATE_ROWS = [
-    ("blocks", "pile", str(URDFS / "blocks")),
-    ("pile", "pile", str(URDFS / "pile" / "train")),
-    ("packed", "packed", str(URDFS / "packed" / "train")),
+#: (row name, scene kind, object set, held out?)
+ROWS = [
+    ("blocks", "pile", str(URDFS / "blocks"), False),
+    ("pile", "pile", str(URDFS / "pile" / "train"), False),
+    ("packed", "packed", str(URDFS / "packed" / "train"), False),
+    ("everyday_pile", "pile", "everyday/test", True),
+    ("everyday_packed", "packed", "everyday/test", True),
+    ("random_pile", "pile", "random/test", True),
+    ("random_packed", "packed", "random/test", True),
 ]
-HELD_OUT_ROW = ("everyday", "pile", "everyday/test")
-#: the settings of a run that must match for its summary to be reused
-_SAME = ("scene", "objects", "rounds", "seed", "objects_per_round", "threshold", "sigma", "strategy", "views")
+#: the detection settings that must match for a run's summary to be reused
+_SAME = (
+    "scene", "objects", "rounds", "seed", "objects_per_round", "threshold", "sigma", "strategy",
+    "views", "planner", "collision", "collision_margin", "border", "floor", "tta",
+)  # fmt: skip
+#: the verdict's margins (points): success at least this much higher, cleared not lower
+SUCCESS_MARGIN, CLEARED_MARGIN = 3.0, 0.0
 
 
-def run_row(
-    tag: str, checkpoint: str, sha: str, row: tuple, seed: int, rounds: int, out: Path, workers: int
-) -> tuple[dict, bool]:
+def run_cell(
+    column: str, settings: dict, sha: str | None, row: tuple, seed: int, rounds: int, out: Path, workers: int
+):
     """The summary of one run, and whether it was reused from ``out``."""
-    name, scene, objects = row
+    name, scene, objects, _ = row
     cfg = BenchmarkConfig(
-        checkpoint=checkpoint,
-        out=str(out / f"{tag}_s{seed}_{name}"),
+        out=str(out / f"{column}_s{seed}_{name}"),
         scene=scene,
         objects=objects,
         rounds=rounds,
@@ -58,12 +76,13 @@ def run_row(
         workers=workers,
         progress=False,
         save_attempts=False,
+        **settings,
     )
     summary_path = Path(cfg.out) / "summary.json"
     if summary_path.is_file():
         try:
             old = json.loads(summary_path.read_text())
-            want = vars(cfg)
+            want = asdict(cfg)
             if old.get("checkpoint_sha256") == sha and all(old["config"].get(k) == want[k] for k in _SAME):
                 return old, True
         except (ValueError, KeyError, TypeError):
@@ -76,16 +95,20 @@ def mean(summaries: list[dict]) -> tuple[float, float]:
     return (sum(s["success_rate"] for s in summaries) / n, sum(s["percent_cleared"] for s in summaries) / n)
 
 
-def verdict(ours: list[dict], reference: list[dict]) -> tuple[bool, str]:
-    """Whether ``ours`` matches or beats ``reference`` on mean success and mean cleared (the
-    gate rows of every seed, one summary each), and a sentence saying so."""
-    (s, c), (rs, rc) = mean(ours), mean(reference)
-    parts = [
-        f"success {s:.1f} against {rs:.1f} ({'met' if s >= rs else 'not met'})",
-        f"cleared {c:.1f} against {rc:.1f} ({'met' if c >= rc else 'not met'})",
-    ]
-    ok = s >= rs and c >= rc
-    return ok, f"gate {'MET' if ok else 'NOT MET'} over {len(ours)} runs: " + "; ".join(parts)
+def verdict(ours: dict[str, list[dict]], reference: dict[str, list[dict]]) -> tuple[bool, list[str]]:
+    """Whether ``ours`` beats ``reference`` on every group (name -> summaries of its rows and
+    seeds): success by SUCCESS_MARGIN points or more, cleared by CLEARED_MARGIN or more."""
+    ok, lines = True, []
+    for group in ours:
+        (s, c), (rs, rc) = mean(ours[group]), mean(reference[group])
+        s_ok, c_ok = s >= rs + SUCCESS_MARGIN, c >= rc + CLEARED_MARGIN
+        ok = ok and s_ok and c_ok
+        lines.append(
+            f"{group}: success {s:.1f} against {rs:.1f} ({s - rs:+.1f}, {'met' if s_ok else 'not met'}: "
+            f"+{SUCCESS_MARGIN:.0f} needed); cleared {c:.1f} against {rc:.1f} ({c - rc:+.1f}, "
+            f"{'met' if c_ok else 'not met'})"
+        )
+    return ok, lines
 
 
 def main(argv=None) -> int:
@@ -96,56 +119,76 @@ def main(argv=None) -> int:
         default=str(SHARED / "reference" / "vgn_conv.pth"),
         help="the checkpoint to compare with; left out when the file is missing",
     )
-    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[11, 12, 13])
+    ap.add_argument("--rounds", type=int, default=50)
     ap.add_argument("--out", default=str(REPO / "runs" / "gate"))
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--rounds", type=int, default=100)
-    ap.add_argument("--held-out-rounds", type=int, default=50)
+    ap.add_argument("--only", nargs="+", choices=[r[0] for r in ROWS], help="run these rows only")
+    ap.add_argument("--no-antipodal", action="store_true", help="leave the antipodal column out")
     args = ap.parse_args(argv)
     if not URDFS.is_dir():
-        print(f"gate: {URDFS} is missing (the gate rows use ../shared's object sets)", file=sys.stderr)
+        print(f"gate: {URDFS} is missing (the train rows use ../shared's object sets)", file=sys.stderr)
         return 2
     out = Path(args.out)
-    runs = [("ours", args.checkpoint)]
+    original = {k: getattr(ORIGINAL, k) for k in ("collision", "border", "floor", "tta")}
+    # column -> (checkpoint or None, settings)
+    columns: dict[str, tuple[str | None, dict]] = {
+        "ours_new": (args.checkpoint, {"checkpoint": args.checkpoint}),
+        "ours_orig": (args.checkpoint, {"checkpoint": args.checkpoint, **original}),
+    }
     if Path(args.reference).is_file():
-        runs.append(("reference", args.reference))
+        columns["reference_new"] = (args.reference, {"checkpoint": args.reference})
+        columns["reference_orig"] = (args.reference, {"checkpoint": args.reference, **original})
     else:
-        print(f"gate: no reference checkpoint at {args.reference}; ours alone, no verdict", file=sys.stderr)
-    rows = list(GATE_ROWS) + ([HELD_OUT_ROW] if args.held_out_rounds > 0 else [])
+        print(f"gate: no reference checkpoint at {args.reference}; no verdict", file=sys.stderr)
+    if not args.no_antipodal:
+        columns["antipodal"] = (None, {"planner": "antipodal"})
+    rows = [r for r in ROWS if args.only is None or r[0] in args.only]
     results: dict[tuple, dict] = {}
-    for tag, ckpt in runs:
-        sha = file_sha256(ckpt)
-        for seed in args.seeds:
-            for row in rows:
-                rounds = args.held_out_rounds if row is HELD_OUT_ROW else args.rounds
-                summary, reused = run_row(tag, ckpt, sha, row, seed, rounds, out, args.workers)
-                results[(tag, seed, row[0])] = summary
+    shas = {ck: file_sha256(ck) for ck, _ in columns.values() if ck is not None}
+    for seed in args.seeds:
+        for row in rows:
+            for column, (ck, settings) in columns.items():
+                sha = shas[ck] if ck is not None else None
+                summary, reused = run_cell(column, settings, sha, row, seed, args.rounds, out, args.workers)
+                results[(column, seed, row[0])] = summary
                 print(
-                    f"{tag:9s} seed {seed} {row[0]:8s} {summary['success_rate']:5.1f} / "
+                    f"{column:15s} seed {seed} {row[0]:16s} {summary['success_rate']:5.1f} / "
                     f"{summary['percent_cleared']:5.1f}{'  (reused)' if reused else ''}",
                     flush=True,
                 )
 
-    tags = [t for t, _ in runs]
-    print("\n| row | seed | " + " | ".join(tags) + " |")
-    print("| --- | --- |" + " --- |" * len(tags))
+    names = list(columns)
+    print(
+        f"\nsuccess / cleared (%), means over seeds {', '.join(map(str, args.seeds))}, {args.rounds} rounds each\n"
+    )
+    print("| row | " + " | ".join(names) + " |")
+    print("| --- |" + " --- |" * len(names))
     for row in rows:
-        for seed in args.seeds:
-            cells = [
-                f"{results[(t, seed, row[0])]['success_rate']:.1f} / {results[(t, seed, row[0])]['percent_cleared']:.1f}"
-                for t in tags
-            ]
-            print(
-                f"| {row[0]}{' (held out)' if row is HELD_OUT_ROW else ''} | {seed} | "
-                + " | ".join(cells)
-                + " |"
-            )
-    gate = {t: [results[(t, seed, r[0])] for seed in args.seeds for r in GATE_ROWS] for t in tags}
-    cells = [f"{m[0]:.1f} / {m[1]:.1f}" for m in (mean(gate[t]) for t in tags)]
-    print("| **mean of the gate rows** | all | " + " | ".join(cells) + " |\n")
-    if "reference" in gate:
-        ok, text = verdict(gate["ours"], gate["reference"])
-        print(text)
+        cells = [mean([results[(c, s, row[0])] for s in args.seeds]) for c in names]
+        label = f"{row[0]} (held out)" if row[3] else row[0]
+        print(f"| {label} | " + " | ".join(f"{a:.1f} / {b:.1f}" for a, b in cells) + " |")
+    groups = {
+        "held-out pile": [r for r in rows if r[3] and r[1] == "pile"],
+        "held-out packed": [r for r in rows if r[3] and r[1] == "packed"],
+        "train": [r for r in rows if not r[3]],
+    }
+    for g, rs in groups.items():
+        if rs:
+            cells = [mean([results[(c, s, r[0])] for s in args.seeds for r in rs]) for c in names]
+            print(f"| **mean, {g}** | " + " | ".join(f"{a:.1f} / {b:.1f}" for a, b in cells) + " |")
+    if "reference_orig" in columns and groups["held-out pile"] and groups["held-out packed"]:
+        group_runs = {
+            c: {
+                g: [results[(c, s, r[0])] for s in args.seeds for r in groups[g]]
+                for g in ("held-out pile", "held-out packed")
+            }
+            for c in ("ours_new", "reference_orig")
+        }
+        ok, lines = verdict(group_runs["ours_new"], group_runs["reference_orig"])
+        print(f"\ngate {'MET' if ok else 'NOT MET'} (ours_new against reference_orig):")
+        for line in lines:
+            print("  " + line)
     return 0
 
 

@@ -94,6 +94,27 @@ def test_epsilon_slider_changes_the_grippers_drawn(page, app_server):
     wait_for(lambda: app.n_grippers_drawn == before, what="the grippers to come back")
 
 
+def choose(page, dropdown, option: str) -> None:
+    page.locator(f"[id='{dropdown._impl.uuid}']").click()
+    page.get_by_role("option", name=option, exact=True).click()
+
+
+def test_collision_check_draws_the_rejected_grasps_faded(page, app_server):
+    _, session, app = app_server
+    page.get_by_role("tab", name="Detection").click()
+    choose(page, app.collision, "reject")
+    wait_for(lambda: session.params.collision == "reject", what="the collision mode to reach the server")
+    assert session.detections.rejected, "this scene at epsilon 0.5 has grasps the check rejects"
+    wait_for(lambda: has_node(page, "/rejected/finger_l"), what="the rejected grasps in the page")
+    page.wait_for_function(
+        "() => document.body.innerText.includes('rejected by the collision check')", timeout=30000
+    )
+    assert app.n_grippers_drawn == len(session.detections)
+    choose(page, app.collision, "off")
+    wait_for(lambda: not has_node(page, "/rejected/finger_l"), what="the rejected grasps to go")
+    assert not session.detections.rejected
+
+
 def test_execute_shows_an_outcome(page, app_server):
     _, session, app = app_server
     page.get_by_role("tab", name="Grasps").click()

@@ -198,3 +198,45 @@ def test_a_long_run_keeps_only_the_newest_attempts_in_memory(session):
     assert session.load_run(run) == MAX_ATTEMPTS + 5  # all read...
     assert len(session.attempts) == MAX_ATTEMPTS  # ...the newest kept
     assert session.attempts[0].round == 5 and session.attempts[-1].round == MAX_ATTEMPTS + 4
+
+
+def test_collision_check_and_planner_in_the_app(tmp_path):
+    """The collision check's modes and the antipodal planner, as the Detection tab sets them:
+    rejected grasps are kept beside the detections (the page draws them faded), the export
+    records them, and the antipodal planner detects and executes without a checkpoint."""
+    s = Session(scene="pile", objects="blocks", n_objects=4, seed=11)  # no checkpoint at all
+    try:
+        s.new_scene(seed=11)
+        assert len(s.detections) == 0 and "No checkpoint" in s.status_markdown()
+        s.set_planner("antipodal")
+        assert len(s.detections) > 0 and s.detections.params["planner"] == "antipodal"
+        assert "antipodal" in s.status_markdown()
+        assert s.execute(0, record=False).reason in ("success", *FAILURE_REASONS)
+        summary = s.run_rounds(1, seed=5)
+        assert summary["rounds"] == 1 and summary["attempts"] >= 1
+        with pytest.raises(AppError, match="planner"):
+            s.set_planner("gpd")
+    finally:
+        s.close()
+
+
+def test_rejected_grasps_are_kept_and_exported(good_ckpt):
+    s = Session(checkpoints=[good_ckpt], scene="pile", objects="blocks", n_objects=5, seed=12)
+    try:
+        s.new_scene(seed=12)
+        s.set_params(threshold=0.5, collision="off")
+        every = {g.voxel_index for g in s.detections}
+        s.set_params(collision="reject", collision_margin=0.01)  # a wide margin: some are rejected
+        kept, rejected = s.detections, s.detections.rejected
+        assert rejected and all(g.collision for g in rejected) and all(g.collision is None for g in kept)
+        assert {g.voxel_index for g in kept} | {g.voxel_index for g in rejected} == every
+        doc = json.loads(s.export_grasps())
+        jsonschema.validate(doc, json.loads(SCHEMA_PATH.read_text()))
+        assert len(doc["rejected"]) == len(rejected) and doc["detection"]["collision"] == "reject"
+        assert str(len(rejected)) + " grasp" in s.status_markdown()
+        s.set_params(collision="rank")
+        assert len(s.detections) == len(every) and not s.detections.rejected
+        flagged = [g.collision is not None for g in s.detections]
+        assert flagged == sorted(flagged)  # the clear ones first
+    finally:
+        s.close()

@@ -98,15 +98,27 @@ def _gate_module():
     return mod
 
 
-def test_gate_verdict_needs_both_measures():
+def test_gate_verdict_needs_every_group_and_both_measures():
     gate = _gate_module()
-    ref = [{"success_rate": 80.0, "percent_cleared": 80.0}, {"success_rate": 90.0, "percent_cleared": 70.0}]
-    ok, text = gate.verdict([{"success_rate": 86.0, "percent_cleared": 76.0}] * 2, ref)
-    assert ok and "MET" in text
-    ok, text = gate.verdict([{"success_rate": 90.0, "percent_cleared": 74.0}] * 2, ref)
-    assert (
-        not ok and "cleared 74.0 against 75.0 (not met)" in text and "success 90.0 against 85.0 (met)" in text
-    )
+    ref = {
+        "held-out pile": [
+            {"success_rate": 80.0, "percent_cleared": 80.0},
+            {"success_rate": 90.0, "percent_cleared": 70.0},
+        ],
+        "held-out packed": [{"success_rate": 90.0, "percent_cleared": 60.0}],
+    }
+    ours = {
+        "held-out pile": [{"success_rate": 88.0, "percent_cleared": 75.0}] * 2,
+        "held-out packed": [{"success_rate": 93.0, "percent_cleared": 60.0}],
+    }
+    ok, lines = gate.verdict(ours, ref)
+    assert ok and len(lines) == 2
+    ours["held-out pile"] = [{"success_rate": 87.9, "percent_cleared": 75.0}] * 2  # 2.9 points: not enough
+    ok, lines = gate.verdict(ours, ref)
+    assert not ok and "success 87.9 against 85.0 (+2.9, not met" in lines[0]
+    ours["held-out pile"] = [{"success_rate": 95.0, "percent_cleared": 74.0}] * 2
+    ok, lines = gate.verdict(ours, ref)
+    assert not ok and "cleared 74.0 against 75.0 (-1.0, not met)" in lines[0] and "met" in lines[1]
 
 
 def test_gate_toy_run_reports_and_resumes(tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys):
@@ -120,24 +132,33 @@ def test_gate_toy_run_reports_and_resumes(tmp_path, vgn_data, reference_ckpt, go
         "3",
         "--rounds",
         "1",
-        "--held-out-rounds",
-        "1",
         "--workers",
         "1",
+        "--only",
+        "blocks",
+        "random_pile",
+        "random_packed",
         "--out",
         str(tmp_path),
     ]
     assert gate.main(argv) == 0
     first = capsys.readouterr().out
-    assert "(reused)" not in first and "gate " in first and "| everyday (held out) | 3 |" in first
-    for tag in ("ours", "reference"):
-        for row in ("blocks", "pile", "packed", "everyday"):
-            s = json.loads((tmp_path / f"{tag}_s3_{row}" / "summary.json").read_text())
+    assert "(reused)" not in first and "gate " in first and "| random_pile (held out) |" in first
+    columns = ("ours_new", "ours_orig", "reference_new", "reference_orig", "antipodal")
+    for column in columns:
+        for row in ("blocks", "random_pile", "random_packed"):
+            s = json.loads((tmp_path / f"{column}_s3_{row}" / "summary.json").read_text())
             assert s["rounds"] == 1 and s["config"]["seed"] == 3
+    cfg = json.loads((tmp_path / "ours_orig_s3_blocks" / "summary.json").read_text())["config"]
+    assert (cfg["collision"], cfg["border"], cfg["floor"], cfg["tta"]) == ("off", 0, None, 1)
+    assert (
+        json.loads((tmp_path / "antipodal_s3_blocks" / "summary.json").read_text())["config"]["planner"]
+        == "antipodal"
+    )
     # a second call reads the runs it finds instead of running them again, with the same table
     assert gate.main(argv) == 0
     second = capsys.readouterr().out
-    assert second.count("(reused)") == 8
+    assert second.count("(reused)") == 15
     assert second.split("\n\n", 1)[1] == first.split("\n\n", 1)[1]
     # another seed is a new run
     assert gate.main(argv[:5] + ["4"] + argv[6:]) == 0

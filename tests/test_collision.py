@@ -143,6 +143,11 @@ def test_floor_is_used_only_when_nothing_reaches_epsilon():
     # with the collision check rejecting one, the floor's grasps are checked too
     low = det.redetect(DetectionParams(sigma=0.0, threshold=0.98, floor=0.9, collision="reject"))
     assert [g.voxel_index for g in low] == [(20, 20, 15)]
+    # below epsilon a grasp the check flags is left out in the rank mode too
+    low = det.redetect(DetectionParams(sigma=0.0, threshold=0.98, floor=0.9, collision="rank"))
+    assert [g.voxel_index for g in low] == [(20, 20, 15)] and [g.voxel_index for g in low.rejected] == [
+        (10, 30, 9)
+    ]
     # above epsilon, the floor changes nothing
     high = det.redetect(DetectionParams(sigma=0.0, threshold=0.96, floor=0.5))
     assert [g.voxel_index for g in high] == [(10, 30, 9)]

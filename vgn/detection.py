@@ -31,6 +31,7 @@ if TYPE_CHECKING:
 __all__ = [
     "DetectionParams",
     "DetectionOptions",
+    "ORIGINAL",
     "NetworkVolumes",
     "Detector",
     "predict",
@@ -84,7 +85,8 @@ class DetectionParams:
             there it scores the bare table: README, "Grasps on the bare table".
         floor: the adaptive threshold: when no grasp reaches ``threshold`` (after the
             collision check's rejections), the grasps at or above ``floor`` are returned,
-            best first (None = off, the original's protocol: nothing above epsilon, no grasp).
+            best first, and with the collision check on only those it finds clear (None =
+            off, the original's protocol: nothing above epsilon, no grasp).
         tta: test-time augmentation (:func:`predict`): 1 (off), 2, 4 or 8 network passes.
             Used when the network runs: :meth:`Detector.redetect` with another ``tta``
             runs it again.
@@ -129,6 +131,11 @@ class DetectionParams:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+#: the original release's post-processing and protocol: no collision check, grasps at the
+#: grid's sides kept, no adaptive threshold, one network pass (the baseline of bench/gate.py)
+ORIGINAL = DetectionParams(collision="off", border=0, floor=None, tta=1)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -371,7 +378,9 @@ class Detector:
             low = [g for g in low if g.quality < self.params.threshold]
             post_ms += (time.perf_counter() - t) * 1000
             t = time.perf_counter()
-            grasps, low_rejected = self._check_collisions(low)
+            # below epsilon only clear grasps are worth trying: with the check on, those the
+            # check flags are left out whatever the mode (README, "Planner")
+            grasps, low_rejected = self._check_collisions(low, reject=True)
             rejected += low_rejected
             collision_ms += (time.perf_counter() - t) * 1000
         if self.params.top_k is not None:
@@ -388,9 +397,12 @@ class Detector:
             rejected,
         )
 
-    def _check_collisions(self, grasps: list[Grasp]) -> tuple[list[Grasp], list[Grasp]]:
-        """The grasps in the order the collision mode gives, and those it left out; each
-        checked grasp's ``collision`` names what its hand would hit (None when clear)."""
+    def _check_collisions(
+        self, grasps: list[Grasp], *, reject: bool = False
+    ) -> tuple[list[Grasp], list[Grasp]]:
+        """The grasps in the order the collision mode gives (or, with ``reject``, as if it
+        were "reject"), and those it left out; each checked grasp's ``collision`` names what
+        its hand would hit (None when clear)."""
         if self.params.collision == "off" or not grasps:
             return grasps, []
         assert self.volumes is not None
@@ -401,4 +413,4 @@ class Detector:
             g.collision = report.reason(n)
         clear = [g for g in grasps if g.collision is None]
         hit = [g for g in grasps if g.collision is not None]
-        return (clear + hit, []) if self.params.collision == "rank" else (clear, hit)
+        return (clear + hit, []) if self.params.collision == "rank" and not reject else (clear, hit)
