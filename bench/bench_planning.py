@@ -1,15 +1,20 @@
-"""Planning time (network + post-processing), the slider path, and fusion, at batch 1 on 40^3.
+"""Planning time (network + post-processing + collision check), the slider path, and
+fusion, at batch 1 on 40^3.
 
     .venv/bin/python bench/bench_planning.py [--checkpoint CKPT] [--scenes 5] [--threads 2]
 
-Baseline, measured in the same run: fp32 dense network + the same scipy post-processing
-(the original's implementation), and the original's Python loop for grid extraction.
+"Ours" plans with the detection defaults (DetectionParams(): the collision check included)
+and bf16 + channels_last_3d. Baseline, measured in the same run: fp32 dense network + the
+same scipy post-processing and the original's settings (vgn.detection.ORIGINAL: no
+collision check), as the original ran, and the original's Python loop for grid extraction.
+The collision check is also timed alone, on the scene's candidates and on 100 of them.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +23,8 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import table, timeit  # noqa: E402
 
-from vgn.detection import DetectionParams, Detector  # noqa: E402
+from vgn.collision import check_grasps, occupied_points  # noqa: E402
+from vgn.detection import ORIGINAL, DetectionParams, Detector  # noqa: E402
 from vgn.network import load_network  # noqa: E402
 from vgn.paths import DEFAULT_CHECKPOINT  # noqa: E402
 from vgn.sim.scene import ClutterSim  # noqa: E402
@@ -47,8 +53,9 @@ def main() -> None:
     net = load_network(args.checkpoint)
     sim = ClutterSim("pile", "blocks")
     fast = Detector(net, DetectionParams(), fast=True)
-    slow = Detector(net, DetectionParams(), fast=False)
+    slow = Detector(net, ORIGINAL, fast=False)
     plan_fast, plan_slow, post, fus, fus_loop, qdiff = [], [], [], [], [], []
+    coll, coll100, n_cand = [], [], []
     for s in range(args.scenes):
         sim.reset(5, np.random.default_rng(100 + s))
         depth, views = sim.scan(6)
@@ -58,6 +65,17 @@ def main() -> None:
         post.append(
             np.median(timeit(lambda: fast.redetect(DetectionParams(threshold=0.85, sigma=1.5)), args.repeats))
         )
+        fast.redetect(DetectionParams())
+        assert fast.volumes is not None
+        cand = fast.redetect(replace(DetectionParams(), collision="rank"))
+        poses = [g.pose for g in cand]
+        n_cand.append(len(poses))
+        coll.append(
+            np.median(timeit(lambda: check_grasps(poses, occupied_points(grid, 0.3 / 40)), args.repeats))
+        )
+        many = (poses * (100 // max(len(poses), 1) + 1))[:100] if poses else []
+        pts = occupied_points(grid, 0.3 / 40)
+        coll100.append(np.median(timeit(lambda: check_grasps(many, pts), args.repeats)))
         fus.append(np.median(timeit(lambda: fuse(depth, sim.intrinsic, views).grid(), args.repeats)))
         fus_loop.append(
             np.median(timeit(lambda: loop_grid(fuse(depth, sim.intrinsic, views)), max(3, args.repeats // 3)))
@@ -71,11 +89,16 @@ def main() -> None:
     table(
         f"planning at batch 1, 40^3, {args.threads} threads, median over {args.scenes} scenes x {args.repeats}",
         [
-            ("ours (bf16 + channels_last_3d, scipy post)", f"{pf:7.1f} ms"),
-            ("baseline (fp32 dense, scipy post)", f"{ps:7.1f} ms"),
+            ("ours (bf16 + channels_last_3d, scipy post, collision check)", f"{pf:7.1f} ms"),
+            ("baseline (fp32 dense, scipy post, the original's settings)", f"{ps:7.1f} ms"),
             ("speed-up", f"{ps / pf:7.2f} x"),
             ("max |quality fast - fp32| on the surface mask", f"{max(qdiff):.4f}"),
             ("post-processing alone (slider path)", f"{np.median(post):7.2f} ms"),
+            (
+                f"collision check alone, the scene's candidates (median {np.median(n_cand):.0f}), surface included",
+                f"{np.median(coll):7.2f} ms",
+            ),
+            ("collision check alone, 100 candidates", f"{np.median(coll100):7.2f} ms"),
             ("fuse 6 x 640x480 at 40^3 + grid (vectorised)", f"{np.median(fus):7.1f} ms"),
             ("fuse + grid with the original's Python loop", f"{np.median(fus_loop):7.1f} ms"),
         ],

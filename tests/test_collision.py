@@ -1,5 +1,7 @@
 """The collision check (vgn.collision) and its use in detection."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -100,16 +102,16 @@ def table_detector(params: DetectionParams) -> tuple[Detector, np.ndarray]:
 
 
 def test_detection_ranks_or_rejects_what_would_collide():
-    base = DetectionParams(sigma=0.0, strategy="quality")
+    base = DetectionParams(sigma=0.0, strategy="quality", collision="off", floor=None)
     det, grid = table_detector(base)
     off = det.detect(grid, VS)
     assert [g.voxel_index for g in off] == [(10, 30, 9), (20, 20, 15)] and off.rejected == []
     assert all(g.collision is None for g in off)
-    ranked = det.redetect(DetectionParams(sigma=0.0, strategy="quality", collision="rank"))
+    ranked = det.redetect(replace(base, collision="rank"))
     assert [g.voxel_index for g in ranked] == [(20, 20, 15), (10, 30, 9)]
     assert ranked[0].collision is None and "finger" in ranked[1].collision
     assert ranked.timings_ms["collision"] > 0
-    rejected = det.redetect(DetectionParams(sigma=0.0, strategy="quality", collision="reject"))
+    rejected = det.redetect(replace(base, collision="reject"))
     assert [g.voxel_index for g in rejected] == [(20, 20, 15)]
     assert [g.voxel_index for g in rejected.rejected] == [(10, 30, 9)]
     # the grasp file keeps what the check found, and what it left out
@@ -126,19 +128,23 @@ def test_detection_ranks_or_rejects_what_would_collide():
 
 
 def test_border_drops_grasps_at_the_grid_sides():
-    det, grid = table_detector(DetectionParams(sigma=0.0))
+    off = DetectionParams(sigma=0.0, collision="off", border=0)
+    det, grid = table_detector(off)
     assert len(det.detect(grid, VS)) == 2
     q = det.net.q
     q[1, 20, 15] = 0.99  # at the side: where the network sees zero padding
-    det = Detector(det.net, DetectionParams(sigma=0.0))
+    det = Detector(det.net, off)
     assert (1, 20, 15) in [g.voxel_index for g in det.detect(grid, VS)]
-    assert (1, 20, 15) not in [g.voxel_index for g in det.redetect(DetectionParams(sigma=0.0, border=3))]
+    assert (1, 20, 15) not in [g.voxel_index for g in det.redetect(replace(off, border=3))]
+    assert DetectionParams().border == 3  # on by default
 
 
 def test_floor_is_used_only_when_nothing_reaches_epsilon():
-    det, grid = table_detector(DetectionParams(sigma=0.0, threshold=0.98))
+    det, grid = table_detector(DetectionParams(sigma=0.0, threshold=0.98, collision="off", floor=None))
     assert len(det.detect(grid, VS)) == 0
-    low = det.redetect(DetectionParams(sigma=0.0, threshold=0.98, floor=0.9, strategy="random"))
+    low = det.redetect(
+        DetectionParams(sigma=0.0, threshold=0.98, floor=0.9, strategy="random", collision="off")
+    )
     assert [g.voxel_index for g in low] == [(10, 30, 9), (20, 20, 15)]  # best first
     # with the collision check rejecting one, the floor's grasps are checked too
     low = det.redetect(DetectionParams(sigma=0.0, threshold=0.98, floor=0.9, collision="reject"))
@@ -149,7 +155,7 @@ def test_floor_is_used_only_when_nothing_reaches_epsilon():
         (10, 30, 9)
     ]
     # above epsilon, the floor changes nothing
-    high = det.redetect(DetectionParams(sigma=0.0, threshold=0.96, floor=0.5))
+    high = det.redetect(DetectionParams(sigma=0.0, threshold=0.96, floor=0.5, collision="off"))
     assert [g.voxel_index for g in high] == [(10, 30, 9)]
 
 
@@ -159,6 +165,6 @@ def test_bad_settings_are_refused():
     with pytest.raises(ConfigError, match="collision mode"):
         DetectionParams(collision="maybe")
     with pytest.raises(ConfigError, match="floor"):
-        DetectionParams(threshold=0.8, floor=0.9)
+        DetectionParams(floor=1.5)
     with pytest.raises(ConfigError, match="border"):
         DetectionParams(border=-1)

@@ -67,7 +67,10 @@ TTA_CHOICES = tuple(_AUGMENTATIONS)
 
 @dataclass(frozen=True)
 class DetectionParams:
-    """Post-processing and selection settings (the original's defaults).
+    """Post-processing and selection settings. The defaults are the original's for epsilon,
+    sigma, the widths and NMS, and this project's planner for the rest (the collision check
+    rejecting, the side border, the adaptive floor at 0.5: chosen on the benchmark's held-out
+    rows, README "Planner"); :data:`ORIGINAL` is the original's post-processing.
 
     Attributes:
         threshold: quality threshold epsilon in [0, 1].
@@ -78,15 +81,16 @@ class DetectionParams:
             (descending), ``highest`` (by height, descending, as in its robot experiments).
         top_k: keep at most this many grasps (None = all).
         collision: the collision check's use (:data:`CollisionMode`); ``off`` is the
-            original's post-processing.
+            original's.
         collision_margin: how much the hand's boxes grow for the check, in metres.
         border: grasps in the outermost ``border`` voxels of the grid's sides are dropped
             (0 = none, the original). The network sees zero padding beyond the grid, and
-            there it scores the bare table: README, "Grasps on the bare table".
+            there it scores the bare table (README, "Planner").
         floor: the adaptive threshold: when no grasp reaches ``threshold`` (after the
             collision check's rejections), the grasps at or above ``floor`` are returned,
             best first, and with the collision check on only those it finds clear (None =
-            off, the original's protocol: nothing above epsilon, no grasp).
+            off, the original's protocol: nothing above epsilon, no grasp; a floor at or
+            above epsilon changes nothing).
         tta: test-time augmentation (:func:`predict`): 1 (off), 2, 4 or 8 network passes.
             Used when the network runs: :meth:`Detector.redetect` with another ``tta``
             runs it again.
@@ -99,10 +103,10 @@ class DetectionParams:
     nms_size: int = 4
     strategy: Strategy = "random"
     top_k: int | None = None
-    collision: CollisionMode = "off"
+    collision: CollisionMode = "reject"
     collision_margin: float = 0.0
-    border: int = 0
-    floor: float | None = None
+    border: int = 3
+    floor: float | None = 0.5
     tta: int = 1
 
     def __post_init__(self) -> None:
@@ -124,8 +128,8 @@ class DetectionParams:
             raise ConfigError(f"tta must be one of {TTA_CHOICES}, got {self.tta}")
         if not 0 <= self.border <= 8:
             raise ConfigError(f"border must be in [0, 8] voxels, got {self.border}")
-        if self.floor is not None and not 0.0 <= self.floor <= self.threshold:
-            raise ConfigError(f"floor must be in [0, threshold = {self.threshold}], got {self.floor}")
+        if self.floor is not None and not 0.0 <= self.floor <= 1.0:
+            raise ConfigError(f"floor must be in [0, 1] or unset, got {self.floor}")
         if not -0.01 <= self.collision_margin <= 0.02:
             raise ConfigError(f"collision_margin must be in [-0.01, 0.02] m, got {self.collision_margin}")
 
