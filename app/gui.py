@@ -19,6 +19,16 @@ import trimesh
 import viser
 
 from app.session import AppError, Session
+from app.views import (
+    SLICE_AXES,
+    colorbar_html,
+    depth_picture,
+    framing,
+    quality_colors,
+    rank_colors,
+    slice_image,
+    volume_colors,
+)
 from vgn.benchmark import PLANNERS, ROUND_ENDS
 from vgn.detection import COLLISION_MODES, STRATEGIES, TTA_CHOICES
 from vgn.errors import VGNError
@@ -39,14 +49,6 @@ SIDE_BORDER = 3
 #: objects whose meshes carry no colour of their own (white) are drawn in this one
 DEFAULT_OBJECT_COLOR = (120, 160, 200)
 log = logging.getLogger("vgn.app")
-
-
-def quality_colors(q: np.ndarray) -> np.ndarray:
-    """Quality in [0, 1] -> RGB uint8, red (0) through yellow (0.5) to green (1)."""
-    q = np.clip(np.asarray(q, dtype=np.float64), 0.0, 1.0)
-    r = np.where(q < 0.5, 1.0, 2.0 * (1.0 - q))
-    g = np.where(q < 0.5, 2.0 * q, 1.0)
-    return (np.stack([r, g, np.zeros_like(q)], axis=-1) * 230).astype(np.uint8)
 
 
 @functools.lru_cache(maxsize=1)
@@ -228,6 +230,8 @@ class GraspApp:
                 lambda _: self.run_long("open path", self._open_path, self.path.value)
             )
             self._long_buttons += [self.btn_new, self.btn_path_scene]
+            self.btn_view = gui.add_button("Reset view", icon=viser.Icon.FOCUS_2)
+            self.btn_view.on_click(lambda _: self.frame_view())
 
         with tabs.add_tab("Sensing", viser.Icon.CAMERA):
             self.n_views = gui.add_slider("Views", 1, 12, 1, self.session.n_views)
@@ -236,10 +240,17 @@ class GraspApp:
                 lambda _: self.run_long("scan", self.session.scan, int(self.n_views.value))
             )
             self.show_cams = gui.add_checkbox("Show cameras", True)
-            self.show_cloud = gui.add_checkbox("Show TSDF surface", True)
+            # off by default: its points would bury the objects (an observation has no object
+            # meshes, so there it is drawn whatever the box says)
+            self.show_cloud = gui.add_checkbox("Show TSDF surface", False)
             self.show_cams.on_update(lambda _: self.redraw())
             self.show_cloud.on_update(lambda _: self.redraw())
             self.timings = gui.add_markdown("")
+            self.depth_view = gui.add_dropdown("Depth image", ("(none)",), initial_value="(none)",
+                                               hint="one of the scan's depth images: near bright, far dark, missing black")  # fmt: skip
+            self.depth_view.on_update(lambda _: self.redraw())
+            self.depth_image = gui.add_image(np.zeros((48, 64, 3), np.uint8), label="depth", format="jpeg")
+            self.depth_image.visible = False
             self._long_buttons.append(self.btn_scan)
 
         with tabs.add_tab("Detection", viser.Icon.TARGET):
@@ -298,16 +309,27 @@ class GraspApp:
             self.planner.on_update(lambda _: self._planner_changed())
             self.show_rejected = gui.add_checkbox("Show rejected grasps", True)
             self.show_rejected.on_update(lambda _: self.redraw())
-            self.show_quality = gui.add_checkbox("Show quality volume", True)
-            self.quality_min = gui.add_slider("Show quality above", 0.0, 1.0, 0.05, 0.7)
-            self.show_quality.on_update(lambda _: self.redraw())
-            self.quality_min.on_update(lambda _: self.redraw())
-            self.show_frames = gui.add_checkbox("Show grasp frames", False)
-            self.show_frames.on_update(lambda _: self.redraw())
-            gui.add_markdown(
-                "Colour = quality: <span style='color:#e60000'>■</span> 0 → "
-                "<span style='color:#e6e600'>■</span> 0.5 → <span style='color:#00e600'>■</span> 1"
+            self.grasp_colour = gui.add_dropdown(
+                "Colour grasps by",
+                ("quality", "rank"),
+                initial_value="quality",
+                hint="quality: red (0) to green (1); rank: bright cyan (executed first) to dark blue",
             )
+            self.grasp_bar = gui.add_markdown(self._grasp_legend("quality"))
+            self.show_frames = gui.add_checkbox("Show grasp frames", False)
+            self.quality_view = gui.add_dropdown(
+                "Quality volume",
+                ("points", "slice", "off"),
+                initial_value="points",
+                hint="the post-processed quality: voxels above the lower bound, or one plane of them",
+            )
+            self.quality_min = gui.add_slider("Show quality above", 0.0, 1.0, 0.05, 0.7)
+            self.slice_axis = gui.add_dropdown("Slice axis", SLICE_AXES, initial_value="z")
+            self.slice_index = gui.add_slider("Slice position (voxel)", 0, 39, 1, 12)
+            self.volume_bar = gui.add_markdown("")
+            for h in (self.grasp_colour, self.show_frames, self.quality_view, self.quality_min,
+                      self.slice_axis, self.slice_index):  # fmt: skip
+                h.on_update(lambda _: self.redraw())
 
         with tabs.add_tab("Grasps", viser.Icon.HAND_GRAB):
             self.grasp_list = gui.add_dropdown("Grasp", ("(pick a grasp)",))
@@ -529,6 +551,8 @@ class GraspApp:
         have_sim = self.session.sim_lock.acquire(blocking=False)
         try:
             with self.session.lock:
+                if self._changed("framing", (), (self.session.scene_serial,)):
+                    self.frame_view()
                 if have_sim:
                     self._draw_objects()
                 self._draw_sensing()
@@ -614,9 +638,11 @@ class GraspApp:
             f"render {v.render_ms:.0f} ms · integration {v.integration_ms:.0f} ms · "
             f"network {t.get('network', 0):.0f} ms · post-processing {t.get('postprocess', 0):.1f} ms",
         )
-        if not self._changed("sensing", (v,), (self.show_cloud.value, self.show_cams.value)):
+        self._draw_depth()
+        show_cloud = self.show_cloud.value or self.session.mode == "observation"
+        if not self._changed("sensing", (v,), (show_cloud, self.show_cams.value)):
             return
-        if v.cloud is not None and len(v.cloud) and self.show_cloud.value:
+        if v.cloud is not None and len(v.cloud) and show_cloud:
             sc.add_point_cloud(
                 "/tsdf/surface",
                 np.asarray(v.cloud, np.float32),
@@ -643,45 +669,108 @@ class GraspApp:
                     color=(40, 90, 200),
                 )
 
+    def _draw_depth(self) -> None:
+        """The scan's depth image the Sensing tab names (a wrong scan explains many failures)."""
+        v = self.session.view
+        n = 0 if v.depth is None else len(v.depth)
+        opts = ("(none)",) + tuple(f"view {i + 1} of {n}" for i in range(n))
+        if tuple(self.depth_view.options) != opts:
+            self.depth_view.options = opts
+        choice = str(self.depth_view.value)
+        if not self._changed("depth", (v,), (choice,)):
+            return
+        if v.depth is None or choice not in opts[1:]:
+            self.depth_image.visible = False
+            return
+        self.depth_image.image = depth_picture(v.depth[opts.index(choice) - 1])
+        self.depth_image.label = f"depth, {choice} (near bright, far dark, missing black)"
+        self.depth_image.visible = True
+
     def _draw_quality(self) -> None:
+        """The post-processed quality volume, on its own colour map (not the grippers'): the
+        voxels above the lower bound as points, or one plane of the volume as a picture whose
+        values below the bound are transparent, with a colour bar."""
         sc = self.server.scene
-        d = self.session.detector
+        d = self.session.detector if self.session.planner == "vgn" else None
         q = None if d is None else d.processed_quality
-        if not self._changed("quality", (d, q), (self.show_quality.value, float(self.quality_min.value))):
+        mode, lo = str(self.quality_view.value), float(self.quality_min.value)
+        axis, index = str(self.slice_axis.value), int(self.slice_index.value)
+        self.slice_axis.visible = self.slice_index.visible = mode == "slice"
+        self._set_content(
+            self.volume_bar,
+            "" if mode == "off" else f"Quality volume, {lo:.2f} to 1" + colorbar_html("volume", lo, 1.0),
+        )
+        if not self._changed("quality", (d, q), (mode, lo, axis, index)):
             return
-        if d is None or d.volumes is None or not self.show_quality.value:
-            sc.remove_by_name("/quality")
-            return
-        if q is None:
-            return
-        idx = np.argwhere(q > float(self.quality_min.value))
-        if len(idx) == 0:
-            sc.remove_by_name("/quality")
+        sc.remove_by_name("/quality")
+        sc.remove_by_name("/quality_slice")
+        if d is None or d.volumes is None or q is None or mode == "off":
             return
         vs = d.volumes.voxel_size
+        if mode == "slice":
+            image, position, wxyz, (w, h) = slice_image(q, axis, index, vs, lo, 1.0)
+            sc.add_image(
+                "/quality_slice", image, w, h, format="png", position=tuple(position), wxyz=tuple(wxyz),
+                cast_shadow=False, receive_shadow=False,
+            )  # fmt: skip
+            return
+        idx = np.argwhere(q > lo)
+        if len(idx) == 0:
+            return
         sc.add_point_cloud(
             "/quality",
             (idx * vs).astype(np.float32),
-            quality_colors(q[tuple(idx.T)]),
-            point_size=vs * 0.35,
+            volume_colors(q[tuple(idx.T)], lo, 1.0),
+            point_size=vs * 0.2,  # small: the objects stay readable between them
             point_shape="circle",
             precision="float32",
         )
 
+    def frame_view(self) -> None:
+        """Point every page's camera (and new pages') at the scene's objects, so that they fill
+        most of the view: the observed surface above the table, or the workspace."""
+        cloud = self.session.view.cloud
+        pts = np.zeros((0, 3)) if cloud is None else np.asarray(cloud)
+        pts = pts[pts[:, 2] > 0.056] if len(pts) else pts
+        fov = float(self.server.initial_camera.fov)
+        position, look_at = framing(pts, fov)
+        self.server.initial_camera.position = tuple(position)
+        self.server.initial_camera.look_at = tuple(look_at)
+        for client in self.server.get_clients().values():
+            aspect = float(client.camera.aspect or 1.6)
+            position, look_at = framing(pts, float(client.camera.fov), aspect=aspect)
+            with client.atomic():
+                client.camera.position = tuple(position)
+                client.camera.look_at = tuple(look_at)  # after position, which moves it
+
+    @staticmethod
+    def _grasp_legend(mode: str) -> str:
+        if mode == "rank":
+            return (
+                "Grasps by rank: <span style='color:#00e6ff'>■</span> executed first → "
+                "<span style='color:#141e6e'>■</span> last; magenta: selected"
+            )
+        return "Grasps by quality; magenta: selected" + colorbar_html("grasps")
+
     def _grasp_colors(self) -> np.ndarray:
-        colors = quality_colors(self.session.detections.qualities)
+        det = self.session.detections
+        mode = self.grasp_colour.value
+        colors = rank_colors(len(det)) if mode == "rank" else quality_colors(det.qualities)
+        colors = colors.reshape(-1, 3)
         if self.session.selected is not None:
             colors[self.session.selected] = HIGHLIGHT
         return colors
 
     def _draw_grasps(self) -> None:
         det = self.session.detections
+        mode = str(self.grasp_colour.value)
+        self._set_content(self.grasp_bar, self._grasp_legend(mode))
         if self._changed("rejected", (det,), (self.show_rejected.value,)):
             self._draw_rejected()
         if self._changed("grasps", (det,), (self.show_frames.value,)):
             self._draw_grippers()
-            self._changed("selection", (det,), (self.session.selected,))
-        elif self._changed("selection", (det,), (self.session.selected,)):
+            self._changed("selection", (det,), (self.session.selected, mode))
+        elif self._changed("selection", (det,), (self.session.selected, mode)):
             colors = self._grasp_colors()
             colors = np.concatenate([colors, np.zeros((self._grippers_cap - len(colors), 3), np.uint8)])
             for h in self._grasp_handles:  # palm, stem, fingers: recoloured in place

@@ -64,6 +64,7 @@ class View:
     render_ms: float = 0.0
     source: str = ""
     scene: dict | None = None  # the scene document scanned (simulated scenes)
+    depth: np.ndarray | None = None  # (n, H, W) the scan's depth images, metres
 
 
 @dataclass
@@ -144,6 +145,9 @@ class Session:
         #: benchmark --seed); each run advances it by one, so runs do not repeat
         self.rounds_seed = int(seed)
         self._undo: _Undo | None = None
+        #: counts the scenes shown (a new, loaded or opened one; not a rescan or an undo):
+        #: the page frames its camera on each new one
+        self.scene_serial = 0
         #: the folders object files may come from: our object sets, pybullet_data's, the
         #: folders the server may read, and the --objects folder when it is one
         self.object_dirs = [SCENES_DIR, Path(pybullet_data.getDataPath()), *self.roots]
@@ -263,6 +267,7 @@ class Session:
             self.n_objects = n
             self.seed = int(self.seed + 1 if seed is None else seed)
             sim.reset(n, np.random.default_rng(self.seed), seed=self.seed)
+            self.scene_serial += 1
             self.mode = "sim"
             self.last_result, self._undo = None, None  # nothing on this scene to undo
             self.round_stats = Counter(placed=sim.num_objects)
@@ -293,6 +298,7 @@ class Session:
             except ObjectSetError:
                 objects = self.objects_name  # the scene lists its own URDF files; the set only names it
             sim = self._set_scene(kind, objects, state, name=name)
+            self.scene_serial += 1
             self.mode = "sim"
             self.last_result = None
             self._undo = None
@@ -335,8 +341,18 @@ class Session:
     def _show_observation(self, obs: Observation, source: str) -> None:
         fused = fuse_grid(obs.depth_imgs, obs.intrinsic, obs.extrinsics, size=obs.size)
         cloud, _ = fuse_surface(obs.depth_imgs, obs.intrinsic, obs.extrinsics, size=obs.size)
-        self.view = View(fused.grid, cloud, list(obs.extrinsics), obs.size, fused.integration_ms, 0.0, source)
+        self.view = View(
+            fused.grid,
+            cloud,
+            list(obs.extrinsics),
+            obs.size,
+            fused.integration_ms,
+            0.0,
+            source,
+            depth=np.asarray(obs.depth_imgs, np.float32),
+        )
         self.mode = "observation"
+        self.scene_serial += 1
         self.last_result, self._undo = None, None
         self._detect()
 
@@ -366,6 +382,7 @@ class Session:
                 render_ms,
                 f"simulated {self.kind} / {self.objects_name}, {_seed_text(self.sim.seed)}",
                 scene,
+                np.asarray(depth, np.float32),
             )
             self._detect_rng_seed += 1
             self._detect()
@@ -654,6 +671,7 @@ class Session:
             except (SceneError, AttemptError) as exc:
                 raise AppError(f"attempt {i}: {exc}") from None
             self._set_scene(a.scene.get("kind", self.kind), self.objects_name, a.scene, name=f"attempt {i}")
+            self.scene_serial += 1
             self.mode = "sim"
             self.last_result, self._undo = None, None
             self.scan()  # TSDF and volumes of the restored scene

@@ -1,6 +1,11 @@
-"""Regenerate docs/screenshot.png: the app on the shipped checkpoint, in headless Chromium.
+"""Regenerate the README's pictures of the app on the shipped checkpoint, in headless Chromium.
 
-.venv/bin/python bench/screenshot.py [--out docs/screenshot.png]
+.venv/bin/python bench/screenshot.py [--out-dir docs]
+
+Writes ``screenshot.png`` (the default page: the Detection tab, the camera framing the pile),
+``screenshot_slice.png`` (the quality volume as a slice, with its colour bar) and
+``screenshot_depth.png`` (one of the scan's depth images in the Sensing tab, grasps coloured
+by rank, the rejected ones faded).
 """
 
 from __future__ import annotations
@@ -12,7 +17,7 @@ from pathlib import Path
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "docs" / "screenshot.png"))
+    ap.add_argument("--out-dir", default=str(Path(__file__).resolve().parents[1] / "docs"))
     ap.add_argument("--seed", type=int, default=3)
     ap.add_argument("--objects", default="blocks")
     ap.add_argument("--threshold", type=float, default=0.8)
@@ -22,6 +27,8 @@ def main() -> None:
     from app.headless import open_page
     from app.main import start
 
+    out = Path(args.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
     server, session, app = start(["--port", "0", "--seed", str(args.seed), "--objects", args.objects])
     session.set_params(threshold=args.threshold)
     app.eps.value = args.threshold
@@ -32,12 +39,29 @@ def main() -> None:
         note = page.locator(".mantine-Notification-root", has_text="Software WebGL")
         if note.count():
             note.locator("button").click()
+        app.frame_view()
         page.get_by_role("tab", name="Detection").click()
         time.sleep(4)
-        page.screenshot(path=args.out)
+        page.screenshot(path=str(out / "screenshot.png"))
+        app.quality_view.value = "slice"
+        app.slice_axis.value = "z"
+        best = max(session.detections, key=lambda g: g.quality, default=None)
+        app.slice_index.value = best.voxel_index[2] if best is not None and best.voxel_index else 12
+        app.quality_min.value = 0.3
+        app.redraw()
+        time.sleep(4)
+        page.screenshot(path=str(out / "screenshot_slice.png"))
+        app.quality_view.value = "points"
+        app.quality_min.value = 0.7
+        app.grasp_colour.value = "rank"
+        app.depth_view.value = app.depth_view.options[1]
+        app.redraw()
+        page.get_by_role("tab", name="Sensing").click()
+        time.sleep(4)
+        page.screenshot(path=str(out / "screenshot_depth.png"))
         ctx.close()
     server.stop()
-    print(f"wrote {args.out}")
+    print(f"wrote {out}/screenshot.png, screenshot_slice.png, screenshot_depth.png")
 
 
 if __name__ == "__main__":

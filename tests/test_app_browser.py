@@ -8,6 +8,7 @@ import tempfile
 import time
 
 import jsonschema
+import numpy as np
 import pytest
 
 from app.headless import CHROMIUM, open_page
@@ -67,7 +68,8 @@ def test_page_shows_scene_and_grasps(page, app_server):
     wait_for(lambda: has_node(page, "/grasps/finger_l"), what="grippers in the page")
     assert app.n_grippers_drawn == len(session.detections) > 0
     assert any(has_node(page, f"/objects/o{uid}_{o.name}") for uid, o in session.sim.objects.items())
-    assert has_node(page, "/tsdf/surface") and has_node(page, "/world/table")
+    assert has_node(page, "/world/table")
+    assert not has_node(page, "/tsdf/surface")  # off by default: it would bury the objects
     page.screenshot(path=str(tempfile.gettempdir() + "/vgn_app.png"))
 
 
@@ -113,6 +115,43 @@ def test_collision_check_draws_the_rejected_grasps_faded(page, app_server):
     choose(page, app.collision, "off")
     wait_for(lambda: not has_node(page, "/rejected/finger_l"), what="the rejected grasps to go")
     assert not session.detections.rejected
+
+
+def test_slice_view_depth_image_and_reset_view(page, app_server):
+    server, session, app = app_server
+    page.get_by_role("tab", name="Detection").click()
+    choose(page, app.quality_view, "slice")
+    wait_for(lambda: has_node(page, "/quality_slice"), what="the quality slice in the page")
+    assert not has_node(page, "/quality")
+    page.wait_for_function(
+        "() => document.body.innerText.includes('Quality volume, 0.70 to 1')", timeout=30000
+    )
+    box = slider_input(page, "Slice position")
+    box.fill("20")
+    box.press("Enter")
+    wait_for(lambda: int(app.slice_index.value) == 20, what="the slice position to reach the server")
+    choose(page, app.quality_view, "points")
+    wait_for(
+        lambda: has_node(page, "/quality") and not has_node(page, "/quality_slice"), what="the points back"
+    )
+    # a depth image of the scan
+    page.get_by_role("tab", name="Sensing").click()
+    choose(page, app.depth_view, "view 2 of 6")
+    page.wait_for_function("() => document.body.innerText.includes('depth, view 2 of 6')", timeout=30000)
+    assert app.depth_image.visible
+    # moving the camera away, then Reset view, frames the scene again
+    client = next(iter(server.get_clients().values()))
+    framed = np.array(client.camera.position)
+    client.camera.position = (2.0, 2.0, 2.0)
+    wait_for(
+        lambda: np.linalg.norm(np.array(client.camera.position) - framed) > 1.0,
+        what="the camera to move away",
+    )
+    page.get_by_role("tab", name="Scene").click()
+    page.get_by_role("button", name="Reset view").click()
+    wait_for(
+        lambda: np.linalg.norm(np.array(client.camera.position) - framed) < 1e-3, what="the framing again"
+    )
 
 
 def test_execute_shows_an_outcome(page, app_server):

@@ -1,0 +1,146 @@
+"""What the page draws, computed headless: colour maps, the quality slice's image and where
+it lies, the camera framing of a scene, depth images as pictures.
+
+Frames and units: the world frame (z up, metres); quality volumes are (N, N, N) indexed
+[x, y, z] with the value of index i at position ``i * voxel_size`` (the grasps' convention,
+:mod:`vgn.detection`). Colours are RGB uint8.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vgn.geometry import Rotation
+
+__all__ = [
+    "quality_colors",
+    "volume_colors",
+    "rank_colors",
+    "colorbar_html",
+    "slice_image",
+    "framing",
+    "depth_picture",
+    "SLICE_AXES",
+]
+
+#: the grippers' map (quality): red (0) through yellow (0.5) to green (1)
+_GRASP_MAP = np.array([[230, 0, 0], [230, 230, 0], [0, 230, 0]], np.float64)
+#: the quality volume's map, another one so the two never read alike: dark purple (0)
+#: through blue and teal to yellow (1), as viridis
+_VOLUME_MAP = np.array(
+    [[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]], np.float64
+)
+SLICE_AXES = ("x", "y", "z")
+
+
+def _interp(stops: np.ndarray, t: np.ndarray) -> np.ndarray:
+    t = np.clip(np.nan_to_num(np.asarray(t, dtype=np.float64)), 0.0, 1.0) * (len(stops) - 1)
+    i = np.minimum(np.floor(t).astype(int), len(stops) - 2)
+    f = (t - i)[..., None]
+    return ((1 - f) * stops[i] + f * stops[i + 1]).astype(np.uint8)
+
+
+def quality_colors(q: np.ndarray) -> np.ndarray:
+    """Grasp quality in [0, 1] -> RGB uint8, red (0) through yellow (0.5) to green (1)."""
+    return _interp(_GRASP_MAP, q)
+
+
+def volume_colors(q: np.ndarray, lo: float = 0.0, hi: float = 1.0) -> np.ndarray:
+    """Quality-volume values -> RGB uint8 on the volume's own map, ``lo`` to ``hi``."""
+    span = max(hi - lo, 1e-9)
+    return _interp(_VOLUME_MAP, (np.asarray(q, dtype=np.float64) - lo) / span)
+
+
+def rank_colors(n: int) -> np.ndarray:
+    """One colour per rank (0 = the grasp the strategy executes first): bright cyan to dark
+    blue."""
+    t = np.linspace(0.0, 1.0, n) if n > 1 else np.zeros(n)
+    first, last = np.array([0, 230, 255], np.float64), np.array([20, 30, 110], np.float64)
+    return ((1 - t[:, None]) * first + t[:, None] * last).astype(np.uint8)
+
+
+def colorbar_html(kind: str, lo: float = 0.0, hi: float = 1.0, ticks: int = 5) -> str:
+    """A colour bar for the page (HTML): ``kind`` "volume" or "grasps", labelled lo..hi."""
+    stops = _VOLUME_MAP if kind == "volume" else _GRASP_MAP
+    grad = ", ".join(f"rgb({int(r)},{int(g)},{int(b)})" for r, g, b in stops)
+    labels = "".join(f"<span>{v:.2f}</span>" for v in np.linspace(lo, hi, ticks))
+    return (
+        f"<div style='height:10px;border-radius:3px;background:linear-gradient(to right, {grad})'></div>"
+        f"<div style='display:flex;justify-content:space-between;font-size:0.75em'>{labels}</div>"
+    )
+
+
+def slice_image(
+    q: np.ndarray, axis: str, index: int, voxel_size: float, lo: float = 0.0, hi: float = 1.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[float, float]]:
+    """The plane ``axis = index`` of a quality volume as an RGBA picture and where it lies.
+
+    Returns ``(image (H, W, 4) uint8, position (3,), wxyz (4,), (width, height) m)`` for
+    viser's ``add_image``, which draws an image in its frame's xy plane, centred, with
+    column 0 at -x and row 0 at +y. Values below ``lo`` are transparent, so the objects
+    stay visible through the plane."""
+    if axis not in SLICE_AXES:
+        raise ValueError(f"axis must be one of {SLICE_AXES}, got {axis!r}")
+    n = q.shape[0]
+    index = int(np.clip(index, 0, n - 1))
+    a = SLICE_AXES.index(axis)
+    # (the plane's two world axes: image columns go along u, rows against v)
+    u, v = [(1, 2), (0, 2), (0, 1)][a]
+    plane = np.take(q, index, axis=a)  # indexed [u, v]
+    img_vals = plane[:, ::-1].T  # rows: v from high to low; columns: u from low to high
+    rgb = volume_colors(img_vals, lo, hi)
+    alpha = np.where(img_vals >= lo, 230, 0).astype(np.uint8)
+    image = np.concatenate([rgb, alpha[..., None]], axis=-1)
+    ex = np.eye(3)[u]
+    ey = np.eye(3)[v]
+    ez = np.cross(ex, ey)
+    rot = Rotation.from_matrix(np.stack([ex, ey, ez], axis=1))
+    q_xyzw = rot.as_quat()
+    position = np.full(3, (n - 1) / 2 * voxel_size)
+    position[a] = index * voxel_size
+    side = n * voxel_size
+    return image, position, np.array([q_xyzw[3], *q_xyzw[:3]]), (side, side)
+
+
+def framing(
+    points: np.ndarray,
+    fov: float,
+    *,
+    aspect: float = 1.6,
+    direction=(0.45, -0.6, 0.65),
+    fill: float = 0.6,
+    shift: float = 0.3,
+):
+    """Where the camera goes so that ``points`` (P, 3) fill about ``fill`` of its vertical
+    view (``fov``, radians): ``(position, look_at)``, looking along ``-direction``, with the
+    points moved left by ``shift`` of the half width (the page's panel covers the right of
+    the view; ``aspect`` = width / height). With no points it frames the workspace cube
+    [0, 0.3]^3 above the table."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    if len(pts) == 0:
+        pts = np.array([[0.0, 0.0, 0.05], [0.3, 0.3, 0.2]])
+    lo, hi = pts.min(0), pts.max(0)
+    centre = (lo + hi) / 2
+    radius = max(float(np.linalg.norm(hi - lo)) / 2, 0.06)
+    dist = radius / np.tan(fov / 2) / fill
+    d = np.asarray(direction, dtype=np.float64)
+    d /= np.linalg.norm(d)
+    right = np.cross(-d, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    look_at = centre + right * shift * dist * np.tan(fov / 2) * aspect
+    return look_at + dist * d, look_at
+
+
+def depth_picture(depth: np.ndarray, near: float | None = None, far: float | None = None) -> np.ndarray:
+    """A depth image (H, W) in metres as an RGB uint8 picture: near bright, far dark, missing
+    pixels (NaN, inf, <= 0) black."""
+    d = np.asarray(depth, dtype=np.float64)
+    ok = np.isfinite(d) & (d > 0)
+    if not ok.any():
+        return np.zeros(d.shape + (3,), np.uint8)
+    near = float(np.percentile(d[ok], 1)) if near is None else near
+    far = float(np.percentile(d[ok], 99)) if far is None else far
+    t = np.clip((far - d) / max(far - near, 1e-9), 0.0, 1.0)
+    rgb = _interp(_VOLUME_MAP, t)
+    rgb[~ok] = 0
+    return rgb

@@ -1,0 +1,71 @@
+"""What the page draws, computed headless (app/views.py)."""
+
+import numpy as np
+import pytest
+
+from app.views import (
+    colorbar_html,
+    depth_picture,
+    framing,
+    quality_colors,
+    rank_colors,
+    slice_image,
+    volume_colors,
+)
+from vgn.geometry import Rotation
+
+VS = 0.3 / 40
+
+
+@pytest.mark.parametrize("axis", ["x", "y", "z"])
+def test_a_slice_pixel_lies_on_its_voxel(axis):
+    """viser draws an image in its frame's xy plane, centred, column 0 at -x and row 0 at +y:
+    every lit pixel's centre must land on the voxel it shows."""
+    q = np.zeros((40, 40, 40), np.float32)
+    voxel = {"x": (12, 7, 30), "y": (3, 12, 25), "z": (9, 33, 12)}[axis]
+    q[voxel] = 0.9
+    image, position, wxyz, (w, h) = slice_image(q, axis, 12, VS, lo=0.5)
+    assert image.shape == (40, 40, 4) and (w, h) == pytest.approx((0.3, 0.3))
+    rows, cols = np.nonzero(image[..., 3])
+    assert len(rows) == 1  # below lo is transparent
+    r, c = rows[0], cols[0]
+    local = np.array([(c + 0.5) / 40 * w - w / 2, h / 2 - (r + 0.5) / 40 * h, 0.0])
+    R = Rotation.from_quat([*wxyz[1:], wxyz[0]])
+    np.testing.assert_allclose(R.apply(local) + position, np.array(voxel) * VS, atol=1e-9)
+    assert abs(np.linalg.det(R.as_matrix()) - 1) < 1e-9
+
+
+def test_colour_maps_differ_and_span():
+    q = np.linspace(0, 1, 11)
+    g, v = quality_colors(q), volume_colors(q)
+    assert g.dtype == np.uint8 and g.shape == (11, 3)
+    assert tuple(g[0]) == (230, 0, 0) and tuple(g[-1]) == (0, 230, 0)
+    assert not np.array_equal(g, v)  # the grippers and the volume never share a scale
+    assert tuple(volume_colors([0.5], lo=0.5)[0]) == tuple(volume_colors([0.0])[0])
+    r = rank_colors(5)
+    assert r.shape == (5, 3) and r[0].sum() > r[-1].sum()  # the first is the brightest
+    assert "linear-gradient" in colorbar_html("volume", 0.7, 1.0) and "0.70" in colorbar_html(
+        "volume", 0.7, 1.0
+    )
+
+
+def test_framing_sees_every_point():
+    pts = np.random.default_rng(0).uniform([0.05, 0.05, 0.05], [0.25, 0.25, 0.15], (200, 3))
+    fov = np.radians(50)
+    position, look_at = framing(pts, fov, shift=0.0)
+    forward = (look_at - position) / np.linalg.norm(look_at - position)
+    rel = pts - position
+    angles = np.arccos(rel @ forward / np.linalg.norm(rel, axis=1))
+    assert angles.max() < fov / 2  # all in the view
+    assert angles.max() > 0.4 * fov / 2  # and they fill a good part of it
+    p0, _ = framing(np.zeros((0, 3)), fov)  # no points: the workspace
+    assert np.all(np.isfinite(p0))
+
+
+def test_depth_picture_marks_missing_pixels():
+    d = np.full((4, 5), 0.5, np.float32)
+    d[0, 0], d[1, 1], d[2, 2] = np.nan, 0.0, 0.3
+    img = depth_picture(d)
+    assert img.shape == (4, 5, 3) and img.dtype == np.uint8
+    assert img[0, 0].sum() == 0 and img[1, 1].sum() == 0
+    assert img[2, 2].sum() > img[3, 3].sum()  # near is brighter than far
