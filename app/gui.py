@@ -12,6 +12,7 @@ import functools
 import logging
 import threading
 import time
+from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -66,10 +67,6 @@ def _objects(n: int) -> str:
     return f"{n} object{'' if n == 1 else 's'}"
 
 
-def _attempt_where(round_index: int | None) -> str:
-    return "this session" if round_index is None else f"round {round_index}"
-
-
 def rounds_text(summary: dict | None, this_scene: dict, objects_left: int) -> str:
     """The Clutter removal panel's text: the last Run rounds' metrics (they stay until the
     next run) and the current scene's counts."""
@@ -120,6 +117,9 @@ class GraspApp:
         self._grippers_cap = 0  # the instances they hold
         self._drawn: dict[str, tuple] = {}  # layer -> (sources, values) it was drawn from
         self._hand: tuple | None = None  # the selected grasp's Panda hand: (frame, left, right), made once
+        self._motion: dict | None = None  # the recorded motion on screen (replay / timeline)
+        self._pause = threading.Event()
+        self._framed_serial: int | None = None  # the scene the camera was last framed on
         self._updating_panels = False
         self.n_grippers_drawn = 0
         self._build_gui()
@@ -343,6 +343,16 @@ class GraspApp:
             self.btn_reset.on_click(lambda _: self.run_long("reset", self.session.reset_scene))
             self.replay_speed = gui.add_slider("Replay speed", 0.25, 4.0, 0.25, 1.0)
             self.outcome = gui.add_markdown("No grasp executed yet.")
+            # the timeline of the last recorded motion: scrub it, play it, pause it
+            self.timeline = gui.add_slider("Motion frame", 0, 1, 1, 0, disabled=True,
+                                           hint="the recorded motion of the last execution or replay")  # fmt: skip
+            self.timeline.on_update(lambda _: self._show_frame(int(self.timeline.value)))
+            self.btn_play = gui.add_button("Play motion", icon=viser.Icon.PLAYER_PLAY, disabled=True)
+            self.btn_play.on_click(self._play_clicked)
+            self.btn_pause = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE, disabled=True)
+            self.btn_pause.on_click(lambda _: self._pause.set())
+            self.btn_close_motion = gui.add_button("Back to the scene", icon=viser.Icon.X, disabled=True)
+            self.btn_close_motion.on_click(lambda _: self.close_motion())
             self._long_buttons += [self.btn_exec, self.btn_reset]
 
         with tabs.add_tab("Clutter removal", viser.Icon.CHART_BAR):
@@ -378,6 +388,7 @@ class GraspApp:
             self.f_reason = gui.add_dropdown(
                 "Reason", ("all",) + FAILURE_REASONS + (Outcome.SUCCESS,), initial_value="all"
             )
+            self.f_counts = gui.add_markdown("")
             self.f_list = gui.add_dropdown("Attempt", ("(none)",))
             for h in (self.f_outcome, self.f_reason):
                 h.on_update(lambda _: self._refresh_attempts())
@@ -551,13 +562,17 @@ class GraspApp:
         have_sim = self.session.sim_lock.acquire(blocking=False)
         try:
             with self.session.lock:
-                if self._changed("framing", (), (self.session.scene_serial,)):
+                if self._framed_serial != self.session.scene_serial:  # (not a layer: invalidate keeps it)
+                    self._framed_serial = self.session.scene_serial
+                    if self._motion is not None:  # another scene: the motion on screen is over
+                        self.close_motion(redraw=False)
                     self.frame_view()
-                if have_sim:
-                    self._draw_objects()
-                self._draw_sensing()
-                self._draw_quality()
-                self._draw_grasps()
+                if self._motion is None:  # while a recorded motion is on screen, only the panels
+                    if have_sim:
+                        self._draw_objects()
+                    self._draw_sensing()
+                    self._draw_quality()
+                    self._draw_grasps()
                 self._update_panels()
         except Exception as exc:  # a bug: never silent, and the next redraw sends everything again
             log.exception("redraw failed")
@@ -1005,11 +1020,21 @@ class GraspApp:
         self._draw_plot()
 
     def _refresh_attempts(self) -> None:
+        attempts = self.session.attempts
+        counts = Counter(a.reason for a in attempts)
+        order = (Outcome.SUCCESS, *FAILURE_REASONS)
+        self._set_content(
+            self.f_counts,
+            (
+                "By reason: "
+                + " · ".join(f"{r} **{counts[r]}**" for r in order if counts[r])
+                + " (pick one under Reason to list them)"
+            )
+            if attempts
+            else "No attempts yet.",
+        )
         idx = self.session.filter_attempts(outcome=self.f_outcome.value, reason=self.f_reason.value)
-        opts = tuple(
-            f"#{i} {_attempt_where(self.session.attempts[i].round)} {self.session.attempts[i].reason}"
-            for i in idx
-        ) or ("(none)",)
+        opts = tuple(f"#{i} {attempts[i].describe()}" for i in idx) or ("(none)",)
         if tuple(self.f_list.options) != opts:
             self.f_list.options = opts
         chosen = str(self.f_list.value).startswith("#")
@@ -1043,10 +1068,13 @@ class GraspApp:
 
     # replay --------------------------------------------------------------------------------------------
     def replay(self, res) -> None:
-        """Animate a recorded execution: the hand and the objects move as simulated."""
+        """Animate a recorded execution (the hand and the objects move as simulated), then
+        leave it on the timeline: the Execute tab's "Motion frame" scrubs it, "Play motion"
+        plays it again, "Back to the scene" returns to the scene as it is now."""
         rec = res.recording if res is not None else None
         if rec is None or not rec.gripper:
             return
+        self.close_motion(redraw=False)
         a = rec.arrays()
         sc = self.server.scene
         names = rec.object_names
@@ -1064,28 +1092,72 @@ class GraspApp:
         finally:
             tmp.close()
         # only the motion on screen: the detections belong to the scene before the grasp
-        for name in ("/grasps", "/selected", "/quality", "/tsdf"):
+        for name in ("/grasps", "/rejected", "/selected", "/quality", "/quality_slice", "/tsdf"):
             sc.remove_by_name(name)
-        self._grasp_handles, self._hand, self._grippers_cap = [], None, 0
+        self._grasp_handles, self._rejected_handles, self._hand, self._grippers_cap = [], [], None, 0
         self.invalidate()  # the next redraw sends those layers again
-        dt = rec.dt / max(float(self.replay_speed.value), 1e-3)
         frame, left, right = self._draw_hand(
             "/replay/hand", Transform.from_list(a["gripper"][0]), float(a["width"][0]), color=(240, 150, 40)
         )
-        for f in range(len(a["gripper"])):
+        self._motion = {"arrays": a, "objects": handles, "hand": (frame, left, right), "dt": rec.dt}
+        n = len(a["gripper"])
+        self.timeline.max = max(n - 1, 1)
+        self.timeline.value = 0  # type: ignore[misc]  # viser's stubs: a read-only property
+        for ctl in (self.timeline, self.btn_play, self.btn_pause, self.btn_close_motion):
+            ctl.disabled = False
+        self._play_motion(start=0)
+
+    def _play_clicked(self, _) -> None:
+        self.worker.submit(self._play_motion)
+
+    def _show_frame(self, f: int) -> None:
+        """Put the motion's hand and objects where they were at frame ``f``."""
+        m = self._motion
+        if m is None:
+            return
+        a = m["arrays"]
+        f = int(np.clip(f, 0, len(a["gripper"]) - 1))
+        frame, left, right = m["hand"]
+        T = Transform.from_list(a["gripper"][f])
+        w = float(a["width"][f])
+        with self.server.atomic():
+            frame.position, frame.wxyz = tuple(T.translation), _wxyz(T)
+            left.position, right.position = (0.0, w / 2, 0.0), (0.0, -w / 2, 0.0)
+            for k, h in enumerate(m["objects"]):
+                p = a["objects"][f, k]
+                if np.isnan(p[0]):
+                    h.visible = False
+                else:
+                    h.visible = True
+                    h.position, h.wxyz = tuple(p[4:]), tuple(xyzw_to_wxyz(p[:4]))
+
+    def _play_motion(self, start: int | None = None) -> None:
+        """Play the motion on screen from ``start`` (default: the timeline's frame, or the
+        beginning at its end) until its end or Pause."""
+        m = self._motion
+        if m is None:
+            return
+        n = len(m["arrays"]["gripper"])
+        f = int(self.timeline.value) if start is None else start
+        if f >= n - 1:
+            f = 0
+        self._pause.clear()
+        dt = m["dt"] / max(float(self.replay_speed.value), 1e-3)
+        while f < n and not self._pause.is_set() and self._motion is m:
             t0 = time.perf_counter()
-            T = Transform.from_list(a["gripper"][f])
-            w = float(a["width"][f])
-            with self.server.atomic():
-                frame.position, frame.wxyz = tuple(T.translation), _wxyz(T)
-                left.position, right.position = (0.0, w / 2, 0.0), (0.0, -w / 2, 0.0)
-                for k, h in enumerate(handles):
-                    p = a["objects"][f, k]
-                    if np.isnan(p[0]):
-                        h.visible = False
-                    else:
-                        h.visible = True
-                        h.position, h.wxyz = tuple(p[4:]), tuple(xyzw_to_wxyz(p[:4]))
+            self._show_frame(f)
+            self.timeline.value = f  # type: ignore[misc]  # the slider follows (its callback shows the same frame)
             time.sleep(max(0.0, dt - (time.perf_counter() - t0)))
-        time.sleep(0.3)
-        sc.remove_by_name("/replay")
+            f += 1
+
+    def close_motion(self, *, redraw: bool = True) -> None:
+        """Leave the timeline: the scene as it is now is drawn again."""
+        self._pause.set()
+        if self._motion is not None:
+            self.server.scene.remove_by_name("/replay")
+            self._motion = None
+        for ctl in (self.timeline, self.btn_play, self.btn_pause, self.btn_close_motion):
+            ctl.disabled = True
+        if redraw:
+            self.invalidate()
+            self.redraw()

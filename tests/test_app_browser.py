@@ -170,6 +170,47 @@ def test_execute_shows_an_outcome(page, app_server):
     assert session.last_result is not None and session.last_result.reason in reasons
 
 
+def test_timeline_scrubs_the_recorded_motion(page, app_server):
+    _, session, app = app_server
+    if app._motion is None:  # the execute test above ran first in this module; make sure of it
+        session.select(0)
+        app.run_long("execute", app._execute_and_replay).result(timeout=120)
+    wait_for(lambda: session.busy is None, timeout=60, what="the execution to finish")
+    page.get_by_role("tab", name="Execute").click()
+    assert not app.timeline.disabled and app.timeline.max > 1 and has_node(page, "/replay/hand")
+    hand = app._motion["hand"][0]
+    box = slider_input(page, "Motion frame")
+    box.fill("0")
+    box.press("Enter")
+    wait_for(lambda: int(app.timeline.value) == 0, what="frame 0")
+    start = np.array(hand.position)
+    box.fill(str(int(app.timeline.max)))
+    box.press("Enter")
+    wait_for(
+        lambda: np.linalg.norm(np.array(hand.position) - start) > 0.02, what="the hand at the last frame"
+    )
+    page.get_by_role("button", name="Play motion").click()
+    wait_for(lambda: int(app.timeline.value) < int(app.timeline.max), what="playing from the start")
+    page.get_by_role("button", name="Pause").click()
+    page.get_by_role("button", name="Back to the scene").click()
+    wait_for(
+        lambda: not has_node(page, "/replay/hand") and has_node(page, "/grasps/finger_l"),
+        what="the scene again",
+    )
+    assert app.timeline.disabled
+
+
+def test_failures_tab_counts_and_describes_attempts(page, app_server):
+    _, session, app = app_server
+    assert len(session.attempts) >= 1
+    page.get_by_role("tab", name="Failures").click()
+    choose(page, app.f_outcome, "all")
+    page.wait_for_function("() => document.body.innerText.includes('By reason:')", timeout=30000)
+    a = session.attempts[0]
+    assert a.describe() in str(app.f_list.options[0])
+    assert "from vertical" in a.describe() and a.reason in a.describe()
+
+
 def test_export_downloads_valid_json(page, app_server):
     page.get_by_role("tab", name="Export").click()
     with page.expect_download(timeout=30000) as dl:

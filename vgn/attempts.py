@@ -105,6 +105,27 @@ class Attempt:
     payload: AttemptPayload | None = None
     run_dir: Path | None = None
 
+    def describe(self) -> str:
+        """One line for a list of attempts: where, the outcome, and what the grasp was (its
+        quality, the approach's angle from straight down, the opening, how many grasps the
+        scan had, and the collision check's finding when it had one)."""
+        where = (
+            f"attempt {self.attempt}" if self.round is None else f"round {self.round}, attempt {self.attempt}"
+        )
+        approach = self.grasp.pose.rotation.as_matrix()[:, 2]
+        tilt = float(np.degrees(np.arccos(np.clip(-approach[2], -1.0, 1.0))))
+        parts = [
+            f"q {self.grasp.quality:.2f}",
+            f"{tilt:.0f}° from vertical",
+            f"width {1000 * self.grasp.width:.0f} mm",
+            f"{self.n_detections} grasp{'' if self.n_detections == 1 else 's'} found",
+        ]
+        if self.removed:
+            parts.append(f"removed {self.removed}")
+        if self.grasp.collision:
+            parts.append(f"check: {self.grasp.collision}")
+        return f"{where}: {self.reason} · " + ", ".join(parts)
+
     def to_json(self) -> dict[str, Any]:
         """The attempts.jsonl line."""
         return {
