@@ -45,6 +45,7 @@ __all__ = ["GraspApp", "quality_colors"]
 
 HIGHLIGHT = (255, 0, 255)
 REJECTED = (120, 120, 120)  # grasps the collision check left out, drawn faded
+COMPARE = (255, 140, 0)  # the second checkpoint's grasps
 #: the border (voxels) the "drop grasps at the grid's sides" box sets
 SIDE_BORDER = 3
 #: objects whose meshes carry no colour of their own (white) are drawn in this one
@@ -114,6 +115,7 @@ class GraspApp:
         self._drawn_objects: dict[int, viser.SceneNodeHandle] = {}
         self._grasp_handles: list = []  # the grippers' four batched meshes
         self._rejected_handles: list = []  # the rejected grasps' batched meshes
+        self._compare_handles: list = []  # the second checkpoint's grasps' batched meshes
         self._grippers_cap = 0  # the instances they hold
         self._drawn: dict[str, tuple] = {}  # layer -> (sources, values) it was drawn from
         self._hand: tuple | None = None  # the selected grasp's Panda hand: (frame, left, right), made once
@@ -309,6 +311,16 @@ class GraspApp:
             self.planner.on_update(lambda _: self._planner_changed())
             self.show_rejected = gui.add_checkbox("Show rejected grasps", True)
             self.show_rejected.on_update(lambda _: self.redraw())
+            # a second checkpoint on the same scan, with the same settings
+            copts = ("(none)",) + tuple(str(c) for c in self.session.checkpoints)
+            self.compare = gui.add_dropdown("Compare with", copts, initial_value="(none)",
+                                            hint="a second checkpoint detecting on the same scan, drawn orange")  # fmt: skip
+            self.compare.on_update(lambda _: self.run_long("compare", self._compare_changed))
+            self.show_first = gui.add_checkbox("Show the first checkpoint's grasps", True)
+            self.show_second = gui.add_checkbox("Show the second checkpoint's grasps", True)
+            for h in (self.show_first, self.show_second):
+                h.on_update(lambda _: self.redraw())
+            self.compare_info = gui.add_markdown("")
             self.grasp_colour = gui.add_dropdown(
                 "Colour grasps by",
                 ("quality", "rank"),
@@ -424,6 +436,10 @@ class GraspApp:
             tta=int(self.tta.value),
         )
         self.redraw()
+
+    def _compare_changed(self) -> None:
+        v = str(self.compare.value)
+        self.session.set_compare_checkpoint(None if v == "(none)" else v)
 
     def _planner_changed(self) -> None:
         self._guard(self.session.set_planner, str(self.planner.value))
@@ -782,6 +798,12 @@ class GraspApp:
         self._set_content(self.grasp_bar, self._grasp_legend(mode))
         if self._changed("rejected", (det,), (self.show_rejected.value,)):
             self._draw_rejected()
+        cd = self.session.compare_detections
+        if self._changed("compare", (det, cd, self.session.compare_detector), (self.show_second.value,)):
+            self._draw_compare()
+        if self._changed("first", (det,), (self.show_first.value,)):  # (each assignment is sent)
+            for h in self._grasp_handles:
+                h.visible = bool(self.show_first.value)
         if self._changed("grasps", (det,), (self.show_frames.value,)):
             self._draw_grippers()
             self._changed("selection", (det,), (self.session.selected, mode))
@@ -806,6 +828,45 @@ class GraspApp:
         frame.position, frame.wxyz = tuple(g.pose.translation), _wxyz(g.pose)
         left.position, right.position = (0.0, g.width / 2, 0.0), (0.0, -g.width / 2, 0.0)
         frame.visible = True
+
+    def _draw_compare(self) -> None:
+        """The second checkpoint's grasps (orange, translucent), and what the two share."""
+        sc = self.server.scene
+        s = self.session
+        for h in self._compare_handles:
+            h.remove()
+        self._compare_handles = []
+        if s.compare_detector is None:
+            self._set_content(self.compare_info, "")
+            return
+        c = s.comparison()
+        name_a = s.checkpoint.name if s.checkpoint is not None else "?"
+        assert s.compare_checkpoint is not None
+        only_a = ", ".join(f"#{i}" for i in c["only_a"][:12]) or "none"
+        self._set_content(
+            self.compare_info,
+            f"**First** `{name_a}`: {c['a']} grasps · **second** `{s.compare_checkpoint.name}` (orange): "
+            f"{c['b']} grasps  \nat the same spot (1.5 cm): {c['both']} · only the first: {len(c['only_a'])} "
+            f"({only_a}) · only the second: {len(c['only_b'])}",
+        )
+        grasps = list(s.compare_detections) if self.show_second.value else []
+        if not grasps:
+            return
+        colors = np.tile(np.array(COMPARE, np.uint8), (len(grasps), 1))
+        for name, mesh, q, p, scale in self._schematic_specs(grasps, len(grasps)):
+            h = sc.add_batched_meshes_simple(
+                f"/compare/{name}",
+                np.asarray(mesh.vertices, np.float32),
+                np.asarray(mesh.faces, np.uint32),
+                batched_wxyzs=q,
+                batched_positions=np.asarray(p, np.float32),
+                batched_scales=scale,
+                batched_colors=colors,
+                opacity=0.6,
+                lod="off",
+                cast_shadow=False,
+            )
+            self._compare_handles.append(h)
 
     def _draw_rejected(self) -> None:
         """The grasps the collision check left out, faded and grey; a click names what the
@@ -1092,9 +1153,10 @@ class GraspApp:
         finally:
             tmp.close()
         # only the motion on screen: the detections belong to the scene before the grasp
-        for name in ("/grasps", "/rejected", "/selected", "/quality", "/quality_slice", "/tsdf"):
+        for name in ("/grasps", "/rejected", "/compare", "/selected", "/quality", "/quality_slice", "/tsdf"):
             sc.remove_by_name(name)
         self._grasp_handles, self._rejected_handles, self._hand, self._grippers_cap = [], [], None, 0
+        self._compare_handles = []
         self.invalidate()  # the next redraw sends those layers again
         frame, left, right = self._draw_hand(
             "/replay/hand", Transform.from_list(a["gripper"][0]), float(a["width"][0]), color=(240, 150, 40)

@@ -31,7 +31,7 @@ from vgn.camera import circle_views
 from vgn.detection import DetectionOptions, DetectionParams, Detector
 from vgn.errors import VGNError
 from vgn.geometry import Transform
-from vgn.grasp import Detections, Grasp, detections_to_dict
+from vgn.grasp import Detections, Grasp, detections_to_dict, match_grasps
 from vgn.network import CheckpointError, ConvNet, load_network
 from vgn.observation import Observation, ObservationError, load_observation
 from vgn.paths import SCENES_DIR
@@ -126,6 +126,10 @@ class Session:
         self.planner = "vgn"
         self.detector: Detector | None = None
         self.detections = Detections()
+        #: a second checkpoint detecting on the same scan with the same settings (compare)
+        self.compare_checkpoint: Path | None = None
+        self.compare_detector: Detector | None = None
+        self.compare_detections = Detections()
         self.selected: int | None = None
         self.view = View()
         self.sim: ClutterSim | None = None
@@ -398,6 +402,44 @@ class Session:
             self.detections = planner.detect_fused(
                 fused, rng=np.random.default_rng(self._detect_rng_seed), params=self.params
             )
+        self._detect_compare()
+
+    def set_compare_checkpoint(self, path: str | Path | None) -> None:
+        """Detect on every scan with a second checkpoint too (None: stop comparing); its
+        grasps are :attr:`compare_detections`, made with the same settings and seed."""
+        with self.lock:
+            if path is None:
+                self.compare_checkpoint, self.compare_detector = None, None
+                self.compare_detections = Detections()
+                return
+            try:
+                net = load_network(path, device="auto")
+            except CheckpointError as exc:
+                raise AppError(str(exc)) from None
+            self.compare_checkpoint, self.compare_detector = Path(path), Detector(net, self.params)
+            self._detect_compare()
+
+    def _detect_compare(self) -> None:
+        if self.compare_detector is None or self.view.grid is None or self.planner != "vgn":
+            self.compare_detections = Detections()
+            return
+        fused = FusedGrid(self.view.grid, self.view.size, self.view.integration_ms)
+        self.compare_detections = self.compare_detector.detect_fused(
+            fused, rng=np.random.default_rng(self._detect_rng_seed), params=self.params
+        )
+
+    def comparison(self) -> dict:
+        """The two checkpoints' grasps on this scan: counts, and which grasps only one has
+        (:func:`vgn.grasp.match_grasps`)."""
+        with self.lock:
+            pairs, only_a, only_b = match_grasps(self.detections, self.compare_detections)
+            return {
+                "a": len(self.detections),
+                "b": len(self.compare_detections),
+                "both": len(pairs),
+                "only_a": only_a,
+                "only_b": only_b,
+            }
 
     def _planner(self) -> Detector | AntipodalPlanner | None:
         """What detects grasps now (None: the vgn planner without a checkpoint)."""
@@ -430,6 +472,10 @@ class Session:
                     params, rng=np.random.default_rng(self._detect_rng_seed)
                 )
                 self.selected = None
+            if self.compare_detector is not None and self.compare_detector.volumes is not None:
+                self.compare_detections = self.compare_detector.redetect(
+                    params, rng=np.random.default_rng(self._detect_rng_seed)
+                )
         return (time.perf_counter() - t) * 1000
 
     def select(self, index: int | None) -> Grasp | None:

@@ -154,6 +154,28 @@ def test_slice_view_depth_image_and_reset_view(page, app_server):
     )
 
 
+def test_compare_draws_the_second_checkpoints_grasps(page, app_server, good_ckpt):
+    _, session, app = app_server
+    page.get_by_role("tab", name="Detection").click()
+    choose(page, app.compare, str(good_ckpt))
+    wait_for(
+        lambda: session.compare_detector is not None and session.busy is None, what="the second checkpoint"
+    )
+    wait_for(lambda: has_node(page, "/compare/finger_l"), what="the second checkpoint's grasps in the page")
+    n = len(session.detections)
+    page.wait_for_function(
+        "(n) => document.body.innerText.includes(`at the same spot (1.5 cm): ${n}`)", arg=n, timeout=30000
+    )
+    page.get_by_label("Show the first checkpoint's grasps").uncheck()
+    wait_for(lambda: not app.show_first.value, what="the toggle to reach the server")
+    wait_for(
+        lambda: all(not h.visible for h in app._grasp_handles), what="the first checkpoint's grasps hidden"
+    )
+    page.get_by_label("Show the first checkpoint's grasps").check()
+    choose(page, app.compare, "(none)")
+    wait_for(lambda: not has_node(page, "/compare/finger_l"), what="the comparison to go")
+
+
 def test_execute_shows_an_outcome(page, app_server):
     _, session, app = app_server
     page.get_by_role("tab", name="Grasps").click()

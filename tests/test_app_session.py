@@ -240,3 +240,33 @@ def test_rejected_grasps_are_kept_and_exported(good_ckpt):
         assert flagged == sorted(flagged)  # the clear ones first
     finally:
         s.close()
+
+
+def test_two_checkpoints_on_the_same_scan(good_ckpt, random_ckpt):
+    s = Session(checkpoints=[good_ckpt, random_ckpt], scene="pile", objects="blocks", n_objects=4, seed=13)
+    try:
+        s.new_scene(seed=13)
+        s.set_params(threshold=0.5)
+        s.set_compare_checkpoint(random_ckpt)
+        assert s.compare_checkpoint == random_ckpt
+        assert s.compare_detections.params == s.detections.params  # the same settings
+        c = s.comparison()
+        assert c["a"] == len(s.detections) and c["b"] == len(s.compare_detections)
+        assert c["both"] + len(c["only_a"]) == c["a"] and c["both"] + len(c["only_b"]) == c["b"]
+        # the same checkpoint twice agrees with itself on every grasp
+        s.set_compare_checkpoint(good_ckpt)
+        c = s.comparison()
+        assert c["a"] == c["b"] == c["both"] and not c["only_a"] and not c["only_b"]
+        # the settings follow: a higher threshold for both
+        s.set_params(threshold=0.95)
+        assert s.compare_detections.params["threshold"] == 0.95
+        assert len(s.compare_detections) == len(s.detections)
+        s.scan()  # a new scan: both detect again
+        assert s.comparison()["a"] == s.comparison()["b"]
+        with pytest.raises(AppError, match="not a checkpoint|checkpoint"):
+            s.set_compare_checkpoint(__file__)
+        assert s.compare_checkpoint == good_ckpt  # a bad file leaves the comparison as it was
+        s.set_compare_checkpoint(None)
+        assert s.compare_detector is None and len(s.compare_detections) == 0
+    finally:
+        s.close()

@@ -101,3 +101,20 @@ def test_export_is_atomic(tmp_path):
     with pytest.raises(RuntimeError):
         export_grasps(p, Boom())
     assert p.read_text() == before and not list(tmp_path.glob("*.tmp"))
+
+
+def test_match_grasps_pairs_the_same_spots():
+    from vgn.geometry import Rotation, Transform
+    from vgn.grasp import Detections, Grasp, match_grasps
+
+    def det(points):
+        return Detections([Grasp(Transform(Rotation.identity(), p), 0.04, 0.9) for p in points])
+
+    a = det([[0.10, 0.10, 0.10], [0.20, 0.20, 0.10], [0.05, 0.25, 0.10]])
+    b = det([[0.205, 0.20, 0.10], [0.101, 0.10, 0.10], [0.15, 0.15, 0.2]])
+    pairs, only_a, only_b = match_grasps(a, b, radius=0.015)
+    assert pairs == [(0, 1), (1, 0)] and only_a == [2] and only_b == [2]
+    # one partner each: two grasps of a at one spot of b pair once
+    pairs, only_a, only_b = match_grasps(det([[0.1, 0.1, 0.1], [0.101, 0.1, 0.1]]), det([[0.1, 0.1, 0.1]]))
+    assert pairs == [(0, 0)] and only_a == [1] and only_b == []
+    assert match_grasps(det([]), b) == ([], [], [0, 1, 2])

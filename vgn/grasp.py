@@ -29,6 +29,7 @@ __all__ = [
     "load_grasps",
     "detections_to_dict",
     "detections_from_dict",
+    "match_grasps",
     "GRASP_FORMAT",
     "SCHEMA_PATH",
 ]
@@ -91,6 +92,37 @@ class Detections:
     @property
     def qualities(self) -> np.ndarray:
         return np.array([g.quality for g in self.grasps], dtype=np.float64)
+
+
+def match_grasps(
+    a: Detections, b: Detections, radius: float = 0.015
+) -> tuple[list[tuple[int, int]], list[int], list[int]]:
+    """Which grasps two detections share: ``(pairs, only_a, only_b)``, where ``pairs`` are
+    (index in a, index in b) of grasps whose TCPs lie within ``radius`` metres of each other
+    (greedy, closest first, each grasp in one pair at most), and the others are the indices
+    that have no partner. Orientation is not compared: two checkpoints that pick the same
+    spot in different ways are said to agree on the spot."""
+    pa, pb = a.positions, b.positions
+    if len(pa) == 0 or len(pb) == 0:
+        return [], list(range(len(pa))), list(range(len(pb)))
+    d = np.linalg.norm(pa[:, None, :] - pb[None, :, :], axis=2)
+    pairs: list[tuple[int, int]] = []
+    used_a: set[int] = set()
+    used_b: set[int] = set()
+    for flat in np.argsort(d, axis=None):
+        i, j = divmod(int(flat), d.shape[1])
+        if d[i, j] > radius:
+            break
+        if i in used_a or j in used_b:
+            continue
+        pairs.append((i, j))
+        used_a.add(i)
+        used_b.add(j)
+    return (
+        sorted(pairs),
+        [i for i in range(len(pa)) if i not in used_a],
+        [j for j in range(len(pb)) if j not in used_b],
+    )
 
 
 # JSON -----------------------------------------------------------------------------------
