@@ -102,6 +102,31 @@ def run_text(run_dir, summary: dict | None, n_attempts: int) -> str:
     )
 
 
+def compare_text(summary: dict | None, comparison: dict | None) -> str:
+    """Two runs side by side: their summaries, and how many attempts differ."""
+    if comparison is None or summary is None:
+        return ""
+    b = comparison["b"]
+
+    def row(name: str, s: dict) -> str:
+        ends = s.get("round_ends") or {}
+        no_grasp = (ends.get("no_grasp") or {}).get("rounds", "?")
+        return (
+            f"| {name} | {s.get('success_rate', 0):.1f} | {s.get('percent_cleared', 0):.1f} | "
+            f"{s.get('attempts', '?')} | {no_grasp} |"
+        )
+
+    n = len(comparison["differ"])
+    return (
+        "| run | success % | cleared % | attempts | rounds ended with no grasp |\n| --- | --- | --- | --- | --- |\n"
+        + row("browsed", summary)
+        + "\n"
+        + row(f"`{comparison['other'].name}`", b)
+        + f"\n\n{n} of the {comparison['compared']} attempts made on the same scene differ in outcome "
+        "(Outcome: differs lists them)."
+    )
+
+
 def _wxyz(T: Transform) -> tuple:
     return tuple(xyzw_to_wxyz(T.rotation.as_quat()))
 
@@ -395,7 +420,10 @@ class GraspApp:
 
         with tabs.add_tab("Failures", viser.Icon.BUG):
             self.f_outcome = gui.add_dropdown(
-                "Outcome", ("all", "failure", "success"), initial_value="failure"
+                "Outcome",
+                ("all", "failure", "success", "differs"),
+                initial_value="failure",
+                hint="differs: the attempts whose outcome differs in the run compared with (below)",
             )
             self.f_reason = gui.add_dropdown(
                 "Reason", ("all",) + FAILURE_REASONS + (Outcome.SUCCESS,), initial_value="all"
@@ -410,6 +438,14 @@ class GraspApp:
             self.btn_replay.on_click(lambda _: self.run_long("replay attempt", self._replay_attempt))
             self.attempt_info = gui.add_markdown("")
             self.run_info = gui.add_markdown("")
+            self.other_run = gui.add_text("Compare with run (path)", "",
+                                          hint="another benchmark run of the same scenes, under --run / --data-root")  # fmt: skip
+            self.btn_compare_run = gui.add_button("Compare runs", icon=viser.Icon.ARROWS_DIFF)
+            self.btn_compare_run.on_click(
+                lambda _: self.run_long("compare runs", self.session.compare_with_run, self.other_run.value)
+            )
+            self.run_compare_info = gui.add_markdown("")
+            self._long_buttons.append(self.btn_compare_run)
             self._long_buttons += [self.btn_open, self.btn_replay]
 
         with tabs.add_tab("Export", viser.Icon.DOWNLOAD):
@@ -1074,6 +1110,7 @@ class GraspApp:
         self.btn_reset.disabled = bool(s.busy) or not s.can_undo
         self.btn_stop.disabled = s.busy != "rounds"
         self._set_content(self.run_info, run_text(s.run_dir, s.run_summary, len(s.attempts)))
+        self._set_content(self.run_compare_info, compare_text(s.run_summary, s.run_comparison))
         self._set_content(
             self.metrics, rounds_text(s.rounds_summary, s.round_stats, s.sim.num_objects if s.sim else 0)
         )

@@ -25,7 +25,7 @@ import numpy as np
 import pybullet_data
 
 from vgn.antipodal import AntipodalPlanner
-from vgn.attempts import Attempt, AttemptError, AttemptPayload, load_attempts
+from vgn.attempts import Attempt, AttemptError, AttemptPayload, compare_runs, read_run
 from vgn.benchmark import PLANNERS, ROUND_ENDS, BenchmarkConfig, round_end, run_round
 from vgn.camera import circle_views
 from vgn.detection import DetectionOptions, DetectionParams, Detector
@@ -141,6 +141,8 @@ class Session:
         self.attempts: deque[Attempt] = deque(maxlen=MAX_ATTEMPTS)
         self.run_summary: dict | None = None
         self.run_dir: Path | None = None  # the benchmark run whose attempts are browsed
+        #: the browsed run beside another of the same scenes (compare_with_run), or None
+        self.run_comparison: dict | None = None
         #: problems found while starting (an unusable --checkpoint, --objects or --run): the
         #: status shows them until the server stops
         self.problems: list[str] = []
@@ -681,21 +683,50 @@ class Session:
         with self.lock:
             path = self._check_path(run_dir)
             try:
-                recs = load_attempts(path)
-                s = path / "summary.json"
-                summary = json.loads(s.read_text()) if s.is_file() else None
+                recs, summary = read_run(path)
             except AttemptError as exc:
                 raise AppError(str(exc)) from None
-            except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-                raise AppError(f"{path / 'summary.json'}: not a readable summary ({exc})") from None
             self.attempts = deque(recs[-MAX_ATTEMPTS:], maxlen=MAX_ATTEMPTS)
             self.run_summary, self.run_dir = summary, path
+            self.run_comparison = None
             return len(recs)
 
+    def compare_with_run(self, other: str | Path) -> dict:
+        """Set the browsed run (:meth:`load_run`) beside ``other``, a run of the same scenes
+        (:func:`vgn.attempts.compare_runs`): both summaries and the attempts whose outcomes
+        differ, as indices into :attr:`attempts` (so they can be opened)."""
+        with self.lock:
+            if self.run_dir is None:
+                raise AppError(
+                    "open a benchmark run first (Scene tab: Open path), then compare it with another"
+                )
+            path = self._check_path(other)
+            try:
+                c = compare_runs(self.run_dir, path)
+            except AttemptError as exc:
+                raise AppError(str(exc)) from None
+            offset = len(c["attempts_a"]) - len(self.attempts)  # the deque keeps the last MAX_ATTEMPTS
+            self.run_comparison = {
+                "other": path,
+                "b": c["b"],
+                "compared": c["compared"],
+                "differ": [
+                    (r, k, i - offset, c["attempts_a"][i].reason, c["attempts_b"][j].reason)
+                    for r, k, i, j in c["differ"]
+                    if i >= offset
+                ],
+            }
+            return self.run_comparison
+
     def filter_attempts(self, *, outcome: str = "all", reason: str = "all") -> list[int]:
+        """Indices of the attempts with ``outcome`` ("all", "success", "failure", or
+        "differs": those whose outcome differs in the run compared with) and ``reason``."""
         with self.lock:
             out = []
+            differs = {d[2] for d in (self.run_comparison or {}).get("differ", [])}
             for i, a in enumerate(self.attempts):
+                if outcome == "differs" and i not in differs:
+                    continue
                 if outcome == "success" and not a.success:
                     continue
                 if outcome == "failure" and a.success:

@@ -270,3 +270,34 @@ def test_two_checkpoints_on_the_same_scan(good_ckpt, random_ckpt):
         assert s.compare_detector is None and len(s.compare_detections) == 0
     finally:
         s.close()
+
+
+def test_two_benchmark_runs_side_by_side(tmp_path, good_ckpt):
+    from vgn.benchmark import BenchmarkConfig, run_benchmark
+
+    def run(name, seed=4, **settings):
+        cfg = BenchmarkConfig(
+            checkpoint=str(good_ckpt), out=str(tmp_path / name), scene="pile", objects="blocks", rounds=2,
+            seed=seed, objects_per_round=3, threshold=0.5, progress=False, **settings,
+        )  # fmt: skip
+        return run_benchmark(cfg, print_table=False)
+
+    run("a")  # the detection defaults
+    run("b", collision="off", border=0, floor=None, strategy="quality")  # other grasps, the same scenes
+    run("c", seed=5)
+    s = Session(checkpoints=[good_ckpt], roots=[tmp_path])
+    try:
+        with pytest.raises(AppError, match="open a benchmark run first"):
+            s.compare_with_run(tmp_path / "b")
+        s.load_run(tmp_path / "a")
+        c = s.compare_with_run(tmp_path / "b")
+        assert c["compared"] >= 2  # at least each round's first attempt starts from the same scene
+        for r, k, i, reason_a, reason_b in c["differ"]:
+            assert s.attempts[i].round == r and s.attempts[i].attempt == k and reason_a != reason_b
+        assert s.filter_attempts(outcome="differs") == [d[2] for d in c["differ"]]
+        with pytest.raises(AppError, match="seed"):
+            s.compare_with_run(tmp_path / "c")
+        s.load_run(tmp_path / "a")  # a new run to browse: no comparison
+        assert s.run_comparison is None and s.filter_attempts(outcome="differs") == []
+    finally:
+        s.close()

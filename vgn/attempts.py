@@ -28,7 +28,15 @@ from vgn.errors import VGNError
 from vgn.geometry import Rotation, Transform
 from vgn.grasp import Detections, Grasp
 
-__all__ = ["Attempt", "AttemptPayload", "AttemptError", "load_attempts", "attempt_file"]
+__all__ = [
+    "Attempt",
+    "AttemptPayload",
+    "AttemptError",
+    "load_attempts",
+    "attempt_file",
+    "read_run",
+    "compare_runs",
+]
 
 #: the fields every attempts.jsonl line has
 REQUIRED = ("round", "attempt", "success", "reason", "grasp", "scene")
@@ -212,3 +220,73 @@ def load_attempts(run_dir: str | Path) -> list[Attempt]:
             raise AttemptError(f"{path}:{n}: not valid JSON ({exc})") from None
         out.append(Attempt.from_json(rec, run_dir=run_dir, where=f"{path}:{n}"))
     return out
+
+
+def read_run(run_dir: str | Path) -> tuple[list[Attempt], dict | None]:
+    """A benchmark run directory's attempts and its summary (None when it has no
+    summary.json); raises :class:`AttemptError` naming the file."""
+    run_dir = Path(run_dir)
+    attempts = load_attempts(run_dir)
+    s = run_dir / "summary.json"
+    if not s.is_file():
+        return attempts, None
+    try:
+        summary = json.loads(s.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise AttemptError(f"{s}: not a readable summary ({exc})") from None
+    if not isinstance(summary, dict):
+        raise AttemptError(f"{s}: not a readable summary (not a JSON object)")
+    return attempts, summary
+
+
+#: the settings two runs must share for their attempts to be compared one to one
+SAME_SCENES = ("scene", "objects", "seed", "objects_per_round", "views")
+
+
+def compare_runs(a: str | Path, b: str | Path) -> dict[str, Any]:
+    """Two benchmark runs of the same scenes side by side: ``{"a": summary, "b": summary,
+    "differ": [(round, attempt, index in a, index in b)...], "compared": n}`` for the
+    attempts whose outcomes differ. Attempts are matched by round and attempt number, and
+    compared only while both start from the same scene (the same objects at the same poses,
+    to 0.1 mm): once a round's two runs grasp differently, its later attempts are not.
+    Raises :class:`AttemptError` when a run cannot be read or the runs are not of the same
+    scenes (the setting is named)."""
+    att_a, sum_a = read_run(a)
+    att_b, sum_b = read_run(b)
+    if sum_a is None or sum_b is None:
+        raise AttemptError(f"{a if sum_a is None else b}: no summary.json, so its scenes are unknown")
+    ca, cb = sum_a.get("config") or {}, sum_b.get("config") or {}
+    for k in SAME_SCENES:
+        if ca.get(k) != cb.get(k):
+            raise AttemptError(
+                f"the runs are not of the same scenes: {k} is {ca.get(k)!r} in {a}, {cb.get(k)!r} in {b}"
+            )
+    index_b = {(x.round, x.attempt): j for j, x in enumerate(att_b)}
+    differ, compared = [], 0
+    for i, x in enumerate(att_a):
+        j = index_b.get((x.round, x.attempt))
+        if j is None or not _same_scene(x.scene, att_b[j].scene):
+            continue
+        compared += 1
+        if att_b[j].reason != x.reason:
+            differ.append((x.round, x.attempt, i, j))
+    return {
+        "a": sum_a,
+        "b": sum_b,
+        "differ": differ,
+        "compared": compared,
+        "attempts_a": att_a,
+        "attempts_b": att_b,
+    }
+
+
+def _same_scene(a: dict[str, Any], b: dict[str, Any], tol: float = 1e-4) -> bool:
+    oa, ob = a.get("objects") or [], b.get("objects") or []
+    if len(oa) != len(ob):
+        return False
+    for x, y in zip(oa, ob):
+        if x.get("urdf") != y.get("urdf"):
+            return False
+        if not np.allclose(x.get("position", 0.0), y.get("position", 0.0), atol=tol):
+            return False
+    return True
