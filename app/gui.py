@@ -560,10 +560,57 @@ class GraspApp:
     def _open_attempt(self) -> None:
         a = self.session.open_attempt(self._selected_attempt())
         self.attempt_info.content = (
-            f"Round {a.round}, attempt {a.attempt}: **{a.reason}**, "
-            f"width {1000 * a.width:.1f} mm, {a.n_detections} detections. "
-            "The executed grasp is selected (magenta)."
+            f"{a.describe()}  \n"
+            + "".join(f"{line}  \n" for line in a.explain())
+            + "The executed grasp is selected (magenta); the contacts are drawn where they were."
         )
+
+    def _network_view(self, g) -> str:
+        """The network's view of grasp ``g``: quality before and after smoothing, the predicted
+        width and its rank."""
+        d = self.session.detector if self.session.planner == "vgn" else None
+        v = None if d is None else d.grasp_view(g, self.session.detections)
+        if v is None:
+            return ""
+        text = f"  \nnetwork: quality {v['raw_quality']:.3f} as predicted"
+        if v["processed_quality"] is not None:
+            text += f", {v['processed_quality']:.3f} after smoothing (σ {v['sigma']:.1f})"
+        text += f"; predicted width {1000 * v['predicted_width']:.1f} mm"
+        if "rank" in v:
+            text += f"; rank {v['rank']} of {v['of']} by quality"
+        return text
+
+    def _draw_contacts(self) -> None:
+        """The explained attempt's contacts: points coloured by phase, their normals, and the
+        bodies touched named."""
+        sc = self.server.scene
+        a = self.session.explained
+        if not self._changed("contacts", (a,)):
+            return
+        sc.remove_by_name("/contacts")
+        if a is None or not a.contacts:
+            return
+        colours = {
+            "pregrasp": (200, 0, 0),
+            "approach": (230, 30, 30),
+            "close": (255, 150, 0),
+            "lift": (0, 180, 60),
+        }
+        pts = np.array([c["point"] for c in a.contacts], np.float32)
+        normals = np.array([c["normal"] for c in a.contacts], np.float32)
+        cols = np.array([colours.get(c["phase"], (255, 255, 255)) for c in a.contacts], np.uint8)
+        sc.add_point_cloud("/contacts/points", pts, cols, point_size=0.006, point_shape="circle")
+        segs = np.stack([pts, pts + 0.02 * normals], axis=1)
+        sc.add_line_segments("/contacts/normals", segs, np.repeat(cols[:, None, :], 2, axis=1), thickness=0.0015)
+        seen = set()
+        for c, p in zip(a.contacts, pts):
+            key = (c["phase"], c["body"])
+            if key in seen:
+                continue
+            seen.add(key)
+            sc.add_label(
+                f"/contacts/label_{len(seen)}", f"{c['phase']}: {c['body']}", position=tuple(p + [0, 0, 0.01])
+            )
 
     def _replay_attempt(self) -> None:
         res = self.session.replay_attempt(self._selected_attempt())
@@ -619,6 +666,7 @@ class GraspApp:
                     if self._motion is not None:  # another scene: the motion on screen is over
                         self.close_motion(redraw=False)
                     self.frame_view()
+                self._draw_contacts()
                 if self._motion is None:  # while a recorded motion is on screen, only the panels
                     if have_sim:
                         self._draw_objects()
@@ -1086,7 +1134,8 @@ class GraspApp:
                 f"**Grasp #{s.selected}** · quality {g.quality:.3f} · width {1000 * g.width:.1f} mm  \n"
                 f"position [{p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}] m  \n"
                 f"orientation xyzw [{q[0]:.3f}, {q[1]:.3f}, {q[2]:.3f}, {q[3]:.3f}]  \nvoxel {g.voxel_index}"
-                + (f"  \n⚠ collision check: {g.collision}" if g.collision else ""),
+                + (f"  \n⚠ collision check: {g.collision}" if g.collision else "")
+                + self._network_view(g),
             )
             if self.grasp_list.value != labels[s.selected]:
                 self.grasp_list.value = labels[s.selected]  # type: ignore[misc]
@@ -1097,10 +1146,17 @@ class GraspApp:
         r = s.last_result
         if r is not None:
             colour = "green" if r.success else "red"
+            why = s.explained.explain() if s.explained is not None else []
             self._set_content(
                 self.outcome,
                 f"<span style='color:{colour}'>**{r.reason}**</span> · width {1000 * r.width:.1f} mm"
-                + (f" · removed `{r.removed}`" if r.removed else ""),
+                + (f" · removed `{r.removed}`" if r.removed else "")
+                + "".join(f"  \n{line}" for line in why)
+                + (
+                    "  \n(contacts drawn: red on the approach, orange at the close, green after the lift)"
+                    if why
+                    else ""
+                ),
             )
         else:
             self._set_content(self.outcome, "No grasp executed on this scene yet.")

@@ -126,6 +126,9 @@ class Session:
         self.planner = "vgn"
         self.detector: Detector | None = None
         self.detections = Detections()
+        #: the attempt whose explanation (contacts, finger gap) the page shows: the last one
+        #: executed here, or the one opened from the failure browser; None on a new scene
+        self.explained: Attempt | None = None
         #: a second checkpoint detecting on the same scan with the same settings (compare)
         self.compare_checkpoint: Path | None = None
         self.compare_detector: Detector | None = None
@@ -274,6 +277,7 @@ class Session:
             self.seed = int(self.seed + 1 if seed is None else seed)
             sim.reset(n, np.random.default_rng(self.seed), seed=self.seed)
             self.scene_serial += 1
+            self.explained = None
             self.mode = "sim"
             self.last_result, self._undo = None, None  # nothing on this scene to undo
             self.round_stats = Counter(placed=sim.num_objects)
@@ -305,6 +309,7 @@ class Session:
                 objects = self.objects_name  # the scene lists its own URDF files; the set only names it
             sim = self._set_scene(kind, objects, state, name=name)
             self.scene_serial += 1
+            self.explained = None
             self.mode = "sim"
             self.last_result = None
             self._undo = None
@@ -359,6 +364,7 @@ class Session:
         )
         self.mode = "observation"
         self.scene_serial += 1
+        self.explained = None
         self.last_result, self._undo = None, None
         self._detect()
 
@@ -543,10 +549,13 @@ class Session:
             timings_ms=dict(self.detections.timings_ms, execution=exec_ms),
             scene=before,
             payload=payload,
+            contacts=[c.to_dict() for c in res.contacts],
+            close_width=res.close_width,
         )
         if self.run_dir is not None:  # the failure browser showed a loaded run: now this session's
             self.attempts, self.run_dir, self.run_summary = deque(maxlen=MAX_ATTEMPTS), None, None
         self.attempts.append(self._undo.attempt)
+        self.explained = self._undo.attempt
         self.scan()
         return res
 
@@ -571,7 +580,7 @@ class Session:
             if self.attempts and self.attempts[-1] is undo.attempt:
                 self.attempts.pop()
             self._undo = None
-            self.last_result = None
+            self.last_result, self.explained = None, None
             self._detect_rng_seed = undo.detect_seed - 1  # the scan counts it up again: the same grasps
             self.scan()
 
@@ -771,6 +780,7 @@ class Session:
                 idx = 0
             self.selected = idx
             self.state_before_execute = a.scene
+            self.explained = a
             return a
 
     def replay_attempt(self, i: int) -> ExecutionResult:

@@ -231,6 +231,16 @@ def test_failures_tab_counts_and_describes_attempts(page, app_server):
     a = session.attempts[0]
     assert a.describe() in str(app.f_list.options[0])
     assert "from vertical" in a.describe() and a.reason in a.describe()
+    # opening it shows why, in 3D: the contacts where they were, and the finger gap
+    choose(page, app.f_list, str(app.f_list.options[0]))
+    page.get_by_role("button", name="Open attempt").click()
+    page.wait_for_function("() => document.body.innerText.includes('finger gap at the close')", timeout=60000)
+    wait_for(lambda: session.busy is None, timeout=60, what="the attempt to open")
+    if session.explained.contacts:
+        wait_for(lambda: has_node(page, "/contacts/points"), what="the contacts in the page")
+    # the network's view of the selected (executed) grasp
+    page.get_by_role("tab", name="Grasps").click()
+    page.wait_for_function("() => document.body.innerText.includes('after smoothing')", timeout=30000)
 
 
 def test_export_downloads_valid_json(page, app_server):

@@ -163,3 +163,30 @@ def test_gate_toy_run_reports_and_resumes(tmp_path, vgn_data, reference_ckpt, go
     # another seed is a new run
     assert gate.main(argv[:5] + ["4"] + argv[6:]) == 0
     assert "(reused)" not in capsys.readouterr().out
+
+
+def test_attempt_records_keep_the_deciding_contacts(tmp_path, good_ckpt):
+    """Record version 2: each attempt keeps the hand's contacts at the moments that decided it
+    and the finger gap at the close; a version 1 line (no contacts) still reads."""
+    from vgn.attempts import Attempt
+
+    run_benchmark(cfg(tmp_path / "run", good_ckpt), print_table=False)
+    lines = [json.loads(x) for x in (tmp_path / "run" / "attempts.jsonl").read_text().splitlines()]
+    assert lines and all(x["record_version"] == 2 and isinstance(x["contacts"], list) for x in lines)
+    attempts = load_attempts(tmp_path / "run")
+    for a in attempts:
+        assert a.close_width is not None and 0.0 <= a.close_width <= 0.081
+        phases = {c["phase"] for c in a.contacts}
+        if a.success:  # it held something after the lift, and the fingers closed on it
+            assert "lift" in phases and "close" in phases
+            assert any(c["body"] == a.removed for c in a.contacts if c["phase"] == "lift")
+        text = a.explain()
+        assert any("finger gap at the close" in t for t in text)
+    old = dict(lines[0])
+    for k in ("record_version", "contacts", "close_width"):
+        del old[k]
+    a1 = Attempt.from_json(old)
+    assert a1.contacts is None and "no contacts recorded" in a1.explain()[0]
+    bad = dict(lines[0], contacts=[{"phase": "close", "body": "x", "point": [0, 0]}])
+    with pytest.raises(Exception, match="contacts\\[0\\]"):
+        Attempt.from_json(bad)

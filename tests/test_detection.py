@@ -172,3 +172,16 @@ def test_test_time_augmentation_turns_the_outputs_back_and_averages():
     assert net.calls == 5 and det.volumes is not None and det.volumes.tta == 4
     with pytest.raises(ConfigError, match="tta"):
         DetectionParams(tta=3)
+
+
+def test_grasp_view_reports_the_networks_numbers():
+    q = np.zeros((40, 40, 40), np.float32)
+    q[8:13, 8:13, 8:13] = 0.9
+    q[10, 10, 10] = 0.97  # a peak the smoothing lowers
+    det = Detector(CountingNet(q), DetectionParams(sigma=1.0, threshold=0.5, collision="off", border=0))
+    d = det.detect(np.full((1, 40, 40, 40), 0.75, np.float32), VS)
+    best = max(d, key=lambda g: g.quality)
+    v = det.grasp_view(best, d)
+    assert v["raw_quality"] == pytest.approx(0.97)  # as the network gave it
+    assert v["processed_quality"] == pytest.approx(best.quality) and v["processed_quality"] < 0.97  # smoothed
+    assert v["predicted_width"] == pytest.approx(4.0 * VS) and v["rank"] == 1 and v["of"] == len(d)

@@ -5,7 +5,11 @@ round (None for the app's own attempts), attempt index in its round, success, re
 :class:`~vgn.sim.execution.Outcome` value), the finger width at the end (m), the object
 removed, the executed grasp (:meth:`vgn.grasp.Grasp.to_dict`), the number of detections,
 timings (ms), the scene before the attempt (a scene document, :mod:`vgn.sim.scene_file`)
-and ``file``, its npz payload's path relative to the run directory (or None).
+and ``file``, its npz payload's path relative to the run directory (or None). Since record
+version 2 (``record_version``; lines without it are version 1 and still read) also
+``contacts``, the hand's contacts at the moments that decided the outcome
+(:class:`~vgn.sim.execution.ContactRecord`), and ``close_width``, the finger opening when
+the fingers stopped closing (m).
 
 The payload (:class:`AttemptPayload`, ``attempts/rRRRR_aAA.npz``): ``grid`` (1, 40, 40, 40)
 float16, ``extrinsics`` (n, 4, 4) T_cam_world, the detections as ``positions`` (K, 3),
@@ -38,6 +42,8 @@ __all__ = [
     "compare_runs",
 ]
 
+#: the version of the attempts.jsonl lines written now (1: no contacts, no close_width)
+RECORD_VERSION = 2
 #: the fields every attempts.jsonl line has
 REQUIRED = ("round", "attempt", "success", "reason", "grasp", "scene")
 
@@ -112,6 +118,8 @@ class Attempt:
     file: str | None = None
     payload: AttemptPayload | None = None
     run_dir: Path | None = None
+    contacts: list[dict[str, Any]] | None = None  # ContactRecord.to_dict()s; None: not recorded
+    close_width: float | None = None
 
     def describe(self) -> str:
         """One line for a list of attempts: where, the outcome, and what the grasp was (its
@@ -134,6 +142,28 @@ class Attempt:
             parts.append(f"check: {self.grasp.collision}")
         return f"{where}: {self.reason} · " + ", ".join(parts)
 
+    def explain(self) -> list[str]:
+        """Why it ended as it did, from the contacts recorded at the deciding moments (one
+        line per phase), and the finger gap at the close beside the predicted width; an
+        attempt of record version 1 says that it has no contacts."""
+        if self.contacts is None:
+            return ["no contacts recorded (a record from before record version 2)"]
+        lines = []
+        names = {"pregrasp": "at the pre-grasp pose", "approach": "where the approach stopped",
+                 "close": "when the fingers stopped", "lift": "after the lift"}  # fmt: skip
+        for phase in ("pregrasp", "approach", "close", "lift"):
+            cs = [c for c in self.contacts if c["phase"] == phase]
+            if not cs and phase not in ("close", "lift"):
+                continue
+            bodies = sorted({c["body"] for c in cs})
+            what = ", ".join(f"{b} ({sum(c['body'] == b for c in cs)} points)" for b in bodies) or "nothing"
+            lines.append(f"{names[phase]}: the hand touched {what}")
+        if self.close_width is not None:
+            lines.append(
+                f"finger gap at the close {1000 * self.close_width:.1f} mm, predicted width {1000 * self.grasp.width:.1f} mm"
+            )
+        return lines
+
     def to_json(self) -> dict[str, Any]:
         """The attempts.jsonl line."""
         return {
@@ -148,6 +178,9 @@ class Attempt:
             "timings_ms": dict(self.timings_ms),
             "scene": self.scene,
             "file": self.file,
+            "record_version": RECORD_VERSION,
+            "contacts": self.contacts,
+            "close_width": self.close_width,
         }
 
     @classmethod
@@ -185,6 +218,8 @@ class Attempt:
             rec.get("file"),
             None,
             run_dir,
+            _contacts(rec.get("contacts"), where),
+            None if rec.get("close_width") is None else float(rec["close_width"]),
         )
 
     def load_payload(self) -> AttemptPayload | None:
@@ -201,6 +236,29 @@ class Attempt:
     def written(self, file: str | None) -> Attempt:
         """This attempt as written to a run: its payload in ``file`` (None: not written)."""
         return replace(self, file=file, payload=None)
+
+
+def _contacts(raw: Any, where: str) -> list[dict[str, Any]] | None:
+    """A record's contacts, checked (None for version 1 records, which have none)."""
+    if raw is None:
+        return None
+    if not isinstance(raw, list):
+        raise AttemptError(f"{where}: contacts: expected a list")
+    out = []
+    for k, c in enumerate(raw):
+        try:
+            point, normal = [float(v) for v in c["point"]], [float(v) for v in c["normal"]]
+            if len(point) != 3 or len(normal) != 3:
+                raise ValueError("point and normal need 3 numbers")
+            out.append(
+                {"phase": str(c["phase"]), "body": str(c["body"]), "point": point, "normal": normal,
+                 "force": float(c.get("force", 0.0))}
+            )  # fmt: skip
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise AttemptError(
+                f"{where}: contacts[{k}]: expected phase, body, point and normal ({exc})"
+            ) from None
+    return out
 
 
 def load_attempts(run_dir: str | Path) -> list[Attempt]:

@@ -250,6 +250,8 @@ def run_round(
                 scene=state,
                 file=attempt_file(r, a),
                 payload=payload,
+                contacts=[c.to_dict() for c in res.contacts],
+                close_width=res.close_width,
             )
         )
         if on_attempt is not None:

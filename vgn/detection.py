@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass, replace
-from typing import TYPE_CHECKING, Literal, get_args
+from typing import TYPE_CHECKING, Any, Literal, get_args
 
 import numpy as np
 from scipy import ndimage
@@ -400,6 +400,26 @@ class Detector:
             self.params.to_dict(),
             rejected,
         )
+
+    def grasp_view(self, grasp: Grasp, detections: Detections | None = None) -> dict[str, Any] | None:
+        """The network's view of one of the last detection's grasps: its voxel's quality as
+        the network gave it and after the post-processing, the predicted width (m), and its
+        rank among ``detections`` (by quality, 1 = best); None without volumes or voxel."""
+        if self.volumes is None or grasp.voxel_index is None:
+            return None
+        i, j, k = grasp.voxel_index
+        processed = self.processed_quality
+        out: dict[str, Any] = {
+            "raw_quality": float(self.volumes.quality[i, j, k]),
+            "processed_quality": None if processed is None else float(processed[i, j, k]),
+            "predicted_width": float(self.volumes.width[i, j, k]) * self.volumes.voxel_size,
+            "sigma": self.params.sigma,
+        }
+        if detections is not None and len(detections):
+            q = detections.qualities
+            out["rank"] = int(np.sum(q > grasp.quality)) + 1
+            out["of"] = len(detections)
+        return out
 
     def _check_collisions(
         self, grasps: list[Grasp], *, reject: bool = False

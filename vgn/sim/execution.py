@@ -28,6 +28,7 @@ __all__ = [
     "FAILURE_REASONS",
     "Recording",
     "ExecutionResult",
+    "ContactRecord",
     "CloseHooks",
     "execute_grasp",
     "pregrasp_pose",
@@ -81,11 +82,47 @@ class Recording:
         }
 
 
+@dataclass(frozen=True)
+class ContactRecord:
+    """A contact of the hand at a moment that decides the outcome (``phase``: "pregrasp"
+    (the open hand, 5 cm back), "approach" (where the move in stopped), "close" (the fingers
+    stopped), "lift" (the end of the lift)): the body touched (its object name, or
+    "table"), the point on it (world frame, m), the contact normal on it (pointing at the
+    hand) and the normal force (N)."""
+
+    phase: str
+    body: str
+    point: tuple[float, float, float]
+    normal: tuple[float, float, float]
+    force: float
+
+    def to_dict(self) -> dict:
+        return {
+            "phase": self.phase,
+            "body": self.body,
+            "point": list(self.point),
+            "normal": list(self.normal),
+            "force": self.force,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict) -> ContactRecord:
+        return cls(
+            str(d["phase"]),
+            str(d["body"]),
+            tuple(float(v) for v in d["point"]),  # type: ignore[arg-type]
+            tuple(float(v) for v in d["normal"]),  # type: ignore[arg-type]
+            float(d.get("force", 0.0)),
+        )
+
+
 @dataclass
 class ExecutionResult:
     """What a grasp trial did: whether it succeeded and why not (``reason``), the finger
     opening at the end (m; the maximum opening when it failed), the name of the object it
-    removed, its recorded motion, and the physics steps it took."""
+    removed, its recorded motion, the physics steps it took, and (the benchmark's and the
+    app's executions, which allow contacts) the hand's contacts at the moments that decide
+    the outcome and the finger opening when the fingers stopped closing (``close_width``, m)."""
 
     success: bool
     reason: Outcome
@@ -93,6 +130,8 @@ class ExecutionResult:
     removed: str | None = None
     recording: Recording | None = None
     steps: int = 0
+    contacts: list[ContactRecord] = field(default_factory=list)
+    close_width: float | None = None
 
 
 class CloseHooks(Protocol):
@@ -182,6 +221,29 @@ def execute_grasp(
             if counter[0] % record_every == 0:
                 snap()
 
+    contacts: list[ContactRecord] = []
+    close_width: list[float] = []
+
+    def note_contacts(phase: str) -> None:
+        """Keep the hand's contacts now (only where contacts are allowed: not in data generation)."""
+        if not allow_contact:
+            return
+        for c in g.contacts():
+            body = (
+                "table"
+                if c.body_b == sim.table.uid
+                else (sim.objects[c.body_b].name if c.body_b in sim.objects else f"body {c.body_b}")
+            )
+            contacts.append(
+                ContactRecord(
+                    phase,
+                    body,
+                    tuple(float(v) for v in c.point),  # type: ignore[arg-type]
+                    tuple(float(v) for v in c.normal),  # type: ignore[arg-type]
+                    float(c.force),
+                )
+            )
+
     def finish(success: bool, reason: Outcome, width: float, removed: str | None = None) -> ExecutionResult:
         steps = int(round((world.sim_time - t0) / world.dt))
         if record:
@@ -189,7 +251,9 @@ def execute_grasp(
         g.park()
         if remove:
             sim.remove_and_wait()
-        return ExecutionResult(success, reason, width, removed, rec, steps)
+        return ExecutionResult(
+            success, reason, width, removed, rec, steps, contacts, close_width[0] if close_width else None
+        )
 
     if approach is not None:
         blocked = approach(T_world_grasp)
@@ -202,9 +266,13 @@ def execute_grasp(
         if record:
             snap()
         pregrasp_contact = g.in_contact()
+        if pregrasp_contact:
+            note_contacts("pregrasp")
         if pregrasp_contact and not allow_contact:
             return finish(False, Outcome.COLLISION_PREGRASP, g.max_opening_width)
         touched = g.move_tcp_xyz(T_world_grasp, abort_on_contact=True, on_step=on_step)
+        if touched:
+            note_contacts("approach")
         if touched and not allow_contact:
             return finish(False, Outcome.COLLISION_APPROACH, g.max_opening_width)
 
@@ -214,6 +282,9 @@ def execute_grasp(
     if hooks is not None:
         hooks.before_close()
     g.close(on_step=on_step, abort_if=abort_if)
+    if allow_contact:
+        close_width.append(g.read_width())
+        note_contacts("close")
     if hooks is not None:
         hooks.after_close()
     closed_on_something = g.read_width() > min_width
@@ -227,12 +298,13 @@ def execute_grasp(
             return abort_if is not None and abort_if()
 
     g.move_tcp_xyz(T_world_retreat, abort_on_contact=False, on_step=on_step, abort_if=lift_check)
-    contacts, width = g.contacts(), g.read_width()
+    held, width = g.contacts(), g.read_width()
+    note_contacts("lift")
 
-    if contacts and width > min_width:
+    if held and width > min_width:
         removed = None
         if remove:
-            for c in contacts:
+            for c in held:
                 if c.body_b in sim.objects:
                     removed = sim.objects[c.body_b].name
                     sim.remove_object(c.body_b)
