@@ -348,9 +348,10 @@ class GraspApp:
             self.compare_info = gui.add_markdown("")
             self.grasp_colour = gui.add_dropdown(
                 "Colour grasps by",
-                ("quality", "rank"),
+                ("quality", "rank", "outcome"),
                 initial_value="quality",
-                hint="quality: red (0) to green (1); rank: bright cyan (executed first) to dark blue",
+                hint="quality: red (0) to green (1); rank: bright cyan (executed first) to dark blue; "
+                "outcome: an opened attempt's executed grasp green (success) or red, the others grey",
             )
             self.grasp_bar = gui.add_markdown(self._grasp_legend("quality"))
             self.show_frames = gui.add_checkbox("Show grasp frames", False)
@@ -428,6 +429,13 @@ class GraspApp:
             self.f_reason = gui.add_dropdown(
                 "Reason", ("all",) + FAILURE_REASONS + (Outcome.SUCCESS,), initial_value="all"
             )
+            self.f_touched = gui.add_dropdown(
+                "Touched on the approach",
+                ("anything", "the table", "an object", "nothing"),
+                initial_value="anything",
+                hint="what the hand touched before the fingers closed (recorded contacts, record version 2)",
+            )
+            self.f_touched.on_update(lambda _: self._refresh_attempts())
             self.f_counts = gui.add_markdown("")
             self.f_list = gui.add_dropdown("Attempt", ("(none)",))
             for h in (self.f_outcome, self.f_reason):
@@ -601,7 +609,9 @@ class GraspApp:
         cols = np.array([colours.get(c["phase"], (255, 255, 255)) for c in a.contacts], np.uint8)
         sc.add_point_cloud("/contacts/points", pts, cols, point_size=0.006, point_shape="circle")
         segs = np.stack([pts, pts + 0.02 * normals], axis=1)
-        sc.add_line_segments("/contacts/normals", segs, np.repeat(cols[:, None, :], 2, axis=1), thickness=0.0015)
+        sc.add_line_segments(
+            "/contacts/normals", segs, np.repeat(cols[:, None, :], 2, axis=1), thickness=0.0015
+        )
         seen = set()
         for c, p in zip(a.contacts, pts):
             key = (c["phase"], c["body"])
@@ -865,12 +875,27 @@ class GraspApp:
                 "Grasps by rank: <span style='color:#00e6ff'>■</span> executed first → "
                 "<span style='color:#141e6e'>■</span> last; magenta: selected"
             )
+        if mode == "outcome":
+            return (
+                "Grasps by outcome (an opened or executed attempt): <span style='color:#00c800'>■</span> "
+                "succeeded, <span style='color:#e60000'>■</span> failed, grey: not executed"
+            )
         return "Grasps by quality; magenta: selected" + colorbar_html("grasps")
 
     def _grasp_colors(self) -> np.ndarray:
         det = self.session.detections
         mode = self.grasp_colour.value
-        colors = rank_colors(len(det)) if mode == "rank" else quality_colors(det.qualities)
+        if mode == "rank":
+            colors = rank_colors(len(det))
+        elif mode == "outcome":
+            colors = np.tile(np.array(REJECTED, np.uint8), (len(det), 1))
+            a = self.session.explained
+            if a is not None:
+                for k, g in enumerate(det):
+                    if np.allclose(g.pose.translation, a.grasp.pose.translation, atol=1e-5):
+                        colors[k] = (0, 200, 0) if a.success else (230, 0, 0)
+        else:
+            colors = quality_colors(det.qualities)
         colors = colors.reshape(-1, 3)
         if self.session.selected is not None:
             colors[self.session.selected] = HIGHLIGHT
@@ -890,8 +915,8 @@ class GraspApp:
                 h.visible = bool(self.show_first.value)
         if self._changed("grasps", (det,), (self.show_frames.value,)):
             self._draw_grippers()
-            self._changed("selection", (det,), (self.session.selected, mode))
-        elif self._changed("selection", (det,), (self.session.selected, mode)):
+            self._changed("selection", (det, self.session.explained), (self.session.selected, mode))
+        elif self._changed("selection", (det, self.session.explained), (self.session.selected, mode)):
             colors = self._grasp_colors()
             colors = np.concatenate([colors, np.zeros((self._grippers_cap - len(colors), 3), np.uint8)])
             for h in self._grasp_handles:  # palm, stem, fingers: recoloured in place
@@ -1187,7 +1212,12 @@ class GraspApp:
             if attempts
             else "No attempts yet.",
         )
-        idx = self.session.filter_attempts(outcome=self.f_outcome.value, reason=self.f_reason.value)
+        touched = {"anything": "all", "the table": "table", "an object": "object", "nothing": "nothing"}
+        idx = self.session.filter_attempts(
+            outcome=self.f_outcome.value,
+            reason=self.f_reason.value,
+            touched=touched[str(self.f_touched.value)],
+        )
         opts = tuple(f"#{i} {attempts[i].describe()}" for i in idx) or ("(none)",)
         if tuple(self.f_list.options) != opts:
             self.f_list.options = opts

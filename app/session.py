@@ -727,9 +727,13 @@ class Session:
             }
             return self.run_comparison
 
-    def filter_attempts(self, *, outcome: str = "all", reason: str = "all") -> list[int]:
+    def filter_attempts(
+        self, *, outcome: str = "all", reason: str = "all", touched: str = "all"
+    ) -> list[int]:
         """Indices of the attempts with ``outcome`` ("all", "success", "failure", or
-        "differs": those whose outcome differs in the run compared with) and ``reason``."""
+        "differs": those whose outcome differs in the run compared with), ``reason``, and
+        what the hand ``touched`` before the fingers closed ("all", "table", "object",
+        "nothing"; attempts without recorded contacts match only "all")."""
         with self.lock:
             out = []
             differs = {d[2] for d in (self.run_comparison or {}).get("differ", [])}
@@ -742,6 +746,16 @@ class Session:
                     continue
                 if reason != "all" and a.reason != reason:
                     continue
+                if touched != "all":
+                    if a.contacts is None:
+                        continue
+                    bodies = {c["body"] for c in a.contacts if c["phase"] in ("pregrasp", "approach")}
+                    if touched == "table" and "table" not in bodies:
+                        continue
+                    if touched == "object" and not (bodies - {"table"}):
+                        continue
+                    if touched == "nothing" and bodies:
+                        continue
                 out.append(i)
             return out
 

@@ -297,6 +297,16 @@ def test_two_benchmark_runs_side_by_side(tmp_path, good_ckpt):
         assert s.filter_attempts(outcome="differs") == [d[2] for d in c["differ"]]
         with pytest.raises(AppError, match="seed"):
             s.compare_with_run(tmp_path / "c")
+        # what the hand touched on the approach: every attempt touched nothing, or the table or an object
+        every = set(s.filter_attempts())
+        nothing = set(s.filter_attempts(touched="nothing"))
+        touched = set(s.filter_attempts(touched="table")) | set(s.filter_attempts(touched="object"))
+        assert nothing | touched == every and not nothing & touched
+        for i in s.filter_attempts(touched="table"):
+            assert any(
+                c["body"] == "table" and c["phase"] in ("pregrasp", "approach")
+                for c in s.attempts[i].contacts
+            )
         s.load_run(tmp_path / "a")  # a new run to browse: no comparison
         assert s.run_comparison is None and s.filter_attempts(outcome="differs") == []
     finally:
