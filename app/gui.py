@@ -932,7 +932,7 @@ class GraspApp:
             return
         g = det[i]
         if self._hand is None:
-            self._hand = self._draw_hand("/selected", g.pose, g.width, color=HIGHLIGHT, opacity=0.6)
+            self._hand = self._draw_hand("/selected", g.pose, g.width, color=HIGHLIGHT, opacity=0.4)
         frame, left, right = self._hand
         frame.position, frame.wxyz = tuple(g.pose.translation), _wxyz(g.pose)
         left.position, right.position = (0.0, g.width / 2, 0.0), (0.0, -g.width / 2, 0.0)

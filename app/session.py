@@ -838,7 +838,7 @@ class Session:
             t = self.detections.timings_ms
             if t:
                 lines.append(
-                    f"{len(self.detections)} grasps · integration {t.get('integration', 0):.0f} ms · "
+                    f"{len(self.detections)} grasp{'' if len(self.detections) == 1 else 's'} · integration {t.get('integration', 0):.0f} ms · "
                     f"network {t.get('network', 0):.0f} ms · post-processing {t.get('postprocess', 0):.1f} ms"
                     + (f" · collision check {t['collision']:.1f} ms" if t.get("collision") else "")
                 )

@@ -3,9 +3,12 @@
 .venv/bin/python bench/screenshot.py [--out-dir docs]
 
 Writes ``screenshot.png`` (the default page: the Detection tab, the camera framing the pile),
-``screenshot_slice.png`` (the quality volume as a slice, with its colour bar) and
+``screenshot_slice.png`` (the quality volume as a slice, with its colour bar),
 ``screenshot_depth.png`` (one of the scan's depth images in the Sensing tab, grasps coloured
-by rank, the rejected ones faded).
+by rank), ``screenshot_failure.png`` (the first failed attempt of up to 30 steps on piles of
+everyday/test objects, opened in the failure browser with its contacts) and, with ``--compare CKPT``, ``screenshot_compare.png``
+(the second checkpoint's grasps beside the first's). The README's comparison picture uses an
+earlier shipped checkpoint: ``git show a1abae7:checkpoints/vgn_ours.pt > /tmp/obj70.pt``.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=3)
     ap.add_argument("--objects", default="blocks")
     ap.add_argument("--threshold", type=float, default=0.8)
+    ap.add_argument("--compare", help="a second checkpoint for the comparison picture")
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
@@ -29,7 +33,10 @@ def main() -> None:
 
     out = Path(args.out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    server, session, app = start(["--port", "0", "--seed", str(args.seed), "--objects", args.objects])
+    ckpts = ["--checkpoint", str(Path(__file__).resolve().parents[1] / "checkpoints" / "vgn_ours.pt")]
+    if args.compare:
+        ckpts += [args.compare]
+    server, session, app = start(["--port", "0", "--seed", str(args.seed), "--objects", args.objects, *ckpts])
     session.set_params(threshold=args.threshold)
     app.eps.value = args.threshold
     app.redraw()
@@ -59,9 +66,46 @@ def main() -> None:
         page.get_by_role("tab", name="Sensing").click()
         time.sleep(4)
         page.screenshot(path=str(out / "screenshot_depth.png"))
+        app.depth_view.value = "(none)"
+        app.grasp_colour.value = "quality"
+        if args.compare:
+            session.set_compare_checkpoint(args.compare)
+            app.compare.value = args.compare
+            app.redraw()
+            page.get_by_role("tab", name="Detection").click()
+            time.sleep(2)
+            page.get_by_text("at the same spot").scroll_into_view_if_needed()
+            time.sleep(2)
+            page.screenshot(path=str(out / "screenshot_compare.png"))
+            session.set_compare_checkpoint(None)
+            app.compare.value = "(none)"
+        failed = None
+        session.new_scene(kind="pile", objects="everyday/test", seed=args.seed)  # where failures are
+        for k in range(30):
+            res = session.step()
+            if res is None:
+                session.new_scene(kind="pile", objects="everyday/test", seed=args.seed + 1 + k)
+                continue
+            if not res.success:
+                failed = len(session.attempts) - 1
+                break
+        if failed is not None:
+            app.f_outcome.value = "failure"
+            app.redraw()
+            app.f_list.value = next(o for o in app.f_list.options if o.startswith(f"#{failed} "))
+            app._open_attempt()
+            app.grasp_colour.value = "outcome"
+            app.redraw()
+            page.get_by_role("tab", name="Failures").click()
+            time.sleep(2)
+            page.get_by_text("finger gap at the close").scroll_into_view_if_needed()
+            time.sleep(2)
+            page.screenshot(path=str(out / "screenshot_failure.png"))
+        else:
+            print("no failure in 30 steps: no screenshot_failure.png")
         ctx.close()
     server.stop()
-    print(f"wrote {out}/screenshot.png, screenshot_slice.png, screenshot_depth.png")
+    print(f"wrote the pictures in {out}")
 
 
 if __name__ == "__main__":
