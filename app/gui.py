@@ -940,7 +940,6 @@ class GraspApp:
 
     def _draw_compare(self) -> None:
         """The second checkpoint's grasps (orange, translucent), and what the two share."""
-        sc = self.server.scene
         s = self.session
         for h in self._compare_handles:
             h.remove()
@@ -959,50 +958,47 @@ class GraspApp:
             f"({only_a}) · only the second: {len(c['only_b'])}",
         )
         grasps = list(s.compare_detections) if self.show_second.value else []
-        if not grasps:
-            return
-        colors = np.tile(np.array(COMPARE, np.uint8), (len(grasps), 1))
-        for name, mesh, q, p, scale in self._schematic_specs(grasps, len(grasps)):
-            h = sc.add_batched_meshes_simple(
-                f"/compare/{name}",
-                np.asarray(mesh.vertices, np.float32),
-                np.asarray(mesh.faces, np.uint32),
-                batched_wxyzs=q,
-                batched_positions=np.asarray(p, np.float32),
-                batched_scales=scale,
-                batched_colors=colors,
-                opacity=0.6,
-                lod="off",
-                cast_shadow=False,
-            )
-            self._compare_handles.append(h)
+        self._compare_handles = self._draw_plain_set("/compare", grasps, COMPARE, 0.6)
 
     def _draw_rejected(self) -> None:
         """The grasps the collision check left out, faded and grey; a click names what the
         hand would hit."""
-        sc = self.server.scene
         for h in self._rejected_handles:
             h.remove()
         self._rejected_handles = []
         rejected = self.session.detections.rejected if self.show_rejected.value else []
-        if not rejected:
-            return
-        colors = np.tile(np.array(REJECTED, np.uint8), (len(rejected), 1))
-        for name, mesh, q, p, scale in self._schematic_specs(rejected, len(rejected)):
-            h = sc.add_batched_meshes_simple(
-                f"/rejected/{name}",
+        self._rejected_handles = self._draw_plain_set(
+            "/rejected", rejected, REJECTED, 0.35, on_click=self._rejected_clicked
+        )
+
+    def _draw_plain_set(self, root: str, grasps: list, color, opacity: float, *, on_click=None) -> list:
+        """Schematic hands of one colour and opacity under ``root`` (made anew: these sets
+        change rarely); returns their handles."""
+        if not grasps:
+            return []
+        colors = np.tile(np.array(color, np.uint8), (len(grasps), 1))
+        return self._add_hands(root, self._schematic_specs(grasps, len(grasps)), colors, opacity, on_click)
+
+    def _add_hands(self, root: str, specs: list[tuple], colors, opacity: float | None, on_click) -> list:
+        """The four batched meshes of :meth:`_schematic_specs` under ``root``; their handles."""
+        handles = []
+        for name, mesh, q, p, scale in specs:
+            h = self.server.scene.add_batched_meshes_simple(
+                f"{root}/{name}",
                 np.asarray(mesh.vertices, np.float32),
                 np.asarray(mesh.faces, np.uint32),
                 batched_wxyzs=q,
                 batched_positions=np.asarray(p, np.float32),
                 batched_scales=scale,
                 batched_colors=colors,
-                opacity=0.35,
+                opacity=opacity,
                 lod="off",
-                cast_shadow=False,
+                cast_shadow=opacity is None,
             )
-            h.on_click(self._rejected_clicked)
-            self._rejected_handles.append(h)
+            if on_click is not None:
+                h.on_click(on_click)
+            handles.append(h)
+        return handles
 
     def _rejected_clicked(self, ev) -> None:
         rejected = self.session.detections.rejected
@@ -1068,20 +1064,7 @@ class GraspApp:
         else:
             for h in self._grasp_handles:
                 h.remove()
-            self._grasp_handles = []
-            for name, mesh, q, p, scale in specs:
-                h = sc.add_batched_meshes_simple(
-                    f"/grasps/{name}",
-                    np.asarray(mesh.vertices, np.float32),
-                    np.asarray(mesh.faces, np.uint32),
-                    batched_wxyzs=q,
-                    batched_positions=np.asarray(p, np.float32),
-                    batched_scales=scale,
-                    batched_colors=colors,
-                    lod="off",
-                )
-                h.on_click(self._grasp_clicked)
-                self._grasp_handles.append(h)
+            self._grasp_handles = self._add_hands("/grasps", specs, colors, None, self._grasp_clicked)
             self._grippers_cap = cap
         sc.remove_by_name("/grasps/frames")
         if self.show_frames.value and n:

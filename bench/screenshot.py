@@ -47,25 +47,26 @@ def main() -> None:
         if note.count():
             note.locator("button").click()
         app.frame_view()
-        page.get_by_role("tab", name="Detection").click()
-        time.sleep(4)
-        page.screenshot(path=str(out / "screenshot.png"))
+
+        def shot(tab: str, name: str) -> None:
+            page.get_by_role("tab", name=tab).click()
+            time.sleep(4)
+            page.screenshot(path=str(out / name))
+
+        shot("Detection", "screenshot.png")
         app.quality_view.value = "slice"
         app.slice_axis.value = "z"
         best = max(session.detections, key=lambda g: g.quality, default=None)
         app.slice_index.value = best.voxel_index[2] if best is not None and best.voxel_index else 12
         app.quality_min.value = 0.3
         app.redraw()
-        time.sleep(4)
-        page.screenshot(path=str(out / "screenshot_slice.png"))
+        shot("Detection", "screenshot_slice.png")
         app.quality_view.value = "points"
         app.quality_min.value = 0.7
         app.grasp_colour.value = "rank"
         app.depth_view.value = app.depth_view.options[1]
         app.redraw()
-        page.get_by_role("tab", name="Sensing").click()
-        time.sleep(4)
-        page.screenshot(path=str(out / "screenshot_depth.png"))
+        shot("Sensing", "screenshot_depth.png")
         app.depth_view.value = "(none)"
         app.grasp_colour.value = "quality"
         if args.compare:
