@@ -141,6 +141,7 @@ class GraspApp:
         self._grasp_handles: list = []  # the grippers' four batched meshes
         self._rejected_handles: list = []  # the rejected grasps' batched meshes
         self._compare_handles: list = []  # the second checkpoint's grasps' batched meshes
+        self._rejected_cap = self._compare_cap = 0  # the instances those hold
         self._grippers_cap = 0  # the instances they hold
         self._drawn: dict[str, tuple] = {}  # layer -> (sources, values) it was drawn from
         self._hand: tuple | None = None  # the selected grasp's Panda hand: (frame, left, right), made once
@@ -941,10 +942,10 @@ class GraspApp:
     def _draw_compare(self) -> None:
         """The second checkpoint's grasps (orange, translucent), and what the two share."""
         s = self.session
-        for h in self._compare_handles:
-            h.remove()
-        self._compare_handles = []
         if s.compare_detector is None:
+            for h in self._compare_handles:
+                h.remove()
+            self._compare_handles, self._compare_cap = [], 0
             self._set_content(self.compare_info, "")
             return
         c = s.comparison()
@@ -958,26 +959,49 @@ class GraspApp:
             f"({only_a}) · only the second: {len(c['only_b'])}",
         )
         grasps = list(s.compare_detections) if self.show_second.value else []
-        self._compare_handles = self._draw_plain_set("/compare", grasps, COMPARE, 0.6)
+        colors = np.tile(np.array(COMPARE, np.uint8), (len(grasps), 1))
+        self._compare_handles, self._compare_cap, _ = self._update_hands(
+            "/compare", self._compare_handles, self._compare_cap, grasps, colors, 0.6, None
+        )
 
     def _draw_rejected(self) -> None:
         """The grasps the collision check left out, faded and grey; a click names what the
         hand would hit."""
-        for h in self._rejected_handles:
-            h.remove()
-        self._rejected_handles = []
         rejected = self.session.detections.rejected if self.show_rejected.value else []
-        self._rejected_handles = self._draw_plain_set(
-            "/rejected", rejected, REJECTED, 0.35, on_click=self._rejected_clicked
+        if not rejected:  # none: the set goes (it is made again, rarely, when some come back)
+            for h in self._rejected_handles:
+                h.remove()
+            self._rejected_handles, self._rejected_cap = [], 0
+            return
+        colors = np.tile(np.array(REJECTED, np.uint8), (len(rejected), 1))
+        self._rejected_handles, self._rejected_cap, _ = self._update_hands(
+            "/rejected",
+            self._rejected_handles,
+            self._rejected_cap,
+            rejected,
+            colors,
+            0.35,
+            self._rejected_clicked,
         )
 
-    def _draw_plain_set(self, root: str, grasps: list, color, opacity: float, *, on_click=None) -> list:
-        """Schematic hands of one colour and opacity under ``root`` (made anew: these sets
-        change rarely); returns their handles."""
-        if not grasps:
-            return []
-        colors = np.tile(np.array(color, np.uint8), (len(grasps), 1))
-        return self._add_hands(root, self._schematic_specs(grasps, len(grasps)), colors, opacity, on_click)
+    def _update_hands(self, root: str, handles: list, cap: int, grasps: list, colors, opacity, on_click):
+        """Schematic hands for ``grasps`` under ``root``: the batched meshes are made once for
+        a capacity (a power of two, grown when needed) and then updated in place, the
+        instances beyond the grasps shrunk to nothing (making a batched mesh anew costs the
+        browser far more than updating it, ``bench/bench_app.py``). Returns (handles,
+        capacity, the specs drawn)."""
+        n = len(grasps)
+        new_cap = max(16, 1 << max(n - 1, 0).bit_length(), cap)  # grows, never shrinks
+        cols = np.zeros((new_cap, 3), np.uint8)
+        cols[:n] = np.asarray(colors, np.uint8).reshape(-1, 3)[:n]
+        specs = self._schematic_specs(grasps, new_cap)
+        if len(handles) >= 4 and cap == new_cap:
+            for h, (_, _, q, p, scale) in zip(handles, specs):
+                h.batched_wxyzs, h.batched_positions, h.batched_scales, h.batched_colors = q, p, scale, cols
+            return handles, cap, specs
+        for h in handles:
+            h.remove()
+        return self._add_hands(root, specs, cols, opacity, on_click), new_cap, specs
 
     def _add_hands(self, root: str, specs: list[tuple], colors, opacity: float | None, on_click) -> list:
         """The four batched meshes of :meth:`_schematic_specs` under ``root``; their handles."""
@@ -1054,18 +1078,15 @@ class GraspApp:
         det = self.session.detections
         n = len(det)
         self.n_grippers_drawn = n
-        cap = max(16, 1 << max(n - 1, 0).bit_length(), self._grippers_cap)  # grows, never shrinks
-        colors = np.zeros((cap, 3), np.uint8)
-        colors[:n] = self._grasp_colors()
-        specs = self._schematic_specs(list(det), cap)
-        if len(self._grasp_handles) >= 4 and self._grippers_cap == cap:
-            for h, (_, _, q, p, scale) in zip(self._grasp_handles, specs):
-                h.batched_wxyzs, h.batched_positions, h.batched_scales, h.batched_colors = q, p, scale, colors
-        else:
-            for h in self._grasp_handles:
-                h.remove()
-            self._grasp_handles = self._add_hands("/grasps", specs, colors, None, self._grasp_clicked)
-            self._grippers_cap = cap
+        self._grasp_handles, self._grippers_cap, specs = self._update_hands(
+            "/grasps",
+            self._grasp_handles,
+            self._grippers_cap,
+            list(det),
+            self._grasp_colors(),
+            None,
+            self._grasp_clicked,
+        )
         sc.remove_by_name("/grasps/frames")
         if self.show_frames.value and n:
             sc.add_batched_axes(
@@ -1262,7 +1283,7 @@ class GraspApp:
         for name in ("/grasps", "/rejected", "/compare", "/selected", "/quality", "/quality_slice", "/tsdf"):
             sc.remove_by_name(name)
         self._grasp_handles, self._rejected_handles, self._hand, self._grippers_cap = [], [], None, 0
-        self._compare_handles = []
+        self._compare_handles, self._rejected_cap, self._compare_cap = [], 0, 0
         self.invalidate()  # the next redraw sends those layers again
         frame, left, right = self._draw_hand(
             "/replay/hand", Transform.from_list(a["gripper"][0]), float(a["width"][0]), color=(240, 150, 40)

@@ -842,6 +842,12 @@ class Session:
                     f"network {t.get('network', 0):.0f} ms · post-processing {t.get('postprocess', 0):.1f} ms"
                     + (f" · collision check {t['collision']:.1f} ms" if t.get("collision") else "")
                 )
+                thr, floor = self.detections.params.get("threshold"), self.detections.params.get("floor")
+                if len(self.detections) and thr is not None and all(g.quality < thr for g in self.detections):
+                    lines.append(
+                        f"No grasp reaches ε {thr:.2f}: these are the clear grasps above the adaptive floor "
+                        f"{floor:.2f} (Detection tab)"
+                    )
                 if self.detections.rejected:
                     n = len(self.detections.rejected)
                     lines.append(

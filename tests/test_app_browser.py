@@ -89,10 +89,22 @@ def test_epsilon_slider_changes_the_grippers_drawn(page, app_server):
     box.fill("0.99")
     box.press("Enter")
     wait_for(lambda: abs(session.params.threshold - 0.99) < 1e-6, what="the threshold to reach the server")
+    # nothing reaches 0.99 here: the adaptive floor (on by default) shows the clear grasps
+    # above it, and the page says so
+    if len(session.detections):
+        page.wait_for_function(
+            "() => document.body.innerText.includes('No grasp reaches ε 0.99')", timeout=30000
+        )
+    floor = slider_input(page, "Adaptive floor")
+    floor.fill("0")
+    floor.press("Enter")
+    wait_for(lambda: session.params.floor is None, what="the floor off")
     wait_for(lambda: app.n_grippers_drawn < before or before == 0, what="fewer grippers")
     assert app.n_grippers_drawn == len(session.detections)
     box.fill("0.5")
     box.press("Enter")
+    floor.fill("0.5")
+    floor.press("Enter")
     wait_for(lambda: app.n_grippers_drawn == before, what="the grippers to come back")
 
 
