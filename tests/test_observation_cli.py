@@ -179,3 +179,19 @@ def test_record_then_detect_in_two_commands(tmp_path, good_ckpt, capsys):
     assert main(argv + ["--threshold", "0.5"]) == 0
     det, _ = load_grasps(out)
     assert len(det) > 0
+
+
+def test_cli_takes_the_detection_settings():
+    from vgn.cli import _config, build_parser
+    from vgn.observation import DetectConfig
+
+    p = build_parser("detect")
+    base = ["detect", "--observation", "o.npz", "--checkpoint", "c.pt", "--out", "g.json"]
+    cfg = _config(DetectConfig, p.parse_args(base))
+    assert (cfg.collision, cfg.border, cfg.floor, cfg.tta) == ("reject", 3, 0.5, 1)  # the defaults
+    args = p.parse_args(base + ["--collision", "off", "--border", "0", "--floor", "off", "--tta", "4"])
+    cfg = _config(DetectConfig, args)
+    assert (cfg.collision, cfg.border, cfg.floor, cfg.tta) == ("off", 0, None, 4)
+    assert cfg.detection_params().floor is None
+    with pytest.raises(SystemExit):
+        p.parse_args(base + ["--collision", "maybe"])

@@ -60,6 +60,20 @@ def _base_type(tp) -> tuple[type, bool, tuple | None]:
     return tp, False, None
 
 
+def _is_optional(tp) -> bool:
+    return typing.get_origin(tp) in (typing.Union, types.UnionType) and type(None) in typing.get_args(tp)
+
+
+def _or_none(tp):
+    """An argparse type for an optional field: "none" or "off" unset it (e.g. ``--floor off``)."""
+
+    def convert(text: str):
+        return None if text.strip().lower() in ("none", "off") else tp(text)
+
+    convert.__name__ = getattr(tp, "__name__", "value")  # argparse names it in its errors
+    return convert
+
+
 def add_dataclass_args(
     parser: argparse.ArgumentParser, cls, *, skip: tuple[str, ...] = (), required: tuple[str, ...] = ()
 ) -> None:
@@ -95,7 +109,7 @@ def add_dataclass_args(
             kw["action"] = argparse.BooleanOptionalAction
             kw["default"] = default
         else:
-            kw["type"] = tp
+            kw["type"] = _or_none(tp) if _is_optional(hints[f.name]) else tp
             kw["default"] = default
             if nargs:
                 kw["nargs"] = nargs

@@ -155,8 +155,8 @@ class DetectionOptions:
         collision_margin: growth of the hand's boxes for the collision check, metres.
         border: grasps within this many voxels of the grid's sides are dropped (0 = none,
             the original; the network sees zero padding there and scores the bare table).
-        floor: adaptive threshold: when no grasp reaches epsilon, return those at or above
-            this quality, best first (unset = the original's protocol).
+        floor: adaptive threshold: when no grasp reaches epsilon, return the clear ones at
+            or above this quality, best first ("off": the original's protocol).
         tta: test-time augmentation: 1 (off), 2, 4 or 8 network passes on the grid turned
             about z (and mirrored), averaged.
     """
