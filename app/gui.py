@@ -365,6 +365,10 @@ class GraspApp:
             self.quality_min = gui.add_slider("Show quality above", 0.0, 1.0, 0.05, 0.7)
             self.slice_axis = gui.add_dropdown("Slice axis", SLICE_AXES, initial_value="z")
             self.slice_index = gui.add_slider("Slice position (voxel)", 0, 39, 1, 12)
+            self.btn_slice_here = gui.add_button(
+                "Slice through the selected grasp", icon=viser.Icon.CROSSHAIR
+            )
+            self.btn_slice_here.on_click(lambda _: self._slice_at_selection())
             self.volume_bar = gui.add_markdown("")
             for h in (self.grasp_colour, self.show_frames, self.quality_view, self.quality_min,
                       self.slice_axis, self.slice_index):  # fmt: skip
@@ -480,6 +484,18 @@ class GraspApp:
             floor=min(float(self.floor.value), float(self.eps.value)) or None,
             tta=int(self.tta.value),
         )
+        self.redraw()
+
+    def _slice_at_selection(self) -> None:
+        """The quality volume around the selected grasp: the slice through its voxel."""
+        s = self.session
+        if s.selected is None or s.detections[s.selected].voxel_index is None:
+            self.notify("No grasp selected", "select a grasp (click a gripper) to slice through it")
+            return
+        vi = s.detections[s.selected].voxel_index
+        assert vi is not None
+        self.quality_view.value = "slice"  # type: ignore[misc]  # viser's stubs: read-only
+        self.slice_index.value = int(vi[SLICE_AXES.index(str(self.slice_axis.value))])  # type: ignore[misc]
         self.redraw()
 
     def _compare_changed(self) -> None:
@@ -822,6 +838,7 @@ class GraspApp:
         mode, lo = str(self.quality_view.value), float(self.quality_min.value)
         axis, index = str(self.slice_axis.value), int(self.slice_index.value)
         self.slice_axis.visible = self.slice_index.visible = mode == "slice"
+        self.btn_slice_here.disabled = self.session.selected is None
         self._set_content(
             self.volume_bar,
             "" if mode == "off" else f"Quality volume, {lo:.2f} to 1" + colorbar_html("volume", lo, 1.0),

@@ -142,6 +142,12 @@ def test_slice_view_depth_image_and_reset_view(page, app_server):
     box.fill("20")
     box.press("Enter")
     wait_for(lambda: int(app.slice_index.value) == 20, what="the slice position to reach the server")
+    # the quality volume around a grasp: the slice through its voxel
+    session.select(0)
+    app.redraw()
+    page.get_by_role("button", name="Slice through the selected grasp").click()
+    z = session.detections[0].voxel_index[2]
+    wait_for(lambda: int(app.slice_index.value) == z, what="the slice through the selected grasp")
     choose(page, app.quality_view, "points")
     wait_for(
         lambda: has_node(page, "/quality") and not has_node(page, "/quality_slice"), what="the points back"
