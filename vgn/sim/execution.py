@@ -105,16 +105,6 @@ class ContactRecord:
             "force": self.force,
         }
 
-    @classmethod
-    def from_dict(cls, d: dict) -> ContactRecord:
-        return cls(
-            str(d["phase"]),
-            str(d["body"]),
-            tuple(float(v) for v in d["point"]),  # type: ignore[arg-type]
-            tuple(float(v) for v in d["normal"]),  # type: ignore[arg-type]
-            float(d.get("force", 0.0)),
-        )
-
 
 @dataclass
 class ExecutionResult:
