@@ -242,7 +242,8 @@ def detect_file(cfg: DetectConfig, *, log=print) -> Detections:
     )
     log(
         f"{cfg.out}: {len(det)} grasps (network {det.timings_ms['network']:.1f} ms, "
-        f"post-processing {det.timings_ms['postprocess']:.1f} ms)"
+        f"post-processing {det.timings_ms['postprocess']:.1f} ms, collision check "
+        f"{det.timings_ms.get('collision', 0.0):.1f} ms; {len(det.rejected)} rejected by it)"
     )
     return det
 
