@@ -350,7 +350,8 @@ class Detector:
     def redetect(
         self, params: DetectionParams | None = None, *, rng: np.random.Generator | None = None
     ) -> Detections:
-        """Post-process the kept volumes again (no network)."""
+        """Post-process the kept volumes again: no network, unless ``params`` asks for
+        another test-time augmentation (``tta``)."""
         if self.volumes is None:
             raise RuntimeError("redetect() needs a detect() first")
         if params is not None:
