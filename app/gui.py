@@ -539,6 +539,7 @@ class GraspApp:
         self.replay(self.session.execute())
 
     def _step(self) -> None:
+        self.close_motion(redraw=False)  # the scene moves on: a motion on screen is over
         res = self.session.step()
         if res is None:
             why = ROUND_ENDS.get(self.session.round_end() or "", "no scene")
@@ -549,6 +550,7 @@ class GraspApp:
 
     def _start_rounds(self) -> None:
         self.stop_rounds.clear()
+        self.close_motion(redraw=False)  # the 3D view follows the rounds, not an old motion
 
         def progress(done, total, m):
             self.progress.value = 100.0 * done / total
@@ -1362,6 +1364,7 @@ class GraspApp:
         if self._motion is not None:
             self.server.scene.remove_by_name("/replay")
             self._motion = None
+            self.invalidate()  # every layer is drawn again at the next redraw
         for ctl in (self.timeline, self.btn_play, self.btn_pause, self.btn_close_motion):
             ctl.disabled = True
         if redraw:

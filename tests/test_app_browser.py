@@ -238,6 +238,16 @@ def test_timeline_scrubs_the_recorded_motion(page, app_server):
         what="the scene again",
     )
     assert app.timeline.disabled
+    # a step while a motion is on screen ends the motion: the view follows the scene
+    if len(session.detections) == 0:
+        app.run_long("new scene", session.new_scene, seed=10).result(timeout=120)
+    session.select(0)
+    app.run_long("execute", app._execute_and_replay).result(timeout=120)
+    assert app._motion is not None
+    app.run_long("step", app._step).result(timeout=120)
+    wait_for(
+        lambda: app._motion is None and not has_node(page, "/replay/hand"), what="the motion closed by a step"
+    )
 
 
 def test_failures_tab_counts_and_describes_attempts(page, app_server):
