@@ -48,9 +48,13 @@ def main() -> None:
             note.locator("button").click()
         app.frame_view()
 
-        def shot(tab: str, name: str) -> None:
+        def shot(tab: str, name: str, scroll_to: str | None = None) -> None:
+            """Open ``tab`` (scrolled to the text ``scroll_to``), let the page draw, shoot."""
             page.get_by_role("tab", name=tab).click()
-            time.sleep(4)
+            time.sleep(2)
+            if scroll_to is not None:
+                page.get_by_text(scroll_to).scroll_into_view_if_needed()
+            time.sleep(2)
             page.screenshot(path=str(out / name))
 
         shot("Detection", "screenshot.png")
@@ -73,11 +77,7 @@ def main() -> None:
             session.set_compare_checkpoint(args.compare)
             app.compare.value = args.compare
             app.redraw()
-            page.get_by_role("tab", name="Detection").click()
-            time.sleep(2)
-            page.get_by_text("at the same spot").scroll_into_view_if_needed()
-            time.sleep(2)
-            page.screenshot(path=str(out / "screenshot_compare.png"))
+            shot("Detection", "screenshot_compare.png", scroll_to="at the same spot")
             session.set_compare_checkpoint(None)
             app.compare.value = "(none)"
         failed = None
@@ -97,11 +97,7 @@ def main() -> None:
             app._open_attempt()
             app.grasp_colour.value = "outcome"
             app.redraw()
-            page.get_by_role("tab", name="Failures").click()
-            time.sleep(2)
-            page.get_by_text("finger gap at the close").scroll_into_view_if_needed()
-            time.sleep(2)
-            page.screenshot(path=str(out / "screenshot_failure.png"))
+            shot("Failures", "screenshot_failure.png", scroll_to="finger gap at the close")
         else:
             print("no failure in 30 steps: no screenshot_failure.png")
         ctx.close()
