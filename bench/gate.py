@@ -5,6 +5,7 @@ post-processing, and the antipodal baseline, over train and held-out rows and se
     .venv/bin/python bench/gate.py [--checkpoint checkpoints/vgn_ours.pt]
         [--reference ../shared/reference/vgn_conv.pth] [--seeds 11 12 13] [--rounds 50]
         [--out runs/gate] [--workers 2] [--only ROW ...] [--no-antipodal]
+        [--candidate NEW.pt] [--columns COLUMN ...]
 
 Rows (5 objects, epsilon 0.9, strategy random, 6 views, ``--rounds`` rounds each):
 
@@ -24,6 +25,15 @@ post-processing, on the held-out pile rows and on the held-out packed rows (mean
 their rows and seeds): success must be 3 points higher or more, and percent cleared not
 lower, for both. The seeds (11, 12, 13) were fixed before any gate run; the defaults were
 chosen on seed 1 (README, "Planner").
+
+``--candidate NEW.pt`` adds a column ``candidate_new`` (that checkpoint with the new defaults)
+and the verdict on replacing the shipped checkpoint (``--checkpoint``) with it: the candidate
+against the reference with the original post-processing on the held-out groups, as above, and
+on every train row no more than :data:`TRAIN_SLACK` points below the shipped checkpoint (with
+the new defaults, the same seeds), in success and in percent cleared; and whether its mean of
+success and cleared over the held-out rows is not below the shipped checkpoint's. ``--columns`` runs only
+the columns named (for a candidate: ``candidate_new ours_new reference_orig``); the table and
+the verdicts use what was run.
 """
 
 from __future__ import annotations
@@ -60,6 +70,8 @@ _SAME = (
 )  # fmt: skip
 #: the verdict's margins (points): success at least this much higher, cleared not lower
 SUCCESS_MARGIN, CLEARED_MARGIN = 3.0, 0.0
+#: a candidate may be at most this many points below the shipped checkpoint on a train row
+TRAIN_SLACK = 2.0
 
 
 def run_cell(
@@ -111,6 +123,34 @@ def verdict(ours: dict[str, list[dict]], reference: dict[str, list[dict]]) -> tu
     return ok, lines
 
 
+def train_rows_kept(
+    candidate: dict[str, list[dict]], shipped: dict[str, list[dict]], slack: float = TRAIN_SLACK
+) -> tuple[bool, list[str]]:
+    """Whether ``candidate`` is no more than ``slack`` points below ``shipped`` on every train
+    row (name -> summaries of its seeds), in success and in percent cleared."""
+    ok, lines = True, []
+    for row in candidate:
+        (s, c), (ss, sc) = mean(candidate[row]), mean(shipped[row])
+        row_ok = s >= ss - slack and c >= sc - slack
+        ok = ok and row_ok
+        lines.append(
+            f"{row}: {s:.1f} / {c:.1f} against the shipped {ss:.1f} / {sc:.1f} "
+            f"({s - ss:+.1f} / {c - sc:+.1f}; {'kept' if row_ok else 'not kept'}: at most {slack:.0f} below)"
+        )
+    return ok, lines
+
+
+def held_out_not_worse(candidate: list[dict], shipped: list[dict]) -> tuple[bool, str]:
+    """Whether ``candidate``'s mean of success and percent cleared over the held-out runs is at
+    least ``shipped``'s (the same rows and seeds)."""
+    (s, c), (ss, sc) = mean(candidate), mean(shipped)
+    ok = (s + c) / 2 >= (ss + sc) / 2
+    return ok, (
+        f"held-out rows: {s:.1f} / {c:.1f} against the shipped {ss:.1f} / {sc:.1f} (mean of the two "
+        f"{(s + c) / 2:.1f} against {(ss + sc) / 2:.1f}: {'not worse' if ok else 'worse'})"
+    )
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--checkpoint", default=str(REPO / "checkpoints" / "vgn_ours.pt"))
@@ -125,6 +165,8 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--only", nargs="+", choices=[r[0] for r in ROWS], help="run these rows only")
     ap.add_argument("--no-antipodal", action="store_true", help="leave the antipodal column out")
+    ap.add_argument("--candidate", help="a checkpoint that would replace --checkpoint: adds candidate_new")
+    ap.add_argument("--columns", nargs="+", help="run only these columns")
     args = ap.parse_args(argv)
     if not URDFS.is_dir():
         print(f"gate: {URDFS} is missing (the train rows use ../shared's object sets)", file=sys.stderr)
@@ -132,7 +174,13 @@ def main(argv=None) -> int:
     out = Path(args.out)
     original = {k: getattr(ORIGINAL, k) for k in ("collision", "border", "floor", "tta")}
     # column -> (checkpoint or None, settings)
-    columns: dict[str, tuple[str | None, dict]] = {
+    columns: dict[str, tuple[str | None, dict]] = {}
+    if args.candidate:
+        if not Path(args.candidate).is_file():
+            print(f"gate: --candidate {args.candidate}: no such file", file=sys.stderr)
+            return 2
+        columns["candidate_new"] = (args.candidate, {"checkpoint": args.candidate})
+    columns |= {
         "ours_new": (args.checkpoint, {"checkpoint": args.checkpoint}),
         "ours_orig": (args.checkpoint, {"checkpoint": args.checkpoint, **original}),
     }
@@ -143,6 +191,15 @@ def main(argv=None) -> int:
         print(f"gate: no reference checkpoint at {args.reference}; no verdict", file=sys.stderr)
     if not args.no_antipodal:
         columns["antipodal"] = (None, {"planner": "antipodal"})
+    if args.columns:
+        unknown = sorted(set(args.columns) - set(columns))
+        if unknown:
+            print(
+                f"gate: --columns {' '.join(unknown)}: not a column here ({', '.join(columns)})",
+                file=sys.stderr,
+            )
+            return 2
+        columns = {k: v for k, v in columns.items() if k in args.columns}
     rows = [r for r in ROWS if args.only is None or r[0] in args.only]
     results: dict[tuple, dict] = {}
     shas = {ck: file_sha256(ck) for ck, _ in columns.values() if ck is not None}
@@ -177,18 +234,35 @@ def main(argv=None) -> int:
         if rs:
             cells = [mean([results[(c, s, r[0])] for s in args.seeds for r in rs]) for c in names]
             print(f"| **mean, {g}** | " + " | ".join(f"{a:.1f} / {b:.1f}" for a, b in cells) + " |")
-    if "reference_orig" in columns and groups["held-out pile"] and groups["held-out packed"]:
-        group_runs = {
-            c: {
-                g: [results[(c, s, r[0])] for s in args.seeds for r in groups[g]]
-                for g in ("held-out pile", "held-out packed")
-            }
-            for c in ("ours_new", "reference_orig")
-        }
-        ok, lines = verdict(group_runs["ours_new"], group_runs["reference_orig"])
-        print(f"\ngate {'MET' if ok else 'NOT MET'} (ours_new against reference_orig):")
+    held_out = groups["held-out pile"] and groups["held-out packed"]
+
+    def runs(column: str, group: str) -> list[dict]:
+        return [results[(column, s, r[0])] for s in args.seeds for r in groups[group]]
+
+    for column in ("ours_new", "candidate_new"):
+        if column in columns and "reference_orig" in columns and held_out:
+            ok, lines = verdict(
+                {g: runs(column, g) for g in ("held-out pile", "held-out packed")},
+                {g: runs("reference_orig", g) for g in ("held-out pile", "held-out packed")},
+            )
+            print(f"\ngate {'MET' if ok else 'NOT MET'} ({column} against reference_orig):")
+            for line in lines:
+                print("  " + line)
+    if "candidate_new" in columns and "ours_new" in columns and groups["train"]:
+        ok, lines = train_rows_kept(
+            {r[0]: [results[("candidate_new", s, r[0])] for s in args.seeds] for r in groups["train"]},
+            {r[0]: [results[("ours_new", s, r[0])] for s in args.seeds] for r in groups["train"]},
+        )
+        print(f"\ntrain rows {'KEPT' if ok else 'NOT KEPT'} (candidate_new against the shipped ours_new):")
         for line in lines:
             print("  " + line)
+    if "candidate_new" in columns and "ours_new" in columns and held_out:
+        both = ("held-out pile", "held-out packed")
+        ok, line = held_out_not_worse(
+            [x for g in both for x in runs("candidate_new", g)],
+            [x for g in both for x in runs("ours_new", g)],
+        )
+        print(f"\n{line}")
     return 0
 
 

@@ -121,6 +121,45 @@ def test_gate_verdict_needs_every_group_and_both_measures():
     assert not ok and "cleared 74.0 against 75.0 (-1.0, not met)" in lines[0] and "met" in lines[1]
 
 
+def test_gate_candidate_keeps_every_train_row_in_both_measures():
+    gate = _gate_module()
+    shipped = {
+        "blocks": [{"success_rate": 90.0, "percent_cleared": 90.0}] * 3,
+        "pile": [{"success_rate": 80.0, "percent_cleared": 70.0}] * 3,
+    }
+    cand = {
+        "blocks": [{"success_rate": 88.0, "percent_cleared": 95.0}] * 3,  # 2 below: kept
+        "pile": [{"success_rate": 85.0, "percent_cleared": 68.5}] * 3,
+    }
+    ok, lines = gate.train_rows_kept(cand, shipped)
+    assert ok and len(lines) == 2 and "kept" in lines[0]
+    cand["pile"] = [{"success_rate": 85.0, "percent_cleared": 67.9}] * 3  # cleared 2.1 below
+    ok, lines = gate.train_rows_kept(cand, shipped)
+    assert not ok and "(+5.0 / -2.1; not kept" in lines[1]
+    ok, line = gate.held_out_not_worse(cand["pile"], shipped["pile"])  # 76.45 against 75.0
+    assert ok and "not worse" in line
+    assert not gate.held_out_not_worse(shipped["pile"], cand["pile"])[0]
+
+
+def test_gate_candidate_column_and_its_verdicts(tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys):
+    gate = _gate_module()
+    argv = ["--checkpoint", str(good_ckpt), "--reference", str(reference_ckpt), "--seeds", "3"]
+    argv += ["--rounds", "1", "--workers", "1", "--only", "blocks", "random_pile", "random_packed"]
+    argv += ["--out", str(tmp_path), "--candidate", str(good_ckpt)]
+    assert gate.main([*argv, "--columns", "candidate_new", "nonsense"]) == 2
+    assert "nonsense: not a column" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())  # refused before anything ran
+    assert gate.main([*argv, "--columns", "candidate_new", "ours_new", "reference_orig"]) == 0
+    out = capsys.readouterr().out
+    assert sorted(d.name.split("_s3_")[0] for d in tmp_path.iterdir()) == sorted(
+        ["candidate_new", "ours_new", "reference_orig"] * 3
+    )
+    assert "(candidate_new against reference_orig)" in out and "(ours_new against reference_orig)" in out
+    # the same checkpoint as candidate and shipped: the train row is kept exactly
+    assert "train rows KEPT" in out and "blocks: " in out.split("train rows KEPT")[1]
+    assert "(mean of the two" in out and ": not worse)" in out
+
+
 def test_gate_toy_run_reports_and_resumes(tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys):
     gate = _gate_module()
     argv = [

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Candidate c16: the shipped checkpoint (c15, trained from scratch by this project) trained on
+# packed/train scenes (../shared/data's two packed datasets and packed_train_s63) and the
+# pile/train scenes of pile_train_s71, made by make_data_v3.sh / vgn generate (procedure 3).
+#   usage: checkpoints/train_c16.sh [ROOT=~/.cache/vgn/data] [OUT=runs/c16.pt] [EPOCHS=10]
+# It trains on a view of the first shards of each directory, as many as listed below (the
+# directories grow: their generation resumes), in this order (the order fixes the split).
+# A directory with fewer shards is an error naming the file.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=${1:-$HOME/.cache/vgn/data}
+OUT=${2:-runs/c16.pt}
+EPOCHS=${3:-10}
+SHARED_DATA=$(cd .. && pwd)/shared/data
+used=("$SHARED_DATA/packed_train_s61:${S61:-239}" "$SHARED_DATA/packed_train_s62:${S62:-246}"
+      "$ROOT/packed_train_s63:${S63:-50}" "$ROOT/pile_train_s71:${S71:-50}")
+VIEW=$(mktemp -d -t vgn_c16_data.XXXXXX)
+trap 'rm -rf "$VIEW"' EXIT
+dirs=()
+for entry in "${used[@]}"; do
+  d=${entry%:*}
+  want=${entry##*:}
+  name=$(basename "$d")
+  if [ ! -f "$d/manifest.json" ]; then
+    echo "train_c16: $d is missing" >&2
+    exit 2
+  fi
+  mkdir -p "$VIEW/$name/shards"
+  cp "$d/manifest.json" "$VIEW/$name/"
+  for ((i = 0; i < want; i++)); do
+    f=$(printf '%s/shards/shard_%06d.npz' "$d" "$i")
+    if [ ! -f "$f" ]; then
+      echo "train_c16: $f is missing: c16 uses shards 0-$((want - 1)) of $name" >&2
+      exit 2
+    fi
+    ln -s "$f" "$VIEW/$name/shards/"
+  done
+  dirs+=("$VIEW/$name")
+done
+mkdir -p "$(dirname "$OUT")"
+.venv/bin/vgn train --data "${dirs[@]}" --out "$OUT" --init checkpoints/vgn_ours.pt --epochs "$EPOCHS" \
+  --lr 2e-4 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2
