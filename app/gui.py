@@ -46,6 +46,9 @@ __all__ = ["GraspApp", "quality_colors"]
 HIGHLIGHT = (255, 0, 255)
 REJECTED = (120, 120, 120)  # grasps the collision check left out, drawn faded
 COMPARE = (255, 140, 0)  # the second checkpoint's grasps
+#: the table's colour: lit with the toon material it shows (about 222, 222, 226) as the standard
+#: material's (200, 200, 200) did under the default lights (218-224)
+TABLE_COLOR = (245, 245, 250)
 #: the border (voxels) the "drop grasps at the grid's sides" box sets
 SIDE_BORDER = 3
 #: objects whose meshes carry no colour of their own (white) are drawn in this one
@@ -654,9 +657,21 @@ class GraspApp:
 
     # drawing ----------------------------------------------------------------------------------------
     def _draw_static(self) -> None:
+        """The table, the workspace's edges and the lights. Every change in the page waits for
+        whole frames, and without a GPU a frame costs the pixels it fills, most of them the
+        table's: so the lights cast no shadow maps and the table, one flat face seen from
+        above, has the cheap toon material in the grey the standard one gave it (README,
+        Benchmarks, ``bench/bench_app.py``)."""
         sc = self.server.scene
+        sc.configure_default_lights(enabled=True, cast_shadow=False)
         sc.add_box(
-            "/world/table", color=(200, 200, 200), dimensions=(0.6, 0.6, 0.01), position=(0.15, 0.15, 0.045)
+            "/world/table",
+            color=TABLE_COLOR,
+            dimensions=(0.6, 0.6, 0.01),
+            position=(0.15, 0.15, 0.045),
+            material="toon3",
+            cast_shadow=False,
+            receive_shadow=False,
         )
         side = 0.3
         c = np.array([[x, y, z] for x in (0, side) for y in (0, side) for z in (0.05, 0.05 + side)])
@@ -689,7 +704,9 @@ class GraspApp:
         # objects itself after each attempt. The lock order is the session's: simulator first.
         have_sim = self.session.sim_lock.acquire(blocking=False)
         try:
-            with self.session.lock:
+            # one batch: the page applies it in one frame and draws it in the next (batches
+            # split across the server's send windows cost the page a software-rendered frame each)
+            with self.session.lock, self.server.atomic():
                 if self._framed_serial != self.session.scene_serial:  # (not a layer: invalidate keeps it)
                     self._framed_serial = self.session.scene_serial
                     if self._motion is not None:  # another scene: the motion on screen is over
