@@ -13,7 +13,7 @@ OUT=${2:-runs/c16.pt}
 EPOCHS=${3:-10}
 SHARED_DATA=$(cd .. && pwd)/shared/data
 used=("$SHARED_DATA/packed_train_s61:${S61:-239}" "$SHARED_DATA/packed_train_s62:${S62:-246}"
-      "$ROOT/packed_train_s63:${S63:-50}" "$ROOT/pile_train_s71:${S71:-50}")
+      "$ROOT/packed_train_s63:${S63:-50}" "$ROOT/pile_train_s71:${S71:-37}")
 VIEW=$(mktemp -d -t vgn_c16_data.XXXXXX)
 trap 'rm -rf "$VIEW"' EXIT
 dirs=()
