@@ -132,10 +132,11 @@ def run(trials, seeds, fast: bool, physics: dict | None = None, isolate: bool = 
 
         # in a trial the hand's approach is simulated apart (GraspTrials.approach_collision),
         # so move_tcp_xyz is the lift
-        if phase == "close":
-            Gripper.close = during(close)
-        else:
-            Gripper.move_tcp_xyz = during(lift)
+        setattr(
+            Gripper,
+            "close" if phase == "close" else "move_tcp_xyz",
+            during(close if phase == "close" else lift),
+        )
     out = []
     t = time.process_time()
     try:
@@ -146,7 +147,8 @@ def run(trials, seeds, fast: bool, physics: dict | None = None, isolate: bool = 
     finally:
         labels.evaluate_grasp_point = real
         sim.reset = reset
-        Gripper.close, Gripper.move_tcp_xyz = close, lift
+        Gripper.close = close  # type: ignore[method-assign]
+        Gripper.move_tcp_xyz = lift  # type: ignore[method-assign]
         sim.world.p.setPhysicsEngineParameter(**default)
     dt = time.process_time() - t
     lab = np.concatenate([o[0] for o in out]) if out else np.zeros(0, np.uint8)
