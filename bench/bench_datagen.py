@@ -215,20 +215,21 @@ def main(argv=None) -> None:
     # (row, run's arguments); the rows run scene by scene, one after another, so that a change
     # in the machine's load while the bench runs weighs on every row alike
     procedures: list[tuple[str, dict]] = [
-        ("ours", {}),
-        ("p2", {"isolate": False}),
-        ("tight", {"physics": {"solverResidualThreshold": 1e-9}, "isolate": False}),
+        ("ours", {"fast": True}),
+        ("p2", {"fast": True, "isolate": False}),
+        ("tight", {"fast": True, "physics": {"solverResidualThreshold": 1e-9}, "isolate": False}),
     ]
     if not args.skip_original:
         procedures.insert(2, ("original", {"fast": False}))
-    procedures += [(item, {"physics": physics, "phase": phase}) for item, phase, physics in variants]
+    procedures += [
+        (item, {"fast": True, "physics": physics, "phase": phase}) for item, phase, physics in variants
+    ]
     got: dict[str, list] = {name: [[], [], 0.0] for name, _ in procedures}
     iso = dict.fromkeys(trials.isolation, 0)
     for seed in seeds:
         for name, kw in procedures:
             before = dict(trials.isolation)
-            (lv, wv), tv = run(trials, [seed], kw.get("fast", True), kw.get("physics"), kw.get("isolate", True),
-                               kw.get("phase", "trial"))  # fmt: skip
+            (lv, wv), tv = run(trials, [seed], **kw)
             if name == "ours":
                 iso = {k: iso[k] + trials.isolation[k] - before[k] for k in iso}
             got[name][0].append(lv)

@@ -3,6 +3,7 @@
 import dataclasses
 import itertools
 import json
+import re
 
 import numpy as np
 import pytest
@@ -337,3 +338,45 @@ def test_leaving_objects_out_keeps_the_labels_of_piles(trials):
     assert runs[True, "left out"]["closes"] > 0 and runs[True, "left out"]["lifts_alone"] > 0
     assert on.sum() >= 5
     assert np.sum(on != off) <= 1
+
+
+def _bench_datagen():
+    import importlib.util
+    import sys
+
+    from conftest import REPO
+
+    sys.path.insert(0, str(REPO / "bench"))  # its `common` helpers
+    spec = importlib.util.spec_from_file_location("bench_datagen", REPO / "bench" / "bench_datagen.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_bench_datagen_judges_physics_changes_by_the_agreement_rule(capsys):
+    """The throughput bench at toy size: its physics options, the agreement it reports against
+    procedure 2, and the rule's verdict per row (a close with 5 solver iterations is not
+    procedure 2's physics: it may not pass for it unless its labels and widths agree)."""
+    bd = _bench_datagen()
+    assert bd.parse_physics("close:numSolverIterations=75") == ("close", {"numSolverIterations": 75})
+    assert bd.parse_physics("solverResidualThreshold=1e-4") == ("trial", {"solverResidualThreshold": 1e-4})
+    for bad in ("numSolverIterations", "grip:numSolverIterations=5"):
+        with pytest.raises(ValueError, match="--physics"):
+            bd.parse_physics(bad)
+    a = (np.array([1, 1, 0, 0], np.uint8), np.array([0.04, 0.05, 0.08, 0.08], np.float32))
+    b = (np.array([1, 1, 1, 0], np.uint8), np.array([0.04, 0.0515, 0.03, 0.08], np.float32))
+    labels_equal, widths_within, differ, far, both = bd.agreement(a, b)
+    assert (labels_equal, widths_within, differ, far, both) == (0.75, 0.5, 1, 1, 2)
+    assert "NOT met" in bd.describe_agreement((labels_equal, widths_within, differ, far, both), "p2", True)
+
+    bd.main(["--scene", "pile", "--objects", "blocks", "--scenes", "1", "--skip-original"]
+            + ["--physics", "close:numSolverIterations=5"])  # fmt: skip
+    out = capsys.readouterr().out
+    rows = {line.split("  ")[1]: line for line in out.splitlines() if line.startswith("  ")}
+    ours = next(v for k, v in rows.items() if k.startswith("ours (procedure 3"))
+    assert "labels/core-hour" in ours and "rule (99.5 % / 95 %): " in ours
+    changed = next(v for k, v in rows.items() if k.startswith("ours, close:numSolverIterations=5"))
+    m = re.search(r"([\d.]+) % of labels as procedure 2 .* within 1 mm ([\d.]+) %", changed)
+    assert m, changed
+    passes = float(m.group(1)) >= 99.5 and float(m.group(2)) >= 95.0
+    assert changed.endswith("met") and ("NOT met" in changed) == (not passes)
