@@ -23,8 +23,10 @@ Rows, on the same scenes (seeds 1000, 1001, ...) and grasp points:
   points are the same.
 
 Speed is CPU time of one process; the rows run scene by scene in turn, so that a change in
-the machine's load while the bench runs weighs on every row alike. Agreement with procedure 2: the share of labels equal, and
-of the grasps positive in both, the share whose stored widths are within 1 mm. The rule a
+the machine's load while the bench runs weighs on every row alike. Agreement with procedure
+2: the share of labels equal, and of the grasps positive in both, the share whose stored
+widths are within 1 mm. Only ``numSolverIterations`` and ``solverResidualThreshold`` may be
+changed: they are the ones put back after each row. The rule a
 change of the trials' physics must meet to become a generator version (RULE_LABELS,
 RULE_WIDTHS): 99.5 % and 95 %; each row says whether it does.
 """
@@ -79,6 +81,8 @@ def original_evaluate(trials, state, position, normal, n_yaws=labels.N_YAWS, **_
 #: this share with widths within WIDTH_TOLERANCE
 RULE_LABELS, RULE_WIDTHS, WIDTH_TOLERANCE = 0.995, 0.95, 1e-3
 PHASES = ("trial", "close", "lift")
+#: the engine parameters a row may change (run() puts these back to the defaults after each row)
+PARAMETERS = ("numSolverIterations", "solverResidualThreshold")
 
 
 def parse_physics(item: str) -> tuple[str, dict]:
@@ -96,6 +100,8 @@ def parse_physics(item: str) -> tuple[str, dict]:
             raise ValueError(
                 f"--physics {item!r}: expected [PHASE:]NAME=VALUE, e.g. close:numSolverIterations=75"
             )
+        if name not in PARAMETERS:
+            raise ValueError(f"--physics {item!r}: {name!r} is not one of {', '.join(PARAMETERS)}")
         params[name] = int(value) if name == "numSolverIterations" else float(value)
     return phase, params
 

@@ -32,8 +32,9 @@ against the reference with the original post-processing on the held-out groups, 
 on every train row no more than :data:`TRAIN_SLACK` points below the shipped checkpoint (with
 the new defaults, the same seeds), in success and in percent cleared; and whether its mean of
 success and cleared over the held-out rows is not below the shipped checkpoint's. ``--columns`` runs only
-the columns named (for a candidate: ``candidate_new ours_new reference_orig``); the table and
-the verdicts use what was run.
+the columns named (for a candidate: ``candidate_new ours_new reference_orig``; a new ``--out``
+folder runs them all afresh); the table and the verdicts use what was run, and the
+replacement verdict is given only when all three columns and every group of rows ran.
 """
 
 from __future__ import annotations
@@ -239,30 +240,40 @@ def main(argv=None) -> int:
     def runs(column: str, group: str) -> list[dict]:
         return [results[(column, s, r[0])] for s in args.seeds for r in groups[group]]
 
+    met: dict[str, bool] = {}
     for column in ("ours_new", "candidate_new"):
         if column in columns and "reference_orig" in columns and held_out:
             ok, lines = verdict(
                 {g: runs(column, g) for g in ("held-out pile", "held-out packed")},
                 {g: runs("reference_orig", g) for g in ("held-out pile", "held-out packed")},
             )
+            met[column] = ok
             print(f"\ngate {'MET' if ok else 'NOT MET'} ({column} against reference_orig):")
             for line in lines:
                 print("  " + line)
-    if "candidate_new" in columns and "ours_new" in columns and groups["train"]:
-        ok, lines = train_rows_kept(
-            {r[0]: [results[("candidate_new", s, r[0])] for s in args.seeds] for r in groups["train"]},
-            {r[0]: [results[("ours_new", s, r[0])] for s in args.seeds] for r in groups["train"]},
-        )
-        print(f"\ntrain rows {'KEPT' if ok else 'NOT KEPT'} (candidate_new against the shipped ours_new):")
-        for line in lines:
-            print("  " + line)
-    if "candidate_new" in columns and "ours_new" in columns and held_out:
-        both = ("held-out pile", "held-out packed")
-        ok, line = held_out_not_worse(
-            [x for g in both for x in runs("candidate_new", g)],
-            [x for g in both for x in runs("ours_new", g)],
-        )
-        print(f"\n{line}")
+    if "candidate_new" not in columns:
+        return 0
+    missing = [c for c in ("candidate_new", "ours_new", "reference_orig") if c not in columns]
+    missing += [f"the {g} rows" for g, rs in groups.items() if not rs]
+    if missing:
+        print(f"\nno verdict on replacing the shipped checkpoint: {', '.join(missing)} not run")
+        return 0
+    kept, lines = train_rows_kept(
+        {r[0]: [results[("candidate_new", s, r[0])] for s in args.seeds] for r in groups["train"]},
+        {r[0]: [results[("ours_new", s, r[0])] for s in args.seeds] for r in groups["train"]},
+    )
+    print(f"\ntrain rows {'KEPT' if kept else 'NOT KEPT'} (candidate_new against the shipped ours_new):")
+    for line in lines:
+        print("  " + line)
+    both = ("held-out pile", "held-out packed")
+    not_worse, line = held_out_not_worse(
+        [x for g in both for x in runs("candidate_new", g)], [x for g in both for x in runs("ours_new", g)]
+    )
+    print(f"\n{line}")
+    replace = met["candidate_new"] and kept and not_worse
+    print(
+        f"\nreplace the shipped checkpoint with the candidate: {'yes' if replace else 'no'} (all three must hold)"
+    )
     return 0
 
 

@@ -2,13 +2,14 @@
 # Candidate c16: the shipped checkpoint (c15, trained from scratch by this project) trained on
 # packed/train scenes (../shared/data's two packed datasets and packed_train_s63) and the
 # pile/train scenes of pile_train_s71, made by make_data_v3.sh / vgn generate (procedure 3).
-#   usage: checkpoints/train_c16.sh [ROOT=~/.cache/vgn/data] [OUT=runs/c16.pt] [EPOCHS=10]
+#   usage: checkpoints/train_c16.sh [ROOT] [OUT] [EPOCHS]   (defaults ~/.cache/vgn/data, runs/c16.pt, 10)
+# (the environment's S61, S62, S63, S71 change the shard counts below: for a toy run only)
 # It trains on a view of the first shards of each directory, as many as listed below (the
 # directories grow: their generation resumes), in this order (the order fixes the split).
 # A directory with fewer shards is an error naming the file.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-ROOT=${1:-$HOME/.cache/vgn/data}
+ROOT=$(realpath "${1:-$HOME/.cache/vgn/data}")
 OUT=${2:-runs/c16.pt}
 EPOCHS=${3:-10}
 SHARED_DATA=$(cd .. && pwd)/shared/data

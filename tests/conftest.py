@@ -81,3 +81,16 @@ def blocks_scene():
     grid = fuse(depth, sim.intrinsic, views).grid()
     yield sim, depth, views, grid
     sim.close()
+
+
+def load_bench(name: str, monkeypatch):
+    """A script of bench/ as a module (``name`` without .py); bench/ goes on sys.path for the
+    test only, for the scripts' ``common`` helpers."""
+    import importlib.util
+
+    monkeypatch.syspath_prepend(str(REPO / "bench"))
+    spec = importlib.util.spec_from_file_location(name, REPO / "bench" / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod

@@ -2,6 +2,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import load_bench
 
 from vgn.attempts import load_attempts
 from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, run_benchmark
@@ -87,19 +88,8 @@ def test_config_validation():
         BenchmarkConfig(checkpoint="x", out="y", strategy="best")
 
 
-def _gate_module():
-    import importlib.util
-
-    from conftest import REPO
-
-    spec = importlib.util.spec_from_file_location("gate", REPO / "bench" / "gate.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_gate_verdict_needs_every_group_and_both_measures():
-    gate = _gate_module()
+def test_gate_verdict_needs_every_group_and_both_measures(monkeypatch):
+    gate = load_bench("gate", monkeypatch)
     ref = {
         "held-out pile": [
             {"success_rate": 80.0, "percent_cleared": 80.0},
@@ -121,8 +111,8 @@ def test_gate_verdict_needs_every_group_and_both_measures():
     assert not ok and "cleared 74.0 against 75.0 (-1.0, not met)" in lines[0] and "met" in lines[1]
 
 
-def test_gate_candidate_keeps_every_train_row_in_both_measures():
-    gate = _gate_module()
+def test_gate_candidate_keeps_every_train_row_in_both_measures(monkeypatch):
+    gate = load_bench("gate", monkeypatch)
     shipped = {
         "blocks": [{"success_rate": 90.0, "percent_cleared": 90.0}] * 3,
         "pile": [{"success_rate": 80.0, "percent_cleared": 70.0}] * 3,
@@ -141,8 +131,10 @@ def test_gate_candidate_keeps_every_train_row_in_both_measures():
     assert not gate.held_out_not_worse(shipped["pile"], cand["pile"])[0]
 
 
-def test_gate_candidate_column_and_its_verdicts(tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys):
-    gate = _gate_module()
+def test_gate_candidate_column_and_its_verdicts(
+    tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys, monkeypatch
+):
+    gate = load_bench("gate", monkeypatch)
     argv = ["--checkpoint", str(good_ckpt), "--reference", str(reference_ckpt), "--seeds", "3"]
     argv += ["--rounds", "1", "--workers", "1", "--only", "blocks", "random_pile", "random_packed"]
     argv += ["--out", str(tmp_path), "--candidate", str(good_ckpt)]
@@ -158,10 +150,16 @@ def test_gate_candidate_column_and_its_verdicts(tmp_path, vgn_data, reference_ck
     # the same checkpoint as candidate and shipped: the train row is kept exactly
     assert "train rows KEPT" in out and "blocks: " in out.split("train rows KEPT")[1]
     assert "(mean of the two" in out and ": not worse)" in out
+    assert "replace the shipped checkpoint with the candidate: " in out
+    # without the shipped checkpoint's column there is no replacement verdict, and it says so
+    assert gate.main([*argv, "--columns", "candidate_new", "reference_orig"]) == 0
+    out = capsys.readouterr().out
+    assert "no verdict on replacing the shipped checkpoint: ours_new not run" in out
+    assert "train rows" not in out and "replace the shipped" not in out
 
 
-def test_gate_toy_run_reports_and_resumes(tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys):
-    gate = _gate_module()
+def test_gate_toy_run_reports_and_resumes(tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys, monkeypatch):
+    gate = load_bench("gate", monkeypatch)
     argv = [
         "--checkpoint",
         str(good_ckpt),

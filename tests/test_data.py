@@ -340,27 +340,16 @@ def test_leaving_objects_out_keeps_the_labels_of_piles(trials):
     assert np.sum(on != off) <= 1
 
 
-def _bench_datagen():
-    import importlib.util
-    import sys
-
-    from conftest import REPO
-
-    sys.path.insert(0, str(REPO / "bench"))  # its `common` helpers
-    spec = importlib.util.spec_from_file_location("bench_datagen", REPO / "bench" / "bench_datagen.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_bench_datagen_judges_physics_changes_by_the_agreement_rule(capsys):
+def test_bench_datagen_judges_physics_changes_by_the_agreement_rule(capsys, monkeypatch):
     """The throughput bench at toy size: its physics options, the agreement it reports against
     procedure 2, and the rule's verdict per row (a close with 5 solver iterations is not
     procedure 2's physics: it may not pass for it unless its labels and widths agree)."""
-    bd = _bench_datagen()
+    from conftest import load_bench
+
+    bd = load_bench("bench_datagen", monkeypatch)
     assert bd.parse_physics("close:numSolverIterations=75") == ("close", {"numSolverIterations": 75})
     assert bd.parse_physics("solverResidualThreshold=1e-4") == ("trial", {"solverResidualThreshold": 1e-4})
-    for bad in ("numSolverIterations", "grip:numSolverIterations=5"):
+    for bad in ("numSolverIterations", "grip:numSolverIterations=5", "contactERP=0.5"):
         with pytest.raises(ValueError, match="--physics"):
             bd.parse_physics(bad)
     a = (np.array([1, 1, 0, 0], np.uint8), np.array([0.04, 0.05, 0.08, 0.08], np.float32))
@@ -379,4 +368,4 @@ def test_bench_datagen_judges_physics_changes_by_the_agreement_rule(capsys):
     m = re.search(r"([\d.]+) % of labels as procedure 2 .* within 1 mm ([\d.]+) %", changed)
     assert m, changed
     passes = float(m.group(1)) >= 99.5 and float(m.group(2)) >= 95.0
-    assert changed.endswith("met") and ("NOT met" in changed) == (not passes)
+    assert "rule (99.5 % / 95 %): " in changed and ("NOT met" in changed) == (not passes)
