@@ -3,13 +3,15 @@
 # packed/train scenes (../shared/data's two packed datasets and packed_train_s63) and the
 # pile/train scenes of pile_train_s71, made by make_data_v3.sh / vgn generate (procedure 3).
 #   usage: checkpoints/train_c16.sh [ROOT] [OUT] [EPOCHS]   (defaults ~/.cache/vgn/data, runs/c16.pt, 10)
+# (a relative ROOT or OUT is taken from the repository root)
 # (the environment's S61, S62, S63, S71 change the shard counts below: for a toy run only)
 # It trains on a view of the first shards of each directory, as many as listed below (the
 # directories grow: their generation resumes), in this order (the order fixes the split).
 # A directory with fewer shards is an error naming the file.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-ROOT=$(realpath "${1:-$HOME/.cache/vgn/data}")
+source checkpoints/shard_view.sh
+ROOT=${1:-$HOME/.cache/vgn/data}
 OUT=${2:-runs/c16.pt}
 EPOCHS=${3:-10}
 SHARED_DATA=$(cd .. && pwd)/shared/data
@@ -19,24 +21,7 @@ VIEW=$(mktemp -d -t vgn_c16_data.XXXXXX)
 trap 'rm -rf "$VIEW"' EXIT
 dirs=()
 for entry in "${used[@]}"; do
-  d=${entry%:*}
-  want=${entry##*:}
-  name=$(basename "$d")
-  if [ ! -f "$d/manifest.json" ]; then
-    echo "train_c16: $d is missing" >&2
-    exit 2
-  fi
-  mkdir -p "$VIEW/$name/shards"
-  cp "$d/manifest.json" "$VIEW/$name/"
-  for ((i = 0; i < want; i++)); do
-    f=$(printf '%s/shards/shard_%06d.npz' "$d" "$i")
-    if [ ! -f "$f" ]; then
-      echo "train_c16: $f is missing: c16 uses shards 0-$((want - 1)) of $name" >&2
-      exit 2
-    fi
-    ln -s "$f" "$VIEW/$name/shards/"
-  done
-  dirs+=("$VIEW/$name")
+  dirs+=("$(link_shards "$VIEW" "${entry%:*}" "${entry##*:}" train_c16)")
 done
 mkdir -p "$(dirname "$OUT")"
 .venv/bin/vgn train --data "${dirs[@]}" --out "$OUT" --init checkpoints/vgn_ours.pt --epochs "$EPOCHS" \

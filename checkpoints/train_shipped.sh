@@ -10,6 +10,7 @@
 # has been added. A directory with fewer shards is an error.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source checkpoints/shard_view.sh
 ROOT=${1:-$HOME/.cache/vgn/data}
 EPOCHS=${2:-70}
 OUT=${3:-checkpoints/vgn_ours.pt}
@@ -20,22 +21,6 @@ VIEW=$(mktemp -d -t vgn_ours_data.XXXXXX)
 trap 'rm -rf "$VIEW"' EXIT
 dirs=()
 for entry in "${shipped[@]}"; do
-  d=${entry%%:*}
-  want=${entry##*:}
-  if [ ! -f "$ROOT/$d/manifest.json" ]; then
-    echo "train_shipped: $ROOT/$d is missing: run its make_data script first" >&2
-    exit 2
-  fi
-  mkdir -p "$VIEW/$d/shards"
-  cp "$ROOT/$d/manifest.json" "$VIEW/$d/"
-  for ((i = 0; i < want; i++)); do
-    f=$(printf '%s/%s/shards/shard_%06d.npz' "$ROOT" "$d" "$i")
-    if [ ! -f "$f" ]; then
-      echo "train_shipped: $f is missing: the shipped checkpoint used shards 0-$((want - 1)) of $d" >&2
-      exit 2
-    fi
-    ln -s "$(cd "$(dirname "$f")" && pwd)/$(basename "$f")" "$VIEW/$d/shards/"
-  done
-  dirs+=("$VIEW/$d")
+  dirs+=("$(link_shards "$VIEW" "$ROOT/${entry%%:*}" "${entry##*:}" train_shipped "run its make_data script first")")
 done
 .venv/bin/vgn train --data "${dirs[@]}" --out "$OUT" --epochs "$EPOCHS" --lr 1e-3 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2
