@@ -23,3 +23,15 @@ link_shards() {
   done
   echo "$view/$name"
 }
+
+# view_datasets VIEW WHO HINT DIR:N ...: link_shards for each DIR:N (DIR may contain ':' only
+# before its last one), in the order given (the order fixes the split); the views' folders go
+# into the array `dirs`, for `vgn train --data "${dirs[@]}"`.
+view_datasets() {
+  local view=$1 who=$2 hint=$3 entry
+  shift 3
+  dirs=()
+  for entry in "$@"; do
+    dirs+=("$(link_shards "$view" "${entry%:*}" "${entry##*:}" "$who" "$hint")")
+  done
+}

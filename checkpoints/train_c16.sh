@@ -19,10 +19,7 @@ used=("$SHARED_DATA/packed_train_s61:${S61:-239}" "$SHARED_DATA/packed_train_s62
       "$ROOT/packed_train_s63:${S63:-50}" "$ROOT/pile_train_s71:${S71:-37}")
 VIEW=$(mktemp -d -t vgn_c16_data.XXXXXX)
 trap 'rm -rf "$VIEW"' EXIT
-dirs=()
-for entry in "${used[@]}"; do
-  dirs+=("$(link_shards "$VIEW" "${entry%:*}" "${entry##*:}" train_c16)")
-done
+view_datasets "$VIEW" train_c16 "" "${used[@]}"
 mkdir -p "$(dirname "$OUT")"
 .venv/bin/vgn train --data "${dirs[@]}" --out "$OUT" --init checkpoints/vgn_ours.pt --epochs "$EPOCHS" \
   --lr 2e-4 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2

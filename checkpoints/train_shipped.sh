@@ -19,8 +19,5 @@ shipped=(pile_train:190 pile_train_b:166 packed_train:91 packed_train_b:80 block
          v2_everyday_b:20 sp_pile_train_a:100 sp_blocks_b:100)
 VIEW=$(mktemp -d -t vgn_ours_data.XXXXXX)
 trap 'rm -rf "$VIEW"' EXIT
-dirs=()
-for entry in "${shipped[@]}"; do
-  dirs+=("$(link_shards "$VIEW" "$ROOT/${entry%%:*}" "${entry##*:}" train_shipped "run its make_data script first")")
-done
+view_datasets "$VIEW" train_shipped "run its make_data script first" "${shipped[@]/#/$ROOT/}"
 .venv/bin/vgn train --data "${dirs[@]}" --out "$OUT" --epochs "$EPOCHS" --lr 1e-3 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2
