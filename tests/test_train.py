@@ -1,5 +1,7 @@
 import io
 import json
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -426,3 +428,36 @@ def test_positive_scale_per_scene_kind(tmp_path):
     (tmp_path / "a" / "manifest.json").write_text(json.dumps({"config": {"objects": "blocks"}}))
     with pytest.raises(DatasetError, match="a/manifest.json"):
         scale_weights(base, parse_positive_scale("pile=1.5"))
+
+
+def _view(tmp_path, *entries):
+    """Run checkpoints/shard_view.sh's view_datasets under ``set -e``, as the train_*.sh do."""
+    script = Path(__file__).resolve().parents[1] / "checkpoints" / "shard_view.sh"
+    view = tmp_path / "view"
+    view.mkdir(exist_ok=True)
+    cmd = f'set -euo pipefail; source "{script}"; view_datasets "{view}" who "make it first" "$@"; printf "%s\\n" "${{dirs[@]}}"'
+    return subprocess.run(["bash", "-c", cmd, "view", *entries], capture_output=True, text=True), view
+
+
+def test_training_view_links_the_first_shards_and_names_what_is_missing(tmp_path):
+    for name, n in (("a", 3), ("b", 2)):
+        (tmp_path / name / "shards").mkdir(parents=True)
+        (tmp_path / name / "manifest.json").write_text("{}")
+        for i in range(n):
+            (tmp_path / name / "shards" / f"shard_{i:06d}.npz").write_bytes(b"x")
+    r, view = _view(tmp_path, f"{tmp_path}/a:2", f"{tmp_path}/b:2")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == [str(view / "a"), str(view / "b")]  # in the order given
+    assert sorted(p.name for p in (view / "a" / "shards").iterdir()) == [
+        "shard_000000.npz",
+        "shard_000001.npz",
+    ]
+    assert (
+        view / "a" / "shards" / "shard_000001.npz"
+    ).resolve() == tmp_path / "a" / "shards" / "shard_000001.npz"
+    assert (view / "b" / "manifest.json").is_file()
+
+    r, _ = _view(tmp_path, f"{tmp_path}/a:4")
+    assert r.returncode == 2 and "shard_000003.npz is missing: it uses shards 0-3 of a" in r.stderr
+    r, _ = _view(tmp_path, f"{tmp_path}/nope:1")
+    assert r.returncode == 2 and f"{tmp_path}/nope is missing: make it first" in r.stderr
