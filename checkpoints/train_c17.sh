@@ -15,7 +15,7 @@ source checkpoints/shard_view.sh
 ROOT=$(realpath -m "${1:-$HOME/.cache/vgn/data}")
 OUT=${2:-runs/c17.pt}
 EPOCHS=${3:-10}
-used=("$ROOT/pile_train_s71:${S71:-75}" "$ROOT/random_pile_s81:${S81:-0}" "$ROOT/random_packed_s82:${S82:-0}"
+used=("$ROOT/pile_train_s71:${S71:-153}" "$ROOT/random_pile_s81:${S81:-308}" "$ROOT/random_packed_s82:${S82:-233}"
       "$ROOT/packed_train_s63:${S63:-50}")
 VIEW=$(mktemp -d -t vgn_c17_data.XXXXXX)
 trap 'rm -rf "$VIEW"' EXIT
