@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Candidate c16: the shipped checkpoint (c15, trained from scratch by this project) trained on
+# Candidate c16: c15 (shipped at 5060ae0, trained from scratch by this project) trained on
 # packed/train scenes (../shared/data's two packed datasets and packed_train_s63) and the
 # pile/train scenes of pile_train_s71, made by make_data_v3.sh / vgn generate (procedure 3).
 #   usage: checkpoints/train_c16.sh [ROOT] [OUT] [EPOCHS]   (defaults ~/.cache/vgn/data, runs/c16.pt, 10)
@@ -10,7 +10,7 @@
 # A directory with fewer shards is an error naming the file.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-source checkpoints/shard_view.sh
+source checkpoints/train_lib.sh
 ROOT=${1:-$HOME/.cache/vgn/data}
 OUT=${2:-runs/c16.pt}
 EPOCHS=${3:-10}
@@ -20,6 +20,7 @@ used=("$SHARED_DATA/packed_train_s61:${S61:-239}" "$SHARED_DATA/packed_train_s62
 VIEW=$(mktemp -d -t vgn_c16_data.XXXXXX)
 trap 'rm -rf "$VIEW"' EXIT
 view_datasets "$VIEW" train_c16 "" "${used[@]}"
+INIT=$(c15_weights "$VIEW" train_c16)
 mkdir -p "$(dirname "$OUT")"
-.venv/bin/vgn train --data "${dirs[@]}" --out "$OUT" --init checkpoints/vgn_ours.pt --epochs "$EPOCHS" \
+.venv/bin/vgn train --data "${dirs[@]}" --out "$OUT" --init "$INIT" --epochs "$EPOCHS" \
   --lr 2e-4 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Candidate c17: the shipped checkpoint (c15, trained from scratch by this project) trained on
+# Candidate c17: c15 (shipped at 5060ae0, trained from scratch by this project) trained on
 # piles and packed scenes of random/train objects (make_data_random.sh), on more pile/train
 # piles (pile_train_s71) and on packed/train scenes (packed_train_s63), all procedure 3, so
 # that pile scenes stay the larger share (c16's were 6.5 %; model card, "Candidate c17").
@@ -11,7 +11,7 @@
 # A directory with fewer shards is an error naming the file.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-source checkpoints/shard_view.sh
+source checkpoints/train_lib.sh
 ROOT=$(realpath -m "${1:-$HOME/.cache/vgn/data}")
 OUT=${2:-runs/c17.pt}
 EPOCHS=${3:-10}
@@ -20,6 +20,7 @@ used=("$ROOT/pile_train_s71:${S71:-153}" "$ROOT/random_pile_s81:${S81:-308}" "$R
 VIEW=$(mktemp -d -t vgn_c17_data.XXXXXX)
 trap 'rm -rf "$VIEW"' EXIT
 view_datasets "$VIEW" train_c17 "make_data_random.sh / make_data_v3.sh make it" "${used[@]}"
+INIT=$(c15_weights "$VIEW" train_c17)
 mkdir -p "$(dirname "$OUT")"
-.venv/bin/vgn train --data "${dirs[@]}" --out "$OUT" --init checkpoints/vgn_ours.pt --epochs "$EPOCHS" \
+.venv/bin/vgn train --data "${dirs[@]}" --out "$OUT" --init "$INIT" --epochs "$EPOCHS" \
   --lr 2e-4 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2

@@ -10,7 +10,7 @@
 # has been added. A directory with fewer shards is an error.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-source checkpoints/shard_view.sh
+source checkpoints/train_lib.sh
 ROOT=${1:-$HOME/.cache/vgn/data}
 EPOCHS=${2:-70}
 OUT=${3:-checkpoints/vgn_ours.pt}

@@ -431,8 +431,8 @@ def test_positive_scale_per_scene_kind(tmp_path):
 
 
 def _view(tmp_path, *entries):
-    """Run checkpoints/shard_view.sh's view_datasets under ``set -e``, as the train_*.sh do."""
-    script = Path(__file__).resolve().parents[1] / "checkpoints" / "shard_view.sh"
+    """Run checkpoints/train_lib.sh's view_datasets under ``set -e``, as the train_*.sh do."""
+    script = Path(__file__).resolve().parents[1] / "checkpoints" / "train_lib.sh"
     view = tmp_path / "view"
     view.mkdir(exist_ok=True)
     cmd = f'set -euo pipefail; source "{script}"; view_datasets "{view}" who "make it first" "$@"; printf "%s\\n" "${{dirs[@]}}"'
@@ -461,3 +461,23 @@ def test_training_view_links_the_first_shards_and_names_what_is_missing(tmp_path
     assert r.returncode == 2 and "shard_000003.npz is missing: it uses shards 0-3 of a" in r.stderr
     r, _ = _view(tmp_path, f"{tmp_path}/nope:1")
     assert r.returncode == 2 and f"{tmp_path}/nope is missing: make it first" in r.stderr
+
+
+def test_candidates_start_from_c15_pinned_by_commit_and_hash(tmp_path):
+    """train_c16.sh / train_c17.sh fine-tune c15 whatever checkpoints/vgn_ours.pt holds now."""
+    repo = Path(__file__).resolve().parents[1]
+    if subprocess.run(["git", "-C", str(repo), "cat-file", "-e", "5060ae0"], capture_output=True).returncode:
+        pytest.skip("a clone without the history that holds c15")
+    cmd = f'set -euo pipefail; cd "{repo}"; source checkpoints/train_lib.sh; c15_weights "{tmp_path}" who'
+    r = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == str(tmp_path / "c15.pt")
+    assert (
+        file_sha256(tmp_path / "c15.pt") == "28eb7e4a7a100b4012d8ce2f8c7f0d9575f5320621d0ec290d3e2d769b43bb63"
+    )
+    r = subprocess.run(
+        ["bash", "-c", cmd.replace("c15_weights", "C15_SHA256=0; c15_weights")],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 2 and "is not c15 (sha256 differs)" in r.stderr

@@ -1,4 +1,5 @@
-# Sourced by the train_*.sh scripts: a training view of a dataset's first shards.
+# Sourced by the train_*.sh scripts: a training view of datasets' first shards, and the weights
+# a fine-tuned candidate starts from.
 #
 # link_shards VIEW DIR N WHO [HINT]: copy DIR's manifest.json and link its shards 0..N-1 into
 # VIEW/<name of DIR>/, and print that folder. A dataset without its manifest, or with fewer
@@ -34,4 +35,22 @@ view_datasets() {
   for entry in "$@"; do
     dirs+=("$(link_shards "$view" "${entry%:*}" "${entry##*:}" "$who" "$hint")")
   done
+}
+
+# c15_weights DIR WHO: write c15, the checkpoint candidates c16 and c17 start from (trained from
+# scratch by this project, shipped at commit 5060ae0), to DIR/c15.pt and print that path;
+# exit 2 if git cannot give it or its sha256 is not c15's.
+C15_COMMIT=5060ae0
+C15_SHA256=28eb7e4a7a100b4012d8ce2f8c7f0d9575f5320621d0ec290d3e2d769b43bb63
+c15_weights() {
+  local out=$1/c15.pt who=$2
+  if ! git show "$C15_COMMIT:checkpoints/vgn_ours.pt" > "$out" 2>/dev/null; then
+    echo "$who: cannot read c15 (git show $C15_COMMIT:checkpoints/vgn_ours.pt): run it in a clone with history" >&2
+    return 2
+  fi
+  if [ "$(sha256sum "$out" | cut -d' ' -f1)" != "$C15_SHA256" ]; then
+    echo "$who: $C15_COMMIT:checkpoints/vgn_ours.pt is not c15 (sha256 differs)" >&2
+    return 2
+  fi
+  echo "$out"
 }
