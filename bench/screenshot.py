@@ -8,7 +8,7 @@ Writes ``screenshot.png`` (the default page: the Detection tab, the camera frami
 by rank), ``screenshot_failure.png`` (the first failed attempt of up to 30 steps on piles of
 everyday/test objects, opened in the failure browser with its contacts) and, with ``--compare CKPT``, ``screenshot_compare.png``
 (the second checkpoint's grasps beside the first's). The README's comparison picture uses an
-earlier shipped checkpoint: ``git show a1abae7:checkpoints/vgn_ours.pt > /tmp/obj70.pt``.
+earlier shipped checkpoint, c15: ``git show 5060ae0:checkpoints/vgn_ours.pt > /tmp/c15.pt``.
 """
 
 from __future__ import annotations

@@ -7,7 +7,8 @@
 # (the environment's S61, S62, S63, S71 change the shard counts below: for a toy run only)
 # It trains on a view of the first shards of each directory, as many as listed below (the
 # directories grow: their generation resumes), in this order (the order fixes the split).
-# A directory with fewer shards is an error naming the file.
+# A directory with fewer shards is an error naming the file. It starts from c15 as shipped
+# (git show 5060ae0:checkpoints/vgn_ours.pt, checked by its sha256), or from the file $C15 names.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source checkpoints/train_lib.sh
@@ -20,7 +21,7 @@ used=("$SHARED_DATA/packed_train_s61:${S61:-239}" "$SHARED_DATA/packed_train_s62
 VIEW=$(mktemp -d -t vgn_c16_data.XXXXXX)
 trap 'rm -rf "$VIEW"' EXIT
 view_datasets "$VIEW" train_c16 "" "${used[@]}"
-INIT=$(c15_weights "$VIEW" train_c16)
+INIT=${C15:-$(c15_weights "$VIEW" train_c16)}
 mkdir -p "$(dirname "$OUT")"
 .venv/bin/vgn train --data "${dirs[@]}" --out "$OUT" --init "$INIT" --epochs "$EPOCHS" \
   --lr 2e-4 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2

@@ -8,7 +8,8 @@
 # (the environment's S63, S71, S81, S82 change the shard counts below: for a toy run only)
 # It trains on a view of the first shards of each directory, as many as listed below (the
 # directories grow: their generation resumes), in this order (the order fixes the split).
-# A directory with fewer shards is an error naming the file.
+# A directory with fewer shards is an error naming the file. It starts from c15 as shipped
+# (git show 5060ae0:checkpoints/vgn_ours.pt, checked by its sha256), or from the file $C15 names.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source checkpoints/train_lib.sh
@@ -20,7 +21,7 @@ used=("$ROOT/pile_train_s71:${S71:-153}" "$ROOT/random_pile_s81:${S81:-308}" "$R
 VIEW=$(mktemp -d -t vgn_c17_data.XXXXXX)
 trap 'rm -rf "$VIEW"' EXIT
 view_datasets "$VIEW" train_c17 "make_data_random.sh / make_data_v3.sh make it" "${used[@]}"
-INIT=$(c15_weights "$VIEW" train_c17)
+INIT=${C15:-$(c15_weights "$VIEW" train_c17)}
 mkdir -p "$(dirname "$OUT")"
 .venv/bin/vgn train --data "${dirs[@]}" --out "$OUT" --init "$INIT" --epochs "$EPOCHS" \
   --lr 2e-4 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2
