@@ -10,5 +10,8 @@ ROOT=${1:-$HOME/.cache/vgn/data}
 LABELS=${2:-400000}
 VGN=${VGN:-vgn}
 $VGN generate --out "$ROOT/random_pile_s81" --scene pile --objects random/train --grasps "$LABELS" --seed 81 --workers 1 --no-progress &
+pile=$!
 $VGN generate --out "$ROOT/random_packed_s82" --scene packed --objects random/train --grasps "$LABELS" --seed 82 --workers 1 --no-progress &
-wait
+packed=$!
+wait "$pile"  # each one's exit status, so that a failed generation fails the script
+wait "$packed"

@@ -4,7 +4,7 @@
 # piles (pile_train_s71) and on packed/train scenes (packed_train_s63), all procedure 3, so
 # that pile scenes stay the larger share (c16's were 6.5 %; model card, "Candidate c17").
 #   usage: checkpoints/train_c17.sh [ROOT] [OUT] [EPOCHS]   (defaults ~/.cache/vgn/data, runs/c17.pt, 10)
-# (a relative ROOT or OUT is taken from the repository root)
+# (a relative ROOT, OUT or $C15 is taken from the repository root; $VGN replaces .venv/bin/vgn)
 # (the environment's S63, S71, S81, S82 change the shard counts below: for a toy run only)
 # It trains on a view of the first shards of each directory, as many as listed below (the
 # directories grow: their generation resumes), in this order (the order fixes the split).
@@ -23,5 +23,5 @@ trap 'rm -rf "$VIEW"' EXIT
 view_datasets "$VIEW" train_c17 "make_data_random.sh / make_data_v3.sh make it" "${used[@]}"
 INIT=${C15:-$(c15_weights "$VIEW" train_c17)}
 mkdir -p "$(dirname "$OUT")"
-.venv/bin/vgn train --data "${dirs[@]}" --out "$OUT" --init "$INIT" --epochs "$EPOCHS" \
+"${VGN:-.venv/bin/vgn}" train --data "${dirs[@]}" --out "$OUT" --init "$INIT" --epochs "$EPOCHS" \
   --lr 2e-4 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2

@@ -25,6 +25,9 @@ link_shards() {
   echo "$view/$name"
 }
 
+# These return 2 on an error; the train_*.sh call them under `set -e`, outside `if` and `||`, so
+# that an error stops the script.
+#
 # view_datasets VIEW WHO HINT DIR:N ...: link_shards for each DIR:N (DIR may contain ':' only
 # before its last one), in the order given (the order fixes the split); the views' folders go
 # into the array `dirs`, for `vgn train --data "${dirs[@]}"`.
@@ -40,16 +43,16 @@ view_datasets() {
 # c15_weights DIR WHO: write c15, the checkpoint candidates c16 and c17 start from (trained from
 # scratch by this project, shipped at commit 5060ae0), to DIR/c15.pt and print that path;
 # exit 2 if git cannot give it or its sha256 is not c15's.
-C15_COMMIT=5060ae0
+C15_COMMIT=5060ae06967ca829e2192e1a5c0bb41a78a5cc17
 C15_SHA256=28eb7e4a7a100b4012d8ce2f8c7f0d9575f5320621d0ec290d3e2d769b43bb63
 c15_weights() {
   local out=$1/c15.pt who=$2
-  if ! git show "$C15_COMMIT:checkpoints/vgn_ours.pt" > "$out" 2>/dev/null; then
-    echo "$who: cannot read c15 (git show $C15_COMMIT:checkpoints/vgn_ours.pt): run it in a clone with history" >&2
+  if ! git show "$C15_COMMIT:checkpoints/vgn_ours.pt" > "$out"; then
+    echo "$who: cannot read c15 (git show ${C15_COMMIT:0:7}:checkpoints/vgn_ours.pt): run it in a clone with history" >&2
     return 2
   fi
   if [ "$(sha256sum "$out" | cut -d' ' -f1)" != "$C15_SHA256" ]; then
-    echo "$who: $C15_COMMIT:checkpoints/vgn_ours.pt is not c15 (sha256 differs)" >&2
+    echo "$who: ${C15_COMMIT:0:7}:checkpoints/vgn_ours.pt is not c15 (sha256 differs)" >&2
     return 2
   fi
   echo "$out"

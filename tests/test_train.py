@@ -1,5 +1,6 @@
 import io
 import json
+import os
 import subprocess
 from pathlib import Path
 
@@ -481,3 +482,54 @@ def test_candidates_start_from_c15_pinned_by_commit_and_hash(tmp_path):
         text=True,
     )
     assert r.returncode == 2 and "is not c15 (sha256 differs)" in r.stderr
+
+
+def test_train_c17_runs_vgn_train_on_its_view_from_c15(tmp_path):
+    """The script behind the shipped checkpoint: what it hands to ``vgn train`` (a stub here)."""
+    repo = Path(__file__).resolve().parents[1]
+    if subprocess.run(["git", "-C", str(repo), "cat-file", "-e", "5060ae0"], capture_output=True).returncode:
+        pytest.skip("a clone without the history that holds c15")
+    names = ["pile_train_s71", "random_pile_s81", "random_packed_s82", "packed_train_s63"]
+    for name in names:
+        (tmp_path / "data" / name / "shards").mkdir(parents=True)
+        (tmp_path / "data" / name / "manifest.json").write_text("{}")
+        for i in range(2):
+            (tmp_path / "data" / name / "shards" / f"shard_{i:06d}.npz").write_bytes(b"x")
+    stub = tmp_path / "vgn"
+    stub.write_text(
+        '#!/usr/bin/env bash\nprintf "%s\\n" "$@" > "$STUB_OUT"\n'
+        'while [ $# -gt 0 ]; do [ "$1" = --init ] && sha256sum "$2" | cut -d" " -f1 > "$STUB_OUT.init"; shift; done\n'
+    )
+    stub.chmod(0o755)
+    env = {
+        **os.environ,
+        "VGN": str(stub),
+        "STUB_OUT": str(tmp_path / "args"),
+        "S71": "2",
+        "S81": "1",
+        "S82": "1",
+        "S63": "2",
+    }
+    r = subprocess.run(
+        [str(repo / "checkpoints" / "train_c17.sh"), str(tmp_path / "data"), str(tmp_path / "c17.pt"), "3"],
+        env=env, capture_output=True, text=True,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    args = (tmp_path / "args").read_text().split("\n")
+    data = args[args.index("--data") + 1 : args.index("--out")]
+    assert [Path(d).name for d in data] == names  # in the script's order, which fixes the split
+    assert args[args.index("--epochs") + 1] == "3" and args[args.index("--out") + 1] == str(
+        tmp_path / "c17.pt"
+    )
+    assert "--balance" in args and args[args.index("--positive-scale") + 1] == "pile=1.5"
+    c15 = "28eb7e4a7a100b4012d8ce2f8c7f0d9575f5320621d0ec290d3e2d769b43bb63"
+    assert (tmp_path / "args.init").read_text().strip() == c15  # c15, not whatever vgn_ours.pt is now
+    # a dataset short of the shards it uses stops the script before vgn train runs
+    (tmp_path / "args").unlink()
+    r = subprocess.run(
+        [str(repo / "checkpoints" / "train_c17.sh"), str(tmp_path / "data")],
+        env={**env, "S82": "3"}, capture_output=True, text=True,
+    )  # fmt: skip
+    assert (
+        r.returncode == 2 and "shard_000002.npz is missing" in r.stderr and not (tmp_path / "args").exists()
+    )
