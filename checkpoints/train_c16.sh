@@ -18,10 +18,4 @@ EPOCHS=${3:-10}
 SHARED_DATA=$(cd .. && pwd)/shared/data
 used=("$SHARED_DATA/packed_train_s61:${S61:-239}" "$SHARED_DATA/packed_train_s62:${S62:-246}"
       "$ROOT/packed_train_s63:${S63:-50}" "$ROOT/pile_train_s71:${S71:-37}")
-VIEW=$(mktemp -d -t vgn_c16_data.XXXXXX)
-trap 'rm -rf "$VIEW"' EXIT
-view_datasets "$VIEW" train_c16 "" "${used[@]}"
-INIT=${C15:-$(c15_weights "$VIEW" train_c16)}
-mkdir -p "$(dirname "$OUT")"
-"${VGN:-.venv/bin/vgn}" train --data "${dirs[@]}" --out "$OUT" --init "$INIT" --epochs "$EPOCHS" \
-  --lr 2e-4 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2
+fine_tune_c15 train_c16 "" "$OUT" "$EPOCHS" "${used[@]}"

@@ -18,10 +18,4 @@ OUT=${2:-runs/c17.pt}
 EPOCHS=${3:-10}
 used=("$ROOT/pile_train_s71:${S71:-153}" "$ROOT/random_pile_s81:${S81:-308}" "$ROOT/random_packed_s82:${S82:-233}"
       "$ROOT/packed_train_s63:${S63:-50}")
-VIEW=$(mktemp -d -t vgn_c17_data.XXXXXX)
-trap 'rm -rf "$VIEW"' EXIT
-view_datasets "$VIEW" train_c17 "make_data_random.sh / make_data_v3.sh make it" "${used[@]}"
-INIT=${C15:-$(c15_weights "$VIEW" train_c17)}
-mkdir -p "$(dirname "$OUT")"
-"${VGN:-.venv/bin/vgn}" train --data "${dirs[@]}" --out "$OUT" --init "$INIT" --epochs "$EPOCHS" \
-  --lr 2e-4 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2
+fine_tune_c15 train_c17 "make_data_random.sh / make_data_v3.sh make it" "$OUT" "$EPOCHS" "${used[@]}"

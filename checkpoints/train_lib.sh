@@ -57,3 +57,19 @@ c15_weights() {
   fi
   echo "$out"
 }
+
+# fine_tune_c15 WHO HINT OUT EPOCHS DIR:N ...: the candidates' training (c16, c17): `vgn train`
+# ($VGN, default .venv/bin/vgn) from c15 ($C15, or c15_weights) on a view of the first N shards
+# of each DIR, in the order given, for EPOCHS epochs, into OUT; the view goes when the script ends.
+fine_tune_c15() {
+  local who=$1 hint=$2 out=$3 epochs=$4 view init
+  shift 4
+  view=$(mktemp -d -t "vgn_${who}_data.XXXXXX")
+  # shellcheck disable=SC2064  # the folder's name now: $view is local
+  trap "rm -rf '$view'" EXIT
+  view_datasets "$view" "$who" "$hint" "$@"
+  init=${C15:-$(c15_weights "$view" "$who")}
+  mkdir -p "$(dirname "$out")"
+  "${VGN:-.venv/bin/vgn}" train --data "${dirs[@]}" --out "$out" --init "$init" --epochs "$epochs" \
+    --lr 2e-4 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2
+}
