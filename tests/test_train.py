@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from conftest import REPO
 
 from vgn.data.generate import DatasetError
 from vgn.geometry import Rotation
@@ -431,9 +432,26 @@ def test_positive_scale_per_scene_kind(tmp_path):
         scale_weights(base, parse_positive_scale("pile=1.5"))
 
 
+#: c15, the checkpoint the candidates c16 and c17 start from (checkpoints/train_lib.sh)
+C15_SHA256 = "28eb7e4a7a100b4012d8ce2f8c7f0d9575f5320621d0ec290d3e2d769b43bb63"
+
+
+def _skip_without_c15_history():
+    if subprocess.run(["git", "-C", str(REPO), "cat-file", "-e", "5060ae0"], capture_output=True).returncode:
+        pytest.skip("a clone without the history that holds c15")
+
+
+def _fake_dataset(root, name, n_shards):
+    """A dataset folder as the train scripts see it: a manifest and shard files 0..n-1."""
+    (root / name / "shards").mkdir(parents=True)
+    (root / name / "manifest.json").write_text("{}")
+    for i in range(n_shards):
+        (root / name / "shards" / f"shard_{i:06d}.npz").write_bytes(b"x")
+
+
 def _view(tmp_path, *entries):
     """Run checkpoints/train_lib.sh's view_datasets under ``set -e``, as the train_*.sh do."""
-    script = Path(__file__).resolve().parents[1] / "checkpoints" / "train_lib.sh"
+    script = REPO / "checkpoints" / "train_lib.sh"
     view = tmp_path / "view"
     view.mkdir(exist_ok=True)
     cmd = f'set -euo pipefail; source "{script}"; view_datasets "{view}" who "make it first" "$@"; printf "%s\\n" "${{dirs[@]}}"'
@@ -442,10 +460,7 @@ def _view(tmp_path, *entries):
 
 def test_training_view_links_the_first_shards_and_names_what_is_missing(tmp_path):
     for name, n in (("a", 3), ("b", 2)):
-        (tmp_path / name / "shards").mkdir(parents=True)
-        (tmp_path / name / "manifest.json").write_text("{}")
-        for i in range(n):
-            (tmp_path / name / "shards" / f"shard_{i:06d}.npz").write_bytes(b"x")
+        _fake_dataset(tmp_path, name, n)
     r, view = _view(tmp_path, f"{tmp_path}/a:2", f"{tmp_path}/b:2")
     assert r.returncode == 0, r.stderr
     assert r.stdout.split() == [str(view / "a"), str(view / "b")]  # in the order given
@@ -466,16 +481,12 @@ def test_training_view_links_the_first_shards_and_names_what_is_missing(tmp_path
 
 def test_candidates_start_from_c15_pinned_by_commit_and_hash(tmp_path):
     """train_c16.sh / train_c17.sh fine-tune c15 whatever checkpoints/vgn_ours.pt holds now."""
-    repo = Path(__file__).resolve().parents[1]
-    if subprocess.run(["git", "-C", str(repo), "cat-file", "-e", "5060ae0"], capture_output=True).returncode:
-        pytest.skip("a clone without the history that holds c15")
-    cmd = f'set -euo pipefail; cd "{repo}"; source checkpoints/train_lib.sh; c15_weights "{tmp_path}" who'
+    _skip_without_c15_history()
+    cmd = f'set -euo pipefail; cd "{REPO}"; source checkpoints/train_lib.sh; c15_weights "{tmp_path}" who'
     r = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == str(tmp_path / "c15.pt")
-    assert (
-        file_sha256(tmp_path / "c15.pt") == "28eb7e4a7a100b4012d8ce2f8c7f0d9575f5320621d0ec290d3e2d769b43bb63"
-    )
+    assert file_sha256(tmp_path / "c15.pt") == C15_SHA256
     r = subprocess.run(
         ["bash", "-c", cmd.replace("c15_weights", "C15_SHA256=0; c15_weights")],
         capture_output=True,
@@ -486,15 +497,10 @@ def test_candidates_start_from_c15_pinned_by_commit_and_hash(tmp_path):
 
 def test_train_c17_runs_vgn_train_on_its_view_from_c15(tmp_path):
     """The script behind the shipped checkpoint: what it hands to ``vgn train`` (a stub here)."""
-    repo = Path(__file__).resolve().parents[1]
-    if subprocess.run(["git", "-C", str(repo), "cat-file", "-e", "5060ae0"], capture_output=True).returncode:
-        pytest.skip("a clone without the history that holds c15")
+    _skip_without_c15_history()
     names = ["pile_train_s71", "random_pile_s81", "random_packed_s82", "packed_train_s63"]
     for name in names:
-        (tmp_path / "data" / name / "shards").mkdir(parents=True)
-        (tmp_path / "data" / name / "manifest.json").write_text("{}")
-        for i in range(2):
-            (tmp_path / "data" / name / "shards" / f"shard_{i:06d}.npz").write_bytes(b"x")
+        _fake_dataset(tmp_path / "data", name, 2)
     stub = tmp_path / "vgn"
     stub.write_text(
         '#!/usr/bin/env bash\nprintf "%s\\n" "$@" > "$STUB_OUT"\n'
@@ -511,7 +517,7 @@ def test_train_c17_runs_vgn_train_on_its_view_from_c15(tmp_path):
         "S63": "2",
     }
     r = subprocess.run(
-        [str(repo / "checkpoints" / "train_c17.sh"), str(tmp_path / "data"), str(tmp_path / "c17.pt"), "3"],
+        [str(REPO / "checkpoints" / "train_c17.sh"), str(tmp_path / "data"), str(tmp_path / "c17.pt"), "3"],
         env=env, capture_output=True, text=True,
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
@@ -522,12 +528,11 @@ def test_train_c17_runs_vgn_train_on_its_view_from_c15(tmp_path):
         tmp_path / "c17.pt"
     )
     assert "--balance" in args and args[args.index("--positive-scale") + 1] == "pile=1.5"
-    c15 = "28eb7e4a7a100b4012d8ce2f8c7f0d9575f5320621d0ec290d3e2d769b43bb63"
-    assert (tmp_path / "args.init").read_text().strip() == c15  # c15, not whatever vgn_ours.pt is now
+    assert (tmp_path / "args.init").read_text().strip() == C15_SHA256  # c15, not whatever vgn_ours.pt is now
     # a dataset short of the shards it uses stops the script before vgn train runs
     (tmp_path / "args").unlink()
     r = subprocess.run(
-        [str(repo / "checkpoints" / "train_c17.sh"), str(tmp_path / "data")],
+        [str(REPO / "checkpoints" / "train_c17.sh"), str(tmp_path / "data")],
         env={**env, "S82": "3"}, capture_output=True, text=True,
     )  # fmt: skip
     assert (
