@@ -71,5 +71,6 @@ fine_tune_c15() {
   init=${C15:-$(c15_weights "$view" "$who")}
   mkdir -p "$(dirname "$out")"
   "${VGN:-.venv/bin/vgn}" train --data "${dirs[@]}" --out "$out" --init "$init" --epochs "$epochs" \
-    --lr 2e-4 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2
+    --lr 2e-4 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2 \
+    --no-exclude-heldout  # c16 and c17 were trained before the held-out split (issue 33)
 }

@@ -22,4 +22,4 @@ shipped=(pile_train:190 pile_train_b:166 packed_train:91 packed_train_b:80 block
 VIEW=$(mktemp -d -t vgn_ours_data.XXXXXX)
 trap 'rm -rf "$VIEW"' EXIT
 view_datasets "$VIEW" train_shipped "run its make_data script first" "${shipped[@]/#/"$ROOT"/}"
-"${VGN:-.venv/bin/vgn}" train --data "${dirs[@]}" --out "$OUT" --epochs "$EPOCHS" --lr 1e-3 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2
+"${VGN:-.venv/bin/vgn}" train --data "${dirs[@]}" --out "$OUT" --epochs "$EPOCHS" --lr 1e-3 --batch-size 4 --seed 0 --balance objects --positive-scale pile=1.5 --threads 2 --no-exclude-heldout  # c15: made before the split

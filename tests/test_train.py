@@ -2,6 +2,7 @@ import io
 import json
 import os
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,9 @@ from conftest import REPO
 
 from vgn.data.generate import DatasetError
 from vgn.geometry import Rotation
+from vgn.heldout import heldout_names
 from vgn.network import ConvNet, file_sha256, read_checkpoint
+from vgn.sim.objects import get_object_set
 from vgn.train import (
     VOXEL,
     N,
@@ -29,8 +32,9 @@ from vgn.train import (
 )
 
 
-def synthetic_dataset(root, n_scenes=12, seed=0):
-    """Scenes where a grasp is good exactly when it sits on a raised slab: learnable."""
+def synthetic_dataset(root, n_scenes=12, seed=0, objects=lambda s: ["slab"]):
+    """Scenes where a grasp is good exactly when it sits on a raised slab: learnable. The
+    metadata names scene s's objects ``objects(s)`` (URDF stems), as generated shards do."""
     rng = np.random.default_rng(seed)
     (root / "shards").mkdir(parents=True)
     grids, pos, ori, wid, lab, sidx = [], [], [], [], [], []
@@ -60,7 +64,17 @@ def synthetic_dataset(root, n_scenes=12, seed=0):
         orientations=np.stack(ori),
         widths=np.array(wid),
         labels=np.array(lab),
-        meta=np.array(json.dumps({"scenes": [], "index": 0})),
+        meta=np.array(
+            json.dumps(
+                {
+                    "scenes": [
+                        {"scene": {"objects": [{"name": o, "urdf": f"objs/{o}.urdf"} for o in objects(s)]}}
+                        for s in range(n_scenes)
+                    ],
+                    "index": 0,
+                }
+            )
+        ),
     )
     (root / "shards" / "shard_000000.npz").write_bytes(buf.getvalue())
     manifest = {
@@ -538,3 +552,41 @@ def test_train_c17_runs_vgn_train_on_its_view_from_c15(tmp_path):
     assert (
         r.returncode == 2 and "shard_000002.npz is missing" in r.stderr and not (tmp_path / "args").exists()
     )
+
+
+def test_training_never_sees_a_held_out_object(tmp_path):
+    """Scenes holding an object of the committed held-out split are dropped from training (and
+    the checkpoint says how many); a shard whose metadata does not list a scene's objects is
+    refused, since nobody could tell whether it holds one."""
+    held = sorted(heldout_names())[0]
+    data = synthetic_dataset(tmp_path / "d", objects=lambda s: ["slab", held] if s % 3 == 0 else ["slab"])
+    assert len(load_scenes([data])) == 8  # scenes 0, 3, 6, 9 hold a held-out object
+    assert len(load_scenes([data], exclude_heldout=False)) == 12
+    assert all(not sc.key.endswith(("/0", "/3", "/6", "/9")) for sc in load_scenes([data]))
+    out = tmp_path / "net.pt"
+    train(TrainConfig(data=[str(data)], out=str(out), epochs=1, batch_size=4, threads=1), log=lambda *_: None)
+    training = read_checkpoint(out)[1]["training"]
+    assert training["heldout_scenes_dropped"] == 4 and training["train_scenes"] + training["val_scenes"] == 8
+    unnamed = synthetic_dataset(tmp_path / "u", objects=lambda s: [])
+    shard = unnamed / "shards" / "shard_000000.npz"
+    with np.load(shard) as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays["meta"] = np.array(json.dumps({"scenes": [], "index": 0}))
+    np.savez_compressed(shard, **arrays)
+    with pytest.raises(DatasetError, match="does not list scene 0's objects"):
+        load_scenes([unnamed])
+
+
+def test_held_out_split_is_the_committed_draw_and_partitions_the_sets(vgn_data):
+    """The split file is what scenes/make_split.py draws (seed 33), and the original/* object
+    sets partition pile/train and packed/train by it: fit and heldout share no object."""
+    subprocess.run(
+        [sys.executable, str(REPO / "scenes" / "make_split.py"), "--urdfs", str(vgn_data), "--check"],
+        check=True,
+    )
+    held = heldout_names()
+    for kind, n_all, n_held in (("pile", 303, 61), ("packed", 114, 23)):
+        fit = {u.stem for u in get_object_set(f"original/{kind}/fit").urdfs}
+        out = {u.stem for u in get_object_set(f"original/{kind}/heldout").urdfs}
+        assert len(out) == n_held and len(fit) == n_all - n_held and not fit & out
+        assert out <= held and not fit & held

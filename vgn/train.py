@@ -35,6 +35,7 @@ import torch
 import torch.nn.functional as F
 
 from vgn.data.generate import DatasetError, read_manifest, read_shard
+from vgn.heldout import SPLIT_FILE, scene_heldout_objects
 from vgn.errors import ConfigError
 from vgn.geometry import Rotation
 from vgn.network import ConvNet, file_sha256, read_checkpoint, save_checkpoint
@@ -94,6 +95,9 @@ class TrainConfig:
         device: auto, cpu or cuda.
         threads: torch CPU threads (0 = torch's default).
         max_scenes: use at most this many scenes (0 = all).
+        exclude_heldout: drop the scenes that hold an object of the committed held-out split
+            (``scenes/splits/original_family.json``, :mod:`vgn.heldout`); off only to retrain a
+            checkpoint made before the split (``--no-exclude-heldout``).
     """
 
     data: list[str]
@@ -113,6 +117,7 @@ class TrainConfig:
     device: Device = "auto"
     threads: int = 0
     max_scenes: int = 0
+    exclude_heldout: bool = True
 
     def __post_init__(self) -> None:
         if not self.data:
@@ -160,10 +165,22 @@ def check_dataset_dir(d: Path) -> dict:
     return manifest
 
 
-def load_scenes(dirs: Sequence[str | Path], *, max_scenes: int = 0) -> list[Scene]:
+def load_scenes(
+    dirs: Sequence[str | Path], *, max_scenes: int = 0, exclude_heldout: bool = True
+) -> list[Scene]:
     """All scenes of the datasets, cleaned: grasps whose position lies outside
-    [0.02, 0.28] m on any axis are dropped (as the original did)."""
+    [0.02, 0.28] m on any axis are dropped (as the original did), and so are the scenes that
+    hold an object of the committed held-out split (:mod:`vgn.heldout`) unless
+    ``exclude_heldout`` is false."""
+    return _load_scenes(dirs, max_scenes=max_scenes, exclude_heldout=exclude_heldout)[0]
+
+
+def _load_scenes(
+    dirs: Sequence[str | Path], *, max_scenes: int, exclude_heldout: bool
+) -> tuple[list[Scene], int]:
+    """:func:`load_scenes`, and how many scenes it dropped for holding a held-out object."""
     scenes: list[Scene] = []
+    dropped = 0
     for d in dirs:
         d = Path(d)
         check_dataset_dir(d)
@@ -174,7 +191,17 @@ def load_scenes(dirs: Sequence[str | Path], *, max_scenes: int = 0) -> list[Scen
             s = read_shard(f)
             pos = s["positions"].astype(np.float64)
             ok = np.all((pos >= 0.02) & (pos <= 0.28), axis=1)
+            scene_docs = s["meta"].get("scenes", []) if isinstance(s["meta"], dict) else []
             for i in range(s["grids"].shape[0]):
+                if exclude_heldout:
+                    if i >= len(scene_docs):
+                        raise DatasetError(
+                            f"{f}: its metadata does not list scene {i}'s objects, so the held-out "
+                            f"objects cannot be dropped"
+                        )
+                    if scene_heldout_objects(scene_docs[i]["scene"]["objects"]):
+                        dropped += 1
+                        continue
                 m = ok & (s["scene_index"] == i)
                 if not m.any():
                     continue
@@ -191,8 +218,8 @@ def load_scenes(dirs: Sequence[str | Path], *, max_scenes: int = 0) -> list[Scen
                     )
                 )
                 if max_scenes and len(scenes) >= max_scenes:
-                    return scenes
-    return scenes
+                    return scenes, dropped
+    return scenes, dropped
 
 
 _ROT90 = [Rotation.from_rotvec([0.0, 0.0, k * np.pi / 2]) for k in range(4)]
@@ -463,7 +490,9 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
     )
     torch.manual_seed(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
-    scenes = load_scenes(cfg.data, max_scenes=cfg.max_scenes)
+    scenes, dropped = _load_scenes(cfg.data, max_scenes=cfg.max_scenes, exclude_heldout=cfg.exclude_heldout)
+    if dropped:
+        log(f"train: {dropped} scenes dropped: they hold objects of the held-out split ({SPLIT_FILE.name})")
     if len(scenes) < 2:
         raise DatasetError(f"need at least 2 scenes to train, found {len(scenes)} in {cfg.data}")
     tr, val = split_scenes(scenes, cfg.val_fraction, cfg.seed)
@@ -574,6 +603,8 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
                 "positive_scale": cfg.positive_scale,
                 "positive_weights": weights,
                 "init_sha256": file_sha256(cfg.init) if cfg.init else None,
+                "heldout_scenes_dropped": dropped,
+                "heldout_split": SPLIT_FILE.name if cfg.exclude_heldout else None,
             },
             "metrics": {k: v for k, v in row.items() if k.startswith("val_")},
         }

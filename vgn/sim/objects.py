@@ -7,7 +7,12 @@ Registered sets (``vgn objects`` lists them):
 - ``everyday/train``, ``everyday/test``: procedurally made everyday objects
   (``scenes/everyday``, made by ``scenes/make_objects.py``);
 - ``random/train``, ``random/test``: ``pybullet_data``'s 1000 procedural objects with a
-  fixed split (every fifth id is a test object), scaled by 0.5 to be graspable.
+  fixed split (every fifth id is a test object), scaled by 0.5 to be graspable;
+- ``original/pile/fit``, ``original/pile/heldout``, ``original/packed/fit``,
+  ``original/packed/heldout``: the original release's ``pile/train`` and ``packed/train``
+  (``../shared/vgn-data/urdfs`` beside the checkout, or ``$VGN_ORIGINAL_URDFS``) split by the
+  committed held-out list (:mod:`vgn.heldout`): ``fit`` may be trained on, ``heldout`` never.
+  Unavailable (and not listed) where those files are absent: the product does not ship them.
 
 Anything else is taken as a path to a folder of URDFs in the original release's layout
 (``<dir>/*.urdf``, for example ``../shared/vgn-data/urdfs/pile/train``).
@@ -15,6 +20,7 @@ Anything else is taken as a path to a folder of URDFs in the original release's 
 
 from __future__ import annotations
 
+import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from functools import lru_cache
@@ -24,7 +30,7 @@ import numpy as np
 import pybullet_data
 
 from vgn.errors import VGNError
-from vgn.paths import SCENES_DIR
+from vgn.paths import REPO_DIR, SCENES_DIR
 
 __all__ = ["ObjectSet", "get_object_set", "list_object_sets", "ObjectSetError", "REGISTRY", "is_urdf_file"]
 
@@ -122,6 +128,35 @@ def _random_set(split: str) -> ObjectSet:
     )
 
 
+def original_urdfs_dir() -> Path:
+    """The original release's ``urdfs`` folder: ``$VGN_ORIGINAL_URDFS``, else
+    ``../shared/vgn-data/urdfs`` beside the checkout."""
+    env = os.environ.get("VGN_ORIGINAL_URDFS")
+    return Path(env).expanduser() if env else REPO_DIR.parent / "shared" / "vgn-data" / "urdfs"
+
+
+def _original_set(kind: str, part: str) -> ObjectSet:
+    from vgn.heldout import heldout_names
+
+    held = heldout_names()
+    folder = original_urdfs_dir() / kind / "train"
+    if not folder.is_dir():
+        raise ObjectSetError(
+            f"object set 'original/{kind}/{part}': {folder} is missing (the original release's "
+            f"objects; set VGN_ORIGINAL_URDFS to its urdfs folder)"
+        )
+    keep = part == "heldout"
+    return _from_dir(
+        f"original/{kind}/{part}",
+        folder,
+        description=(
+            f"the original release's {kind}/train, "
+            + ("the held-out fifth: never trained on" if keep else "without the held-out fifth")
+        ),
+        select=lambda u: (u.stem in held) == keep,
+    )
+
+
 REGISTRY = {
     "blocks": lambda: _from_dir(
         "blocks",
@@ -141,6 +176,10 @@ REGISTRY = {
     ),
     "random/train": lambda: _random_set("train"),
     "random/test": lambda: _random_set("test"),
+    "original/pile/fit": lambda: _original_set("pile", "fit"),
+    "original/pile/heldout": lambda: _original_set("pile", "heldout"),
+    "original/packed/fit": lambda: _original_set("packed", "fit"),
+    "original/packed/heldout": lambda: _original_set("packed", "heldout"),
 }
 
 
