@@ -35,9 +35,9 @@ import torch
 import torch.nn.functional as F
 
 from vgn.data.generate import DatasetError, read_manifest, read_shard
-from vgn.heldout import SPLIT_FILE, scene_heldout_objects
 from vgn.errors import ConfigError
 from vgn.geometry import Rotation
+from vgn.heldout import SPLIT_FILE, scene_heldout_objects
 from vgn.network import ConvNet, file_sha256, read_checkpoint, save_checkpoint
 from vgn.tsdf import GRID_RESOLUTION
 
