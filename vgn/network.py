@@ -30,6 +30,7 @@ from torch import nn
 
 from vgn.errors import VGNError
 from vgn.files import write_atomic
+from vgn.precision import Precision, cpu_precision
 
 __all__ = [
     "ConvNet",
@@ -154,14 +155,24 @@ class ConvNet(nn.Module):
         return res
 
     # fast inference ---------------------------------------------------------------------
+    def precision_for(self, fast: bool | None) -> Precision:
+        """The arithmetic :meth:`predict` uses with ``fast``: bf16 only on a CPU device, where
+        asked (``True``) or, for None, where it is this CPU's faster path."""
+        if next(self.parameters()).device.type != "cpu":
+            return "fp32"
+        return "bf16" if (cpu_precision() == "bf16" if fast is None else fast) else "fp32"
+
     @torch.no_grad()
-    def predict(self, grid: np.ndarray, *, fast: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def predict(
+        self, grid: np.ndarray, *, fast: bool | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Network volumes for one (1, N, N, N) grid as numpy arrays:
         quality (N, N, N), rotation (4, N, N, N) unit quaternions xyzw, width (N, N, N)
         in voxels.
 
-        ``fast`` runs the convolutions in bf16 autocast with channels_last_3d on CPU
-        (``bench/bench_planning.py`` measures the speed and the difference in quality).
+        ``fast`` runs the convolutions in bf16 autocast with channels_last_3d on CPU; None (the
+        default) does where that is the faster path on this CPU (:func:`vgn.precision.cpu_precision`;
+        ``bench/bench_planning.py`` measures the speed and the difference in quality).
         """
         grid = np.asarray(grid, dtype=np.float32)
         if grid.ndim == 3:
@@ -172,7 +183,7 @@ class ConvNet(nn.Module):
             raise ValueError("the grid contains NaN or inf values")
         device = next(self.parameters()).device
         x = torch.from_numpy(grid[None]).to(device)
-        use_bf16 = fast and device.type == "cpu"
+        use_bf16 = self.precision_for(fast) == "bf16"
         if use_bf16:
             x = x.contiguous(memory_format=torch.channels_last_3d)
         with torch.autocast(device.type, dtype=torch.bfloat16, enabled=use_bf16):
