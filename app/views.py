@@ -8,9 +8,12 @@ Frames and units: the world frame (z up, metres); quality volumes are (N, N, N) 
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 
 from vgn.geometry import Rotation
+from vgn.grasp import Detections
 
 __all__ = [
     "quality_colors",
@@ -21,6 +24,17 @@ __all__ = [
     "framing",
     "depth_picture",
     "SLICE_AXES",
+    "HIGHLIGHT",
+    "REJECTED",
+    "COMPARE",
+    "TABLE_COLOR",
+    "DEFAULT_OBJECT_COLOR",
+    "SUCCESS_COLOR",
+    "FAILURE_COLOR",
+    "CONTACT_COLORS",
+    "GraspColoring",
+    "GRASP_COLORINGS",
+    "grasp_colors",
 ]
 
 #: the grippers' map (quality): red (0) through yellow (0.5) to green (1)
@@ -144,3 +158,53 @@ def depth_picture(depth: np.ndarray, near: float | None = None, far: float | Non
     rgb = _interp(_VOLUME_MAP, t)
     rgb[~ok] = 0
     return rgb
+
+
+#: the selected grasp (its gripper and its Panda hand)
+HIGHLIGHT = (255, 0, 255)
+#: grasps the collision check left out (drawn faded), and grasps not executed (by outcome)
+REJECTED = (120, 120, 120)
+#: the second checkpoint's grasps
+COMPARE = (255, 140, 0)
+#: the table's colour: lit with the toon material it shows (about 222, 222, 226) as the standard
+#: material's (200, 200, 200) did under the default lights (218-224)
+TABLE_COLOR = (245, 245, 250)
+#: objects whose meshes carry no colour of their own (white) are drawn in this one
+DEFAULT_OBJECT_COLOR = (120, 160, 200)
+#: an executed grasp coloured by its outcome
+SUCCESS_COLOR, FAILURE_COLOR = (0, 200, 0), (230, 0, 0)
+#: the recorded contacts, by the phase of the execution they were recorded in
+CONTACT_COLORS = {
+    "pregrasp": (200, 0, 0),
+    "approach": (230, 30, 30),
+    "close": (255, 150, 0),
+    "lift": (0, 180, 60),
+}
+
+#: how the grippers are coloured
+GraspColoring = Literal["quality", "rank", "outcome"]
+GRASP_COLORINGS: tuple[str, ...] = ("quality", "rank", "outcome")
+
+
+def grasp_colors(
+    det: Detections,
+    mode: GraspColoring,
+    *,
+    selected: int | None = None,
+    executed: tuple[int, bool] | None = None,
+) -> np.ndarray:
+    """One colour per grasp of ``det`` (n, 3): by quality, by rank (the strategy's order), or by
+    outcome (``executed`` = (index, success) green or red, the others grey); the ``selected``
+    one magenta."""
+    if mode == "rank":
+        colors = rank_colors(len(det))
+    elif mode == "outcome":
+        colors = np.tile(np.array(REJECTED, np.uint8), (len(det), 1))
+        if executed is not None:
+            colors[executed[0]] = SUCCESS_COLOR if executed[1] else FAILURE_COLOR
+    else:
+        colors = quality_colors(det.qualities)
+    colors = colors.reshape(-1, 3)
+    if selected is not None:
+        colors[selected] = HIGHLIGHT
+    return colors

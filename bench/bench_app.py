@@ -184,9 +184,12 @@ def measure(repeats: int, steps: int, replay_variants: bool, ui_only: bool = Fal
         drawn(time.perf_counter(), mark(), count(n), n)
         page.get_by_role("tab", name="Grasps").click()
         picks, picks_text = [], []
+        # the widgets are the panels' since the app's split into panels (issue 28), the app's before
+        panels = getattr(app, "panels", None)
+        grasp_list = panels.grasps.grasp_list if panels is not None else app.grasp_list
         for j in range(repeats if n > 1 else 0):
             k = j % n
-            page.locator(f"[id='{app.grasp_list._impl.uuid}']").click()
+            page.locator(f"[id='{grasp_list._impl.uuid}']").click()
             option = page.get_by_role("option").nth(1 + k)
             option.wait_for()
             pt0 = mark()
@@ -218,7 +221,7 @@ def measure(repeats: int, steps: int, replay_variants: bool, ui_only: bool = Fal
                 times.append((time.perf_counter() - t) * 1000)
             return times
 
-        replay = getattr(app, "replay_steps", None)
+        replay = panels.rounds.replay_steps if panels is not None else getattr(app, "replay_steps", None)
         if replay is not None:
             replay.value = False
             out["step_ms"] = steps_ms(max(3, repeats // 2))

@@ -38,7 +38,7 @@ def main() -> None:
         ckpts += [args.compare]
     server, session, app = start(["--port", "0", "--seed", str(args.seed), "--objects", args.objects, *ckpts])
     session.set_params(threshold=args.threshold)
-    app.eps.value = args.threshold
+    app.panels.detection.eps.value = args.threshold
     app.redraw()
     with sync_playwright() as p:
         ctx, page = open_page(p, server.get_port(), viewport={"width": 1280, "height": 800})
@@ -58,28 +58,30 @@ def main() -> None:
             page.screenshot(path=str(out / name))
 
         shot("Detection", "screenshot.png")
-        app.quality_view.value = "slice"
-        app.slice_axis.value = "z"
+        app.panels.detection.quality_view.value = "slice"
+        app.panels.detection.slice_axis.value = "z"
         best = max(session.detections, key=lambda g: g.quality, default=None)
-        app.slice_index.value = best.voxel_index[2] if best is not None and best.voxel_index else 12
-        app.quality_min.value = 0.3
+        app.panels.detection.slice_index.value = (
+            best.voxel_index[2] if best is not None and best.voxel_index else 12
+        )
+        app.panels.detection.quality_min.value = 0.3
         app.redraw()
         shot("Detection", "screenshot_slice.png")
-        app.quality_view.value = "points"
-        app.quality_min.value = 0.7
-        app.grasp_colour.value = "rank"
-        app.depth_view.value = app.depth_view.options[1]
+        app.panels.detection.quality_view.value = "points"
+        app.panels.detection.quality_min.value = 0.7
+        app.panels.detection.grasp_colour.value = "rank"
+        app.panels.sensing.depth_view.value = app.panels.sensing.depth_view.options[1]
         app.redraw()
         shot("Sensing", "screenshot_depth.png")
-        app.depth_view.value = "(none)"
-        app.grasp_colour.value = "quality"
+        app.panels.sensing.depth_view.value = "(none)"
+        app.panels.detection.grasp_colour.value = "quality"
         if args.compare:
             session.set_compare_checkpoint(args.compare)
-            app.compare.value = args.compare
+            app.panels.detection.compare.value = args.compare
             app.redraw()
             shot("Detection", "screenshot_compare.png", scroll_to="at the same spot")
             session.set_compare_checkpoint(None)
-            app.compare.value = "(none)"
+            app.panels.detection.compare.value = "(none)"
         failed = None
         session.new_scene(kind="pile", objects="everyday/test", seed=args.seed)  # where failures are
         for k in range(30):
@@ -91,11 +93,13 @@ def main() -> None:
                 failed = len(session.attempts) - 1
                 break
         if failed is not None:
-            app.f_outcome.value = "failure"
+            app.panels.failures.outcome.value = "failure"
             app.redraw()
-            app.f_list.value = next(o for o in app.f_list.options if o.startswith(f"#{failed} "))
-            app._open_attempt()
-            app.grasp_colour.value = "outcome"
+            app.panels.failures.attempt.value = next(
+                o for o in app.panels.failures.attempt.options if o.startswith(f"#{failed} ")
+            )
+            app.open_attempt()
+            app.panels.detection.grasp_colour.value = "outcome"
             app.redraw()
             shot("Failures", "screenshot_failure.png", scroll_to="finger gap at the close")
         else:

@@ -227,3 +227,28 @@ def test_attempt_records_keep_the_deciding_contacts(tmp_path, good_ckpt):
     bad = dict(lines[0], contacts=[{"phase": "close", "body": "x", "point": [0, 0]}])
     with pytest.raises(Exception, match="contacts\\[0\\]"):
         Attempt.from_json(bad)
+
+
+def test_a_round_detects_with_the_settings_its_configuration_holds(tmp_path, good_ckpt):
+    """run_round takes the detection settings from its configuration, not from the detector it
+    is handed (the app hands it a detector of its own): with a threshold of 0.97 and no floor,
+    every executed grasp has a quality of at least 0.97, and the attempts' detections were made
+    with the configuration's NMS and top-k."""
+    from vgn.benchmark import run_round
+    from vgn.detection import DetectionParams, Detector
+    from vgn.network import load_network
+    from vgn.sim.scene import ClutterSim
+
+    c = cfg(tmp_path / "r", good_ckpt, threshold=0.97, floor=None, nms_size=2, top_k=3, strategy="quality")
+    sim = ClutterSim("pile", "blocks")
+    try:
+        detector = Detector(load_network(good_ckpt, device="cpu"), DetectionParams(threshold=0.5))
+        rd = run_round(sim, detector, c, 0)
+    finally:
+        sim.close()
+    assert rd.attempts, "seed 3's first round has a grasp above 0.97"
+    for a in rd.attempts:
+        assert a.grasp.quality >= 0.97
+        det = a.payload.detections
+        assert len(det) <= 3 and all(g.quality >= 0.97 for g in det)
+    assert detector.params.nms_size == 2 and detector.params.top_k == 3

@@ -84,6 +84,9 @@ class FixedNet:
     def __init__(self, q: np.ndarray, rot: np.ndarray) -> None:
         self.q, self.rot = q, rot
 
+    def precision_for(self, fast):
+        return "fp32"
+
     def predict(self, grid, fast=True):
         return self.q, self.rot, np.full(self.q.shape, 4.0, np.float32)
 

@@ -110,6 +110,9 @@ class CountingNet:
     def __init__(self, q):
         self.q, self.calls = q, 0
 
+    def precision_for(self, fast):
+        return "fp32"
+
     def predict(self, grid, fast=True):
         self.calls += 1
         n = self.q.shape[0]
@@ -138,6 +141,9 @@ class GridNet:
 
     def __init__(self, bias_x: float = 0.0) -> None:
         self.bias_x, self.calls = bias_x, 0
+
+    def precision_for(self, fast):
+        return "fp32"
 
     def predict(self, grid, fast=True):
         self.calls += 1

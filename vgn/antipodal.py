@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy import ndimage
@@ -83,7 +84,7 @@ class AntipodalParams:
         if self.friction <= 0:
             raise ConfigError(f"friction must be > 0, got {self.friction}")
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {"planner": "antipodal", **{k: getattr(self, k) for k in self.__dataclass_fields__}}
 
 
@@ -151,7 +152,9 @@ class AntipodalPlanner:
             p.to_dict(),
         )
 
-    def _opposite(self, grid, p1, n1, vs):
+    def _opposite(
+        self, grid: np.ndarray, p1: np.ndarray, n1: np.ndarray, vs: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """March from each contact against its normal; the first crossing from inside back to
         outside between observed samples is the opposite contact."""
         step = 0.0015

@@ -24,13 +24,17 @@ import json
 import zipfile
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from vgn.errors import VGNError
 from vgn.geometry import Rotation, Transform
 from vgn.grasp import Detections, Grasp
+from vgn.words import plural
+
+if TYPE_CHECKING:
+    from vgn.sim.execution import ExecutionResult
 
 __all__ = [
     "Attempt",
@@ -40,6 +44,7 @@ __all__ = [
     "attempt_file",
     "read_run",
     "compare_runs",
+    "RunComparison",
 ]
 
 #: the version of the attempts.jsonl lines written now (1: no contacts, no close_width)
@@ -121,6 +126,40 @@ class Attempt:
     contacts: list[dict[str, Any]] | None = None  # ContactRecord.to_dict()s; None: not recorded
     close_width: float | None = None
 
+    @classmethod
+    def from_execution(
+        cls,
+        res: ExecutionResult,
+        *,
+        round: int | None,
+        attempt: int,
+        detections: Detections,
+        executed: int,
+        timings_ms: dict[str, float],
+        scene: dict[str, Any],
+        file: str | None = None,
+        payload: AttemptPayload | None = None,
+    ) -> Attempt:
+        """The record of execution ``res`` of ``detections[executed]``, made on ``scene`` (the
+        scene document before it): the one constructor of the benchmark's and the app's
+        attempts."""
+        return cls(
+            round=round,
+            attempt=attempt,
+            success=bool(res.success),
+            reason=res.reason,
+            width=float(res.width),
+            removed=res.removed,
+            grasp=detections[executed],
+            n_detections=len(detections),
+            timings_ms=timings_ms,
+            scene=scene,
+            file=file,
+            payload=payload,
+            contacts=[c.to_dict() for c in res.contacts],
+            close_width=res.close_width,
+        )
+
     def describe(self) -> str:
         """One line for a list of attempts: where, the outcome, and what the grasp was (its
         quality, the approach's angle from straight down, the opening, how many grasps the
@@ -134,7 +173,7 @@ class Attempt:
             f"q {self.grasp.quality:.2f}",
             f"{tilt:.0f}° from vertical",
             f"width {1000 * self.grasp.width:.0f} mm",
-            f"{self.n_detections} grasp{'' if self.n_detections == 1 else 's'} found",
+            f"{plural(self.n_detections, 'grasp')} found",
         ]
         if self.removed:
             parts.append(f"removed {self.removed}")
@@ -301,14 +340,27 @@ def read_run(run_dir: str | Path) -> tuple[list[Attempt], dict | None]:
 SAME_SCENES = ("scene", "objects", "seed", "objects_per_round", "views")
 
 
-def compare_runs(a: str | Path, b: str | Path) -> dict[str, Any]:
-    """Two benchmark runs of the same scenes side by side: ``{"a": summary, "b": summary,
-    "differ": [(round, attempt, index in a, index in b)...], "compared": n}`` for the
-    attempts whose outcomes differ. Attempts are matched by round and attempt number, and
-    compared only while both start from the same scene (the same objects at the same poses,
-    to 0.1 mm): once a round's two runs grasp differently, its later attempts are not.
-    Raises :class:`AttemptError` when a run cannot be read or the runs are not of the same
-    scenes (the setting is named)."""
+@dataclass(frozen=True)
+class RunComparison:
+    """Two benchmark runs of the same scenes side by side (:func:`compare_runs`): their
+    summaries and attempts, how many attempts were ``compared`` (both started from the same
+    scene), and those whose outcomes differ, as (round, attempt, index in a, index in b)."""
+
+    a: dict[str, Any]
+    b: dict[str, Any]
+    attempts_a: list[Attempt]
+    attempts_b: list[Attempt]
+    compared: int
+    differ: list[tuple[int | None, int, int, int]]
+
+
+def compare_runs(a: str | Path, b: str | Path) -> RunComparison:
+    """Two benchmark runs of the same scenes side by side: the attempts whose outcomes
+    differ. Attempts are matched by round and attempt number, and compared only while both
+    start from the same scene (the same objects at the same poses, to 0.1 mm and 1e-4 in
+    each quaternion component): once a round's two runs grasp differently, its later
+    attempts are not. Raises :class:`AttemptError` when a run cannot be read or the runs are
+    not of the same scenes (the setting is named)."""
     att_a, sum_a = read_run(a)
     att_b, sum_b = read_run(b)
     if sum_a is None or sum_b is None:
@@ -328,17 +380,13 @@ def compare_runs(a: str | Path, b: str | Path) -> dict[str, Any]:
         compared += 1
         if att_b[j].reason != x.reason:
             differ.append((x.round, x.attempt, i, j))
-    return {
-        "a": sum_a,
-        "b": sum_b,
-        "differ": differ,
-        "compared": compared,
-        "attempts_a": att_a,
-        "attempts_b": att_b,
-    }
+    return RunComparison(sum_a, sum_b, att_a, att_b, compared, differ)
 
 
 def _same_scene(a: dict[str, Any], b: dict[str, Any], tol: float = 1e-4) -> bool:
+    """Whether two scene documents hold the same objects (URDF files) at the same poses:
+    positions within ``tol`` m, orientations' quaternions within ``tol`` per component (up to
+    the quaternion's sign)."""
     oa, ob = a.get("objects") or [], b.get("objects") or []
     if len(oa) != len(ob):
         return False
@@ -346,5 +394,9 @@ def _same_scene(a: dict[str, Any], b: dict[str, Any], tol: float = 1e-4) -> bool
         if x.get("urdf") != y.get("urdf"):
             return False
         if not np.allclose(x.get("position", 0.0), y.get("position", 0.0), atol=tol):
+            return False
+        qx = np.asarray(x.get("orientation_xyzw", (0.0, 0.0, 0.0, 1.0)), dtype=float)
+        qy = np.asarray(y.get("orientation_xyzw", (0.0, 0.0, 0.0, 1.0)), dtype=float)
+        if not (np.allclose(qx, qy, atol=tol) or np.allclose(qx, -qy, atol=tol)):
             return False
     return True

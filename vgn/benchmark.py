@@ -31,19 +31,20 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Literal, get_args
+from typing import Any, Literal, get_args
 
 import numpy as np
 
 from vgn.antipodal import AntipodalPlanner
 from vgn.attempts import Attempt, AttemptPayload, attempt_file
-from vgn.detection import DetectionOptions, Detector
+from vgn.detection import DetectionParams, Detector
 from vgn.errors import ConfigError
 from vgn.files import write_atomic
 from vgn.sim.execution import FAILURE_REASONS, Outcome, execute_grasp
 from vgn.sim.objects import get_object_set
 from vgn.sim.scene import SCENE_KINDS, ClutterSim, SceneKind
 from vgn.tsdf import fuse_grid
+from vgn.words import plural
 
 #: who proposes the grasps: the network, or the geometric baseline (vgn.antipodal)
 Planner = Literal["vgn", "antipodal"]
@@ -67,13 +68,15 @@ __all__ = [
     "run_round",
     "round_end",
     "summarize",
+    "format_summary",
+    "format_round_end",
 ]
 
 
-@dataclass(frozen=True)
-class BenchmarkConfig(DetectionOptions):
+@dataclass(frozen=True, kw_only=True)
+class BenchmarkConfig(DetectionParams):
     """Configuration of ``vgn benchmark`` (with the detection settings of
-    :class:`~vgn.detection.DetectionOptions`).
+    :class:`~vgn.detection.DetectionParams`).
 
     Attributes:
         checkpoint: network checkpoint (ours or the original release's); needed by the vgn
@@ -157,7 +160,7 @@ class RoundRecord:
     scene_ms: float
     renderer: str
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         """The rounds.jsonl line."""
         return {
             "round": self.round,
@@ -199,6 +202,7 @@ def run_round(
     sim.reset(cfg.objects_per_round, np.random.default_rng(scene_seed), seed=scene_seed)
     t_scene = time.perf_counter() - t
     placed = sim.num_objects
+    params = cfg.detection_params()
     attempts: list[Attempt] = []
     failures_in_row = 0
     while True:
@@ -213,45 +217,41 @@ def run_round(
         if not fused.visible:
             end = "nothing_visible"
             break
-        det = detector.detect_fused(fused, rng=rng)
+        det = detector.detect_fused(fused, rng=rng, params=params)
         if len(det) == 0:
             end = "no_grasp"
             break
-        grasp = det[0]
         t = time.perf_counter()
-        res = execute_grasp(sim, grasp, allow_contact=True, remove=True)
+        res = execute_grasp(sim, det[0], allow_contact=True, remove=True)
         t_exec = time.perf_counter() - t
         failures_in_row = 0 if res.success else failures_in_row + 1
         a = len(attempts)
         payload = None
         if cfg.save_attempts:
             payload = AttemptPayload(fused.grid, np.stack([v.as_matrix() for v in views]), det, executed=0)
+        planning = (
+            det.timings_ms["network"] + det.timings_ms["postprocess"] + det.timings_ms.get("collision", 0.0)
+        )
+        timings = {
+            "render": t_render * 1000,
+            "integration": fused.integration_ms,
+            "network": det.timings_ms["network"],
+            "postprocess": det.timings_ms["postprocess"],
+            "collision": det.timings_ms.get("collision", 0.0),
+            "planning": planning,
+            "execution": t_exec * 1000,
+        }
         attempts.append(
-            Attempt(
+            Attempt.from_execution(
+                res,
                 round=r,
                 attempt=a,
-                success=bool(res.success),
-                reason=res.reason,
-                width=float(res.width),
-                removed=res.removed,
-                grasp=grasp,
-                n_detections=len(det),
-                timings_ms={
-                    "render": t_render * 1000,
-                    "integration": fused.integration_ms,
-                    "network": det.timings_ms["network"],
-                    "postprocess": det.timings_ms["postprocess"],
-                    "collision": det.timings_ms.get("collision", 0.0),
-                    "planning": det.timings_ms["network"]
-                    + det.timings_ms["postprocess"]
-                    + det.timings_ms.get("collision", 0.0),
-                    "execution": t_exec * 1000,
-                },
+                detections=det,
+                executed=0,
+                timings_ms=timings,
                 scene=state,
                 file=attempt_file(r, a),
                 payload=payload,
-                contacts=[c.to_dict() for c in res.contacts],
-                close_width=res.close_width,
             )
         )
         if on_attempt is not None:
@@ -273,7 +273,7 @@ def _worker_round(r: int) -> RoundRecord:
     return _RUNNER.round(r)
 
 
-def summarize(rounds: list[RoundRecord], cfg: BenchmarkConfig | None = None) -> dict:
+def summarize(rounds: list[RoundRecord], cfg: BenchmarkConfig | None = None) -> dict[str, Any]:
     """The run's metrics (summary.json without its run-level fields)."""
     attempts = [a for rd in rounds for a in rd.attempts]
     n_success = sum(a.success for a in attempts)
@@ -285,7 +285,7 @@ def summarize(rounds: list[RoundRecord], cfg: BenchmarkConfig | None = None) -> 
         ends[rd.end]["rounds"] += 1
         ends[rd.end]["objects_left"] += rd.placed - rd.removed
 
-    def mean(key):
+    def mean(key: str) -> float:
         vals = [a.timings_ms[key] for a in attempts]
         return float(np.mean(vals)) if vals else 0.0
 
@@ -314,7 +314,7 @@ def summarize(rounds: list[RoundRecord], cfg: BenchmarkConfig | None = None) -> 
     }
 
 
-def run_benchmark(cfg: BenchmarkConfig, *, print_table: bool = True) -> dict:
+def run_benchmark(cfg: BenchmarkConfig, *, print_table: bool = True) -> dict[str, Any]:
     """Run the benchmark and write its output directory; returns the summary."""
     from vgn.network import read_checkpoint
 
@@ -387,14 +387,16 @@ def format_summary(s: dict) -> str:
         f"  planning time     {s['planning_time_ms']:6.1f} ms (network + post-processing, mean)",
         f"  integration time  {s['integration_time_ms']:6.1f} ms (mean)",
         "  outcomes          " + ", ".join(f"{k} {v}" for k, v in s["outcomes"].items()),
-        "  rounds ended      " + ", ".join(_format_end(k, v) for k, v in s.get("round_ends", {}).items()),
+        "  rounds ended      "
+        + ", ".join(format_round_end(k, v) for k, v in s.get("round_ends", {}).items()),
         f"  mean per round    {s['mean_round_s']:.2f} s: "
         + ", ".join(f"{k} {v:.0f} ms" for k, v in s["mean_ms_per_round"].items()),
     ]
     return "\n".join(lines)
 
 
-def _format_end(key: str, counts: dict) -> str:
+def format_round_end(key: str, counts: dict) -> str:
+    """One of summary.json's ``round_ends`` in words: "two failures in a row: 3 rounds, 4 objects left"."""
     n, left = counts["rounds"], counts["objects_left"]
-    tail = f", {left} object{'' if left == 1 else 's'} left" if left else ""
-    return f"{ROUND_ENDS[key]}: {n} round{'' if n == 1 else 's'}{tail}"
+    tail = f", {plural(left, 'object')} left" if left else ""
+    return f"{ROUND_ENDS[key]}: {plural(n, 'round')}{tail}"

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -65,7 +66,7 @@ class CameraIntrinsic:
             raise ValueError(f"intrinsic must be [width, height, fx, fy, cx, cy], got {v.tolist()}")
         return cls(int(v[0]), int(v[1]), float(v[2]), float(v[3]), float(v[4]), float(v[5]))
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {"width": self.width, "height": self.height, "K": self.K.reshape(-1).tolist()}
 
     @classmethod

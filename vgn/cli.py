@@ -17,6 +17,8 @@ import shlex
 import sys
 import types
 import typing
+from collections.abc import Callable
+from typing import Any
 
 __all__ = ["main"]
 
@@ -64,7 +66,7 @@ def _is_optional(tp) -> bool:
     return typing.get_origin(tp) in (typing.Union, types.UnionType) and type(None) in typing.get_args(tp)
 
 
-def _or_none(tp):
+def _or_none(tp: Any) -> Callable[[str], Any]:
     """An argparse type for an optional field: "none" or "off" unset it (e.g. ``--floor off``)."""
 
     def convert(text: str):
@@ -131,26 +133,28 @@ def _config(cls, args: argparse.Namespace, **extra):
     return cls(**values)
 
 
-def _cmd_objects(args) -> int:
+def _cmd_objects(args: argparse.Namespace, line: str) -> int:
     import numpy as np
 
     from vgn.sim.objects import list_object_sets
 
-    print(f"{'name':<16} {'objects':>7}  {'scale':>5}  {'size cm (min / median / max)':>28}  description")
-    for s in list_object_sets():
+    sets = list_object_sets()
+    w = max([16, *(len(s.name) for s in sets)])
+    print(f"{'name':<{w}} {'objects':>7}  {'scale':>5}  {'size cm (min / median / max)':>28}  description")
+    for s in sets:
         z = 100 * s.sizes()
         size = f"{z.min():.1f} / {np.median(z):.1f} / {z.max():.1f}"
-        print(f"{s.name:<16} {len(s):>7}  {s.global_scale:>5.2f}  {size:>28}  {s.description}")
+        print(f"{s.name:<{w}} {len(s):>7}  {s.global_scale:>5.2f}  {size:>28}  {s.description}")
     print("(sizes: largest extent of the collision shapes, of up to 24 objects, at 0.9 x the set's scale)")
     print("\nAny folder of URDFs can be passed by path, e.g. --objects ../shared/vgn-data/urdfs/pile/train")
     return 0
 
 
-def _cmd_generate(args) -> int:
+def _cmd_generate(args: argparse.Namespace, line: str) -> int:
     from vgn.data.generate import GenerateConfig, generate
 
     cfg = _config(GenerateConfig, args)
-    m = generate(cfg, command=" ".join(shlex.quote(a) for a in ["vgn"] + sys.argv[1:]))
+    m = generate(cfg, command=line)
     rate = m["labels"] / max(m["generation_seconds"], 1e-9) * 3600
     print(
         f"{cfg.out}: {m['labels']} labels ({m['positives']} positive, "
@@ -160,29 +164,29 @@ def _cmd_generate(args) -> int:
     return 0
 
 
-def _cmd_detect(args) -> int:
+def _cmd_detect(args: argparse.Namespace, line: str) -> int:
     from vgn.observation import DetectConfig, detect_file
 
     detect_file(_config(DetectConfig, args))
     return 0
 
 
-def _cmd_record(args) -> int:
+def _cmd_record(args: argparse.Namespace, line: str) -> int:
     from vgn.observation import RecordConfig, record_observation
 
     record_observation(_config(RecordConfig, args))
     return 0
 
 
-def _cmd_train(args) -> int:
+def _cmd_train(args: argparse.Namespace, line: str) -> int:
     from vgn.train import TrainConfig, train
 
     cfg = _config(TrainConfig, args)
-    train(cfg, command=" ".join(shlex.quote(a) for a in ["vgn"] + sys.argv[1:]))
+    train(cfg, command=line)
     return 0
 
 
-def _cmd_benchmark(args) -> int:
+def _cmd_benchmark(args: argparse.Namespace, line: str) -> int:
     from vgn.benchmark import BenchmarkConfig, run_benchmark
 
     cfg = _config(BenchmarkConfig, args)
@@ -192,16 +196,11 @@ def _cmd_benchmark(args) -> int:
 
 #: the commands made from configuration dataclasses: (module, class, handler, summary)
 _CONFIG_COMMANDS = {
-    "detect": ("vgn.observation", "DetectConfig", "_cmd_detect", "detect grasps in a recorded observation"),
-    "record": (
-        "vgn.observation",
-        "RecordConfig",
-        "_cmd_record",
-        "record an observation of a simulated scene",
-    ),
-    "generate": ("vgn.data.generate", "GenerateConfig", "_cmd_generate", "generate a labelled dataset"),
-    "train": ("vgn.train", "TrainConfig", "_cmd_train", "train a network on datasets"),
-    "benchmark": ("vgn.benchmark", "BenchmarkConfig", "_cmd_benchmark", "clutter-removal benchmark"),
+    "detect": ("vgn.observation", "DetectConfig", _cmd_detect, "detect grasps in a recorded observation"),
+    "record": ("vgn.observation", "RecordConfig", _cmd_record, "record an observation of a simulated scene"),
+    "generate": ("vgn.data.generate", "GenerateConfig", _cmd_generate, "generate a labelled dataset"),
+    "train": ("vgn.train", "TrainConfig", _cmd_train, "train a network on datasets"),
+    "benchmark": ("vgn.benchmark", "BenchmarkConfig", _cmd_benchmark, "clutter-removal benchmark"),
 }
 
 
@@ -216,7 +215,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         p = sub.add_parser(name, help=summary)
         if command is None or command == name:
             add_dataclass_args(p, getattr(importlib.import_module(module), cls))
-        p.set_defaults(func=globals()[handler])
+        p.set_defaults(func=handler)
 
     p = sub.add_parser("objects", help="list the object sets")
     p.set_defaults(func=_cmd_objects)
@@ -232,8 +231,9 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     command = next((a for a in argv if not a.startswith("-")), "")
     args = build_parser(command).parse_args(argv)
+    line = shlex.join(["vgn", *argv])  # the command as given, recorded by generate and train
     try:
-        return int(args.func(args) or 0)
+        return int(args.func(args, line) or 0)
     except (VGNError, OSError) as exc:
         print(f"vgn {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vgn.geometry import Transform
+from vgn.sim.execution import PREGRASP_DISTANCE
 from vgn.sim.gripper import FINGER_DEPTH, MAX_OPENING_WIDTH
 
 __all__ = [
@@ -45,7 +46,7 @@ __all__ = [
 ]
 
 #: how far back along the approach the open hand starts (m): execution's pre-grasp offset
-APPROACH_DISTANCE = 0.05
+APPROACH_DISTANCE = PREGRASP_DISTANCE
 #: the Panda hand's collision geometry in the TCP frame (m), from its meshes' bounds:
 #: name -> (lower corner, upper corner), for the fingers at ``MAX_OPENING_WIDTH``
 _PALM_BODY = ((-0.0316, -0.104, -0.088), (0.0316, 0.104, -0.020))

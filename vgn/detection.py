@@ -14,7 +14,7 @@ volumes (see :meth:`Detector.redetect`): the app's sliders rely on that.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass, fields, replace
 from typing import TYPE_CHECKING, Any, Literal, get_args
 
 import numpy as np
@@ -30,7 +30,6 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DetectionParams",
-    "DetectionOptions",
     "ORIGINAL",
     "NetworkVolumes",
     "Detector",
@@ -42,6 +41,8 @@ __all__ = [
     "Strategy",
     "CollisionMode",
     "COLLISION_MODES",
+    "DEFAULT_BORDER",
+    "TTA_CHOICES",
 ]
 
 #: the order of the grasps: at random (the paper's benchmark), by quality, or by height
@@ -63,6 +64,8 @@ _AUGMENTATIONS = {
     8: [(k, m) for m in (False, True) for k in range(4)],
 }
 TTA_CHOICES = tuple(_AUGMENTATIONS)
+#: the side border this project's planner drops (voxels; README "Planner")
+DEFAULT_BORDER = 3
 
 
 @dataclass(frozen=True)
@@ -105,7 +108,7 @@ class DetectionParams:
     top_k: int | None = None
     collision: CollisionMode = "reject"
     collision_margin: float = 0.0
-    border: int = 3
+    border: int = DEFAULT_BORDER
     floor: float | None = 0.5
     tta: int = 1
 
@@ -133,8 +136,14 @@ class DetectionParams:
         if not -0.01 <= self.collision_margin <= 0.02:
             raise ConfigError(f"collision_margin must be in [-0.01, 0.02] m, got {self.collision_margin}")
 
-    def to_dict(self) -> dict:
-        return asdict(self)
+    def to_dict(self) -> dict[str, Any]:
+        """The settings by field name (what a grasp file's ``params`` holds)."""
+        return {f.name: getattr(self, f.name) for f in fields(DetectionParams)}
+
+    def detection_params(self) -> DetectionParams:
+        """These settings alone: a command's configuration (a subclass, such as
+        :class:`vgn.benchmark.BenchmarkConfig`) without its other fields."""
+        return DetectionParams(**self.to_dict())
 
 
 #: the original release's post-processing and protocol: no collision check, grasps at the
@@ -142,56 +151,12 @@ class DetectionParams:
 ORIGINAL = DetectionParams(collision="off", border=0, floor=None, tta=1)
 
 
-@dataclass(frozen=True, kw_only=True)
-class DetectionOptions:
-    """The detection settings a command takes (a base of the commands' configurations).
-
-    Attributes:
-        threshold: quality threshold epsilon.
-        sigma: Gaussian smoothing of quality, voxels.
-        strategy: grasp order: random (the paper's benchmark), quality or highest.
-        collision: the collision check: off (the original's post-processing), rank (grasps
-            whose hand would hit the observed surface go last) or reject (they are left out).
-        collision_margin: growth of the hand's boxes for the collision check, metres.
-        border: grasps within this many voxels of the grid's sides are dropped (0 = none,
-            the original; the network sees zero padding there and scores the bare table).
-        floor: adaptive threshold: when no grasp reaches epsilon, return the clear ones at
-            or above this quality, best first ("off": the original's protocol).
-        tta: test-time augmentation: 1 (off), 2, 4 or 8 network passes on the grid turned
-            about z (and mirrored), averaged.
-    """
-
-    threshold: float = DetectionParams.threshold
-    sigma: float = DetectionParams.sigma
-    strategy: Strategy = DetectionParams.strategy
-    collision: CollisionMode = DetectionParams.collision
-    collision_margin: float = DetectionParams.collision_margin
-    border: int = DetectionParams.border
-    floor: float | None = DetectionParams.floor
-    tta: int = DetectionParams.tta
-
-    def __post_init__(self) -> None:
-        self.detection_params()
-
-    def detection_params(self) -> DetectionParams:
-        """These settings as :class:`DetectionParams` (raises ConfigError when invalid)."""
-        return DetectionParams(
-            threshold=self.threshold,
-            sigma=self.sigma,
-            strategy=self.strategy,
-            collision=self.collision,
-            collision_margin=self.collision_margin,
-            border=self.border,
-            floor=self.floor,
-            tta=self.tta,
-        )
-
-
 @dataclass
 class NetworkVolumes:
     """What the network said about one grid: quality (N, N, N), rotation (4, N, N, N)
     quaternions xyzw, width (N, N, N) in voxels, plus the input grid (1, N, N, N), the
-    network's time (ms) and the test-time augmentation it was run with."""
+    network's time (ms), the test-time augmentation it was run with and its arithmetic
+    (``fp32`` or ``bf16``, :mod:`vgn.precision`)."""
 
     grid: np.ndarray
     quality: np.ndarray
@@ -200,6 +165,7 @@ class NetworkVolumes:
     voxel_size: float
     network_ms: float = 0.0
     tta: int = 1
+    precision: str = "fp32"
 
 
 def surface_mask(grid: np.ndarray) -> np.ndarray:
@@ -211,7 +177,9 @@ def surface_mask(grid: np.ndarray) -> np.ndarray:
     return ndimage.binary_dilation(outside, iterations=2, mask=~inside)
 
 
-def predict(net, grid: np.ndarray, voxel_size: float, *, fast: bool = True, tta: int = 1) -> NetworkVolumes:
+def predict(
+    net, grid: np.ndarray, voxel_size: float, *, fast: bool | None = None, tta: int = 1
+) -> NetworkVolumes:
     """Run the network on ``grid`` (1, N, N, N). With ``tta`` > 1 (test-time augmentation)
     it also runs on the grid turned by quarter turns about z (and mirrored in x, for 8),
     turns each output back, and averages the quality and width volumes; the orientations
@@ -234,7 +202,7 @@ def predict(net, grid: np.ndarray, voxel_size: float, *, fast: bool = True, tta:
         q /= tta
         w /= tta
     ms = (time.perf_counter() - t) * 1000
-    return NetworkVolumes(g.reshape((1,) + q.shape), q, r, w, voxel_size, ms, tta)
+    return NetworkVolumes(g.reshape((1,) + q.shape), q, r, w, voxel_size, ms, tta, net.precision_for(fast))
 
 
 def process(vol: NetworkVolumes, params: DetectionParams, *, mask: np.ndarray | None = None) -> np.ndarray:
@@ -297,10 +265,11 @@ class Detector:
     Args:
         net: a :class:`vgn.network.ConvNet` (``load_network``).
         params: initial parameters.
-        fast: bf16 + channels_last_3d inference on CPU.
+        fast: bf16 + channels_last_3d inference on CPU; None (default): where that is this
+            CPU's faster path (:func:`vgn.precision.cpu_precision`).
     """
 
-    def __init__(self, net, params: DetectionParams | None = None, *, fast: bool = True) -> None:
+    def __init__(self, net, params: DetectionParams | None = None, *, fast: bool | None = None) -> None:
         self.net = net
         self.params = params or DetectionParams()
         self.fast = fast
@@ -398,7 +367,7 @@ class Detector:
                 "postprocess": post_ms,
                 "collision": collision_ms,
             },
-            self.params.to_dict(),
+            self.params.to_dict() | {"precision": self.volumes.precision},
             rejected,
         )
 

@@ -106,11 +106,8 @@ class Transform:
         return np.r_[self.rotation.as_quat(), self.translation]
 
     @property
-    def quat_xyzw(self) -> np.ndarray:
-        return self.rotation.as_quat()
-
-    @property
     def quat_wxyz(self) -> np.ndarray:
+        """The rotation as a quaternion [w, x, y, z] (viser's order)."""
         return xyzw_to_wxyz(self.rotation.as_quat())
 
     # algebra ---------------------------------------------------------------------------
@@ -128,9 +125,6 @@ class Transform:
     def apply(self, points: np.ndarray) -> np.ndarray:
         """Transform points of shape (3,) or (N, 3)."""
         return self.rotation.apply(points) + self.translation
-
-    def apply_vector(self, vectors: np.ndarray) -> np.ndarray:
-        return self.rotation.apply(vectors)
 
     def copy(self) -> Transform:
         return Transform(Rotation.from_quat(self.rotation.as_quat()), self.translation.copy())

@@ -10,6 +10,7 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -79,11 +80,18 @@ class Detections:
     def __len__(self) -> int:
         return len(self.grasps)
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[Grasp]:
         return iter(self.grasps)
 
     def __getitem__(self, i: int) -> Grasp:
         return self.grasps[i]
+
+    def find(self, grasp: Grasp, *, atol: float = 1e-5) -> int | None:
+        """The index of the grasp at ``grasp``'s position (within ``atol`` m), or None."""
+        for k, g in enumerate(self.grasps):
+            if np.allclose(g.pose.translation, grasp.pose.translation, atol=atol):
+                return k
+        return None
 
     @property
     def positions(self) -> np.ndarray:

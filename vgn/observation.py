@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from vgn.camera import CameraIntrinsic
-from vgn.detection import DetectionOptions, Detector
+from vgn.detection import DetectionParams, Detector
 from vgn.errors import ConfigError, VGNError
 from vgn.files import write_atomic
 from vgn.geometry import Transform
@@ -205,10 +205,10 @@ def detect_observation(
     return detector.detect_fused(fused, rng=rng), fused.grid
 
 
-@dataclass(frozen=True)
-class DetectConfig(DetectionOptions):
+@dataclass(frozen=True, kw_only=True)
+class DetectConfig(DetectionParams):
     """Configuration of ``vgn detect`` (with the detection settings of
-    :class:`~vgn.detection.DetectionOptions`).
+    :class:`~vgn.detection.DetectionParams`).
 
     Attributes:
         observation: an .npz observation (depth_imgs, intrinsic, extrinsics[, size]), or an

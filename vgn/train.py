@@ -13,11 +13,7 @@ n_negative / n_positive (no data thrown away), which makes the loss that of a ba
 in which each positive appears that many times, so a threshold of 0.9 means what it meant
 for the original checkpoint.
 
-Augmentation per scene (grid and all its grasps together, :func:`augment_scene`): a
-rotation by k x 90 degrees about the vertical axis through the volume centre, a mirror in x
-half the time (:func:`mirror_grasps`), and an integer z shift that puts one of its grasps
-at a height of U(6, 34) voxels; grasps pushed out of the volume are dropped from that
-sample.
+The samples, their augmentation and the class balance are :mod:`vgn.train_data`'s.
 """
 
 from __future__ import annotations
@@ -25,31 +21,59 @@ from __future__ import annotations
 import csv
 import math
 import time
-from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Literal, get_args
+from typing import Any, Literal
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 
-from vgn.data.generate import DatasetError, read_manifest, read_shard
+from vgn.data.generate import DatasetError
 from vgn.errors import ConfigError
-from vgn.geometry import Rotation
-from vgn.heldout import SPLIT_FILE, scene_heldout_objects
+from vgn.heldout import SPLIT_FILE
 from vgn.network import ConvNet, file_sha256, read_checkpoint, save_checkpoint
-from vgn.tsdf import GRID_RESOLUTION
+from vgn.precision import cpu_precision
+from vgn.train_data import (
+    BALANCE_MODES,
+    VOXEL,
+    Balance,
+    N,
+    Scene,
+    augment_scene,
+    class_balance,
+    dataset_groups,
+    dataset_weights,
+    load_scenes,
+    load_scenes_counted,
+    mirror_grasps,
+    parse_positive_scale,
+    scale_weights,
+    split_scenes,
+    weight_of,
+)  # fmt: skip
 
-__all__ = ["TrainConfig", "train", "Scene", "load_scenes", "augment_scene", "scene_loss", "collate"]
+__all__ = [
+    "TrainConfig",
+    "train",
+    "scene_loss",
+    "collate",
+    "evaluate",
+    # the training data's (vgn.train_data), here too
+    "Scene",
+    "load_scenes",
+    "augment_scene",
+    "mirror_grasps",
+    "dataset_weights",
+    "dataset_groups",
+    "parse_positive_scale",
+    "scale_weights",
+    "N",
+    "VOXEL",
+    "BALANCE_MODES",
+    "split_scenes",
+]
 
-N = GRID_RESOLUTION
-SIZE = 0.3
-VOXEL = SIZE / N
-
-#: how the positives of the loss are weighted (see :class:`TrainConfig`)
-Balance = Literal["dataset", "objects", "global"]
-BALANCE_MODES: tuple[str, ...] = get_args(Balance)
 Schedule = Literal["cosine", "constant"]
 Device = Literal["auto", "cpu", "cuda"]
 
@@ -137,137 +161,6 @@ class TrainConfig:
             raise ConfigError(f"device must be auto, cpu or cuda, got {self.device!r}")
 
 
-@dataclass
-class Scene:
-    grid: np.ndarray  # (40, 40, 40) float16
-    index: np.ndarray  # (L, 3) int voxel indices
-    quat: np.ndarray  # (L, 4) xyzw
-    width: np.ndarray  # (L,) voxels
-    label: np.ndarray  # (L,) float32
-    key: str
-    source: str = ""  # the dataset directory it came from
-
-
-def check_dataset_dir(d: Path) -> dict:
-    """A dataset folder as ``vgn generate`` makes it, or a :class:`DatasetError` that says
-    what it is instead: missing, a file, or a folder without its manifest (whose generator,
-    objects and settings are then unknown). Returns the manifest."""
-    if not d.exists():
-        raise DatasetError(f"{d}: does not exist")
-    if not d.is_dir():
-        raise DatasetError(
-            f"{d}: is a file, not a dataset folder (vgn generate makes a folder with "
-            f"manifest.json and shards/)"
-        )
-    manifest = read_manifest(d)
-    if not isinstance(manifest, dict) or manifest.get("format") != "vgn-dataset":
-        raise DatasetError(f"{d}/manifest.json: not a vgn-dataset manifest")
-    return manifest
-
-
-def load_scenes(
-    dirs: Sequence[str | Path], *, max_scenes: int = 0, exclude_heldout: bool = True
-) -> list[Scene]:
-    """All scenes of the datasets, cleaned: grasps whose position lies outside
-    [0.02, 0.28] m on any axis are dropped (as the original did), and so are the scenes that
-    hold an object of the committed held-out split (:mod:`vgn.heldout`) unless
-    ``exclude_heldout`` is false."""
-    return _load_scenes(dirs, max_scenes=max_scenes, exclude_heldout=exclude_heldout)[0]
-
-
-def _load_scenes(
-    dirs: Sequence[str | Path], *, max_scenes: int, exclude_heldout: bool
-) -> tuple[list[Scene], int]:
-    """:func:`load_scenes`, and how many scenes it dropped for holding a held-out object."""
-    scenes: list[Scene] = []
-    dropped = 0
-    for d in dirs:
-        d = Path(d)
-        check_dataset_dir(d)
-        files = sorted((d / "shards").glob("shard_*.npz"))
-        if not files:
-            raise DatasetError(f"{d}: no shards (expected {d}/shards/shard_*.npz)")
-        for f in files:
-            s = read_shard(f)
-            pos = s["positions"].astype(np.float64)
-            ok = np.all((pos >= 0.02) & (pos <= 0.28), axis=1)
-            scene_docs = s["meta"].get("scenes", []) if isinstance(s["meta"], dict) else []
-            for i in range(s["grids"].shape[0]):
-                if exclude_heldout:
-                    if i >= len(scene_docs):
-                        raise DatasetError(
-                            f"{f}: its metadata does not list scene {i}'s objects, so the held-out "
-                            f"objects cannot be dropped"
-                        )
-                    if scene_heldout_objects(scene_docs[i]["scene"]["objects"]):
-                        dropped += 1
-                        continue
-                m = ok & (s["scene_index"] == i)
-                if not m.any():
-                    continue
-                idx = np.clip(np.round(pos[m] / VOXEL).astype(np.int64), 0, N - 1)
-                scenes.append(
-                    Scene(
-                        s["grids"][i],
-                        idx,
-                        s["orientations"][m].astype(np.float32),
-                        (s["widths"][m] / VOXEL).astype(np.float32),
-                        s["labels"][m].astype(np.float32),
-                        f"{d.name}/{f.stem}/{i}",
-                        str(d.resolve()),
-                    )
-                )
-                if max_scenes and len(scenes) >= max_scenes:
-                    return scenes, dropped
-    return scenes, dropped
-
-
-_ROT90 = [Rotation.from_rotvec([0.0, 0.0, k * np.pi / 2]) for k in range(4)]
-
-
-_MIRROR = np.diag([-1.0, 1.0, 1.0])
-
-
-def mirror_grasps(rot: Rotation) -> Rotation:
-    """Grasp frames of the scene mirrored in x (x -> -x): the approach z and the closing
-    axis y are mirrored, and x is rebuilt as y cross z, which keeps a right-handed frame
-    (R' = M R diag(-1, 1, 1)). The parallel-jaw hand is symmetric in its closing axis, so a
-    mirrored grasp on the mirrored scene has the same outcome."""
-    m = rot.as_matrix()
-    return Rotation.from_matrix(_MIRROR @ m @ _MIRROR)
-
-
-def augment_scene(
-    sc: Scene, rng: np.random.Generator, *, mirror: bool = True
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Rotate (k x 90 deg about z through the centre), mirror in x (half the time) and
-    z-shift a scene and its grasps.
-
-    Returns grid (40, 40, 40) float32, voxel indices (L', 3), quats (L', 4), widths, labels.
-    """
-    k = int(rng.integers(4))
-    grid = np.rot90(sc.grid.astype(np.float32), k, axes=(0, 1))
-    idx = sc.index.copy()
-    for _ in range(k):  # np.rot90 with axes (0, 1): new[i, j] = old[j, N-1-i]
-        idx = np.stack([N - 1 - idx[:, 1], idx[:, 0], idx[:, 2]], axis=1)
-    rot = _ROT90[k] * Rotation.from_quat(sc.quat)
-    if mirror and rng.random() < 0.5:
-        grid = grid[::-1]
-        idx = np.stack([N - 1 - idx[:, 0], idx[:, 1], idx[:, 2]], axis=1)
-        rot = mirror_grasps(rot)
-    quat = rot.as_quat().astype(np.float32)
-    ref = idx[rng.integers(len(idx)), 2]
-    shift = int(round(rng.uniform(6, 34) - ref))
-    out = np.zeros_like(grid)
-    if shift >= 0:
-        out[:, :, shift:] = grid[:, :, : N - shift]
-    else:
-        out[:, :, :shift] = grid[:, :, -shift:]
-    idx[:, 2] += shift
-    keep = (idx[:, 2] >= 0) & (idx[:, 2] < N)
-    return out, idx[keep], quat[keep], sc.width[keep], sc.label[keep]
-
-
 def collate(samples, device) -> dict[str, torch.Tensor]:
     """Batch ``(grid, index, quat, width, label[, positive weight])`` samples; a sixth
     element (a float) gives the positives of that scene their own weight in the loss."""
@@ -334,7 +227,7 @@ def scene_loss(
     }
 
 
-def _metrics(qual: np.ndarray, label: np.ndarray) -> dict:
+def _metrics(qual: np.ndarray, label: np.ndarray) -> dict[str, Any]:
     m = {}
     for t in (0.5, 0.9):
         pred = qual >= t
@@ -344,115 +237,6 @@ def _metrics(qual: np.ndarray, label: np.ndarray) -> dict:
         m[f"precision@{t}"] = tp / max(float(pred.sum()), 1.0)
         m[f"recall@{t}"] = tp / max(float(pos.sum()), 1.0)
     return m
-
-
-def class_balance(scenes: list[Scene]) -> tuple[int, float, float]:
-    """(labels, positives, positive weight n_neg / n_pos) of the training scenes."""
-    n_pos = sum(float(s.label.sum()) for s in scenes)
-    n_all = sum(len(s.label) for s in scenes)
-    return n_all, n_pos, (n_all - n_pos) / max(n_pos, 1.0)
-
-
-def dataset_weights(
-    scenes: list[Scene], mode: str = "dataset", groups: dict[str, str] | None = None
-) -> dict[str, float]:
-    """The positive weight of each dataset (``Scene.source``) from these (training) scenes:
-    its own n_neg / n_pos (``dataset``), that of its group (``objects``: ``groups`` maps a
-    source to its group, see :func:`dataset_groups`; a source it lacks is a group of its own)
-    or that of all of them (``global``)."""
-    if mode not in BALANCE_MODES:
-        raise ConfigError(f"balance must be one of {', '.join(BALANCE_MODES)}, got {mode!r}")
-    overall = class_balance(scenes)[2]
-    if mode == "global":
-        return {s.source: overall for s in scenes}
-    group = (lambda src: (groups or {}).get(src, src)) if mode == "objects" else (lambda src: src)
-    out = {}
-    for src in dict.fromkeys(s.source for s in scenes):
-        _, n_pos, w = class_balance([s for s in scenes if group(s.source) == group(src)])
-        out[src] = w if n_pos > 0 else overall
-    return out
-
-
-def dataset_groups(sources) -> dict[str, str]:
-    """Each dataset directory's group for ``--balance objects``: its scene kind and object set,
-    from its manifest (an object folder by its resolved path)."""
-    out = {}
-    for src in dict.fromkeys(sources):
-        cfg = read_manifest(src).get("config", {})
-        if "scene" not in cfg or "objects" not in cfg:
-            raise DatasetError(
-                f"{src}/manifest.json: no scene and objects in its config, which --balance objects needs"
-            )
-        objects = str(cfg["objects"])
-        if "/" in objects and Path(objects).is_dir():  # a folder of URDFs, not a set name
-            objects = str(Path(objects).resolve())
-        out[src] = f"{cfg['scene']} / {objects}"
-    return out
-
-
-def parse_positive_scale(spec: str | float) -> dict[str, float]:
-    """``--positive-scale``: ``"S"`` gives ``{"*": S}`` (every dataset), ``"pile=1.5,packed=1"``
-    one factor per scene kind."""
-    from vgn.sim.scene import SCENE_KINDS
-
-    text = str(spec).strip()
-    per_kind = "=" in text
-    out: dict[str, float] = {}
-    for part in text.split(",") if per_kind else [text]:
-        kind, eq, value = part.rpartition("=")
-        if per_kind and not (eq and kind.strip()):
-            raise ConfigError(
-                f"positive_scale: {part.strip()!r} in {text!r} names no scene kind (give KIND=S for each)"
-            )
-        kind = kind.strip() or "*"
-        if kind != "*" and kind not in SCENE_KINDS:
-            raise ConfigError(
-                f"positive_scale: unknown scene kind {kind!r} in {text!r} (known: {', '.join(SCENE_KINDS)})"
-            )
-        if kind in out:
-            raise ConfigError(f"positive_scale: {kind!r} is given twice in {text!r}")
-        try:
-            v = float(value)
-        except ValueError:
-            v = math.nan
-        if not (math.isfinite(v) and v > 0):
-            raise ConfigError(f"positive_scale must be a positive number or KIND=S[,KIND=S], got {text!r}")
-        out[kind] = v
-    return out
-
-
-def scale_weights(weights: dict[str, float], scales: dict[str, float]) -> dict[str, float]:
-    """The positive weights of the datasets times their ``--positive-scale`` factor (by the scene
-    kind in each dataset's manifest when the factors are per kind)."""
-    if set(scales) <= {"*"}:
-        return {src: w * scales.get("*", 1.0) for src, w in weights.items()}
-    out = {}
-    for src, w in weights.items():
-        scene = read_manifest(src).get("config", {}).get("scene")
-        if scene is None:
-            raise DatasetError(
-                f"{src}/manifest.json: no scene kind in its config, which a per-kind --positive-scale needs"
-            )
-        out[src] = w * scales.get(scene, 1.0)
-    return out
-
-
-def _weight_of(weights: dict[str, float] | float, sc: Scene, default: float) -> float:
-    if isinstance(weights, dict):
-        return float(weights.get(sc.source, default))
-    return float(weights)
-
-
-def split_scenes(scenes: list[Scene], fraction: float, seed: int) -> tuple[list[Scene], list[Scene]]:
-    """(train, validation): the split by scene that ``vgn train`` uses."""
-    rng = np.random.default_rng(seed)
-    order = rng.permutation(len(scenes))
-    n_val = int(round(fraction * len(scenes)))
-    if fraction > 0 and len(scenes) > 1:
-        n_val = max(n_val, 1)
-    val = [scenes[i] for i in order[:n_val]]
-    tr = [scenes[i] for i in order[n_val:]]
-    return tr, val
 
 
 def _plot(rows: list[dict], path: Path) -> None:
@@ -481,7 +265,7 @@ def _plot(rows: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
-def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
+def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict[str, Any]:
     """Train and write ``cfg.out``; returns the final metrics row."""
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
@@ -490,7 +274,9 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
     )
     torch.manual_seed(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
-    scenes, dropped = _load_scenes(cfg.data, max_scenes=cfg.max_scenes, exclude_heldout=cfg.exclude_heldout)
+    scenes, dropped = load_scenes_counted(
+        cfg.data, max_scenes=cfg.max_scenes, exclude_heldout=cfg.exclude_heldout
+    )
     if dropped:
         log(f"train: {dropped} scenes dropped: they hold objects of the held-out split ({SPLIT_FILE.name})")
     if len(scenes) < 2:
@@ -515,12 +301,13 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
             opt.load_state_dict(raw["optimizer"])
         start_epoch = int(meta.get("epoch", 0))
         rows = list(meta.get("history", []))
-    # on a CPU, bf16 autocast and channels_last_3d together (bench/bench_train.py)
-    bf16_channels_last = device.type == "cpu"
+    # on a CPU with bf16 instructions, bf16 autocast and channels_last_3d together
+    # (bench/bench_train.py); elsewhere bf16 is emulated and far slower (vgn.precision)
+    bf16_channels_last = device.type == "cpu" and cpu_precision() == "bf16"
     out = Path(cfg.out)
     log(
         f"train: {len(tr)} scenes ({n_all} labels, {100 * n_pos / max(n_all, 1):.1f} % positive), "
-        f"validation: {len(val)} scenes; device {device}; positive weight {pos_weight:.2f} overall"
+        f"validation: {len(val)} scenes; device {device} ({'bf16' if bf16_channels_last else 'fp32'}); positive weight {pos_weight:.2f} overall"
         + (
             ""
             if cfg.balance == "global"
@@ -604,6 +391,7 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict:
                 "positive_weights": weights,
                 "init_sha256": file_sha256(cfg.init) if cfg.init else None,
                 "heldout_scenes_dropped": dropped,
+                "precision": "bf16" if bf16_channels_last else "fp32",
                 "heldout_split": SPLIT_FILE.name if cfg.exclude_heldout else None,
             },
             "metrics": {k: v for k, v in row.items() if k.startswith("val_")},
@@ -637,7 +425,7 @@ def evaluate(
     bf16_channels_last: bool = False,
     batch_size: int = 32,
     keep_predictions: bool = False,
-) -> dict:
+) -> dict[str, Any]:
     """Validation loss and metrics; with ``keep_predictions`` also ``"predictions"``: the
     predicted quality and the label of every validation grasp. ``pos_weight``: one weight,
     or one per dataset (:func:`dataset_weights`; a dataset without one gets their mean)."""
@@ -654,7 +442,7 @@ def evaluate(
                 sc.quat,
                 sc.width,
                 sc.label,
-                _weight_of(pos_weight, sc, default),
+                weight_of(pos_weight, sc, default),
             )
             for sc in scenes[s : s + batch_size]
         ]

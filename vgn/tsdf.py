@@ -115,10 +115,6 @@ class TSDFVolume:
         """Surface points with normals (zero crossings of the TSDF), world frame."""
         return self._volume.extract_point_cloud()
 
-    def triangle_mesh(self) -> o3d.geometry.TriangleMesh:
-        """The zero level set as a triangle mesh (marching cubes), world frame."""
-        return self._volume.extract_triangle_mesh()
-
     def surface_points(self) -> tuple[np.ndarray, np.ndarray]:
         """``(points, normals)`` as float64 (N, 3) arrays."""
         pc = self.point_cloud()

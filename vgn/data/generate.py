@@ -119,7 +119,7 @@ class GenerateConfig:
         per = self.grasps_per_scene * self.scenes_per_shard
         return -(-self.grasps // per)
 
-    def identity(self) -> dict:
+    def identity(self) -> dict[str, Any]:
         """The settings that determine shard contents (must match to resume)."""
         ident = {
             "scene": self.scene,
@@ -238,7 +238,7 @@ def _worker_trials(scene: SceneKind, objects: str, renderer: Renderer):
     return _TRIALS_CACHE[key]
 
 
-def read_shard(path: str | Path) -> dict:
+def read_shard(path: str | Path) -> dict[str, Any]:
     """Load a shard's arrays (``meta`` parsed from JSON). Raises DatasetError naming the file."""
     path = Path(path)
     try:
@@ -253,7 +253,7 @@ def read_shard(path: str | Path) -> dict:
     return out
 
 
-def _counts(path: Path) -> dict:
+def _counts(path: Path) -> dict[str, Any]:
     with np.load(path, allow_pickle=False) as z:
         labels = z["labels"]
         meta = json.loads(str(z["meta"]))
@@ -266,7 +266,7 @@ def _counts(path: Path) -> dict:
         }
 
 
-def read_manifest(root: str | Path) -> dict:
+def read_manifest(root: str | Path) -> dict[str, Any]:
     path = Path(root) / "manifest.json"
     try:
         return json.loads(path.read_text())
@@ -279,7 +279,7 @@ def read_manifest(root: str | Path) -> dict:
         raise DatasetError(f"{path}: corrupt manifest ({exc})") from None
 
 
-def _write_manifest(root: Path, cfg: GenerateConfig, shards: dict[int, dict], command: str) -> dict:
+def _write_manifest(root: Path, cfg: GenerateConfig, shards: dict[int, dict], command: str) -> dict[str, Any]:
     doc = {
         "format": "vgn-dataset",
         "version": 1,
@@ -302,7 +302,7 @@ class _Progress:
     t0: float = field(default_factory=time.perf_counter)
     bar: Any = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.enabled:
             from tqdm import tqdm
 
@@ -321,12 +321,12 @@ class _Progress:
         )
         self.bar.refresh()
 
-    def close(self):
+    def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
 
 
-def generate(cfg: GenerateConfig, *, command: str = "", log=print) -> dict:
+def generate(cfg: GenerateConfig, *, command: str = "", log=print) -> dict[str, Any]:
     """Generate (or resume) a dataset; returns the manifest. ``log`` says what a resume
     found and did (a corrupt shard renamed and made again)."""
     root = Path(cfg.out).expanduser()
@@ -401,7 +401,7 @@ def generate(cfg: GenerateConfig, *, command: str = "", log=print) -> dict:
     return _write_manifest(root, cfg, shards, command)
 
 
-def _star_make_shard(args):
+def _star_make_shard(args: tuple[dict[str, Any], int]) -> dict[str, Any]:
     return _make_shard(*args)
 
 

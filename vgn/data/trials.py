@@ -1,5 +1,5 @@
 """Data generation's grasp trials: the same execution as the benchmark's
-(:func:`vgn.sim.execution.execute_grasp`, with the data-generation rule: a contact on the
+(:class:`vgn.sim.execution.GraspExecution`, with the data-generation rule: a contact on the
 approach is a failure), at a fraction of the cost.
 
 - The approach is tested without stepping the scene (:meth:`GraspTrials.approach_collision`):
@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from vgn.geometry import Transform
-from vgn.sim.execution import ExecutionResult, Outcome, execute_grasp, pregrasp_pose
+from vgn.sim.execution import ExecutionResult, GraspExecution, Outcome, pregrasp_pose
 from vgn.sim.gripper import Gripper
 from vgn.sim.world import World
 
@@ -114,21 +114,12 @@ class GraspTrials:
         after all runs again from ``state`` in full."""
         sim = self.sim
         sim.world.restore_state(state)
-
-        def approach(T: Transform) -> Outcome | None:
-            return self.approach_collision(T, motion)
-
-        hooks = Isolation(self) if isolate else None
         try:
-            return execute_grasp(
-                sim, grasp, allow_contact=False, remove=False, early_exit=True, approach=approach, hooks=hooks
-            )
+            return _Trial(self, grasp, motion, Isolation(self) if isolate else None).run(remove=False)
         except _RunAgain:
             self.isolation["run_again"] += 1
             sim.world.restore_state(state)
-            return execute_grasp(
-                sim, grasp, allow_contact=False, remove=False, early_exit=True, approach=approach
-            )
+            return _Trial(self, grasp, motion, None).run(remove=False)
 
     # the approach ---------------------------------------------------------------------------------
     def approach_collision(self, grasp: Transform, motion: SceneMotion | None = None) -> Outcome | None:
@@ -276,8 +267,36 @@ class GraspTrials:
         return True
 
 
+class _Trial(GraspExecution):
+    """Data generation's execution (:class:`~vgn.sim.execution.GraspExecution` under the
+    data-generation rule, stopped at a certain failure): the approach tested without stepping
+    the scene (:meth:`GraspTrials.approach_collision`), and the close and lift changed by
+    ``isolation`` when given."""
+
+    def __init__(
+        self, trials: GraspTrials, grasp: Transform, motion: SceneMotion | None, isolation: Isolation | None
+    ) -> None:
+        super().__init__(trials.sim, grasp, allow_contact=False, early_exit=True)
+        self.trials, self.motion, self.isolation = trials, motion, isolation
+
+    def approach(self) -> Outcome | None:
+        return self.trials.approach_collision(self.T_world_grasp, self.motion)
+
+    def before_close(self) -> None:
+        if self.isolation is not None:
+            self.isolation.before_close()
+
+    def after_close(self) -> None:
+        if self.isolation is not None:
+            self.isolation.after_close()
+
+    def during_lift(self) -> None:
+        if self.isolation is not None:
+            self.isolation.during_lift(self.T_world_retreat)
+
+
 class Isolation:
-    """The :class:`~vgn.sim.execution.CloseHooks` of one isolated trial: before the close,
+    """What isolation does in one trial (:class:`_Trial`'s hooks): before the close,
     the objects the fingers cannot reach are set aside; after it they come back (or the
     trial is abandoned, to run again in full, if one was neared); during the lift, once the
     hand holds one object clear, the objects out of the lift's way are set aside."""

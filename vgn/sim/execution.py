@@ -5,15 +5,15 @@ A grasp is a TCP pose in the world frame (z the approach, y the closing directio
 open hand appears 5 cm back along the approach (:func:`pregrasp_pose`), moves in at
 0.1 m/s in 2 mm steps, stopping on contact, closes for 0.5 s, then lifts 10 cm
 (:func:`retreat_pose`). It succeeded if the fingers still touch something and are more
-than 10 % open. Semantics: ../shared/docs/FACTS.md.
+than 10 % open (:class:`GraspExecution`). These are the original release's semantics
+(VGN, Breyer et al. 2020), with the 240 Hz physics of :mod:`vgn.sim.world`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -29,7 +29,10 @@ __all__ = [
     "Recording",
     "ExecutionResult",
     "ContactRecord",
-    "CloseHooks",
+    "GraspExecution",
+    "Recorder",
+    "PREGRASP_DISTANCE",
+    "LIFT_DISTANCE",
     "execute_grasp",
     "pregrasp_pose",
     "retreat_pose",
@@ -96,7 +99,7 @@ class ContactRecord:
     normal: tuple[float, float, float]
     force: float
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "phase": self.phase,
             "body": self.body,
@@ -124,31 +127,246 @@ class ExecutionResult:
     close_width: float | None = None
 
 
-class CloseHooks(Protocol):
-    """What data generation changes in a trial's close and lift (see
-    :mod:`vgn.data.trials`): called before the fingers close, after they stopped, and after
-    every waypoint of the lift. A hook may raise to abandon the trial."""
-
-    def before_close(self) -> None: ...
-
-    def after_close(self) -> None: ...
-
-    def during_lift(self, T_world_retreat: Transform) -> None: ...
+#: how far back along the approach the open hand appears (m), as the original did
+PREGRASP_DISTANCE = 0.05
+#: how far the lift (or the retreat along the approach) goes (m)
+LIFT_DISTANCE = 0.10
 
 
 def pregrasp_pose(T_world_grasp: Transform) -> Transform:
-    """Where the open hand appears: 5 cm back along the grasp's approach axis."""
-    return T_world_grasp * Transform(Rotation.identity(), [0.0, 0.0, -0.05])
+    """Where the open hand appears: :data:`PREGRASP_DISTANCE` back along the grasp's approach axis."""
+    return T_world_grasp * Transform(Rotation.identity(), [0.0, 0.0, -PREGRASP_DISTANCE])
 
 
 def retreat_pose(T_world_grasp: Transform) -> Transform:
-    """Where the lift ends: 10 cm up along world z if the approach is more than 60 degrees
-    from straight down, else 10 cm back along the approach."""
+    """Where the lift ends: :data:`LIFT_DISTANCE` up along world z if the approach is more than
+    60 degrees from straight down, else as far back along the approach."""
     approach = T_world_grasp.rotation.as_matrix()[:, 2]
     angle = np.arccos(np.clip(np.dot(approach, [0.0, 0.0, -1.0]), -1.0, 1.0))
     if angle > np.pi / 3:
-        return Transform(Rotation.identity(), [0.0, 0.0, 0.1]) * T_world_grasp
-    return T_world_grasp * Transform(Rotation.identity(), [0.0, 0.0, -0.1])
+        return Transform(Rotation.identity(), [0.0, 0.0, LIFT_DISTANCE]) * T_world_grasp
+    return T_world_grasp * Transform(Rotation.identity(), [0.0, 0.0, -LIFT_DISTANCE])
+
+
+class Recorder:
+    """Samples a trial's motion every ``every`` physics steps into a :class:`Recording`: the
+    TCP pose, the finger opening and every object's base pose (NaN once it is gone)."""
+
+    def __init__(self, sim: ClutterSim, every: int = 8) -> None:
+        self.sim = sim
+        self.every = every
+        self.uids = list(sim.objects)
+        self.recording = Recording(sim.world.dt * every, [sim.objects[u].name for u in self.uids])
+        self._steps = 0
+
+    def snap(self) -> None:
+        """One sample now."""
+        sim, rec = self.sim, self.recording
+        rec.gripper.append(sim.gripper.tcp_pose().to_list())
+        rec.width.append(sim.gripper.read_width())
+        # a removed object (the one grasped, or one that fell off) is recorded as NaN
+        rec.objects.append(
+            np.array(
+                [
+                    sim.world.get_pose(u).to_list() if u in sim.objects else np.full(7, np.nan)
+                    for u in self.uids
+                ]
+            ).reshape(-1, 7)
+        )
+
+    def on_step(self) -> None:
+        """Called after every physics step: a sample every ``every`` steps."""
+        self._steps += 1
+        if self._steps % self.every == 0:
+            self.snap()
+
+
+class GraspExecution:
+    """One grasp trial in ``sim``, as the original executed grasps, phase by phase:
+    :meth:`approach` (the open hand at the pre-grasp pose, then the move in), :meth:`close`,
+    :meth:`lift`, then the verdict; :meth:`run` plays them all.
+
+    Args:
+        sim: the simulator (its hand and objects).
+        grasp: the TCP pose to reach (world frame), or a :class:`~vgn.grasp.Grasp`.
+        allow_contact: the benchmark's rule (contacts on the approach are allowed, as in the
+            original); without it (data generation) a contact at the pre-grasp pose or on the
+            approach fails at once. The hand's contacts at the deciding moments are recorded
+            only where contacts are allowed.
+        record: sample the motion every ``record_every`` physics steps (:class:`Recorder`).
+        early_exit: stop as soon as the failure is certain (the fingers closed below 10 % of
+            the opening, while closing or lifting: they never open again).
+
+    Data generation's trials (:mod:`vgn.data.trials`) subclass it: they replace
+    :meth:`approach` and use the hooks :meth:`before_close`, :meth:`after_close` and
+    :meth:`during_lift` (a hook may raise to abandon the trial).
+    """
+
+    def __init__(
+        self,
+        sim: ClutterSim,
+        grasp: Grasp | Transform,
+        *,
+        allow_contact: bool = True,
+        record: bool = False,
+        record_every: int = 8,
+        early_exit: bool = False,
+    ) -> None:
+        self.sim = sim
+        self.T_world_grasp = grasp.pose if isinstance(grasp, Grasp) else grasp
+        self.T_world_pregrasp = pregrasp_pose(self.T_world_grasp)
+        self.T_world_retreat = retreat_pose(self.T_world_grasp)
+        self.allow_contact = allow_contact
+        self.early_exit = early_exit
+        self.recorder = Recorder(sim, record_every) if record else None
+        self.contacts: list[ContactRecord] = []
+        self.close_width: float | None = None
+        #: what the approach met: a contact at the pre-grasp pose, on the move in
+        self.pregrasp_contact = False
+        self.touched = False
+
+    # the phases ---------------------------------------------------------------------------------
+    def approach(self) -> Outcome | None:
+        """The open hand at the pre-grasp pose, then the move in (stopping on contact). Returns
+        the reason it fails (only without ``allow_contact``), else None with the hand where the
+        move in stopped."""
+        g = self.sim.gripper
+        g.reset(self.T_world_pregrasp)
+        self.sim.world.update_contacts()
+        if self.recorder is not None:
+            self.recorder.snap()
+        self.pregrasp_contact = g.in_contact()
+        if self.pregrasp_contact:
+            self.note_contacts("pregrasp")
+            if not self.allow_contact:
+                return Outcome.COLLISION_PREGRASP
+        self.touched = g.move_tcp_xyz(self.T_world_grasp, abort_on_contact=True, on_step=self._on_step)
+        if self.touched:
+            self.note_contacts("approach")
+            if not self.allow_contact:
+                return Outcome.COLLISION_APPROACH
+        return None
+
+    def close(self) -> bool:
+        """Close the fingers (0.5 s); returns whether they closed on something (more than 10 %
+        of the opening left)."""
+        g = self.sim.gripper
+        self.before_close()
+        g.close(on_step=self._on_step, abort_if=self._shut if self.early_exit else None)
+        if self.allow_contact:
+            self.close_width = g.read_width()
+            self.note_contacts("close")
+        self.after_close()
+        return g.read_width() > g.min_grasp_width
+
+    def lift(self) -> None:
+        """Lift (or retreat along the approach) to :func:`retreat_pose`."""
+        hooked = type(self).during_lift is not GraspExecution.during_lift
+        check = self._lift_check if hooked else (self._shut if self.early_exit else None)
+        self.sim.gripper.move_tcp_xyz(
+            self.T_world_retreat, abort_on_contact=False, on_step=self._on_step, abort_if=check
+        )
+
+    # the hooks (data generation's) ---------------------------------------------------------------
+    def before_close(self) -> None:
+        """Called before the fingers close."""
+
+    def after_close(self) -> None:
+        """Called once the fingers stopped."""
+
+    def during_lift(self) -> None:
+        """Called after every waypoint of the lift."""
+
+    # the trial ------------------------------------------------------------------------------------
+    def run(self, *, remove: bool = True) -> ExecutionResult:
+        """Play the trial. With ``remove`` the grasped object is removed and the scene settles
+        (objects that left the workspace go too)."""
+        g, world = self.sim.gripper, self.sim.world
+        t0 = world.sim_time
+        blocked = self.approach()
+        if blocked is not None:
+            return self._finish(t0, remove, False, blocked, g.max_opening_width)
+        closed_on_something = self.close()
+        if self.early_exit and not closed_on_something:
+            return self._finish(t0, remove, False, Outcome.NOTHING_GRASPED, g.max_opening_width)
+        self.lift()
+        held, width = g.contacts(), g.read_width()
+        self.note_contacts("lift")
+        if held and width > g.min_grasp_width:
+            removed = None
+            if remove:
+                for c in held:
+                    if c.body_b in self.sim.objects:
+                        removed = self.sim.objects[c.body_b].name
+                        self.sim.remove_object(c.body_b)
+                        break
+            return self._finish(t0, remove, True, Outcome.SUCCESS, width, removed)
+        if self.pregrasp_contact:
+            reason = Outcome.COLLISION_PREGRASP
+        elif self.touched:
+            reason = Outcome.COLLISION_APPROACH
+        else:
+            reason = Outcome.SLIPPED if closed_on_something else Outcome.NOTHING_GRASPED
+        return self._finish(t0, remove, False, reason, g.max_opening_width)
+
+    def note_contacts(self, phase: str) -> None:
+        """Keep the hand's contacts now, as ``phase`` (only where contacts are allowed)."""
+        if not self.allow_contact:
+            return
+        sim = self.sim
+        for c in sim.gripper.contacts():
+            body = (
+                "table"
+                if c.body_b == sim.table.uid
+                else (sim.objects[c.body_b].name if c.body_b in sim.objects else f"body {c.body_b}")
+            )
+            self.contacts.append(
+                ContactRecord(
+                    phase,
+                    body,
+                    tuple(float(v) for v in c.point),  # type: ignore[arg-type]
+                    tuple(float(v) for v in c.normal),  # type: ignore[arg-type]
+                    float(c.force),
+                )
+            )
+
+    def _on_step(self) -> None:
+        if self.recorder is not None:
+            self.recorder.on_step()
+
+    def _shut(self) -> bool:
+        return self.sim.gripper.read_width() <= self.sim.gripper.min_grasp_width
+
+    def _lift_check(self) -> bool:
+        self.during_lift()
+        return self.early_exit and self._shut()
+
+    def _finish(
+        self,
+        t0: float,
+        remove: bool,
+        success: bool,
+        reason: Outcome,
+        width: float,
+        removed: str | None = None,
+    ) -> ExecutionResult:
+        world = self.sim.world
+        steps = int(round((world.sim_time - t0) / world.dt))
+        if self.recorder is not None:
+            self.recorder.snap()
+        self.sim.gripper.park()
+        if remove:
+            self.sim.remove_and_wait()
+        return ExecutionResult(
+            success,
+            reason,
+            width,
+            removed,
+            None if self.recorder is None else self.recorder.recording,
+            steps,
+            self.contacts,
+            self.close_width,
+        )
 
 
 def execute_grasp(
@@ -159,150 +377,9 @@ def execute_grasp(
     remove: bool = True,
     record: bool = False,
     record_every: int = 8,
-    early_exit: bool = False,
-    approach: Callable[[Transform], Outcome | None] | None = None,
-    hooks: CloseHooks | None = None,
 ) -> ExecutionResult:
-    """Execute a grasp (a TCP pose) in ``sim`` as the original did.
-
-    With ``allow_contact`` (the benchmark) contacts on the approach are allowed, as in the
-    original; without it (data generation) a contact at the pre-grasp pose or on the
-    approach fails at once. With ``remove`` the grasped object is removed and the scene
-    settles (objects that left the workspace go too). ``record`` samples the motion every
-    ``record_every`` physics steps.
-
-    Data generation's variants (:mod:`vgn.data.trials`): ``early_exit`` stops a trial as
-    soon as its failure is certain (the fingers closed below 10 % of the opening, while
-    closing or lifting: they never open again); ``approach`` (only without
-    ``allow_contact`` and ``record``) replaces the simulated move in: it returns the
-    reason the approach fails, or None with the hand and the scene where the move in
-    leaves them; ``hooks`` change the close and lift (:class:`CloseHooks`).
-    """
-    T_world_grasp = grasp.pose if isinstance(grasp, Grasp) else grasp
-    g = sim.gripper
-    world = sim.world
-    T_world_pregrasp = pregrasp_pose(T_world_grasp)
-    T_world_retreat = retreat_pose(T_world_grasp)
-    if approach is not None and (allow_contact or record):
-        raise ValueError(
-            "a replaced approach is data generation's: it needs allow_contact=False, record=False"
-        )
-
-    rec = None
-    on_step = None
-    t0 = world.sim_time
-    if record:
-        uids = list(sim.objects)
-        rec = Recording(world.dt * record_every, [sim.objects[u].name for u in uids])
-        counter = [0]
-
-        def snap() -> None:
-            rec.gripper.append(g.tcp_pose().to_list())
-            rec.width.append(g.read_width())
-            # a removed object (the one grasped, or one that fell off) is recorded as NaN
-            rec.objects.append(
-                np.array(
-                    [world.get_pose(u).to_list() if u in sim.objects else np.full(7, np.nan) for u in uids]
-                ).reshape(-1, 7)
-            )
-
-        def on_step() -> None:
-            counter[0] += 1
-            if counter[0] % record_every == 0:
-                snap()
-
-    contacts: list[ContactRecord] = []
-    close_width: list[float] = []
-
-    def note_contacts(phase: str) -> None:
-        """Keep the hand's contacts now (only where contacts are allowed: not in data generation)."""
-        if not allow_contact:
-            return
-        for c in g.contacts():
-            body = (
-                "table"
-                if c.body_b == sim.table.uid
-                else (sim.objects[c.body_b].name if c.body_b in sim.objects else f"body {c.body_b}")
-            )
-            contacts.append(
-                ContactRecord(
-                    phase,
-                    body,
-                    tuple(float(v) for v in c.point),  # type: ignore[arg-type]
-                    tuple(float(v) for v in c.normal),  # type: ignore[arg-type]
-                    float(c.force),
-                )
-            )
-
-    def finish(success: bool, reason: Outcome, width: float, removed: str | None = None) -> ExecutionResult:
-        steps = int(round((world.sim_time - t0) / world.dt))
-        if record:
-            snap()
-        g.park()
-        if remove:
-            sim.remove_and_wait()
-        return ExecutionResult(
-            success, reason, width, removed, rec, steps, contacts, close_width[0] if close_width else None
-        )
-
-    if approach is not None:
-        blocked = approach(T_world_grasp)
-        if blocked is not None:
-            return finish(False, blocked, g.max_opening_width)
-        pregrasp_contact = touched = False
-    else:
-        g.reset(T_world_pregrasp)
-        world.update_contacts()
-        if record:
-            snap()
-        pregrasp_contact = g.in_contact()
-        if pregrasp_contact:
-            note_contacts("pregrasp")
-        if pregrasp_contact and not allow_contact:
-            return finish(False, Outcome.COLLISION_PREGRASP, g.max_opening_width)
-        touched = g.move_tcp_xyz(T_world_grasp, abort_on_contact=True, on_step=on_step)
-        if touched:
-            note_contacts("approach")
-        if touched and not allow_contact:
-            return finish(False, Outcome.COLLISION_APPROACH, g.max_opening_width)
-
-    # close, then lift
-    min_width = g.min_grasp_width
-    abort_if = (lambda: g.read_width() <= min_width) if early_exit else None
-    if hooks is not None:
-        hooks.before_close()
-    g.close(on_step=on_step, abort_if=abort_if)
-    if allow_contact:
-        close_width.append(g.read_width())
-        note_contacts("close")
-    if hooks is not None:
-        hooks.after_close()
-    closed_on_something = g.read_width() > min_width
-    if early_exit and not closed_on_something:
-        return finish(False, Outcome.NOTHING_GRASPED, g.max_opening_width)
-    lift_check = abort_if
-    if hooks is not None:
-
-        def lift_check() -> bool:
-            hooks.during_lift(T_world_retreat)
-            return abort_if is not None and abort_if()
-
-    g.move_tcp_xyz(T_world_retreat, abort_on_contact=False, on_step=on_step, abort_if=lift_check)
-    held, width = g.contacts(), g.read_width()
-    note_contacts("lift")
-
-    if held and width > min_width:
-        removed = None
-        if remove:
-            for c in held:
-                if c.body_b in sim.objects:
-                    removed = sim.objects[c.body_b].name
-                    sim.remove_object(c.body_b)
-                    break
-        return finish(True, Outcome.SUCCESS, width, removed)
-    if pregrasp_contact:
-        return finish(False, Outcome.COLLISION_PREGRASP, g.max_opening_width)
-    if touched:
-        return finish(False, Outcome.COLLISION_APPROACH, g.max_opening_width)
-    reason = Outcome.SLIPPED if closed_on_something else Outcome.NOTHING_GRASPED
-    return finish(False, reason, g.max_opening_width)
+    """Execute a grasp (a TCP pose) in ``sim`` as the original did: :class:`GraspExecution`
+    with these options, run."""
+    return GraspExecution(
+        sim, grasp, allow_contact=allow_contact, record=record, record_every=record_every
+    ).run(remove=remove)

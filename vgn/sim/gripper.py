@@ -22,7 +22,7 @@ import pybullet_data
 
 from vgn.files import write_atomic
 from vgn.geometry import Rotation, Transform
-from vgn.sim.world import World
+from vgn.sim.world import Contact, World
 
 __all__ = ["Gripper", "hand_urdf_path", "GRIPPER", "hand_mesh_paths"]
 
@@ -216,7 +216,7 @@ class Gripper:
     def park(self) -> None:
         self.reset(PARK * self.T_body_tcp)
 
-    def contacts(self):
+    def contacts(self) -> list[Contact]:
         return self.world.get_contacts(self.uid)
 
     def in_contact(self) -> bool:

@@ -9,6 +9,7 @@ import contextlib
 import os
 import sys
 import threading
+from collections.abc import Iterator
 
 __all__ = ["c_output_silenced"]
 
@@ -16,7 +17,7 @@ _LOCK = threading.Lock()
 
 
 @contextlib.contextmanager
-def c_output_silenced():
+def c_output_silenced() -> Iterator[None]:
     """Send file descriptors 1 and 2 to /dev/null meanwhile (Python's buffers are flushed
     first, so nothing written before is lost). Process-wide: another thread's output in the
     meantime is dropped too, so keep it around PyBullet calls only. Where the descriptors

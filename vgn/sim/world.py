@@ -14,7 +14,7 @@ import importlib.util
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal, get_args
+from typing import Any, Literal, get_args
 
 import numpy as np
 import pybullet
@@ -58,7 +58,7 @@ class _Client(bullet_client.BulletClient):
     so that later calls skip ``BulletClient.__getattr__`` (the simulation makes hundreds
     of thousands of calls per scene; the README, "Measured", gives the cost)."""
 
-    def __getattr__(self, name):
+    def __getattr__(self, name: str) -> Any:
         attribute = super().__getattr__(name)
         if name != "disconnect" and isinstance(attribute, functools.partial):
             self.__dict__[name] = attribute

@@ -1,0 +1,104 @@
+"""The grasps in the 3D view: the detections' schematic hands (clickable) and their frames, the
+rejected ones faded, a second checkpoint's in orange, and the Panda hand at the selected grasp.
+
+Frames and units: grasp poses are TCP frames in the world frame, metres.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import viser
+
+from app.draw.cache import LayerCache
+from app.draw.hands import BatchedHands
+from app.draw.panda import PandaHand
+from app.views import COMPARE, HIGHLIGHT, REJECTED, GraspColoring, grasp_colors
+from vgn.attempts import Attempt
+from vgn.grasp import Detections
+
+__all__ = ["GraspLayers", "GraspScene"]
+
+
+@dataclass(frozen=True)
+class GraspScene:
+    """What to draw: the detections (and their rejected grasps), the attempt explained (its
+    executed grasp, by outcome), the selection, the second checkpoint's detections (None: no
+    comparison), and the page's choices."""
+
+    detections: Detections
+    explained: Attempt | None
+    selected: int | None
+    compare: Detections | None
+    coloring: GraspColoring
+    show_first: bool = True
+    show_rejected: bool = True
+    show_second: bool = True
+    show_frames: bool = False
+
+
+class GraspLayers:
+    """``/grasps`` (``on_pick(i)`` when grasp i is clicked), ``/rejected`` (``on_rejected(i)``),
+    ``/compare`` and ``/selected``."""
+
+    def __init__(
+        self, scene: viser.SceneApi, *, on_pick: Callable[[int], None], on_rejected: Callable[[int], None]
+    ) -> None:
+        self.scene = scene
+        self.grippers = BatchedHands(scene, "/grasps", on_click=on_pick)
+        self.rejected = BatchedHands(scene, "/rejected", opacity=0.35, on_click=on_rejected)
+        self.compared = BatchedHands(scene, "/compare", opacity=0.6)
+        self.hand = PandaHand(scene, "/selected", color=HIGHLIGHT, opacity=0.4)
+
+    def colors(self, g: GraspScene) -> np.ndarray:
+        a, executed = g.explained, None
+        if a is not None and (k := g.detections.find(a.grasp)) is not None:
+            executed = (k, a.success)
+        return grasp_colors(g.detections, g.coloring, selected=g.selected, executed=executed)
+
+    def draw(self, g: GraspScene, cache: LayerCache) -> None:
+        """Bring the layers to ``g``, sending only what changed since ``cache`` last saw it."""
+        det = g.detections
+        if cache.changed("rejected", (det,), (g.show_rejected,)):
+            rejected = det.rejected if g.show_rejected else []
+            if rejected:
+                self.rejected.update(rejected, np.tile(np.array(REJECTED, np.uint8), (len(rejected), 1)))
+            else:  # none: the set goes (it is made again, rarely, when some come back)
+                self.rejected.remove()
+        if cache.changed("compare", (det, g.compare), (g.show_second,)):
+            if g.compare is None:
+                self.compared.remove()
+            else:
+                grasps = list(g.compare) if g.show_second else []
+                self.compared.update(grasps, np.tile(np.array(COMPARE, np.uint8), (len(grasps), 1)))
+        if cache.changed("first", (det,), (g.show_first,)):
+            self.grippers.set_visible(g.show_first)
+        selection = ((det, g.explained), (g.selected, g.coloring))
+        if cache.changed("grasps", (det,), (g.show_frames,)):
+            self.grippers.update(list(det), self.colors(g))
+            self.scene.remove_by_name("/grasps/frames")
+            if g.show_frames and len(det) and self.grippers.poses is not None:
+                wxyz, pos = self.grippers.poses
+                self.scene.add_batched_axes(
+                    "/grasps/frames",
+                    batched_wxyzs=wxyz,
+                    batched_positions=pos,
+                    axes_length=0.02,
+                    axes_radius=0.001,
+                )
+            cache.changed("selection", *selection)
+        elif cache.changed("selection", *selection):
+            self.grippers.recolor(self.colors(g))
+        if g.selected is None:
+            self.hand.hide()
+        else:
+            self.hand.show(det[g.selected].pose, det[g.selected].width)
+
+    def take_down(self) -> None:
+        """Remove every grasp layer (a recorded motion takes the screen); they are made anew."""
+        for name in ("/grasps", "/rejected", "/compare", "/selected"):
+            self.scene.remove_by_name(name)
+        for layer in (self.grippers, self.rejected, self.compared, self.hand):
+            layer.forget()

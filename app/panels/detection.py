@@ -1,0 +1,154 @@
+"""The Detection tab: the checkpoint, the planner and its settings, how grasps and the quality
+volume are drawn, and a second checkpoint on the same scan."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, cast
+
+import viser
+
+from app.draw.quality import QualityMode
+from app.views import GRASP_COLORINGS, SLICE_AXES, GraspColoring
+from vgn.benchmark import PLANNERS
+from vgn.detection import COLLISION_MODES, DEFAULT_BORDER, STRATEGIES, TTA_CHOICES, DetectionParams
+
+__all__ = ["DetectionPanel", "QualityView", "NO_COMPARE"]
+
+NO_COMPARE = "(none)"
+
+
+@dataclass(frozen=True)
+class QualityView:
+    """How the quality volume is drawn: as ``mode``, the values above ``lo``; a slice is the
+    plane ``axis = index`` (voxels)."""
+
+    mode: QualityMode
+    lo: float
+    axis: str
+    index: int
+
+
+class DetectionPanel:
+    """``on_checkpoint(path)``, ``on_params(changes)`` (:meth:`params`), ``on_planner(name)``,
+    ``on_compare(path or None)``, ``on_change()`` (what is drawn changed), ``on_slice_here()``."""
+
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        tabs: viser.GuiTabGroupHandle,
+        *,
+        params: DetectionParams,
+        planner: str,
+        checkpoints: Sequence[str],
+        checkpoint: str | None,
+        on_checkpoint: Callable[[str], None],
+        on_params: Callable[[dict[str, Any]], None],
+        on_planner: Callable[[str], None],
+        on_compare: Callable[[str | None], None],
+        on_change: Callable[[], None],
+        on_slice_here: Callable[[], None],
+    ) -> None:
+        p = params
+        with tabs.add_tab("Detection", viser.Icon.TARGET):
+            opts = tuple(checkpoints) or ("(none)",)
+            self.ckpt = gui.add_dropdown("Checkpoint", opts, initial_value=checkpoint or opts[0])
+            self.eps = gui.add_slider("Quality threshold ε", 0.5, 1.0, 0.01, p.threshold)
+            self.sigma = gui.add_slider("Smoothing σ (voxels)", 0.0, 3.0, 0.1, p.sigma)
+            self.nms = gui.add_slider("NMS size (voxels)", 1, 9, 1, p.nms_size)
+            self.strategy = gui.add_dropdown("Strategy", STRATEGIES, initial_value=p.strategy)
+            self.top_k = gui.add_slider("Top-k (0 = all)", 0, 100, 1, p.top_k or 0)
+            self.collision = gui.add_dropdown(
+                "Collision check", COLLISION_MODES, initial_value=p.collision,
+                hint="The open hand's motion against the observed surface: off (the original), "
+                "rank (grasps that would hit go last) or reject (left out, drawn faded)",
+            )  # fmt: skip
+            self.border = gui.add_checkbox(
+                "Drop grasps at the grid's sides", p.border > 0,
+                hint=f"the outer {DEFAULT_BORDER} voxels, where the network sees zero padding and scores the bare table",
+            )  # fmt: skip
+            self.floor = gui.add_slider(
+                "Adaptive floor (0 = off)", 0.0, 0.9, 0.05, p.floor or 0.0,
+                hint="when no grasp reaches ε, the clear grasps at or above this quality, best first",
+            )  # fmt: skip
+            self.tta = gui.add_dropdown(
+                "Test-time augmentation", tuple(str(t) for t in TTA_CHOICES), initial_value=str(p.tta),
+                hint="network passes on the grid turned about z (and mirrored), averaged",
+            )  # fmt: skip
+            self.planner = gui.add_dropdown(
+                "Planner", PLANNERS, initial_value=planner,
+                hint="vgn: the network with the settings above; antipodal: the geometric baseline",
+            )  # fmt: skip
+            self.show_rejected = gui.add_checkbox("Show rejected grasps", True)
+            copts = (NO_COMPARE,) + tuple(checkpoints)
+            self.compare = gui.add_dropdown("Compare with", copts, initial_value=NO_COMPARE,
+                                            hint="a second checkpoint detecting on the same scan, drawn orange")  # fmt: skip
+            self.show_first = gui.add_checkbox("Show the first checkpoint's grasps", True)
+            self.show_second = gui.add_checkbox("Show the second checkpoint's grasps", True)
+            self.compare_info = gui.add_markdown("")
+            self.grasp_colour = gui.add_dropdown(
+                "Colour grasps by", GRASP_COLORINGS, initial_value="quality",
+                hint="quality: red (0) to green (1); rank: bright cyan (executed first) to dark blue; "
+                "outcome: an opened attempt's executed grasp green (success) or red, the others grey",
+            )  # fmt: skip
+            self.grasp_bar = gui.add_markdown("")
+            self.show_frames = gui.add_checkbox("Show grasp frames", False)
+            self.quality_view = gui.add_dropdown(
+                "Quality volume", ("points", "slice", "off"), initial_value="points",
+                hint="the post-processed quality: voxels above the lower bound, or one plane of them",
+            )  # fmt: skip
+            self.quality_min = gui.add_slider("Show quality above", 0.0, 1.0, 0.05, 0.7)
+            self.slice_axis = gui.add_dropdown("Slice axis", SLICE_AXES, initial_value="z")
+            self.slice_index = gui.add_slider("Slice position (voxel)", 0, 39, 1, 12)
+            self.btn_slice_here = gui.add_button(
+                "Slice through the selected grasp", icon=viser.Icon.CROSSHAIR
+            )
+            self.volume_bar = gui.add_markdown("")
+        #: the network's settings (disabled for the antipodal planner)
+        self.network_controls = (self.eps, self.sigma, self.nms, self.strategy, self.top_k,
+                                 self.collision, self.border, self.floor, self.tta)  # fmt: skip
+        self.ckpt.on_update(lambda _: on_checkpoint(str(self.ckpt.value)))
+        for h in self.network_controls:
+            h.on_update(lambda _: on_params(self.params()))
+        self.planner.on_update(lambda _: on_planner(str(self.planner.value)))
+        self.compare.on_update(
+            lambda _: on_compare(None if self.compare.value == NO_COMPARE else str(self.compare.value))
+        )
+        for h in (self.show_rejected, self.show_first, self.show_second, self.grasp_colour, self.show_frames,
+                  self.quality_view, self.quality_min, self.slice_axis, self.slice_index):  # fmt: skip
+            h.on_update(lambda _: on_change())
+        self.btn_slice_here.on_click(lambda _: on_slice_here())
+
+    def params(self) -> dict[str, Any]:
+        """The settings as :class:`DetectionParams` fields (top-k 0: all; the floor at 0: off)."""
+        return {
+            "threshold": float(self.eps.value),
+            "sigma": float(self.sigma.value),
+            "nms_size": int(self.nms.value),
+            "strategy": str(self.strategy.value),
+            "top_k": int(self.top_k.value) or None,
+            "collision": str(self.collision.value),
+            "border": DEFAULT_BORDER if self.border.value else 0,
+            "floor": float(self.floor.value) or None,
+            "tta": int(self.tta.value),
+        }
+
+    def coloring(self) -> GraspColoring:
+        return cast(GraspColoring, str(self.grasp_colour.value))
+
+    def quality(self) -> QualityView:
+        mode = cast(QualityMode, str(self.quality_view.value))
+        self.slice_axis.visible = self.slice_index.visible = mode == "slice"
+        return QualityView(
+            mode, float(self.quality_min.value), str(self.slice_axis.value), int(self.slice_index.value)
+        )
+
+    def show_slice(self, voxel: tuple[int, int, int]) -> None:
+        """The slice through ``voxel`` along the chosen axis."""
+        self.quality_view.value = "slice"  # type: ignore[misc]  # viser's stubs: read-only
+        self.slice_index.value = int(voxel[SLICE_AXES.index(str(self.slice_axis.value))])  # type: ignore[misc]
+
+    def network_enabled(self, enabled: bool) -> None:
+        for h in self.network_controls:
+            h.disabled = not enabled

@@ -1,0 +1,51 @@
+"""The Grasps tab: the list of grasps and the selected grasp's panel."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import viser
+
+from app.panels import set_content
+
+__all__ = ["GraspsPanel", "NO_PICK"]
+
+NO_PICK = "(pick a grasp)"
+
+
+class GraspsPanel:
+    """``on_pick(index)``: the user picked grasp ``index`` from the list."""
+
+    def __init__(
+        self, gui: viser.GuiApi, tabs: viser.GuiTabGroupHandle, *, on_pick: Callable[[int], None]
+    ) -> None:
+        with tabs.add_tab("Grasps", viser.Icon.HAND_GRAB):
+            self.grasp_list = gui.add_dropdown("Grasp", (NO_PICK,))
+            self.grasp_info = gui.add_markdown("Click a gripper or pick one from the list.")
+        self._filling = False
+        self._on_pick = on_pick
+        self.grasp_list.on_update(lambda _: self._picked())
+
+    def _picked(self) -> None:
+        if self._filling:
+            return  # a programmatic change of the options, not the user's pick
+        v = str(self.grasp_list.value)
+        if v.startswith("#"):
+            self._on_pick(int(v[1:].split(" ")[0]))
+
+    def show(self, labels: Sequence[str], selected: int | None, text: str) -> None:
+        """The list (``labels``, each starting "#i "), the selection and the panel's text."""
+        self._filling = True
+        try:
+            opts = (NO_PICK, *labels)
+            if tuple(self.grasp_list.options) != opts:
+                self.grasp_list.options = opts
+            want = NO_PICK if selected is None else labels[selected]
+            if self.grasp_list.value != want:
+                self.grasp_list.value = want  # type: ignore[misc]  # viser's stubs: a read-only property
+            set_content(self.grasp_info, text)
+        finally:
+            self._filling = False
+
+    def show_text(self, text: str) -> None:
+        set_content(self.grasp_info, text)

@@ -1,0 +1,64 @@
+"""The Sensing tab: views and scan, what of the scan is drawn, its timings and depth images."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import viser
+
+from app.panels import set_content
+
+__all__ = ["SensingPanel"]
+
+NO_DEPTH = "(none)"
+
+
+class SensingPanel:
+    """``on_scan(views)``, ``on_change()`` (what is drawn changed)."""
+
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        tabs: viser.GuiTabGroupHandle,
+        *,
+        n_views: int,
+        on_scan: Callable[[int], None],
+        on_change: Callable[[], None],
+    ) -> None:
+        with tabs.add_tab("Sensing", viser.Icon.CAMERA):
+            self.n_views = gui.add_slider("Views", 1, 12, 1, n_views)
+            self.btn_scan = gui.add_button("Scan", icon=viser.Icon.SCAN)
+            self.show_cams = gui.add_checkbox("Show cameras", True)
+            # off by default: its points would bury the objects (an observation has no object
+            # meshes, so there it is drawn whatever the box says)
+            self.show_cloud = gui.add_checkbox("Show TSDF surface", False)
+            self.timings = gui.add_markdown("")
+            self.depth_view = gui.add_dropdown("Depth image", (NO_DEPTH,), initial_value=NO_DEPTH,
+                                               hint="one of the scan's depth images: near bright, far dark, missing black")  # fmt: skip
+            self.depth_image = gui.add_image(np.zeros((48, 64, 3), np.uint8), label="depth", format="jpeg")
+            self.depth_image.visible = False
+        self.btn_scan.on_click(lambda _: on_scan(int(self.n_views.value)))
+        for h in (self.show_cams, self.show_cloud, self.depth_view):
+            h.on_update(lambda _: on_change())
+        self.long_buttons = [self.btn_scan]
+
+    def depth_choice(self, n_images: int) -> int | None:
+        """Which of the scan's ``n_images`` depth images is asked for (None: none); the
+        dropdown lists them."""
+        opts = (NO_DEPTH,) + tuple(f"view {i + 1} of {n_images}" for i in range(n_images))
+        if tuple(self.depth_view.options) != opts:
+            self.depth_view.options = opts
+        choice = str(self.depth_view.value)
+        return opts.index(choice) - 1 if choice in opts[1:] else None
+
+    def show_depth(self, picture: np.ndarray | None, label: str = "") -> None:
+        if picture is None:
+            self.depth_image.visible = False
+            return
+        self.depth_image.image = picture
+        self.depth_image.label = f"depth, {label} (near bright, far dark, missing black)"
+        self.depth_image.visible = True
+
+    def show_timings(self, text: str) -> None:
+        set_content(self.timings, text)

@@ -1,0 +1,249 @@
+"""The page's words: the status line and each panel's text, made from the session's state.
+
+Each function returns Markdown (with a little HTML for colour), and reads only what it is
+given; none changes anything.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from app.views import colorbar_html
+from vgn.attempts import Attempt
+from vgn.benchmark import format_round_end
+from vgn.grasp import Detections, Grasp
+from vgn.sim.execution import FAILURE_REASONS, ExecutionResult, Outcome
+from vgn.words import plural
+
+if TYPE_CHECKING:
+    from app.runs import BrowsedComparison
+    from app.session import Session
+    from app.views import GraspColoring
+
+__all__ = [
+    "status_text",
+    "rounds_text",
+    "run_text",
+    "compare_text",
+    "grasp_text",
+    "rejected_text",
+    "outcome_text",
+    "attempt_text",
+    "reasons_text",
+    "timings_text",
+    "grasp_legend",
+    "grasp_label",
+    "checkpoints_text",
+]
+
+
+def status_text(s: Session) -> str:
+    """The line at the top of the page: start-up problems, the checkpoint, the scene, the grasps."""
+    with s.lock:
+        lines = [f"**Start-up problem:** {p}" for p in s.problems]
+        if s.planner == "antipodal":
+            lines.append("Planner: antipodal (the geometric baseline; no network)")
+        elif s.net is None:
+            lines.append(
+                "**No checkpoint loaded: detection is off.** "
+                + (s.checkpoint_error or "Start with `--checkpoint FILE`.")
+            )
+        else:
+            name = s.checkpoint.name if s.checkpoint is not None else "?"
+            lines.append(f"Checkpoint `{name}` (sha256 {s.net.metadata['sha256'][:12]}…)")
+        if s.mode == "sim" and s.sim is not None:
+            seed = "seed unknown (a loaded scene)" if s.sim.seed is None else f"seed {s.sim.seed}"
+            lines.append(f"Scene: {s.kind} / {s.objects_name}, {seed}, {plural(s.sim.num_objects, 'object')}")
+        else:
+            lines.append(f"Observation: {s.view.source}")
+        det = s.detections
+        t = det.timings_ms
+        if t:
+            lines.append(
+                f"{plural(len(det), 'grasp')} · integration {t.get('integration', 0):.0f} ms · "
+                f"network {t.get('network', 0):.0f} ms · post-processing {t.get('postprocess', 0):.1f} ms"
+                + (f" · collision check {t['collision']:.1f} ms" if t.get("collision") else "")
+            )
+            thr, floor = det.params.get("threshold"), det.params.get("floor")
+            if len(det) and thr is not None and all(g.quality < thr for g in det):
+                lines.append(
+                    f"No grasp reaches ε {thr:.2f}: these are the clear grasps above the adaptive floor "
+                    f"{floor:.2f} (Detection tab)"
+                )
+            if det.rejected:
+                lines.append(
+                    f"{plural(len(det.rejected), 'grasp')} rejected by the collision check (drawn faded)"
+                )
+        if s.busy:
+            lines.append(f"*Working: {s.busy}…*")
+        return "  \n".join(lines)
+
+
+def rounds_text(summary: dict | None, this_scene: Counter[str] | dict[str, int], objects_left: int) -> str:
+    """The Clutter removal panel's text: the last Run rounds' metrics
+    (:func:`vgn.benchmark.summarize`; they stay until the next run) and the current scene's counts."""
+    lines = []
+    if summary is not None:
+        ends = ", ".join(format_round_end(k, v) for k, v in summary["round_ends"].items() if v["rounds"])
+        lines.append(
+            f"**Last run** (seed {summary.get('seed')}): {plural(summary['rounds'], 'round')}, "
+            f"{plural(summary['attempts'], 'attempt')} · success "
+            f"{summary['success_rate']:.1f} % · cleared {summary['percent_cleared']:.1f} % · ended by {ends}"
+        )
+    if this_scene.get("attempts"):
+        lines.append(
+            f"This scene: {this_scene['successes']} of {this_scene['attempts']} grasps succeeded, "
+            f"{plural(objects_left, 'object')} of {this_scene.get('placed', 0)} left"
+        )
+    return "  \n".join(lines)
+
+
+def run_text(run_dir: Path | None, summary: dict | None, n_attempts: int) -> str:
+    """The Failures tab's line: whose attempts it browses, and the run's summary."""
+    if run_dir is None:
+        return f"Browsing this session's attempts ({n_attempts})."
+    line = f"Browsing the run `{run_dir}` ({n_attempts} attempts"
+    if summary is None:
+        return line + "; it has no summary.json)."
+    c = summary.get("config") or {}
+    return (
+        line
+        + f"): {summary.get('rounds')} rounds of {c.get('scene')} / {c.get('objects')}, seed {c.get('seed')} · "
+        f"success {summary.get('success_rate', 0):.1f} % · cleared {summary.get('percent_cleared', 0):.1f} %"
+    )
+
+
+def compare_text(summary: dict | None, comparison: BrowsedComparison | None) -> str:
+    """Two runs side by side: their summaries, and how many attempts differ."""
+    if comparison is None or summary is None:
+        return ""
+
+    def row(name: str, s: dict) -> str:
+        ends = s.get("round_ends") or {}
+        no_grasp = (ends.get("no_grasp") or {}).get("rounds", "?")
+        return (
+            f"| {name} | {s.get('success_rate', 0):.1f} | {s.get('percent_cleared', 0):.1f} | "
+            f"{s.get('attempts', '?')} | {no_grasp} |"
+        )
+
+    return (
+        "| run | success % | cleared % | attempts | rounds ended with no grasp |\n| --- | --- | --- | --- | --- |\n"
+        + row("browsed", summary)
+        + "\n"
+        + row(f"`{comparison.other.name}`", comparison.summary)
+        + f"\n\n{len(comparison.differ)} of the {comparison.compared} attempts made on the same scene differ in "
+        "outcome (Outcome: differs lists them)."
+    )
+
+
+def grasp_label(i: int, g: Grasp) -> str:
+    """Grasp ``i`` in the Grasps tab's list."""
+    return f"#{i} q={g.quality:.3f} z={g.pose.translation[2]:.3f}{' ⚠ would collide' if g.collision else ''}"
+
+
+def grasp_text(i: int | None, det: Detections, view: dict[str, Any] | None) -> str:
+    """The Grasps tab's panel: the selected grasp ``i`` of ``det`` (None: how many there are), with
+    the network's view of it (:meth:`vgn.detection.Detector.grasp_view`) when there is one."""
+    if i is None:
+        return f"{plural(len(det), 'grasp')}. Click a gripper or pick one from the list."
+    g = det[i]
+    p, q = g.pose.translation, g.pose.rotation.as_quat()
+    text = (
+        f"**Grasp #{i}** · quality {g.quality:.3f} · width {1000 * g.width:.1f} mm  \n"
+        f"position [{p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}] m  \n"
+        f"orientation xyzw [{q[0]:.3f}, {q[1]:.3f}, {q[2]:.3f}, {q[3]:.3f}]  \nvoxel {g.voxel_index}"
+        + (f"  \n⚠ collision check: {g.collision}" if g.collision else "")
+    )
+    if view is None:
+        return text
+    text += f"  \nnetwork: quality {view['raw_quality']:.3f} as predicted"
+    if view["processed_quality"] is not None:
+        text += f", {view['processed_quality']:.3f} after smoothing (σ {view['sigma']:.1f})"
+    text += f"; predicted width {1000 * view['predicted_width']:.1f} mm"
+    if "rank" in view:
+        text += f"; rank {view['rank']} of {view['of']} by quality"
+    return text
+
+
+def rejected_text(g: Grasp) -> str:
+    """A rejected grasp, clicked: what its hand would hit."""
+    return (
+        f"**Rejected grasp** · quality {g.quality:.3f} · width {1000 * g.width:.1f} mm  \n"
+        f"collision check: {g.collision}"
+    )
+
+
+def outcome_text(result: ExecutionResult | None, explained: Attempt | None) -> str:
+    """The Execute tab's text: the last execution's outcome and why."""
+    if result is None:
+        return "No grasp executed on this scene yet."
+    colour = "green" if result.success else "red"
+    why = explained.explain() if explained is not None else []
+    return (
+        f"<span style='color:{colour}'>**{result.reason}**</span> · width {1000 * result.width:.1f} mm"
+        + (f" · removed `{result.removed}`" if result.removed else "")
+        + "".join(f"  \n{line}" for line in why)
+        + (
+            "  \n(contacts drawn: red on the approach, orange at the close, green after the lift)"
+            if why
+            else ""
+        )
+    )
+
+
+def attempt_text(a: Attempt) -> str:
+    """An attempt opened in the Failures tab."""
+    return (
+        f"{a.describe()}  \n"
+        + "".join(f"{line}  \n" for line in a.explain())
+        + "The executed grasp is selected (magenta); the contacts are drawn where they were."
+    )
+
+
+def reasons_text(attempts: Sequence[Attempt]) -> str:
+    """The browsed attempts counted by reason."""
+    if not attempts:
+        return "No attempts yet."
+    counts = Counter(a.reason for a in attempts)
+    order = (Outcome.SUCCESS, *FAILURE_REASONS)
+    return (
+        "By reason: "
+        + " · ".join(f"{r} **{counts[r]}**" for r in order if counts[r])
+        + " (pick one under Reason to list them)"
+    )
+
+
+def timings_text(render_ms: float, integration_ms: float, timings: dict[str, float]) -> str:
+    """The Sensing tab's timings of the scan shown."""
+    return (
+        f"render {render_ms:.0f} ms · integration {integration_ms:.0f} ms · "
+        f"network {timings.get('network', 0):.0f} ms · post-processing {timings.get('postprocess', 0):.1f} ms"
+    )
+
+
+def checkpoints_text(name_a: str, name_b: str, c: dict[str, Any]) -> str:
+    """Two checkpoints' grasps on one scan (:meth:`app.detecting.DetectionState.comparison`)."""
+    only_a = ", ".join(f"#{i}" for i in c["only_a"][:12]) or "none"
+    return (
+        f"**First** `{name_a}`: {c['a']} grasps · **second** `{name_b}` (orange): "
+        f"{c['b']} grasps  \nat the same spot (1.5 cm): {c['both']} · only the first: {len(c['only_a'])} "
+        f"({only_a}) · only the second: {len(c['only_b'])}"
+    )
+
+
+def grasp_legend(mode: GraspColoring) -> str:
+    """What the grippers' colours mean."""
+    if mode == "rank":
+        return (
+            "Grasps by rank: <span style='color:#00e6ff'>■</span> executed first → "
+            "<span style='color:#141e6e'>■</span> last; magenta: selected"
+        )
+    if mode == "outcome":
+        return (
+            "Grasps by outcome (an opened or executed attempt): <span style='color:#00c800'>■</span> "
+            "succeeded, <span style='color:#e60000'>■</span> failed, grey: not executed"
+        )
+    return "Grasps by quality; magenta: selected" + colorbar_html("grasps")
