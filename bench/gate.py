@@ -12,7 +12,11 @@ Rows (5 objects, epsilon 0.9, strategy random, 6 views, ``--rounds`` rounds each
 - train rows, on object sets the checkpoints were trained on (from ../shared/vgn-data):
   a pile of blocks, a pile of pile/train objects, packed packed/train objects;
 - held-out rows, on object sets that no training set holds (the product's own
-  ``everyday/test`` and ``random/test``), each as a pile and as packed.
+  ``everyday/test`` and ``random/test``), each as a pile and as packed;
+- the original family's held-out rows (since 2026-12-16, issue 33; the deciding rows): the
+  objects of pile/train and packed/train that ``scenes/splits/original_family.json`` holds out
+  of training (``original/pile/heldout``, ``original/packed/heldout``), a pile and packed.
+  c17 and every checkpoint before it, and the original, were trained on them.
 
 Columns: ``ours`` and ``reference`` with the detection defaults (``new``) and with the
 original post-processing (``orig``: :data:`vgn.detection.ORIGINAL`), and ``antipodal``
@@ -25,6 +29,12 @@ post-processing, on the held-out pile rows and on the held-out packed rows (mean
 their rows and seeds): success must be 3 points higher or more, and percent cleared not
 lower, for both. The seeds (11, 12, 13) were fixed before any gate run; the defaults were
 chosen on seed 1 (README, "Planner").
+
+The family rule (issue 33), for ``ours_new`` and ``candidate_new`` against ``reference_new``
+(the original checkpoint under the same planner), on the family rows of each scene kind
+(means over the seeds): success at least :data:`FAMILY_SUCCESS_MARGIN` points higher, cleared
+not lower, approach collisions and slips per attempt not more often; a candidate also stays
+within :data:`FAMILY_OTHER_SLACK` points of the shipped checkpoint on every other held-out row.
 
 ``--candidate NEW.pt`` adds a column ``candidate_new`` (that checkpoint with the new defaults)
 and the verdict on replacing the shipped checkpoint (``--checkpoint``) with it: the candidate
@@ -54,20 +64,30 @@ from vgn.network import file_sha256  # noqa: E402
 
 SHARED = REPO.parent / "shared"
 URDFS = SHARED / "vgn-data" / "urdfs"
-#: (row name, scene kind, object set, held out?)
+#: (row name, scene kind, object set, held out?, of the original family?)
 ROWS = [
-    ("blocks", "pile", str(URDFS / "blocks"), False),
-    ("pile", "pile", str(URDFS / "pile" / "train"), False),
-    ("packed", "packed", str(URDFS / "packed" / "train"), False),
-    ("everyday_pile", "pile", "everyday/test", True),
-    ("everyday_packed", "packed", "everyday/test", True),
-    ("random_pile", "pile", "random/test", True),
-    ("random_packed", "packed", "random/test", True),
+    ("blocks", "pile", str(URDFS / "blocks"), False, False),
+    ("pile", "pile", str(URDFS / "pile" / "train"), False, False),
+    ("packed", "packed", str(URDFS / "packed" / "train"), False, False),
+    ("everyday_pile", "pile", "everyday/test", True, False),
+    ("everyday_packed", "packed", "everyday/test", True, False),
+    ("random_pile", "pile", "random/test", True, False),
+    ("random_packed", "packed", "random/test", True, False),
+    # the deciding rows since 2026-12-16 (issue 33): the original release's own family, its
+    # objects held out of training by scenes/splits/original_family.json
+    ("family_pile", "pile", "original/pile/heldout", True, True),
+    ("family_packed", "packed", "original/packed/heldout", True, True),
 ]
+#: the rule for a candidate on the original family's held-out rows (issue 33), against the
+#: reference with the same detection defaults: success at least this much higher, cleared not
+#: lower, and approach collisions and slips (per attempt) not more often
+FAMILY_SUCCESS_MARGIN = 2.0
+#: ... and on the other held-out rows at most this many points below the shipped checkpoint
+FAMILY_OTHER_SLACK = 2.0
 #: the detection settings that must match for a run's summary to be reused
 _SAME = (
     "scene", "objects", "rounds", "seed", "objects_per_round", "threshold", "sigma", "strategy",
-    "views", "planner", "collision", "collision_margin", "border", "floor", "tta",
+    "views", "planner", "collision", "collision_margin", "border", "floor", "tta", "min_depth",
 )  # fmt: skip
 #: the verdict's margins (points): success at least this much higher, cleared not lower
 SUCCESS_MARGIN, CLEARED_MARGIN = 3.0, 0.0
@@ -79,7 +99,7 @@ def run_cell(
     column: str, settings: dict, sha: str | None, row: tuple, seed: int, rounds: int, out: Path, workers: int
 ):
     """The summary of one run, and whether it was reused from ``out``."""
-    name, scene, objects, _ = row
+    name, scene, objects = row[:3]
     cfg = BenchmarkConfig(
         out=str(out / f"{column}_s{seed}_{name}"),
         scene=scene,
@@ -137,6 +157,38 @@ def train_rows_kept(
         lines.append(
             f"{row}: {s:.1f} / {c:.1f} against the shipped {ss:.1f} / {sc:.1f} "
             f"({s - ss:+.1f} / {c - sc:+.1f}; {'kept' if row_ok else 'not kept'}: at most {slack:.0f} below)"
+        )
+    return ok, lines
+
+
+def rate(summaries: list[dict], reason: str) -> float:
+    """Attempts that ended with ``reason``, per hundred attempts, over ``summaries``."""
+    n = sum(x["attempts"] for x in summaries)
+    return 100.0 * sum(x["outcomes"].get(reason, 0) for x in summaries) / max(n, 1)
+
+
+def family_verdict(
+    candidate: dict[str, list[dict]], reference: dict[str, list[dict]]
+) -> tuple[bool, list[str]]:
+    """Issue 33's rule on the original family's held-out groups (name -> summaries of its rows
+    and seeds), both under the same planner: success at least FAMILY_SUCCESS_MARGIN points above
+    the reference's, cleared not lower, approach collisions and slips per attempt not above its."""
+    ok, lines = True, []
+    for group in candidate:
+        c, r = candidate[group], reference[group]
+        (s, cl), (rs, rc) = mean(c), mean(r)
+        checks = {
+            "success": s >= rs + FAMILY_SUCCESS_MARGIN,
+            "cleared": cl >= rc,
+            "approach collisions": rate(c, "collision_approach") <= rate(r, "collision_approach"),
+            "slips": rate(c, "slipped") <= rate(r, "slipped"),
+        }
+        ok = ok and all(checks.values())
+        lines.append(
+            f"{group}: success {s:.1f} against {rs:.1f} ({s - rs:+.1f}; +{FAMILY_SUCCESS_MARGIN:.0f} needed), "
+            f"cleared {cl:.1f} against {rc:.1f}, approach collisions {rate(c, 'collision_approach'):.1f} against "
+            f"{rate(r, 'collision_approach'):.1f} %, slips {rate(c, 'slipped'):.1f} against {rate(r, 'slipped'):.1f} %: "
+            + ", ".join(f"{k} {'met' if v else 'NOT met'}" for k, v in checks.items())
         )
     return ok, lines
 
@@ -224,12 +276,20 @@ def main(argv=None) -> int:
     print("| --- |" + " --- |" * len(names))
     for row in rows:
         cells = [mean([results[(c, s, row[0])] for s in args.seeds]) for c in names]
-        label = f"{row[0]} (held out)" if row[3] else row[0]
+        label = (
+            f"{row[0]} (held out, original family)"
+            if row[4]
+            else f"{row[0]} (held out)"
+            if row[3]
+            else row[0]
+        )
         print(f"| {label} | " + " | ".join(f"{a:.1f} / {b:.1f}" for a, b in cells) + " |")
     groups = {
-        "held-out pile": [r for r in rows if r[3] and r[1] == "pile"],
-        "held-out packed": [r for r in rows if r[3] and r[1] == "packed"],
+        "held-out pile": [r for r in rows if r[3] and not r[4] and r[1] == "pile"],
+        "held-out packed": [r for r in rows if r[3] and not r[4] and r[1] == "packed"],
         "train": [r for r in rows if not r[3]],
+        "family pile": [r for r in rows if r[4] and r[1] == "pile"],
+        "family packed": [r for r in rows if r[4] and r[1] == "packed"],
     }
     for g, rs in groups.items():
         if rs:
@@ -240,6 +300,42 @@ def main(argv=None) -> int:
     def runs(column: str, group: str) -> list[dict]:
         return [results[(column, s, r[0])] for s in args.seeds for r in groups[group]]
 
+    family = ("family pile", "family packed")
+    if all(groups[g] for g in family):
+        print("\nfailures per attempt (%), approach collisions / slips, means over the seeds:")
+        for g in family:
+            print(f"  {g}: " + " · ".join(f"{c} {rate(runs(c, g), 'collision_approach'):.1f} / "
+                                          f"{rate(runs(c, g), 'slipped'):.1f}" for c in names))  # fmt: skip
+    family_met: dict[str, bool] = {}
+    for column in ("ours_new", "candidate_new"):
+        if column in columns and "reference_new" in columns and all(groups[g] for g in family):
+            ok, lines = family_verdict(
+                {g: runs(column, g) for g in family}, {g: runs("reference_new", g) for g in family}
+            )
+            family_met[column] = ok
+            print(
+                f"\nfamily rule {'MET' if ok else 'NOT MET'} ({column} against reference_new, the same planner):"
+            )
+            for line in lines:
+                print("  " + line)
+    if "candidate_new" in family_met:
+        if "ours_new" in columns and held_out:
+            kept, lines = train_rows_kept(
+                {r[0]: [results[("candidate_new", s, r[0])] for s in args.seeds] for g in ("held-out pile", "held-out packed") for r in groups[g]},
+                {r[0]: [results[("ours_new", s, r[0])] for s in args.seeds] for g in ("held-out pile", "held-out packed") for r in groups[g]},
+                FAMILY_OTHER_SLACK,
+            )  # fmt: skip
+            print(
+                f"\nother held-out rows {'KEPT' if kept else 'NOT KEPT'} (candidate_new against the shipped ours_new):"
+            )
+            for line in lines:
+                print("  " + line)
+            replace = family_met["candidate_new"] and kept
+            print(
+                f"\nreplace the shipped checkpoint under the family rule (issue 33): {'yes' if replace else 'no'}"
+            )
+        else:
+            print("\nno verdict under the family rule: ours_new or the other held-out rows not run")
     met: dict[str, bool] = {}
     for column in ("ours_new", "candidate_new"):
         if column in columns and "reference_orig" in columns and held_out:
@@ -254,7 +350,7 @@ def main(argv=None) -> int:
     if "candidate_new" not in columns:
         return 0
     missing = [c for c in ("candidate_new", "ours_new", "reference_orig") if c not in columns]
-    missing += [f"the {g} rows" for g, rs in groups.items() if not rs]
+    missing += [f"the {g} rows" for g, rs in groups.items() if not rs and g not in family]
     if missing:
         print(f"\nno verdict on replacing the shipped checkpoint: {', '.join(missing)} not run")
         return 0
@@ -272,7 +368,8 @@ def main(argv=None) -> int:
     print(f"\n{line}")
     replace = met["candidate_new"] and kept and not_worse
     print(
-        f"\nreplace the shipped checkpoint with the candidate: {'yes' if replace else 'no'} (all three must hold)"
+        f"\nreplace the shipped checkpoint with the candidate: {'yes' if replace else 'no'} (all three must hold; "
+        "c17's rule)"
     )
     return 0
 

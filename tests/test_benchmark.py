@@ -252,3 +252,50 @@ def test_a_round_detects_with_the_settings_its_configuration_holds(tmp_path, goo
         det = a.payload.detections
         assert len(det) <= 3 and all(g.quality >= 0.97 for g in det)
     assert detector.params.nms_size == 2 and detector.params.top_k == 3
+
+
+def test_gate_family_rule_needs_success_cleared_and_fewer_failures(monkeypatch):
+    """Issue 33's rule on the original family's held-out rows: success 2 points above the
+    original under the same planner, cleared not lower, approach collisions and slips per
+    attempt not more often, for each scene kind."""
+    gate = load_bench("gate", monkeypatch)
+
+    def run(success, cleared, collisions, slips, attempts=100):
+        return {"success_rate": success, "percent_cleared": cleared, "attempts": attempts,
+                "outcomes": {"collision_approach": collisions, "slipped": slips}}  # fmt: skip
+
+    ref = {"family pile": [run(75.0, 50.0, 8, 16)], "family packed": [run(95.0, 92.0, 2, 1)]}
+    cand = {"family pile": [run(77.0, 50.0, 8, 10)], "family packed": [run(97.5, 93.0, 1, 1)]}
+    ok, lines = gate.family_verdict(cand, ref)
+    assert ok and len(lines) == 2 and "NOT" not in " ".join(lines)
+    cand["family pile"] = [run(76.9, 50.0, 8, 10)]  # 1.9 points: not enough
+    ok, lines = gate.family_verdict(cand, ref)
+    assert not ok and "success NOT met" in lines[0] and "NOT" not in lines[1]
+    cand["family pile"] = [run(80.0, 55.0, 8, 17)]  # one slip more per hundred attempts
+    ok, lines = gate.family_verdict(cand, ref)
+    assert not ok and "slips 17.0 against 16.0 %" in lines[0] and "slips NOT met" in lines[0]
+    cand["family pile"] = [run(80.0, 55.0, 9, 10, attempts=200)]  # 4.5 collisions per hundred: fewer
+    assert gate.family_verdict(cand, ref)[0]
+
+
+def test_gate_runs_the_original_familys_held_out_rows(
+    tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys, monkeypatch
+):
+    gate = load_bench("gate", monkeypatch)
+    argv = [
+        "--checkpoint",
+        str(good_ckpt),
+        "--reference",
+        str(reference_ckpt),
+        "--seeds",
+        "3",
+        "--rounds",
+        "1",
+    ]
+    argv += ["--workers", "1", "--only", "family_pile", "family_packed", "--out", str(tmp_path)]
+    assert gate.main([*argv, "--columns", "ours_new", "reference_new"]) == 0
+    out = capsys.readouterr().out
+    assert "| family_pile (held out, original family) |" in out
+    assert "family rule " in out and "(ours_new against reference_new, the same planner)" in out
+    cfg = json.loads((tmp_path / "ours_new_s3_family_packed" / "summary.json").read_text())["config"]
+    assert cfg["objects"] == "original/packed/heldout" and cfg["scene"] == "packed"

@@ -171,3 +171,22 @@ def test_bad_settings_are_refused():
         DetectionParams(floor=1.5)
     with pytest.raises(ConfigError, match="border"):
         DetectionParams(border=-1)
+
+
+def test_held_depth_is_how_far_the_seen_surface_reaches_between_the_fingers():
+    """A box's top face between the fingers of top-down grasps at three heights: the depth the
+    fingers would hold is the finger depth minus the face's distance from the TCP, and 0 when
+    the fingers end above it (and for grasps beside the box, which close on nothing)."""
+    from vgn.collision import held_depths
+
+    n, vs = 40, 0.3 / 40
+    grid = np.full((n, n, n), 0.8, np.float32)  # observed free space everywhere
+    grid[15:25, 15:25, 5:15] = 0.2  # a box: its top face halfway between voxels 14 and 15
+    top = 15 * vs  # the crossing, in metres (voxel i describes (i + 0.5) * voxel size)
+    points = occupied_points(grid, vs)
+    down = Rotation.from_euler("x", np.pi)  # the approach (grasp z) points down
+    poses = [Transform(down, [20 * vs, 20 * vs, top + h]) for h in (0.0375, 0.0475, 0.06)]
+    poses.append(Transform(down, [5 * vs, 5 * vs, top + 0.03]))
+    d = held_depths(poses, [0.04] * 4, points)
+    assert d[0] == pytest.approx(0.0125, abs=1e-4) and d[1] == pytest.approx(0.0025, abs=1e-4)
+    assert d[2] == 0.0 and d[3] == 0.0

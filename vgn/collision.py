@@ -43,6 +43,7 @@ __all__ = [
     "check_poses",
     "hand_boxes",
     "APPROACH_DISTANCE",
+    "held_depths",
 ]
 
 #: how far back along the approach the open hand starts (m): execution's pre-grasp offset
@@ -201,3 +202,28 @@ def check_poses(
     for f in first:
         part[ki[f]] = boxes.names[best_box[f]]
     return CollisionReport(hit, part, travel)
+
+
+def held_depths(
+    poses: list[Transform], widths: np.ndarray | list[float], points: np.ndarray, *, finger_half: float = 0.01
+) -> np.ndarray:
+    """How deep between the closing fingers the observed surface reaches, per grasp (K,), in
+    metres: the finger depth minus the lowest ``z`` (the TCP frame: 0 at the palm's side of the
+    fingers, :data:`FINGER_DEPTH` at their tips) of the ``points`` ((P, 3), from
+    :func:`occupied_points`) that lie between the fingers (|x| <= ``finger_half``, |y| <= half
+    the grasp's width). 0 when none does: the fingers would close on nothing that was seen. A
+    small depth is a grasp held at the finger tips, on an edge."""
+    k = len(poses)
+    out = np.zeros(k)
+    if k == 0 or len(points) == 0:
+        return out
+    rot = np.stack([p.rotation.as_matrix() for p in poses]).astype(np.float32)
+    pos = np.stack([np.asarray(p.translation, dtype=np.float64) for p in poses]).astype(np.float32)
+    pts = np.asarray(points, dtype=np.float32)
+    local = (pts @ rot.transpose(1, 0, 2).reshape(3, 3 * k)).reshape(len(pts), k, 3)
+    local -= np.einsum("ki,kij->kj", pos, rot)[None]
+    half = np.asarray(widths, dtype=np.float32)[None, :] / 2
+    between = (np.abs(local[..., 0]) <= finger_half) & (np.abs(local[..., 1]) <= half)
+    between &= (local[..., 2] >= 0.0) & (local[..., 2] <= FINGER_DEPTH)
+    z = np.where(between, local[..., 2], np.inf).min(axis=0)
+    return np.where(np.isfinite(z), FINGER_DEPTH - z, 0.0)

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any, Literal, get_args
 import numpy as np
 from scipy import ndimage
 
-from vgn.collision import check_grasps, occupied_points
+from vgn.collision import check_grasps, held_depths, occupied_points
 from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
 from vgn.grasp import Detections, Grasp
@@ -97,6 +97,10 @@ class DetectionParams:
         tta: test-time augmentation (:func:`predict`): 1 (off), 2, 4 or 8 network passes.
             Used when the network runs: :meth:`Detector.redetect` with another ``tta``
             runs it again.
+        min_depth: the depth check, with the collision check on: a grasp whose fingers would
+            hold less than this depth (m) of the observed surface between them
+            (:func:`vgn.collision.held_depths`: finger tips on an edge, or nothing seen between
+            the fingers) is treated as one that would collide (None = off).
     """
 
     threshold: float = 0.9
@@ -111,6 +115,7 @@ class DetectionParams:
     border: int = DEFAULT_BORDER
     floor: float | None = 0.5
     tta: int = 1
+    min_depth: float | None = None
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.threshold <= 1.0:
@@ -133,6 +138,8 @@ class DetectionParams:
             raise ConfigError(f"border must be in [0, 8] voxels, got {self.border}")
         if self.floor is not None and not 0.0 <= self.floor <= 1.0:
             raise ConfigError(f"floor must be in [0, 1] or unset, got {self.floor}")
+        if self.min_depth is not None and not 0.0 <= self.min_depth <= 0.05:
+            raise ConfigError(f"min_depth must be in [0, 0.05] m or unset, got {self.min_depth}")
         if not -0.01 <= self.collision_margin <= 0.02:
             raise ConfigError(f"collision_margin must be in [-0.01, 0.02] m, got {self.collision_margin}")
 
@@ -405,6 +412,11 @@ class Detector:
         report = check_grasps([g.pose for g in grasps], self._surface[1], self.params.collision_margin)
         for n, g in enumerate(grasps):
             g.collision = report.reason(n)
+        if self.params.min_depth is not None:
+            depths = held_depths([g.pose for g in grasps], [g.width for g in grasps], self._surface[1])
+            for g, d in zip(grasps, depths):
+                if g.collision is None and d < self.params.min_depth:
+                    g.collision = f"the fingers would hold only {1000 * d:.0f} mm of the observed surface"
         clear = [g for g in grasps if g.collision is None]
         hit = [g for g in grasps if g.collision is not None]
         return (clear + hit, []) if self.params.collision == "rank" and not reject else (clear, hit)
