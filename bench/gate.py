@@ -59,7 +59,8 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from vgn.benchmark import BenchmarkConfig, run_benchmark  # noqa: E402
-from vgn.detection import ORIGINAL  # noqa: E402
+from vgn.detection import ORIGINAL, DetectionParams  # noqa: E402
+from vgn.errors import ConfigError  # noqa: E402
 from vgn.network import file_sha256  # noqa: E402
 
 SHARED = REPO.parent / "shared"
@@ -87,7 +88,7 @@ FAMILY_OTHER_SLACK = 2.0
 #: the detection settings that must match for a run's summary to be reused
 _SAME = (
     "scene", "objects", "rounds", "seed", "objects_per_round", "threshold", "sigma", "strategy",
-    "views", "planner", "collision", "collision_margin", "border", "floor", "tta", "min_depth",
+    "views", "planner", "collision", "collision_margin", "border", "floor", "tta", "min_depth", "finger_clearance",
 )  # fmt: skip
 #: the verdict's margins (points): success at least this much higher, cleared not lower
 SUCCESS_MARGIN, CLEARED_MARGIN = 3.0, 0.0
@@ -220,6 +221,14 @@ def main(argv=None) -> int:
     ap.add_argument("--no-antipodal", action="store_true", help="leave the antipodal column out")
     ap.add_argument("--candidate", help="a checkpoint that would replace --checkpoint: adds candidate_new")
     ap.add_argument("--columns", nargs="+", help="run only these columns")
+    ap.add_argument(
+        "--variant",
+        action="append",
+        default=[],
+        metavar="NAME:FIELD=VALUE[,FIELD=VALUE]",
+        help="a column ours_NAME: the shipped checkpoint with the detection defaults changed so "
+        "(DetectionParams fields, e.g. floor=0.8 or finger_clearance=0.005)",
+    )
     args = ap.parse_args(argv)
     if not URDFS.is_dir():
         print(f"gate: {URDFS} is missing (the train rows use ../shared's object sets)", file=sys.stderr)
@@ -237,6 +246,15 @@ def main(argv=None) -> int:
         "ours_new": (args.checkpoint, {"checkpoint": args.checkpoint}),
         "ours_orig": (args.checkpoint, {"checkpoint": args.checkpoint, **original}),
     }
+    for spec in args.variant:
+        name, _, changes = spec.partition(":")
+        try:
+            settings = {k: json.loads(v) for k, v in (c.split("=", 1) for c in changes.split(","))}
+            DetectionParams(**settings)  # a field that is not one, or a value out of range, is named now
+        except (ValueError, TypeError, ConfigError):
+            print(f"gate: --variant {spec}: expected NAME:FIELD=VALUE[,FIELD=VALUE]", file=sys.stderr)
+            return 2
+        columns[f"ours_{name}"] = (args.checkpoint, {"checkpoint": args.checkpoint, **settings})
     if Path(args.reference).is_file():
         columns["reference_new"] = (args.reference, {"checkpoint": args.reference})
         columns["reference_orig"] = (args.reference, {"checkpoint": args.reference, **original})

@@ -34,6 +34,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from vgn.attempts import Attempt, load_attempts  # noqa: E402
+from vgn.collision import held_depths, occupied_points, surface_offsets  # noqa: E402
 from vgn.sim.gripper import FINGER_DEPTH  # noqa: E402
 
 BINS = (0.0, 0.5, 0.7, 0.8, 0.9, 0.95, 0.98, 1.0001)
@@ -102,17 +103,28 @@ def slips(attempts: list[Attempt]) -> list[str]:
             close = [c for c in a.contacts or [] if c["phase"] == "close" and c["body"] != "table"]
             if not close:
                 continue
-            z = [_in_grasp_frame(a, c["point"])[2] for c in close]
+            local = np.array([_in_grasp_frame(a, c["point"]) for c in close])
             depth.append(
-                1000 * (FINGER_DEPTH - float(np.min(z)))
-            )  # how far the held part reaches into the hand
+                1000 * (FINGER_DEPTH - float(local[:, 2].min()))
+            )  # the deepest contact, from the tips
             obj = next((o for o in a.scene.get("objects", []) if o.get("name") == close[0]["body"]), None)
-            if obj is not None:
-                com = _in_grasp_frame(a, obj["position"])
-                off.append(
-                    1000 * float(np.hypot(com[0], com[2]))
-                )  # from the closing line (the grasp's y axis)
+            if obj is not None:  # the centre of mass from the line through the contacts, across the fingers
+                com, mid = _in_grasp_frame(a, obj["position"]), local.mean(axis=0)
+                off.append(1000 * float(np.hypot(com[0] - mid[0], com[2] - mid[2])))
+        held, offset = [], []
+        for a in group:
+            try:
+                payload = a.load_payload()
+            except Exception:
+                payload = None
+            if payload is not None:
+                pts = occupied_points(payload.grid, 0.3 / payload.grid.shape[-1])
+                held.append(1000 * float(held_depths([a.grasp.pose], [a.grasp.width], pts)[0]))
+                offset.append(1000 * float(surface_offsets([a.grasp.pose], [a.grasp.width], pts)[0]))
         return {
+            "held": float(np.median(held)) if held else float("nan"),
+            "offset": float(np.median(offset)) if offset else float("nan"),
+            "offset15": 100.0 * float(np.mean(np.asarray(offset) > 15.0)) if offset else float("nan"),
             "gap": float(np.median(gap)) if gap else float("nan"),
             "depth": float(np.median(depth)) if depth else float("nan"),
             "shallow": 100.0 * float(np.mean(np.asarray(depth) < 10.0)) if depth else float("nan"),
@@ -127,9 +139,12 @@ def slips(attempts: list[Attempt]) -> list[str]:
         "| --- | --- | --- |",
         f"| attempts | {a['n']} | {b['n']} |",
         f"| finger gap at the close − predicted width (mm) | {a['gap']:.1f} | {b['gap']:.1f} |",
-        f"| held depth: finger tips to the deepest contact (mm) | {a['depth']:.1f} | {b['depth']:.1f} |",
-        f"| held less than 10 mm deep (%) | {a['shallow']:.1f} | {b['shallow']:.1f} |",
-        f"| centre of mass from the closing line (mm) | {a['com']:.1f} | {b['com']:.1f} |",
+        f"| the close's contacts: finger tips to the deepest (mm) | {a['depth']:.1f} | {b['depth']:.1f} |",
+        f"| the deepest contact within 10 mm of the tips (%) | {a['shallow']:.1f} | {b['shallow']:.1f} |",
+        f"| observed surface between the fingers, from the tips (mm) | {a['held']:.1f} | {b['held']:.1f} |",
+        f"| centre of mass from the line through the contacts (mm) | {a['com']:.1f} | {b['com']:.1f} |",
+        f"| observed surface between the fingers: its centre off the grasp along x (mm) | {a['offset']:.1f} | {b['offset']:.1f} |",
+        f"| ... more than 15 mm off (%) | {a['offset15']:.1f} | {b['offset15']:.1f} |",
         f"| approach from vertical (°) | {a['tilt']:.0f} | {b['tilt']:.0f} |",
     ]
 
@@ -139,7 +154,8 @@ def collisions(attempts: list[Attempt]) -> list[str]:
     if not hits:
         return ["no approach collisions with contacts recorded"]
     what: Counter[str] = Counter()
-    part: Counter[str] = Counter()
+    depth: Counter[str] = Counter()
+    across: Counter[str] = Counter()
     seen: Counter[str] = Counter()
     for a in hits:
         cs = [c for c in a.contacts or [] if c["phase"] in ("pregrasp", "approach")]
@@ -147,19 +163,28 @@ def collisions(attempts: list[Attempt]) -> list[str]:
             what["nothing recorded"] += 1
             continue
         c = cs[0]
-        what["the table" if c["body"] == "table" else "an object"] += 1
+        closed_on = {x["body"] for x in a.contacts or [] if x["phase"] == "close"}
+        what["the table" if c["body"] == "table" else
+             "the object the fingers then closed on" if c["body"] in closed_on else "another object"] += 1  # fmt: skip
         p = _in_grasp_frame(a, c["point"])
-        between = abs(p[1]) < 0.04
-        part[
-            ("palm" if p[2] < 0.0 else "fingers") + (", between the fingers" if between else ", outside them")
-        ] += 1
+        depth["behind the palm's face (z < 4 mm)" if p[2] < 0.004 else
+              "along the fingers (4-45 mm)" if p[2] < 0.045 else "at the finger tips (z >= 45 mm)"] += 1  # fmt: skip
+        y = abs(p[1])
+        across["between the fingers (|y| < 30 mm)" if y < 0.03 else
+               "at a finger's inner face (30-40 mm)" if y <= 0.04 else "outside the opening (|y| > 40 mm)"] += 1  # fmt: skip
         v = _seen(a, c["point"])
         seen["no payload" if v is None else "seen" if v else "not seen"] += 1
     n = len(hits)
-    out = [f"approach collisions: {n}", "", "| first contact | attempts |", "| --- | --- |"]
-    out += [f"| touched {k} | {_pct(v, n)} |" for k, v in what.most_common()]
-    out += [f"| hand part: {k} | {_pct(v, n)} |" for k, v in part.most_common()]
-    out += [f"| the voxel touched, by the scan: {k} | {_pct(v, n)} |" for k, v in seen.most_common()]
+    out = [f"approach collisions: {n}; the first contact (a point on the body touched, in the grasp frame:",
+           "z along the approach from the TCP, y across the closing direction; the open fingers' inner faces at |y| = 40 mm)",
+           "", "| first contact | attempts |", "| --- | --- |"]  # fmt: skip
+    for title, counts in (
+        ("touched", what),
+        ("depth", depth),
+        ("across", across),
+        ("the voxel, by the scan", seen),
+    ):
+        out += [f"| {title}: {k} | {_pct(v, n)} |" for k, v in counts.most_common()]
     return out
 
 

@@ -7,6 +7,7 @@ import pytest
 
 from vgn.collision import APPROACH_DISTANCE, check_grasps, occupied_points
 from vgn.detection import DetectionParams, Detector
+from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
 from vgn.grasp import detections_from_dict, detections_to_dict
 
@@ -190,3 +191,19 @@ def test_held_depth_is_how_far_the_seen_surface_reaches_between_the_fingers():
     d = held_depths(poses, [0.04] * 4, points)
     assert d[0] == pytest.approx(0.0125, abs=1e-4) and d[1] == pytest.approx(0.0025, abs=1e-4)
     assert d[2] == 0.0 and d[3] == 0.0
+
+
+def test_finger_clearance_catches_an_object_as_wide_as_the_opening():
+    """A box 75 mm across between the open fingers (their inner faces 80 mm apart): the fingers as
+    they are pass it; moved 5 mm inward (``finger_clearance``) they land on it, and the detector
+    then rejects the grasp."""
+    n, vs = 40, 0.3 / 40
+    grid = np.full((n, n, n), 0.8, np.float32)
+    grid[15:25, 15:25, 5:15] = 0.2  # 75 mm across in x and y, its top 112.5 mm up
+    points = occupied_points(grid, vs)
+    grasp = Transform(DOWN, [20 * vs, 20 * vs, 15 * vs + 0.02])  # the fingers reach 30 mm down its sides
+    assert not check_grasps([grasp], points).hit[0]
+    report = check_grasps([grasp], points, clearance=0.005)
+    assert report.hit[0] and report.part[0] == "finger"
+    with pytest.raises(ConfigError, match="finger_clearance"):
+        DetectionParams(finger_clearance=0.05)

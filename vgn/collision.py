@@ -44,6 +44,7 @@ __all__ = [
     "hand_boxes",
     "APPROACH_DISTANCE",
     "held_depths",
+    "surface_offsets",
 ]
 
 #: how far back along the approach the open hand starts (m): execution's pre-grasp offset
@@ -146,25 +147,34 @@ class CollisionReport:
         return f"the {self.part[k]} would hit the observed surface {where}"
 
 
-def check_grasps(poses: list[Transform], points: np.ndarray, margin: float = 0.0) -> CollisionReport:
+def check_grasps(
+    poses: list[Transform], points: np.ndarray, margin: float = 0.0, *, clearance: float = 0.0
+) -> CollisionReport:
     """Test the open hand's motion to each of ``poses`` (TCP poses, grid frame) against
-    ``points`` ((P, 3), from :func:`occupied_points`). Vectorised over grasps and points."""
+    ``points`` ((P, 3), from :func:`occupied_points`). Vectorised over grasps and points.
+    ``clearance`` (m) moves the open fingers' boxes that much inward: a surface seen that
+    close inside a finger's inner face counts as hit."""
     if not poses:
-        return check_poses(np.zeros((0, 3, 3)), np.zeros((0, 3)), points, margin)
+        return check_poses(np.zeros((0, 3, 3)), np.zeros((0, 3)), points, margin, clearance=clearance)
     rot = np.stack([p.rotation.as_matrix() for p in poses])
     pos = np.stack([np.asarray(p.translation, dtype=np.float64) for p in poses])
-    return check_poses(rot, pos, points, margin)
+    return check_poses(rot, pos, points, margin, clearance=clearance)
 
 
 def check_poses(
-    rotations: np.ndarray, positions: np.ndarray, points: np.ndarray, margin: float = 0.0
+    rotations: np.ndarray,
+    positions: np.ndarray,
+    points: np.ndarray,
+    margin: float = 0.0,
+    *,
+    clearance: float = 0.0,
 ) -> CollisionReport:
     """:func:`check_grasps` for poses given as arrays: ``rotations`` (K, 3, 3) whose
     columns are the hand's axes, ``positions`` (K, 3) TCP positions (m)."""
     k = len(rotations)
     if k == 0 or len(points) == 0:
         return CollisionReport(np.zeros(k, bool), [""] * k, np.full(k, np.nan))
-    boxes = hand_boxes(margin)
+    boxes = hand_boxes(margin, MAX_OPENING_WIDTH - 2 * clearance)
     lo, hi = boxes.lo.copy(), boxes.hi.copy()
     lo[:, 2] -= APPROACH_DISTANCE  # each box swept back to the pre-grasp pose
     rot = np.asarray(rotations, dtype=np.float32)
@@ -227,3 +237,28 @@ def held_depths(
     between &= (local[..., 2] >= 0.0) & (local[..., 2] <= FINGER_DEPTH)
     z = np.where(between, local[..., 2], np.inf).min(axis=0)
     return np.where(np.isfinite(z), FINGER_DEPTH - z, 0.0)
+
+
+def surface_offsets(
+    poses: list[Transform], widths: np.ndarray | list[float], points: np.ndarray, *, reach: float = 0.05
+) -> np.ndarray:
+    """How far off the grasp, along the fingers' breadth (the TCP frame's x), the observed surface
+    between the fingers lies, per grasp (K,), in metres: the mean ``x`` of the ``points`` ((P, 3),
+    from :func:`occupied_points`) with |y| <= half the grasp's width, |x| <= ``reach`` and ``z``
+    from the TCP to ``reach`` past the finger tips. A grasp near the end of a long object holds it
+    far from its middle, where it turns under its weight and slips. 0 when no point is there."""
+    k = len(poses)
+    out = np.zeros(k)
+    if k == 0 or len(points) == 0:
+        return out
+    rot = np.stack([p.rotation.as_matrix() for p in poses]).astype(np.float32)
+    pos = np.stack([np.asarray(p.translation, dtype=np.float64) for p in poses]).astype(np.float32)
+    pts = np.asarray(points, dtype=np.float32)
+    local = (pts @ rot.transpose(1, 0, 2).reshape(3, 3 * k)).reshape(len(pts), k, 3)
+    local -= np.einsum("ki,kij->kj", pos, rot)[None]
+    half = np.asarray(widths, dtype=np.float32)[None, :] / 2
+    inside = (np.abs(local[..., 1]) <= half) & (np.abs(local[..., 0]) <= reach)
+    inside &= (local[..., 2] >= 0.0) & (local[..., 2] <= FINGER_DEPTH + reach)
+    n = inside.sum(axis=0)
+    mean_x = np.where(inside, local[..., 0], 0.0).sum(axis=0) / np.maximum(n, 1)
+    return np.where(n > 0, np.abs(mean_x), 0.0)

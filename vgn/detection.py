@@ -97,6 +97,9 @@ class DetectionParams:
         tta: test-time augmentation (:func:`predict`): 1 (off), 2, 4 or 8 network passes.
             Used when the network runs: :meth:`Detector.redetect` with another ``tta``
             runs it again.
+        finger_clearance: the collision check's open fingers moved this much (m) inward: an
+            observed surface closer than this inside a finger's inner face counts as hit (the
+            finger would land on the object it should close around; 0 = the fingers as they are).
         min_depth: the depth check, with the collision check on: a grasp whose fingers would
             hold less than this depth (m) of the observed surface between them
             (:func:`vgn.collision.held_depths`: finger tips on an edge, or nothing seen between
@@ -116,6 +119,7 @@ class DetectionParams:
     floor: float | None = 0.5
     tta: int = 1
     min_depth: float | None = None
+    finger_clearance: float = 0.0
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.threshold <= 1.0:
@@ -138,6 +142,8 @@ class DetectionParams:
             raise ConfigError(f"border must be in [0, 8] voxels, got {self.border}")
         if self.floor is not None and not 0.0 <= self.floor <= 1.0:
             raise ConfigError(f"floor must be in [0, 1] or unset, got {self.floor}")
+        if not 0.0 <= self.finger_clearance <= 0.02:
+            raise ConfigError(f"finger_clearance must be in [0, 0.02] m, got {self.finger_clearance}")
         if self.min_depth is not None and not 0.0 <= self.min_depth <= 0.05:
             raise ConfigError(f"min_depth must be in [0, 0.05] m or unset, got {self.min_depth}")
         if not -0.01 <= self.collision_margin <= 0.02:
@@ -409,7 +415,12 @@ class Detector:
         assert self.volumes is not None
         if self._surface is None or self._surface[0] is not self.volumes:
             self._surface = (self.volumes, occupied_points(self.volumes.grid, self.volumes.voxel_size))
-        report = check_grasps([g.pose for g in grasps], self._surface[1], self.params.collision_margin)
+        report = check_grasps(
+            [g.pose for g in grasps],
+            self._surface[1],
+            self.params.collision_margin,
+            clearance=self.params.finger_clearance,
+        )
         for n, g in enumerate(grasps):
             g.collision = report.reason(n)
         if self.params.min_depth is not None:
