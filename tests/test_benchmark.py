@@ -4,8 +4,10 @@ import numpy as np
 import pytest
 from conftest import load_bench
 
-from vgn.attempts import load_attempts
+from vgn.attempts import AttemptError, load_attempts
 from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, run_benchmark
+from vgn.errors import ConfigError
+from vgn.network import CheckpointError
 
 
 def cfg(out, ckpt, **kw):
@@ -76,15 +78,15 @@ def test_toy_benchmark_output_and_determinism(tmp_path, good_ckpt):
 def test_bad_checkpoint_fails_before_any_work(tmp_path):
     bad = tmp_path / "bad.pt"
     bad.write_text("nope")
-    with pytest.raises(ValueError, match="bad.pt"):
+    with pytest.raises(CheckpointError, match="bad.pt"):
         run_benchmark(cfg(tmp_path / "out", bad), print_table=False)
     assert not (tmp_path / "out").exists()
 
 
 def test_config_validation():
-    with pytest.raises(ValueError, match="scene"):
+    with pytest.raises(ConfigError, match="scene"):
         BenchmarkConfig(checkpoint="x", out="y", scene="tower")
-    with pytest.raises(ValueError, match="strategy"):
+    with pytest.raises(ConfigError, match="strategy"):
         BenchmarkConfig(checkpoint="x", out="y", strategy="best")
 
 
@@ -225,5 +227,5 @@ def test_attempt_records_keep_the_deciding_contacts(tmp_path, good_ckpt):
     a1 = Attempt.from_json(old)
     assert a1.contacts is None and "no contacts recorded" in a1.explain()[0]
     bad = dict(lines[0], contacts=[{"phase": "close", "body": "x", "point": [0, 0]}])
-    with pytest.raises(Exception, match="contacts\\[0\\]"):
+    with pytest.raises(AttemptError, match="contacts\\[0\\]"):
         Attempt.from_json(bad)

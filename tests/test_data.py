@@ -8,9 +8,10 @@ import re
 import numpy as np
 import pytest
 
-from vgn.data.generate import GenerateConfig, generate, read_manifest, read_shard, shard_path
+from vgn.data.generate import DatasetError, GenerateConfig, generate, read_manifest, read_shard, shard_path
 from vgn.data.labels import label_scene
 from vgn.data.trials import GraspTrials, SceneMotion
+from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
 from vgn.sim.execution import execute_grasp, pregrasp_pose
 from vgn.sim.scene import ClutterSim
@@ -138,7 +139,7 @@ def test_resume_with_other_settings_is_refused(tmp_path):
         scenes_per_shard=1,
         progress=False,
     )
-    with pytest.raises(ValueError, match="other settings"):
+    with pytest.raises(DatasetError, match="other settings"):
         generate(bad)
 
 
@@ -148,7 +149,7 @@ def test_a_dataset_of_the_older_labelling_procedure_is_not_resumed(tmp_path):
     doc = json.loads(mpath.read_text())
     del doc["config"]["generator"]  # what datasets of version 1 look like
     mpath.write_text(json.dumps(doc))
-    with pytest.raises(ValueError, match="labelling procedure version 1"):
+    with pytest.raises(DatasetError, match="labelling procedure version 1"):
         generate(small_cfg(tmp_path / "a", grasps=16))
     assert json.loads(mpath.read_text()) == doc  # untouched
     assert sorted(p.name for p in (tmp_path / "a" / "shards").iterdir()) == ["shard_000000.npz"]
@@ -159,7 +160,7 @@ def test_a_dataset_keeps_one_renderer(tmp_path):
     assert m["config"]["renderer"] == "raycast"  # the test session's renderer (conftest)
     assert read_shard(shard_path(tmp_path / "a", 0))["meta"]["renderer"] == "raycast"
     other = dataclasses.replace(small_cfg(tmp_path / "a", grasps=16), renderer="tiny")
-    with pytest.raises(ValueError, match="rendered with 'raycast'"):
+    with pytest.raises(DatasetError, match="rendered with 'raycast'"):
         generate(other)
     assert json.loads((tmp_path / "a" / "manifest.json").read_text())["labels"] == 8  # untouched
 
@@ -239,7 +240,7 @@ def test_object_count_option_sets_the_scene_size_and_is_part_of_the_dataset(tmp_
         draw_object_count("poisson", np.random.default_rng(7)) == int(np.random.default_rng(7).poisson(4)) + 1
     )
     for bad in ("0", "3-1", "many", "1-30"):
-        with pytest.raises(ValueError, match="object count"):
+        with pytest.raises(ConfigError, match="object count"):
             GenerateConfig(out=str(tmp_path / "x"), object_count=bad)
     assert not (tmp_path / "x").exists()
 
@@ -249,7 +250,7 @@ def test_object_count_option_sets_the_scene_size_and_is_part_of_the_dataset(tmp_
     meta = read_shard(shard_path(tmp_path / "one", 0))["meta"]
     assert all(len(s["scene"]["objects"]) == 1 for s in meta["scenes"])
     # resuming it with the default object count is refused; a default dataset records no key
-    with pytest.raises(ValueError, match="other settings"):
+    with pytest.raises(DatasetError, match="other settings"):
         generate(dataclasses.replace(one, grasps=16, object_count="poisson"))
     assert "object_count" not in small_cfg(tmp_path / "d", grasps=8).identity()
 

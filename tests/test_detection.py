@@ -98,9 +98,9 @@ def test_strategies():
 
 
 def test_bad_params():
-    with pytest.raises(ValueError, match="strategy"):
+    with pytest.raises(ConfigError, match="strategy"):
         DetectionParams(strategy="best")
-    with pytest.raises(ValueError, match="threshold"):
+    with pytest.raises(ConfigError, match="threshold"):
         DetectionParams(threshold=1.5)
 
 

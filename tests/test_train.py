@@ -10,6 +10,7 @@ import torch
 from conftest import REPO
 
 from vgn.data.generate import DatasetError
+from vgn.errors import ConfigError
 from vgn.geometry import Rotation
 from vgn.network import ConvNet, file_sha256, read_checkpoint
 from vgn.train import (
@@ -209,9 +210,9 @@ def test_each_dataset_is_balanced_on_its_own():
     mixed = scenes + [scene("sparse", [1, 1, 0, 0])]
     assert dataset_weights(mixed, "objects", groups) == {"pile": 3.0, "packed": 2.0, "sparse": 3.0}
     assert dataset_weights(mixed)["sparse"] == 1.0
-    with pytest.raises(ValueError, match="balance"):
+    with pytest.raises(ConfigError, match="balance"):
         dataset_weights(scenes, "per-class")
-    with pytest.raises(ValueError, match="balance"):
+    with pytest.raises(ConfigError, match="balance"):
         TrainConfig(data=["x"], out="y", balance="per-class")
 
     torch.manual_seed(0)
@@ -305,7 +306,7 @@ def test_fine_tuning_starts_from_the_given_weights(tmp_path):
     assert meta["training"]["init_sha256"] == file_sha256(first.with_name("a.last.pt"))
     for k in start:  # a step of lr 1e-9 leaves the weights where they started
         assert torch.allclose(sd[k], start[k], atol=1e-6), k
-    with pytest.raises(ValueError, match="not both"):
+    with pytest.raises(ConfigError, match="not both"):
         TrainConfig(data=[str(data)], out=str(tuned), resume=str(first), init=str(first))
 
 
@@ -313,13 +314,13 @@ def test_train_errors(tmp_path):
     manifest = json.dumps({"format": "vgn-dataset", "version": 1, "config": {}})
     (tmp_path / "empty").mkdir()
     (tmp_path / "empty" / "manifest.json").write_text(manifest)
-    with pytest.raises(ValueError, match="no shards"):
+    with pytest.raises(DatasetError, match="no shards"):
         train(TrainConfig(data=[str(tmp_path / "empty")], out=str(tmp_path / "x.pt")), log=lambda *_: None)
     bad = tmp_path / "bad"
     (bad / "shards").mkdir(parents=True)
     (bad / "shards" / "shard_000000.npz").write_bytes(b"nope")
     (bad / "manifest.json").write_text(manifest)
-    with pytest.raises(ValueError, match="not a readable dataset shard"):
+    with pytest.raises(DatasetError, match="not a readable dataset shard"):
         train(TrainConfig(data=[str(bad)], out=str(tmp_path / "x.pt")), log=lambda *_: None)
     assert not (tmp_path / "x.pt").exists()
 
@@ -400,7 +401,7 @@ def test_positive_scale_weights_positives_and_raises_quality(tmp_path):
     assert float(q[3.0][pos].mean()) > float(q[1.0][pos].mean()) + 0.1
     assert float(q[3.0].mean()) > float(q[1.0].mean())
     for bad in ("0", "-1", "nan", "pile", "pile=1.5,pile=2", "heap=2", "pile=x", "pile=1.5,2", "=2"):
-        with pytest.raises(ValueError, match="positive_scale"):
+        with pytest.raises(ConfigError, match="positive_scale"):
             TrainConfig(data=["x"], out="y", positive_scale=bad)
 
 
