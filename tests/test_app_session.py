@@ -23,15 +23,67 @@ def same_scene(a: dict, b: dict) -> bool:
     )
 
 
+def new_session(ckpt, root, seed: int | None = 10) -> Session:
+    """A session on piles of 4 blocks reading ``root``; with a seed, its scene of that seed
+    scanned and detected at ε 0.5."""
+    s = Session(
+        checkpoints=[ckpt],
+        scene="pile",
+        objects="blocks",
+        n_objects=4,
+        seed=0 if seed is None else seed,
+        roots=[root],
+    )
+    if seed is not None:
+        s.new_scene(seed=seed)
+        s.set_params(threshold=0.5)
+    return s
+
+
+def observable_state(s: Session) -> dict:
+    """What a test that only reads a session must leave as it found it."""
+    return {
+        "scene": None if s.sim is None else s.sim.get_state(),
+        "mode": s.mode,
+        "params": s.params,
+        "detections": [(g.pose.translation.tolist(), g.quality) for g in s.detections],
+        "selected": s.selected,
+        "attempts": len(s.attempts),
+        "executed": s.last_result is not None,
+        "net": s.net,
+    }
+
+
 @pytest.fixture(scope="module")
-def session(good_ckpt, tmp_path_factory):
-    root = tmp_path_factory.mktemp("root")
-    s = Session(checkpoints=[good_ckpt], scene="pile", objects="blocks", n_objects=4, seed=10, roots=[root])
-    s.root = root
-    s.new_scene(seed=10)
-    s.set_params(threshold=0.5)
+def shared_session(good_ckpt, tmp_path_factory):
+    s = new_session(good_ckpt, tmp_path_factory.mktemp("root"))
     yield s
     s.close()
+
+
+@pytest.fixture
+def session(shared_session):
+    """The scene of seed 10, shared (a scan costs seconds) by the tests that leave it as they
+    found it, which is checked after each: tests that execute, step, load or open use
+    :func:`make_session`."""
+    before = observable_state(shared_session)
+    yield shared_session
+    assert observable_state(shared_session) == before, "the test changed the shared session"
+
+
+@pytest.fixture
+def make_session(good_ckpt, tmp_path):
+    """``make_session(seed)``: the test's own session (see :func:`new_session`), reading the
+    test's tmp_path; closed after it."""
+    made: list[Session] = []
+
+    def make(seed: int | None = 10) -> Session:
+        made.append(new_session(good_ckpt, tmp_path, seed))
+        return made[-1]
+
+    yield make
+    for s in made:
+        s.close()
 
 
 def test_new_scene_scans_and_detects(session):
@@ -62,7 +114,8 @@ def test_sliders_redo_only_the_post_processing(session):
     assert session.params.strategy == "random"
 
 
-def test_select_execute_reset_and_export(session):
+def test_select_execute_reset_and_export(make_session):
+    session = make_session(10)
     n_before = session.sim.num_objects
     state = session.sim.get_state()
     session.select(0)
@@ -82,8 +135,8 @@ def test_select_execute_reset_and_export(session):
         session.select(999)
 
 
-def test_clutter_removal_step_and_rounds(session):
-    session.new_scene(seed=11)
+def test_clutter_removal_step_and_rounds(make_session):
+    session = make_session(11)
     r = session.step()  # a new scene at ε 0.5 has grasps: the step executes the strategy's first
     assert r is not None and r.reason in ("success", *FAILURE_REASONS)
     # step until the round is over: it then says why, and a further step does nothing
@@ -101,8 +154,8 @@ def test_clutter_removal_step_and_rounds(session):
     assert session.filter_attempts(outcome="all") == list(range(len(session.attempts)))
 
 
-def test_failure_inspection_opens_an_attempt(session):
-    session.new_scene(seed=12)
+def test_failure_inspection_opens_an_attempt(make_session):
+    session = make_session(12)
     session.select(0)
     session.execute()
     i = len(session.attempts) - 1
@@ -131,7 +184,7 @@ def test_bad_inputs_leave_the_state_alone(session, tmp_path):
         session.load_scene(tmp_path / "x.json")
     with pytest.raises(AppError, match="outside the folders"):
         session.load_run("/etc")
-    bad = session.root / "bad.pt"
+    bad = session.roots[0] / "bad.pt"
     bad.write_text("x")
     with pytest.raises(AppError, match="bad.pt"):
         session.set_checkpoint(bad)
@@ -139,7 +192,8 @@ def test_bad_inputs_leave_the_state_alone(session, tmp_path):
     assert same_scene(session.sim.get_state(), before)
 
 
-def test_observation_upload(session, blocks_scene, tmp_path):
+def test_observation_upload(make_session, blocks_scene, tmp_path):
+    session = make_session(None)  # no scene yet: the observation is the first thing shown
     sim, depth, views, _ = blocks_scene
     p = tmp_path / "o.npz"
     save_observation(p, Observation(depth, sim.intrinsic, views))
@@ -151,10 +205,11 @@ def test_observation_upload(session, blocks_scene, tmp_path):
     assert session.mode == "sim"
 
 
-def test_benchmark_run_directory(session, good_ckpt):
+def test_benchmark_run_directory(make_session, good_ckpt, tmp_path):
     from vgn.benchmark import BenchmarkConfig, run_benchmark
 
-    out = session.root / "run"
+    session = make_session(None)  # browsing a run needs no scene of its own
+    out = tmp_path / "run"
     run_benchmark(
         BenchmarkConfig(
             checkpoint=str(good_ckpt),
@@ -186,12 +241,12 @@ def test_no_checkpoint_runs_without_detection(tmp_path):
     s.close()
 
 
-def test_a_long_run_keeps_only_the_newest_attempts_in_memory(session):
-    session.new_scene(seed=10)
+def test_a_long_run_keeps_only_the_newest_attempts_in_memory(make_session, tmp_path):
+    session = make_session(10)
     session.select(0)
     session.execute()
     rec = session.attempts[-1].to_json()
-    run = session.root / "long_run"
+    run = tmp_path / "long_run"
     run.mkdir()
     lines = [json.dumps(dict(rec, round=k, file=None)) for k in range(MAX_ATTEMPTS + 5)]
     (run / "attempts.jsonl").write_text("\n".join(lines) + "\n")
