@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -81,6 +82,12 @@ def blocks_scene():
     grid = fuse(depth, sim.intrinsic, views).grid()
     yield sim, depth, views, grid
     sim.close()
+
+
+def unchecked(value: object) -> Any:
+    """``value`` with its static type erased, for the tests that pass a setting outside its
+    declared type (a ``Literal``, say) to see the check at run time refuse it."""
+    return value
 
 
 def load_bench(name: str, monkeypatch):

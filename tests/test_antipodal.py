@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import unchecked
 
 from vgn.antipodal import AntipodalParams, AntipodalPlanner
 from vgn.benchmark import BenchmarkConfig, run_benchmark
@@ -53,4 +54,4 @@ def test_benchmark_runs_the_antipodal_planner_without_a_checkpoint(tmp_path):
     with pytest.raises(ConfigError, match="needs a checkpoint"):
         BenchmarkConfig(out=str(tmp_path / "x"), planner="vgn")
     with pytest.raises(ConfigError, match="planner"):
-        BenchmarkConfig(out=str(tmp_path / "x"), planner="gpd")
+        BenchmarkConfig(out=str(tmp_path / "x"), planner=unchecked("gpd"))

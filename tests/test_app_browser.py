@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import tempfile
 import time
@@ -44,7 +45,7 @@ def app_server(good_ckpt):
 def pw():
     """One Playwright for the module (a second one in the same thread is refused)."""
     sync_api = pytest.importorskip("playwright.sync_api")
-    if not shutil.which("chromium") and not shutil.os.path.exists(CHROMIUM):
+    if not shutil.which("chromium") and not os.path.exists(CHROMIUM):
         pytest.skip("Debian chromium is not installed")
     with sync_api.sync_playwright() as p:
         yield p
@@ -348,8 +349,16 @@ def test_an_epsilon_change_sends_only_the_grippers(app_server):
         name: getattr(scene, name)
         for name in ("add_point_cloud", "add_batched_meshes_simple", "add_mesh_simple")
     }
+
+    def recorded(name, fn):
+        def send(*a, **k):
+            sent.append(name)
+            return fn(*a, **k)
+
+        return send
+
     for name, fn in real.items():
-        setattr(scene, name, lambda *a, _n=name, _f=fn, **k: sent.append(_n) or _f(*a, **k))
+        setattr(scene, name, recorded(name, fn))
     try:
         for eps in (0.8, 0.5, 0.7):
             app.eps.value = eps  # the callback a browser's change fires

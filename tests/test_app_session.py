@@ -97,7 +97,12 @@ def test_new_scene_scans_and_detects(session):
 def test_sliders_redo_only_the_post_processing(session):
     calls = []
     real = session.net.predict
-    session.net.predict = lambda *a, **k: calls.append(1) or real(*a, **k)
+
+    def counted(*a, **k):
+        calls.append(1)
+        return real(*a, **k)
+
+    session.net.predict = counted
     try:
         n_low = len(session.detections)
         session.set_params(threshold=0.99)
@@ -235,7 +240,7 @@ def test_benchmark_run_directory(make_session, good_ckpt, tmp_path):
 
 def test_no_checkpoint_runs_without_detection(tmp_path):
     s = Session(checkpoints=[tmp_path / "missing.pt"], n_objects=2)
-    assert s.net is None and "not found" in s.checkpoint_error
+    assert s.net is None and s.checkpoint_error is not None and "not found" in s.checkpoint_error
     s.new_scene(seed=1)
     assert len(s.detections) == 0 and "No checkpoint" in s.status_markdown()
     s.close()
@@ -358,9 +363,9 @@ def test_two_benchmark_runs_side_by_side(tmp_path, good_ckpt):
         touched = set(s.filter_attempts(touched="table")) | set(s.filter_attempts(touched="object"))
         assert nothing | touched == every and not nothing & touched
         for i in s.filter_attempts(touched="table"):
-            assert any(
-                c["body"] == "table" and c["phase"] in ("pregrasp", "approach")
-                for c in s.attempts[i].contacts
+            contacts = s.attempts[i].contacts
+            assert contacts is not None and any(
+                c["body"] == "table" and c["phase"] in ("pregrasp", "approach") for c in contacts
             )
         s.load_run(tmp_path / "a")  # a new run to browse: no comparison
         assert s.run_comparison is None and s.filter_attempts(outcome="differs") == []

@@ -20,7 +20,6 @@ from vgn.sim.scene import ClutterSim
 def session(good_ckpt, tmp_path_factory):
     root = tmp_path_factory.mktemp("root")
     s = Session(checkpoints=[good_ckpt], scene="pile", objects="blocks", n_objects=4, seed=20, roots=[root])
-    s.root = root
     s.new_scene(seed=20)
     s.set_params(threshold=0.5)
     yield s
@@ -48,14 +47,14 @@ def scene_with(session, **change):
 
 
 def test_a_scene_whose_object_file_is_not_a_urdf_changes_nothing(session):
-    fake = session.root / "fake.urdf"
+    fake = session.roots[0] / "fake.urdf"
     fake.write_text("this is not a URDF\n")
     before = snapshot(session)
     with pytest.raises(AppError, match=r"objects\[0\]\.urdf: .*fake\.urdf is not a URDF file"):
         session.load_scene(json.dumps(scene_with(session, urdf=str(fake))).encode(), name="bad.json")
     assert snapshot(session) == before
     # a file that parses as XML but that PyBullet cannot load (a mesh it names is missing)
-    broken = session.root / "broken.urdf"
+    broken = session.roots[0] / "broken.urdf"
     broken.write_text(
         '<robot name="b"><link name="l"><visual><geometry><mesh filename="missing.obj"/></geometry></visual>'
         '<collision><geometry><mesh filename="missing.obj"/></geometry></collision>'
@@ -155,7 +154,7 @@ def test_pickled_observations_and_text_checkpoints_get_plain_answers(session, tm
     with pytest.raises(AppError, match="not an observation file") as info:
         session.load_observation(path.read_bytes(), name="p.npz")
     assert "pickle" not in str(info.value)
-    text = session.root / "notes.pt"
+    text = session.roots[0] / "notes.pt"
     text.write_text("just some text\n")
     with pytest.raises(AppError, match="not a checkpoint file") as info:
         session.set_checkpoint(text)
@@ -267,7 +266,7 @@ def test_every_error_of_the_project_is_a_vgn_error():
 def test_the_failure_browser_says_which_run_it_shows(session, good_ckpt):
     from vgn.benchmark import BenchmarkConfig, run_benchmark
 
-    out = session.root / "run_for_text"
+    out = session.roots[0] / "run_for_text"
     run_benchmark(
         BenchmarkConfig(
             checkpoint=str(good_ckpt), out=str(out), rounds=1, seed=6, objects_per_round=2, progress=False

@@ -41,7 +41,7 @@ def test_colour_maps_differ_and_span():
     assert g.dtype == np.uint8 and g.shape == (11, 3)
     assert tuple(g[0]) == (230, 0, 0) and tuple(g[-1]) == (0, 230, 0)
     assert not np.array_equal(g, v)  # the grippers and the volume never share a scale
-    assert tuple(volume_colors([0.5], lo=0.5)[0]) == tuple(volume_colors([0.0])[0])
+    assert tuple(volume_colors(np.array([0.5]), lo=0.5)[0]) == tuple(volume_colors(np.array([0.0]))[0])
     r = rank_colors(5)
     assert r.shape == (5, 3) and r[0].sum() > r[-1].sum()  # the first is the brightest
     assert "linear-gradient" in colorbar_html("volume", 0.7, 1.0) and "0.70" in colorbar_html(

@@ -1,8 +1,9 @@
 import json
+from typing import Any
 
 import numpy as np
 import pytest
-from conftest import load_bench
+from conftest import load_bench, unchecked
 
 from vgn.attempts import AttemptError, load_attempts
 from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, run_benchmark
@@ -11,7 +12,7 @@ from vgn.network import CheckpointError
 
 
 def cfg(out, ckpt, **kw):
-    base = dict(
+    base: dict[str, Any] = dict(
         checkpoint=str(ckpt),
         out=str(out),
         scene="pile",
@@ -85,9 +86,9 @@ def test_bad_checkpoint_fails_before_any_work(tmp_path):
 
 def test_config_validation():
     with pytest.raises(ConfigError, match="scene"):
-        BenchmarkConfig(checkpoint="x", out="y", scene="tower")
+        BenchmarkConfig(checkpoint="x", out="y", scene=unchecked("tower"))
     with pytest.raises(ConfigError, match="strategy"):
-        BenchmarkConfig(checkpoint="x", out="y", strategy="best")
+        BenchmarkConfig(checkpoint="x", out="y", strategy=unchecked("best"))
 
 
 def test_gate_verdict_needs_every_group_and_both_measures(monkeypatch):
@@ -215,6 +216,7 @@ def test_attempt_records_keep_the_deciding_contacts(tmp_path, good_ckpt):
     attempts = load_attempts(tmp_path / "run")
     for a in attempts:
         assert a.close_width is not None and 0.0 <= a.close_width <= 0.081
+        assert a.contacts is not None  # a version 2 record has its contacts
         phases = {c["phase"] for c in a.contacts}
         if a.success:  # it held something after the lift, and the fingers closed on it
             assert "lift" in phases and "close" in phases

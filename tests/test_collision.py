@@ -4,6 +4,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from conftest import unchecked
 
 from vgn.collision import APPROACH_DISTANCE, check_grasps, occupied_points
 from vgn.detection import DetectionParams, Detector
@@ -38,10 +39,13 @@ def test_check_by_hand():
     assert r.hit[0] and r.part[0] == "finger"
     # the finger tips start 5 cm above their end (0.15 m): the point at 0.17 is met after 3 cm
     assert r.travel[0] == pytest.approx(0.03, abs=1e-3)
-    assert "finger" in r.reason(0) and "3.0 of 5 cm" in r.reason(0)
+    reason = r.reason(0)
+    assert reason is not None and "finger" in reason and "3.0 of 5 cm" in reason
     # something above the palm where the hand starts: hit at the pre-grasp pose
     r = check_grasps([at], np.array([[0.15, 0.15, 0.29]]))
-    assert r.hit[0] and r.part[0] == "palm" and r.travel[0] == 0.0 and "pre-grasp" in r.reason(0)
+    reason = r.reason(0)
+    assert r.hit[0] and r.part[0] == "palm" and r.travel[0] == 0.0
+    assert reason is not None and "pre-grasp" in reason
     # the margin grows the boxes: a point 2 mm beside the finger is hit with a 3 mm margin
     beside = np.array([[0.15 + 0.0105 + 0.002, 0.15 - 0.05, 0.17]])
     assert not check_grasps([at], beside).hit[0]
@@ -109,7 +113,8 @@ def test_detection_ranks_or_rejects_what_would_collide():
     assert all(g.collision is None for g in off)
     ranked = det.redetect(replace(base, collision="rank"))
     assert [g.voxel_index for g in ranked] == [(20, 20, 15), (10, 30, 9)]
-    assert ranked[0].collision is None and "finger" in ranked[1].collision
+    hit = ranked[1].collision
+    assert ranked[0].collision is None and hit is not None and "finger" in hit
     assert ranked.timings_ms["collision"] > 0
     rejected = det.redetect(replace(base, collision="reject"))
     assert [g.voxel_index for g in rejected] == [(20, 20, 15)]
@@ -163,7 +168,7 @@ def test_bad_settings_are_refused():
     from vgn.errors import ConfigError
 
     with pytest.raises(ConfigError, match="collision mode"):
-        DetectionParams(collision="maybe")
+        DetectionParams(collision=unchecked("maybe"))
     with pytest.raises(ConfigError, match="floor"):
         DetectionParams(floor=1.5)
     with pytest.raises(ConfigError, match="border"):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from vgn.data.generate import DatasetError, GenerateConfig, generate, read_manifest, read_shard, shard_path
-from vgn.data.labels import label_scene
+from vgn.data.labels import SceneLabels, label_scene
 from vgn.data.trials import GraspTrials, SceneMotion
 from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
@@ -69,6 +69,7 @@ def test_the_approach_test_without_stepping_the_scene_answers_as_the_dynamic_app
         g = sim.gripper
         g.reset(pregrasp_pose(pose))
         sim.world.update_contacts()
+        slow: str | None
         if g.in_contact():
             slow = "collision_pregrasp"
         else:
@@ -114,7 +115,7 @@ def test_shards_manifest_resume_and_determinism(tmp_path):
     s0 = read_shard(shard_path(a, 0))
     full = shard_path(a, 0).read_bytes()
     shard_path(a, 0).write_bytes(full[: len(full) // 2])
-    said = []
+    said: list[str] = []
     generate(small_cfg(a), log=said.append)
     assert len(said) == 1 and "shard_000000.npz: unreadable" in said[0] and "made again" in said[0]
     assert (a / "shards" / "shard_000000.corrupt").exists()
@@ -199,6 +200,7 @@ def test_widest_run_is_what_find_peaks_picks():
         if s.sum() == 0:
             assert run is None
             continue
+        assert run is not None
         peaks, props = signal.find_peaks(np.r_[0.0, s, 0.0], height=1, width=1)
         assert run[0] + (run[1] - 1) // 2 == peaks[np.argmax(props["widths"])] - 1
 
@@ -221,8 +223,9 @@ def test_stopping_early_gives_the_result_of_trying_every_yaw():
                 known[i] = bits[i]
                 tried += 1
             assert widest_run(known) == widest_run(bits)
-            if widest_run(bits) is not None:
-                start, length = widest_run(bits)
+            run = widest_run(bits)
+            if run is not None:
+                start, length = run
                 assert all(known[k] for k in range(start, start + length))
     # and it does save trials: three successes, then a failure, leave nothing to try
     assert decided([True, True, True, False, None, None])
@@ -327,16 +330,19 @@ def test_a_trial_that_comes_near_an_object_left_out_runs_again_in_full(trials):
 
 
 def test_leaving_objects_out_keeps_the_labels_of_piles(trials):
-    runs = {}
+    runs: dict[bool, list[SceneLabels]] = {}
+    left_out: dict[bool, dict[str, int]] = {}
     for isolate in (True, False):
         before = dict(trials.isolation)
-        runs[isolate] = [label_scene(trials, np.random.default_rng(s), 40, isolate=isolate) for s in (2, 5)]
-        runs[isolate, "left out"] = {k: trials.isolation[k] - before[k] for k in before}
+        labelled = [label_scene(trials, np.random.default_rng(s), 40, isolate=isolate) for s in (2, 5)]
+        runs[isolate] = [r for r in labelled if r is not None]
+        assert len(runs[isolate]) == 2  # both seeds give a scene with visible objects
+        left_out[isolate] = {k: trials.isolation[k] - before[k] for k in before}
     on, off = (np.concatenate([r.labels for r in runs[k]]) for k in (True, False))
     for a, b in zip(runs[True], runs[False]):
         assert np.array_equal(a.positions, b.positions)  # the same scenes and grasp points
-    assert runs[False, "left out"] == {"closes": 0, "lifts_alone": 0, "run_again": 0}
-    assert runs[True, "left out"]["closes"] > 0 and runs[True, "left out"]["lifts_alone"] > 0
+    assert left_out[False] == {"closes": 0, "lifts_alone": 0, "run_again": 0}
+    assert left_out[True]["closes"] > 0 and left_out[True]["lifts_alone"] > 0
     assert on.sum() >= 5
     assert np.sum(on != off) <= 1
 

@@ -1,8 +1,10 @@
 import numpy as np
 import pytest
+from conftest import unchecked
 
 from vgn.detection import DetectionParams, Detector, NetworkVolumes, process, select, surface_mask
 from vgn.errors import ConfigError
+from vgn.grasp import Grasp
 
 VS = 0.3 / 40
 
@@ -14,6 +16,12 @@ def volumes(quality: np.ndarray, grid: np.ndarray | None = None, width: float = 
     if grid is None:
         grid = np.full((1, n, n, n), 0.75, np.float32)  # every voxel "outside": all valid
     return NetworkVolumes(grid, quality.astype(np.float32), rot, np.full((n, n, n), width, np.float32), VS)
+
+
+def voxel(g: Grasp) -> tuple[int, int, int]:
+    """A detected grasp's voxel (every detection has one)."""
+    assert g.voxel_index is not None
+    return g.voxel_index
 
 
 def test_threshold_and_nms_by_hand():
@@ -83,15 +91,15 @@ def test_strategies():
     q = np.zeros((40, 40, 40), np.float32)
     q[5, 5, 30], q[15, 15, 5], q[30, 30, 15] = 0.91, 0.99, 0.95
     vol = volumes(q)
-    by = {}
+    by: dict[str, list[tuple[int, int, int]]] = {}
     for s in ("quality", "highest", "random"):
         p = DetectionParams(sigma=0.0, strategy=s)
-        by[s] = [x.voxel_index for x in select(vol, process(vol, p), p, np.random.default_rng(0))]
+        by[s] = [voxel(x) for x in select(vol, process(vol, p), p, np.random.default_rng(0))]
     assert by["quality"] == [(15, 15, 5), (30, 30, 15), (5, 5, 30)]
     assert by["highest"] == [(5, 5, 30), (30, 30, 15), (15, 15, 5)]
     assert sorted(by["random"]) == sorted(by["quality"])
     p = DetectionParams(sigma=0.0, strategy="random")
-    again = [x.voxel_index for x in select(vol, process(vol, p), p, np.random.default_rng(0))]
+    again = [voxel(x) for x in select(vol, process(vol, p), p, np.random.default_rng(0))]
     assert again == by["random"]  # the order is a function of the generator
     p = DetectionParams(sigma=0.0, strategy="quality", top_k=1)
     assert len(select(vol, process(vol, p), p)) == 1
@@ -99,7 +107,7 @@ def test_strategies():
 
 def test_bad_params():
     with pytest.raises(ConfigError, match="strategy"):
-        DetectionParams(strategy="best")
+        DetectionParams(strategy=unchecked("best"))
     with pytest.raises(ConfigError, match="threshold"):
         DetectionParams(threshold=1.5)
 
@@ -182,6 +190,7 @@ def test_grasp_view_reports_the_networks_numbers():
     d = det.detect(np.full((1, 40, 40, 40), 0.75, np.float32), VS)
     best = max(d, key=lambda g: g.quality)
     v = det.grasp_view(best, d)
+    assert v is not None
     assert v["raw_quality"] == pytest.approx(0.97)  # as the network gave it
     assert v["processed_quality"] == pytest.approx(best.quality) and v["processed_quality"] < 0.97  # smoothed
     assert v["predicted_width"] == pytest.approx(4.0 * VS) and v["rank"] == 1 and v["of"] == len(d)

@@ -182,7 +182,7 @@ def test_depth_back_projects_onto_the_table(make_sim):
     P = view.inverse().apply(X)
     np.testing.assert_allclose(P[:, 2], TABLE_HEIGHT, atol=1e-3)
     # the image centre looks at the circle's centre (0.15, 0.15, 0)... which lies below the table top
-    c = view.inverse().apply([0, 0, 1.0]) - view.inverse().translation
+    c = view.inverse().apply(np.array([0, 0, 1.0])) - view.inverse().translation
     assert c[2] < 0
 
 
@@ -291,6 +291,7 @@ def test_top_down_grasp_lifts_a_block_and_records_motion(make_sim):
     assert res.success and res.reason == Outcome.SUCCESS
     assert res.width == pytest.approx(0.03, abs=0.004)
     assert res.removed == "block_bar" and sim.num_objects == 0
+    assert res.recording is not None
     arr = res.recording.arrays()
     assert arr["gripper"].shape[1] == 7 and arr["objects"].shape[1:] == (1, 7)
     assert np.nanmax(arr["objects"][:, 0, 6]) > TABLE_HEIGHT + 0.08  # the block went up with the hand

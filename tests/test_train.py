@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from conftest import REPO
+from conftest import REPO, unchecked
 
 from vgn.data.generate import DatasetError
 from vgn.errors import ConfigError
@@ -111,6 +111,12 @@ def test_augmentation_moves_grid_and_grasps_together():
         assert np.all(np.isin(z_after, z_before))
 
 
+def grad(param: torch.Tensor) -> torch.Tensor:
+    """``param``'s gradient, which the backward pass before must have set."""
+    assert param.grad is not None
+    return param.grad
+
+
 def test_sparse_head_loss_equals_dense_heads():
     torch.manual_seed(0)
     net = ConvNet()
@@ -130,7 +136,7 @@ def test_sparse_head_loss_equals_dense_heads():
     b = collate(samples, "cpu")
     loss, _ = scene_loss(net, b, pos_weight=2.0, width_weight=0.01)
     loss.backward()
-    g_sparse = net.conv_rot.weight.grad.clone()
+    g_sparse = grad(net.conv_rot.weight).clone()
     net.zero_grad()
     q, r, w = net(b["grid"])
     bi, (i, j, k) = b["batch"], b["index"].T
@@ -146,7 +152,7 @@ def test_sparse_head_loss_equals_dense_heads():
     dense = (wt * (bce + lab * (lr + 0.01 * (width - b["width"]) ** 2))).sum() / wt.sum()
     assert float(dense) == pytest.approx(float(loss), rel=1e-5)
     dense.backward()
-    assert torch.allclose(net.conv_rot.weight.grad, g_sparse, atol=1e-6)
+    assert torch.allclose(grad(net.conv_rot.weight), g_sparse, atol=1e-6)
 
 
 def test_positive_weight_equals_repeating_positives():
@@ -176,10 +182,10 @@ def test_positive_weight_equals_repeating_positives():
     assert float(loss_w) == pytest.approx(float(loss_d), rel=1e-5)
     # the gradients agree too, the rotation head's included
     loss_w.backward()
-    g_w = net.conv_rot.weight.grad.clone()
+    g_w = grad(net.conv_rot.weight).clone()
     net.zero_grad()
     loss_d.backward()
-    assert torch.allclose(net.conv_rot.weight.grad, g_w, atol=1e-6)
+    assert torch.allclose(grad(net.conv_rot.weight), g_w, atol=1e-6)
 
 
 def test_each_dataset_is_balanced_on_its_own():
@@ -213,7 +219,7 @@ def test_each_dataset_is_balanced_on_its_own():
     with pytest.raises(ConfigError, match="balance"):
         dataset_weights(scenes, "per-class")
     with pytest.raises(ConfigError, match="balance"):
-        TrainConfig(data=["x"], out="y", balance="per-class")
+        TrainConfig(data=["x"], out="y", balance=unchecked("per-class"))
 
     torch.manual_seed(0)
     net = ConvNet()
