@@ -155,7 +155,17 @@ def test_clutter_removal_step_and_rounds(make_session):
     m = session.run_rounds(1, progress=lambda d, n, m: seen.append((d, n)))
     assert seen == [(1, 1)] and m["rounds"] == 1
     assert sum(m["round_ends"].values()) == 1 and set(m["round_ends"]) == set(ROUND_ENDS)
-    assert 0 <= m["success_rate"] <= 100
+    # the rate is the round's attempts', which the session lists after the steps' ones
+    played = list(session.attempts)[n:]
+    assert m["attempts"] == len(played) > 0
+    assert m["success_rate"] == 100 * sum(a.success for a in played) / len(played)
+    # and this seeded round's (seed 11, the session's): its 4 blocks, each removed at the first try
+    assert (m["attempts"], m["success_rate"], m["percent_cleared"], m["round_ends"]["cleared"]) == (
+        4,
+        100.0,
+        100.0,
+        1,
+    )
     assert session.filter_attempts(outcome="all") == list(range(len(session.attempts)))
 
 

@@ -44,7 +44,6 @@ def test_toy_benchmark_output_and_determinism(tmp_path, good_ckpt):
         assert key in s1
     assert s1["rounds"] == 2 and s1["config"]["seed"] == 3
     assert s1["renderer"] == "raycast"  # what rendered (the test session's renderer)
-    assert 0 <= s1["success_rate"] <= 100 and 0 <= s1["percent_cleared"] <= 100
     assert sum(s1["outcomes"].values()) == s1["attempts"]
     recs = load_attempts(tmp_path / "w1")
     assert len(recs) == s1["attempts"] > 0  # at ε 0.5 the shipped checkpoint finds grasps in piles of blocks
@@ -55,6 +54,13 @@ def test_toy_benchmark_output_and_determinism(tmp_path, good_ckpt):
     assert recs[0].scene["format"] == "vgn-scene"
     rounds = [json.loads(x) for x in (tmp_path / "w1" / "rounds.jsonl").read_text().splitlines()]
     assert [r["round"] for r in rounds] == [0, 1]
+    # the rates are the records': the attempts' successes, the rounds' objects removed
+    assert s1["success_rate"] == 100 * sum(a.success for a in recs) / len(recs)
+    assert s1["percent_cleared"] == 100 * sum(r["removed"] for r in rounds) / sum(r["placed"] for r in rounds)
+    # and this seeded run's: 6 of 7 attempts succeed (a collision on the approach in round 1),
+    # and the 3 blocks of each round are all removed
+    assert (s1["successes"], s1["attempts"], s1["objects_removed"], s1["objects_placed"]) == (6, 7, 6, 6)
+    assert s1["success_rate"] == pytest.approx(600 / 7) and s1["percent_cleared"] == 100.0
     # each round says why it ended, consistently with its attempts, and the summary counts them
     for rd in rounds:
         tried = [a.success for a in recs if a.round == rd["round"]]
