@@ -41,6 +41,71 @@ def app_server(good_ckpt):
     server.stop()
 
 
+def found_state(session, app) -> dict:
+    """What each test finds the module's server in, and leaves it in: the scene of seed 10
+    scanned, at ε 0.5 and the default settings, nothing selected, compared or replayed, and
+    the controls the tests change as they were."""
+    return {
+        # to the micrometre: a scene loaded again is the same to ~1e-16
+        "scene": [
+            (o["name"], np.round(o["position"], 6).tolist(), np.round(o["orientation_xyzw"], 6).tolist())
+            for o in session.sim.get_state()["objects"]
+        ],
+        "mode": session.mode,
+        "params": session.params,
+        # the set of grasps (the random strategy's order follows the scan's count)
+        "detections": sorted(
+            (np.round(g.pose.translation, 6).tolist(), round(g.quality, 6)) for g in session.detections
+        ),
+        "selected": session.selected,
+        "executed": session.last_result is not None,
+        "compare": session.compare_checkpoint,
+        "motion": app._motion is not None,
+        "controls": [
+            c.value
+            for c in (
+                app.eps,
+                app.floor,
+                app.collision,
+                app.compare,
+                app.show_first,
+                app.quality_view,
+                app.depth_view,
+            )
+        ],
+    }
+
+
+@pytest.fixture
+def unchanged_server(app_server):
+    """The module's server, for a test that leaves it as it found it (checked after)."""
+    _, session, app = app_server
+    before = found_state(session, app)
+    yield app_server
+    wait_for(lambda: session.busy is None, timeout=120, what="the server idle")
+    assert found_state(session, app) == before, "the test changed the module's server"
+
+
+@pytest.fixture
+def restored_server(app_server):
+    """The module's server, for a test that executes grasps or opens attempts on it: the
+    scene it found is loaded again after it (a scan), the motion closed and the selection
+    cleared, and checked to be as it was."""
+    _, session, app = app_server
+    before = found_state(session, app)
+    scene = session.export_scene()
+    yield app_server
+    wait_for(lambda: session.busy is None, timeout=120, what="the server idle")
+    app.close_motion()
+    if found_state(session, app) != before:
+        app.run_long("put back", session.load_scene, scene, name="the scene the test found").result(
+            timeout=300
+        )
+        session.select(None)
+        app.redraw()
+    assert found_state(session, app) == before, "the module's server was not put back"
+
+
 @pytest.fixture(scope="module")
 def pw():
     """One Playwright for the module (a second one in the same thread is refused)."""
@@ -64,8 +129,8 @@ def has_node(page, name: str) -> bool:
     return page.evaluate("(n) => !!(window.__viserMutable && window.__viserMutable.nodeRefFromName[n])", name)
 
 
-def test_page_shows_scene_and_grasps(page, app_server):
-    _, session, app = app_server
+def test_page_shows_scene_and_grasps(page, unchanged_server):
+    _, session, app = unchanged_server
     wait_for(lambda: has_node(page, "/grasps/finger_l"), what="grippers in the page")
     assert app.n_grippers_drawn == len(session.detections) > 0
     assert any(has_node(page, f"/objects/o{uid}_{o.name}") for uid, o in session.sim.objects.items())
@@ -82,30 +147,33 @@ def slider_input(page, label: str):
     )
 
 
-def test_epsilon_slider_changes_the_grippers_drawn(page, app_server):
-    _, session, app = app_server
+def test_epsilon_slider_changes_the_grippers_drawn(page, unchanged_server):
+    _, session, app = unchanged_server
     page.get_by_role("tab", name="Detection").click()
     before = app.n_grippers_drawn
+    assert before == len(session.detections) > 0  # the scene at ε 0.5 has grasps
     box = slider_input(page, "Quality threshold")
     box.fill("0.99")
     box.press("Enter")
     wait_for(lambda: abs(session.params.threshold - 0.99) < 1e-6, what="the threshold to reach the server")
     # nothing reaches 0.99 here: the adaptive floor (on by default) shows the clear grasps
     # above it, and the page says so
-    if len(session.detections):
-        page.wait_for_function(
-            "() => document.body.innerText.includes('No grasp reaches ε 0.99')", timeout=30000
-        )
+    assert len(session.detections) > 0 and all(g.quality < 0.99 for g in session.detections)
+    page.wait_for_function("() => document.body.innerText.includes('No grasp reaches ε 0.99')", timeout=30000)
     floor = slider_input(page, "Adaptive floor")
     floor.fill("0")
     floor.press("Enter")
     wait_for(lambda: session.params.floor is None, what="the floor off")
-    wait_for(lambda: app.n_grippers_drawn < before or before == 0, what="fewer grippers")
-    assert app.n_grippers_drawn == len(session.detections)
+    # without the floor, ε 0.99 leaves no grasp at all
+    wait_for(lambda: app.n_grippers_drawn == 0, what="no grippers")
+    assert len(session.detections) == 0
     box.fill("0.5")
     box.press("Enter")
     floor.fill("0.5")
     floor.press("Enter")
+    wait_for(
+        lambda: (session.params.threshold, session.params.floor) == (0.5, 0.5), what="ε and the floor back"
+    )
     wait_for(lambda: app.n_grippers_drawn == before, what="the grippers to come back")
 
 
@@ -114,8 +182,8 @@ def choose(page, dropdown, option: str) -> None:
     page.get_by_role("option", name=option, exact=True).click()
 
 
-def test_collision_check_draws_the_rejected_grasps_faded(page, app_server):
-    _, session, app = app_server
+def test_collision_check_draws_the_rejected_grasps_faded(page, unchanged_server):
+    _, session, app = unchanged_server
     page.get_by_role("tab", name="Detection").click()
     choose(page, app.collision, "reject")
     wait_for(lambda: session.params.collision == "reject", what="the collision mode to reach the server")
@@ -128,10 +196,13 @@ def test_collision_check_draws_the_rejected_grasps_faded(page, app_server):
     choose(page, app.collision, "off")
     wait_for(lambda: not has_node(page, "/rejected/finger_l"), what="the rejected grasps to go")
     assert not session.detections.rejected
+    choose(page, app.collision, "reject")  # the default again, for the other tests
+    wait_for(lambda: session.params.collision == "reject", what="the collision check back on")
+    wait_for(lambda: has_node(page, "/rejected/finger_l"), what="the rejected grasps back")
 
 
-def test_slice_view_depth_image_and_reset_view(page, app_server):
-    server, session, app = app_server
+def test_slice_view_depth_image_and_reset_view(page, unchanged_server):
+    server, session, app = unchanged_server
     page.get_by_role("tab", name="Detection").click()
     choose(page, app.quality_view, "slice")
     wait_for(lambda: has_node(page, "/quality_slice"), what="the quality slice in the page")
@@ -171,10 +242,16 @@ def test_slice_view_depth_image_and_reset_view(page, app_server):
     wait_for(
         lambda: np.linalg.norm(np.array(client.camera.position) - framed) < 1e-3, what="the framing again"
     )
+    # as the other tests find the page: no depth image, nothing selected
+    page.get_by_role("tab", name="Sensing").click()
+    choose(page, app.depth_view, "(none)")
+    wait_for(lambda: app.depth_view.value == "(none)", what="the depth image off")
+    session.select(None)
+    app.redraw()
 
 
-def test_compare_draws_the_second_checkpoints_grasps(page, app_server, good_ckpt):
-    _, session, app = app_server
+def test_compare_draws_the_second_checkpoints_grasps(page, unchanged_server, good_ckpt):
+    _, session, app = unchanged_server
     page.get_by_role("tab", name="Detection").click()
     choose(page, app.compare, str(good_ckpt))
     wait_for(
@@ -195,8 +272,8 @@ def test_compare_draws_the_second_checkpoints_grasps(page, app_server, good_ckpt
     wait_for(lambda: not has_node(page, "/compare/finger_l"), what="the comparison to go")
 
 
-def test_execute_shows_an_outcome(page, app_server):
-    _, session, app = app_server
+def test_execute_shows_an_outcome(page, restored_server):
+    _, session, app = restored_server
     page.get_by_role("tab", name="Grasps").click()
     page.locator(f"[id='{app.grasp_list._impl.uuid}']").click()
     page.get_by_role("option").nth(1).click()
@@ -211,11 +288,10 @@ def test_execute_shows_an_outcome(page, app_server):
     assert session.last_result is not None and session.last_result.reason in reasons
 
 
-def test_timeline_scrubs_the_recorded_motion(page, app_server):
-    _, session, app = app_server
-    if app._motion is None:  # the execute test above ran first in this module; make sure of it
-        session.select(0)
-        app.run_long("execute", app._execute_and_replay).result(timeout=120)
+def test_timeline_scrubs_the_recorded_motion(page, restored_server):
+    _, session, app = restored_server
+    session.select(0)  # a motion of its own, whichever tests ran before
+    app.run_long("execute", app._execute_and_replay).result(timeout=120)
     wait_for(lambda: session.busy is None, timeout=60, what="the execution to finish")
     page.get_by_role("tab", name="Execute").click()
     assert not app.timeline.disabled and app.timeline.max > 1 and has_node(page, "/replay/hand")
@@ -251,9 +327,16 @@ def test_timeline_scrubs_the_recorded_motion(page, app_server):
     )
 
 
-def test_failures_tab_counts_and_describes_attempts(page, app_server):
-    _, session, app = app_server
-    assert len(session.attempts) >= 1
+def test_failures_tab_counts_and_describes_attempts(page, restored_server):
+    _, session, app = restored_server
+    # an attempt of its own, whichever tests ran before: the scene's best grasp, whose hand
+    # touches the objects
+    best = max(range(len(session.detections)), key=lambda k: session.detections[k].quality)
+    session.select(best)
+    app.run_long("execute", session.execute).result(timeout=120)
+    i = len(session.attempts) - 1
+    mine = session.attempts[i]
+    assert mine.contacts, "the best grasp on this scene touches something"
     page.get_by_role("tab", name="Failures").click()
     choose(page, app.f_outcome, "all")
     page.wait_for_function("() => document.body.innerText.includes('By reason:')", timeout=30000)
@@ -261,18 +344,18 @@ def test_failures_tab_counts_and_describes_attempts(page, app_server):
     assert a.describe() in str(app.f_list.options[0])
     assert "from vertical" in a.describe() and a.reason in a.describe()
     # opening it shows why, in 3D: the contacts where they were, and the finger gap
-    choose(page, app.f_list, str(app.f_list.options[0]))
+    choose(page, app.f_list, next(str(o) for o in app.f_list.options if str(o).startswith(f"#{i} ")))
     page.get_by_role("button", name="Open attempt").click()
     page.wait_for_function("() => document.body.innerText.includes('finger gap at the close')", timeout=60000)
     wait_for(lambda: session.busy is None, timeout=60, what="the attempt to open")
-    if session.explained.contacts:
-        wait_for(lambda: has_node(page, "/contacts/points"), what="the contacts in the page")
+    assert session.explained is mine
+    wait_for(lambda: has_node(page, "/contacts/points"), what="the contacts in the page")
     # the network's view of the selected (executed) grasp
     page.get_by_role("tab", name="Grasps").click()
     page.wait_for_function("() => document.body.innerText.includes('after smoothing')", timeout=30000)
 
 
-def test_export_downloads_valid_json(page, app_server):
+def test_export_downloads_valid_json(page, unchanged_server):
     page.get_by_role("tab", name="Export").click()
     with page.expect_download(timeout=30000) as dl:
         page.get_by_role("button", name="Download grasps (JSON)").click()
@@ -281,8 +364,8 @@ def test_export_downloads_valid_json(page, app_server):
     assert doc["format"] == "vgn-grasps"
 
 
-def test_malformed_upload_shows_an_error(page, app_server):
-    _, session, app = app_server
+def test_malformed_upload_shows_an_error(page, unchanged_server):
+    _, session, app = unchanged_server
     before = session.sim.get_state()["objects"]
     page.get_by_role("tab", name="Scene").click()
     page.locator(f"[id='file_upload_{app.up_scene._impl.uuid}']").set_input_files(
@@ -292,12 +375,11 @@ def test_malformed_upload_shows_an_error(page, app_server):
     assert len(session.sim.get_state()["objects"]) == len(before)
 
 
-def test_undo_clears_the_outcome_line_and_the_count(page, app_server):
-    _, session, app = app_server
+def test_undo_clears_the_outcome_line_and_the_count(page, restored_server):
+    _, session, app = restored_server
     page.get_by_role("tab", name="Execute").click()
-    if session.last_result is None:  # the execute test above ran first in this module; make sure of it
-        session.select(0)
-        app.run_long("execute", session.execute).result(timeout=120)
+    session.select(0)  # an execution of its own to undo, whichever tests ran before
+    app.run_long("execute", session.execute).result(timeout=120)
     n = len(session.attempts)
     assert session.can_undo and not app.btn_reset.disabled
     page.get_by_role("button", name="Reset scene (undo last grasp)").click()
@@ -338,10 +420,10 @@ def test_start_up_problems_show_in_the_page(pw, good_ckpt, tmp_path):
         session.close()
 
 
-def test_an_epsilon_change_sends_only_the_grippers(app_server):
+def test_an_epsilon_change_sends_only_the_grippers(unchanged_server):
     """A slider redoes the post-processing: the page gets the grippers' new instances, not
     the TSDF surface, the quality volume (ε leaves it as it is) or new gripper meshes."""
-    _, session, app = app_server
+    _, session, app = unchanged_server
     app.eps.value = 0.5
     sent = []
     scene = app.server.scene
@@ -366,4 +448,5 @@ def test_an_epsilon_change_sends_only_the_grippers(app_server):
     finally:
         for name, fn in real.items():
             setattr(scene, name, fn)
+        app.eps.value = 0.5  # as the other tests find it
     assert sent == []
