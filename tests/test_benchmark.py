@@ -1,15 +1,18 @@
 import json
+from typing import Any
 
 import numpy as np
 import pytest
-from conftest import load_bench
+from conftest import load_bench, unchecked
 
-from vgn.attempts import load_attempts
+from vgn.attempts import AttemptError, load_attempts
 from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, run_benchmark
+from vgn.errors import ConfigError
+from vgn.network import CheckpointError
 
 
 def cfg(out, ckpt, **kw):
-    base = dict(
+    base: dict[str, Any] = dict(
         checkpoint=str(ckpt),
         out=str(out),
         scene="pile",
@@ -41,7 +44,6 @@ def test_toy_benchmark_output_and_determinism(tmp_path, good_ckpt):
         assert key in s1
     assert s1["rounds"] == 2 and s1["config"]["seed"] == 3
     assert s1["renderer"] == "raycast"  # what rendered (the test session's renderer)
-    assert 0 <= s1["success_rate"] <= 100 and 0 <= s1["percent_cleared"] <= 100
     assert sum(s1["outcomes"].values()) == s1["attempts"]
     recs = load_attempts(tmp_path / "w1")
     assert len(recs) == s1["attempts"] > 0  # at ε 0.5 the shipped checkpoint finds grasps in piles of blocks
@@ -52,6 +54,13 @@ def test_toy_benchmark_output_and_determinism(tmp_path, good_ckpt):
     assert recs[0].scene["format"] == "vgn-scene"
     rounds = [json.loads(x) for x in (tmp_path / "w1" / "rounds.jsonl").read_text().splitlines()]
     assert [r["round"] for r in rounds] == [0, 1]
+    # the rates are the records': the attempts' successes, the rounds' objects removed
+    assert s1["success_rate"] == 100 * sum(a.success for a in recs) / len(recs)
+    assert s1["percent_cleared"] == 100 * sum(r["removed"] for r in rounds) / sum(r["placed"] for r in rounds)
+    # and this seeded run's: 6 of 7 attempts succeed (a collision on the approach in round 1),
+    # and the 3 blocks of each round are all removed
+    assert (s1["successes"], s1["attempts"], s1["objects_removed"], s1["objects_placed"]) == (6, 7, 6, 6)
+    assert s1["success_rate"] == pytest.approx(600 / 7) and s1["percent_cleared"] == 100.0
     # each round says why it ended, consistently with its attempts, and the summary counts them
     for rd in rounds:
         tried = [a.success for a in recs if a.round == rd["round"]]
@@ -76,16 +85,16 @@ def test_toy_benchmark_output_and_determinism(tmp_path, good_ckpt):
 def test_bad_checkpoint_fails_before_any_work(tmp_path):
     bad = tmp_path / "bad.pt"
     bad.write_text("nope")
-    with pytest.raises(ValueError, match="bad.pt"):
+    with pytest.raises(CheckpointError, match="bad.pt"):
         run_benchmark(cfg(tmp_path / "out", bad), print_table=False)
     assert not (tmp_path / "out").exists()
 
 
 def test_config_validation():
-    with pytest.raises(ValueError, match="scene"):
-        BenchmarkConfig(checkpoint="x", out="y", scene="tower")
-    with pytest.raises(ValueError, match="strategy"):
-        BenchmarkConfig(checkpoint="x", out="y", strategy="best")
+    with pytest.raises(ConfigError, match="scene"):
+        BenchmarkConfig(checkpoint="x", out="y", scene=unchecked("tower"))
+    with pytest.raises(ConfigError, match="strategy"):
+        BenchmarkConfig(checkpoint="x", out="y", strategy=unchecked("best"))
 
 
 def test_gate_verdict_needs_every_group_and_both_measures(monkeypatch):
@@ -213,6 +222,7 @@ def test_attempt_records_keep_the_deciding_contacts(tmp_path, good_ckpt):
     attempts = load_attempts(tmp_path / "run")
     for a in attempts:
         assert a.close_width is not None and 0.0 <= a.close_width <= 0.081
+        assert a.contacts is not None  # a version 2 record has its contacts
         phases = {c["phase"] for c in a.contacts}
         if a.success:  # it held something after the lift, and the fingers closed on it
             assert "lift" in phases and "close" in phases
@@ -225,7 +235,7 @@ def test_attempt_records_keep_the_deciding_contacts(tmp_path, good_ckpt):
     a1 = Attempt.from_json(old)
     assert a1.contacts is None and "no contacts recorded" in a1.explain()[0]
     bad = dict(lines[0], contacts=[{"phase": "close", "body": "x", "point": [0, 0]}])
-    with pytest.raises(Exception, match="contacts\\[0\\]"):
+    with pytest.raises(AttemptError, match="contacts\\[0\\]"):
         Attempt.from_json(bad)
 
 

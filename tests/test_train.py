@@ -8,9 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from conftest import REPO
+from conftest import REPO, unchecked
 
 from vgn.data.generate import DatasetError
+from vgn.errors import ConfigError
 from vgn.geometry import Rotation
 from vgn.heldout import heldout_names
 from vgn.network import ConvNet, file_sha256, read_checkpoint
@@ -124,6 +125,12 @@ def test_augmentation_moves_grid_and_grasps_together():
         assert np.all(np.isin(z_after, z_before))
 
 
+def grad(param: torch.Tensor) -> torch.Tensor:
+    """``param``'s gradient, which the backward pass before must have set."""
+    assert param.grad is not None
+    return param.grad
+
+
 def test_sparse_head_loss_equals_dense_heads():
     torch.manual_seed(0)
     net = ConvNet()
@@ -143,7 +150,7 @@ def test_sparse_head_loss_equals_dense_heads():
     b = collate(samples, "cpu")
     loss, _ = scene_loss(net, b, pos_weight=2.0, width_weight=0.01)
     loss.backward()
-    g_sparse = net.conv_rot.weight.grad.clone()
+    g_sparse = grad(net.conv_rot.weight).clone()
     net.zero_grad()
     q, r, w = net(b["grid"])
     bi, (i, j, k) = b["batch"], b["index"].T
@@ -159,7 +166,7 @@ def test_sparse_head_loss_equals_dense_heads():
     dense = (wt * (bce + lab * (lr + 0.01 * (width - b["width"]) ** 2))).sum() / wt.sum()
     assert float(dense) == pytest.approx(float(loss), rel=1e-5)
     dense.backward()
-    assert torch.allclose(net.conv_rot.weight.grad, g_sparse, atol=1e-6)
+    assert torch.allclose(grad(net.conv_rot.weight), g_sparse, atol=1e-6)
 
 
 def test_positive_weight_equals_repeating_positives():
@@ -189,10 +196,10 @@ def test_positive_weight_equals_repeating_positives():
     assert float(loss_w) == pytest.approx(float(loss_d), rel=1e-5)
     # the gradients agree too, the rotation head's included
     loss_w.backward()
-    g_w = net.conv_rot.weight.grad.clone()
+    g_w = grad(net.conv_rot.weight).clone()
     net.zero_grad()
     loss_d.backward()
-    assert torch.allclose(net.conv_rot.weight.grad, g_w, atol=1e-6)
+    assert torch.allclose(grad(net.conv_rot.weight), g_w, atol=1e-6)
 
 
 def test_each_dataset_is_balanced_on_its_own():
@@ -223,10 +230,10 @@ def test_each_dataset_is_balanced_on_its_own():
     mixed = scenes + [scene("sparse", [1, 1, 0, 0])]
     assert dataset_weights(mixed, "objects", groups) == {"pile": 3.0, "packed": 2.0, "sparse": 3.0}
     assert dataset_weights(mixed)["sparse"] == 1.0
-    with pytest.raises(ValueError, match="balance"):
+    with pytest.raises(ConfigError, match="balance"):
         dataset_weights(scenes, "per-class")
-    with pytest.raises(ValueError, match="balance"):
-        TrainConfig(data=["x"], out="y", balance="per-class")
+    with pytest.raises(ConfigError, match="balance"):
+        TrainConfig(data=["x"], out="y", balance=unchecked("per-class"))
 
     torch.manual_seed(0)
     net = ConvNet()
@@ -319,7 +326,7 @@ def test_fine_tuning_starts_from_the_given_weights(tmp_path):
     assert meta["training"]["init_sha256"] == file_sha256(first.with_name("a.last.pt"))
     for k in start:  # a step of lr 1e-9 leaves the weights where they started
         assert torch.allclose(sd[k], start[k], atol=1e-6), k
-    with pytest.raises(ValueError, match="not both"):
+    with pytest.raises(ConfigError, match="not both"):
         TrainConfig(data=[str(data)], out=str(tuned), resume=str(first), init=str(first))
 
 
@@ -327,13 +334,13 @@ def test_train_errors(tmp_path):
     manifest = json.dumps({"format": "vgn-dataset", "version": 1, "config": {}})
     (tmp_path / "empty").mkdir()
     (tmp_path / "empty" / "manifest.json").write_text(manifest)
-    with pytest.raises(ValueError, match="no shards"):
+    with pytest.raises(DatasetError, match="no shards"):
         train(TrainConfig(data=[str(tmp_path / "empty")], out=str(tmp_path / "x.pt")), log=lambda *_: None)
     bad = tmp_path / "bad"
     (bad / "shards").mkdir(parents=True)
     (bad / "shards" / "shard_000000.npz").write_bytes(b"nope")
     (bad / "manifest.json").write_text(manifest)
-    with pytest.raises(ValueError, match="not a readable dataset shard"):
+    with pytest.raises(DatasetError, match="not a readable dataset shard"):
         train(TrainConfig(data=[str(bad)], out=str(tmp_path / "x.pt")), log=lambda *_: None)
     assert not (tmp_path / "x.pt").exists()
 
@@ -414,7 +421,7 @@ def test_positive_scale_weights_positives_and_raises_quality(tmp_path):
     assert float(q[3.0][pos].mean()) > float(q[1.0][pos].mean()) + 0.1
     assert float(q[3.0].mean()) > float(q[1.0].mean())
     for bad in ("0", "-1", "nan", "pile", "pile=1.5,pile=2", "heap=2", "pile=x", "pile=1.5,2", "=2"):
-        with pytest.raises(ValueError, match="positive_scale"):
+        with pytest.raises(ConfigError, match="positive_scale"):
             TrainConfig(data=["x"], out="y", positive_scale=bad)
 
 
