@@ -327,6 +327,11 @@ class Session:
                 raise AppError(str(exc)) from None
             self.detection.set_compare(None if path is None else Path(path), net)
 
+    def comparison(self) -> dict[str, Any]:
+        """The two checkpoints' grasps on this scan (:meth:`DetectionState.comparison`)."""
+        with self.lock:
+            return self.detection.comparison()
+
     def set_planner(self, name: str) -> None:
         """Detect with the network ("vgn") or the geometric baseline ("antipodal")."""
         with self.lock:

@@ -52,8 +52,9 @@ def _seen(a: Attempt, point) -> bool | None:
         return None
     if payload is None:
         return None
-    grid = np.asarray(payload.grid, dtype=np.float32).reshape(payload.grid.shape[-3:])
-    n = grid.shape[0]
+    raw = np.asarray(payload.grid, dtype=np.float32)
+    n = raw.shape[-1]
+    grid = raw.reshape(n, n, n)
     idx = np.clip(np.floor(np.asarray(point) / (0.3 / n)).astype(int), 0, n - 1)
     return bool(grid[tuple(idx)] > 1e-3)
 

@@ -35,7 +35,7 @@ def app_server(good_ckpt):
         ["--port", "0", "--checkpoint", str(good_ckpt), "--n-objects", "4", "--seed", "10"]
     )
     session.set_params(threshold=0.5)
-    app.eps.value = 0.5
+    app.panels.detection.eps.value = 0.5
     app.redraw()
     yield server, session, app
     server.stop()
@@ -59,18 +59,18 @@ def found_state(session, app) -> dict:
         ),
         "selected": session.selected,
         "executed": session.last_result is not None,
-        "compare": session.compare_checkpoint,
-        "motion": app._motion is not None,
+        "compare": session.detection.compare_checkpoint,
+        "motion": app.motion.active,
         "controls": [
             c.value
             for c in (
-                app.eps,
-                app.floor,
-                app.collision,
-                app.compare,
-                app.show_first,
-                app.quality_view,
-                app.depth_view,
+                app.panels.detection.eps,
+                app.panels.detection.floor,
+                app.panels.detection.collision,
+                app.panels.detection.compare,
+                app.panels.detection.show_first,
+                app.panels.detection.quality_view,
+                app.panels.sensing.depth_view,
             )
         ],
     }
@@ -132,7 +132,7 @@ def has_node(page, name: str) -> bool:
 def test_page_shows_scene_and_grasps(page, unchanged_server):
     _, session, app = unchanged_server
     wait_for(lambda: has_node(page, "/grasps/finger_l"), what="grippers in the page")
-    assert app.n_grippers_drawn == len(session.detections) > 0
+    assert app.grasps.grippers.count == len(session.detections) > 0
     assert any(has_node(page, f"/objects/o{uid}_{o.name}") for uid, o in session.sim.objects.items())
     assert has_node(page, "/world/table")
     assert not has_node(page, "/tsdf/surface")  # off by default: it would bury the objects
@@ -150,7 +150,7 @@ def slider_input(page, label: str):
 def test_epsilon_slider_changes_the_grippers_drawn(page, unchanged_server):
     _, session, app = unchanged_server
     page.get_by_role("tab", name="Detection").click()
-    before = app.n_grippers_drawn
+    before = app.grasps.grippers.count
     assert before == len(session.detections) > 0  # the scene at ε 0.5 has grasps
     box = slider_input(page, "Quality threshold")
     box.fill("0.99")
@@ -165,7 +165,7 @@ def test_epsilon_slider_changes_the_grippers_drawn(page, unchanged_server):
     floor.press("Enter")
     wait_for(lambda: session.params.floor is None, what="the floor off")
     # without the floor, ε 0.99 leaves no grasp at all
-    wait_for(lambda: app.n_grippers_drawn == 0, what="no grippers")
+    wait_for(lambda: app.grasps.grippers.count == 0, what="no grippers")
     assert len(session.detections) == 0
     box.fill("0.5")
     box.press("Enter")
@@ -174,7 +174,7 @@ def test_epsilon_slider_changes_the_grippers_drawn(page, unchanged_server):
     wait_for(
         lambda: (session.params.threshold, session.params.floor) == (0.5, 0.5), what="ε and the floor back"
     )
-    wait_for(lambda: app.n_grippers_drawn == before, what="the grippers to come back")
+    wait_for(lambda: app.grasps.grippers.count == before, what="the grippers to come back")
 
 
 def choose(page, dropdown, option: str) -> None:
@@ -185,18 +185,18 @@ def choose(page, dropdown, option: str) -> None:
 def test_collision_check_draws_the_rejected_grasps_faded(page, unchanged_server):
     _, session, app = unchanged_server
     page.get_by_role("tab", name="Detection").click()
-    choose(page, app.collision, "reject")
+    choose(page, app.panels.detection.collision, "reject")
     wait_for(lambda: session.params.collision == "reject", what="the collision mode to reach the server")
     assert session.detections.rejected, "this scene at epsilon 0.5 has grasps the check rejects"
     wait_for(lambda: has_node(page, "/rejected/finger_l"), what="the rejected grasps in the page")
     page.wait_for_function(
         "() => document.body.innerText.includes('rejected by the collision check')", timeout=30000
     )
-    assert app.n_grippers_drawn == len(session.detections)
-    choose(page, app.collision, "off")
+    assert app.grasps.grippers.count == len(session.detections)
+    choose(page, app.panels.detection.collision, "off")
     wait_for(lambda: not has_node(page, "/rejected/finger_l"), what="the rejected grasps to go")
     assert not session.detections.rejected
-    choose(page, app.collision, "reject")  # the default again, for the other tests
+    choose(page, app.panels.detection.collision, "reject")  # the default again, for the other tests
     wait_for(lambda: session.params.collision == "reject", what="the collision check back on")
     wait_for(lambda: has_node(page, "/rejected/finger_l"), what="the rejected grasps back")
 
@@ -204,7 +204,7 @@ def test_collision_check_draws_the_rejected_grasps_faded(page, unchanged_server)
 def test_slice_view_depth_image_and_reset_view(page, unchanged_server):
     server, session, app = unchanged_server
     page.get_by_role("tab", name="Detection").click()
-    choose(page, app.quality_view, "slice")
+    choose(page, app.panels.detection.quality_view, "slice")
     wait_for(lambda: has_node(page, "/quality_slice"), what="the quality slice in the page")
     assert not has_node(page, "/quality")
     page.wait_for_function(
@@ -213,22 +213,27 @@ def test_slice_view_depth_image_and_reset_view(page, unchanged_server):
     box = slider_input(page, "Slice position")
     box.fill("20")
     box.press("Enter")
-    wait_for(lambda: int(app.slice_index.value) == 20, what="the slice position to reach the server")
+    wait_for(
+        lambda: int(app.panels.detection.slice_index.value) == 20,
+        what="the slice position to reach the server",
+    )
     # the quality volume around a grasp: the slice through its voxel
     session.select(0)
     app.redraw()
     page.get_by_role("button", name="Slice through the selected grasp").click()
     z = session.detections[0].voxel_index[2]
-    wait_for(lambda: int(app.slice_index.value) == z, what="the slice through the selected grasp")
-    choose(page, app.quality_view, "points")
+    wait_for(
+        lambda: int(app.panels.detection.slice_index.value) == z, what="the slice through the selected grasp"
+    )
+    choose(page, app.panels.detection.quality_view, "points")
     wait_for(
         lambda: has_node(page, "/quality") and not has_node(page, "/quality_slice"), what="the points back"
     )
     # a depth image of the scan
     page.get_by_role("tab", name="Sensing").click()
-    choose(page, app.depth_view, "view 2 of 6")
+    choose(page, app.panels.sensing.depth_view, "view 2 of 6")
     page.wait_for_function("() => document.body.innerText.includes('depth, view 2 of 6')", timeout=30000)
-    assert app.depth_image.visible
+    assert app.panels.sensing.depth_image.visible
     # moving the camera away, then Reset view, frames the scene again
     client = next(iter(server.get_clients().values()))
     framed = np.array(client.camera.position)
@@ -244,8 +249,8 @@ def test_slice_view_depth_image_and_reset_view(page, unchanged_server):
     )
     # as the other tests find the page: no depth image, nothing selected
     page.get_by_role("tab", name="Sensing").click()
-    choose(page, app.depth_view, "(none)")
-    wait_for(lambda: app.depth_view.value == "(none)", what="the depth image off")
+    choose(page, app.panels.sensing.depth_view, "(none)")
+    wait_for(lambda: app.panels.sensing.depth_view.value == "(none)", what="the depth image off")
     session.select(None)
     app.redraw()
 
@@ -253,9 +258,10 @@ def test_slice_view_depth_image_and_reset_view(page, unchanged_server):
 def test_compare_draws_the_second_checkpoints_grasps(page, unchanged_server, good_ckpt):
     _, session, app = unchanged_server
     page.get_by_role("tab", name="Detection").click()
-    choose(page, app.compare, str(good_ckpt))
+    choose(page, app.panels.detection.compare, str(good_ckpt))
     wait_for(
-        lambda: session.compare_detector is not None and session.busy is None, what="the second checkpoint"
+        lambda: session.detection.compare_detector is not None and session.busy is None,
+        what="the second checkpoint",
     )
     wait_for(lambda: has_node(page, "/compare/finger_l"), what="the second checkpoint's grasps in the page")
     n = len(session.detections)
@@ -263,19 +269,20 @@ def test_compare_draws_the_second_checkpoints_grasps(page, unchanged_server, goo
         "(n) => document.body.innerText.includes(`at the same spot (1.5 cm): ${n}`)", arg=n, timeout=30000
     )
     page.get_by_label("Show the first checkpoint's grasps").uncheck()
-    wait_for(lambda: not app.show_first.value, what="the toggle to reach the server")
+    wait_for(lambda: not app.panels.detection.show_first.value, what="the toggle to reach the server")
     wait_for(
-        lambda: all(not h.visible for h in app._grasp_handles), what="the first checkpoint's grasps hidden"
+        lambda: all(not h.visible for h in app.grasps.grippers.handles),
+        what="the first checkpoint's grasps hidden",
     )
     page.get_by_label("Show the first checkpoint's grasps").check()
-    choose(page, app.compare, "(none)")
+    choose(page, app.panels.detection.compare, "(none)")
     wait_for(lambda: not has_node(page, "/compare/finger_l"), what="the comparison to go")
 
 
 def test_execute_shows_an_outcome(page, restored_server):
     _, session, app = restored_server
     page.get_by_role("tab", name="Grasps").click()
-    page.locator(f"[id='{app.grasp_list._impl.uuid}']").click()
+    page.locator(f"[id='{app.panels.grasps.grasp_list._impl.uuid}']").click()
     page.get_by_role("option").nth(1).click()
     wait_for(lambda: session.selected is not None, what="a selected grasp")
     page.get_by_role("tab", name="Execute").click()
@@ -291,39 +298,47 @@ def test_execute_shows_an_outcome(page, restored_server):
 def test_timeline_scrubs_the_recorded_motion(page, restored_server):
     _, session, app = restored_server
     session.select(0)  # a motion of its own, whichever tests ran before
-    app.run_long("execute", app._execute_and_replay).result(timeout=120)
+    app.run_long("execute", app.execute_selected).result(timeout=120)
     wait_for(lambda: session.busy is None, timeout=60, what="the execution to finish")
     page.get_by_role("tab", name="Execute").click()
-    assert not app.timeline.disabled and app.timeline.max > 1 and has_node(page, "/replay/hand")
-    hand = app._motion["hand"][0]
+    assert (
+        not app.panels.execute.timeline.disabled
+        and app.panels.execute.timeline.max > 1
+        and has_node(page, "/replay/hand")
+    )
+    hand = app.motion.hand.frame
     box = slider_input(page, "Motion frame")
     box.fill("0")
     box.press("Enter")
-    wait_for(lambda: int(app.timeline.value) == 0, what="frame 0")
+    wait_for(lambda: int(app.panels.execute.timeline.value) == 0, what="frame 0")
     start = np.array(hand.position)
-    box.fill(str(int(app.timeline.max)))
+    box.fill(str(int(app.panels.execute.timeline.max)))
     box.press("Enter")
     wait_for(
         lambda: np.linalg.norm(np.array(hand.position) - start) > 0.02, what="the hand at the last frame"
     )
     page.get_by_role("button", name="Play motion").click()
-    wait_for(lambda: int(app.timeline.value) < int(app.timeline.max), what="playing from the start")
+    wait_for(
+        lambda: int(app.panels.execute.timeline.value) < int(app.panels.execute.timeline.max),
+        what="playing from the start",
+    )
     page.get_by_role("button", name="Pause").click()
     page.get_by_role("button", name="Back to the scene").click()
     wait_for(
         lambda: not has_node(page, "/replay/hand") and has_node(page, "/grasps/finger_l"),
         what="the scene again",
     )
-    assert app.timeline.disabled
+    assert app.panels.execute.timeline.disabled
     # a step while a motion is on screen ends the motion: the view follows the scene
     if len(session.detections) == 0:
         app.run_long("new scene", session.new_scene, seed=10).result(timeout=120)
     session.select(0)
-    app.run_long("execute", app._execute_and_replay).result(timeout=120)
-    assert app._motion is not None
-    app.run_long("step", app._step).result(timeout=120)
+    app.run_long("execute", app.execute_selected).result(timeout=120)
+    assert app.motion.active
+    app.run_long("step", app.step).result(timeout=120)
     wait_for(
-        lambda: app._motion is None and not has_node(page, "/replay/hand"), what="the motion closed by a step"
+        lambda: not app.motion.active and not has_node(page, "/replay/hand"),
+        what="the motion closed by a step",
     )
 
 
@@ -338,13 +353,17 @@ def test_failures_tab_counts_and_describes_attempts(page, restored_server):
     mine = session.attempts[i]
     assert mine.contacts, "the best grasp on this scene touches something"
     page.get_by_role("tab", name="Failures").click()
-    choose(page, app.f_outcome, "all")
+    choose(page, app.panels.failures.outcome, "all")
     page.wait_for_function("() => document.body.innerText.includes('By reason:')", timeout=30000)
     a = session.attempts[0]
-    assert a.describe() in str(app.f_list.options[0])
+    assert a.describe() in str(app.panels.failures.attempt.options[0])
     assert "from vertical" in a.describe() and a.reason in a.describe()
     # opening it shows why, in 3D: the contacts where they were, and the finger gap
-    choose(page, app.f_list, next(str(o) for o in app.f_list.options if str(o).startswith(f"#{i} ")))
+    choose(
+        page,
+        app.panels.failures.attempt,
+        next(str(o) for o in app.panels.failures.attempt.options if str(o).startswith(f"#{i} ")),
+    )
     page.get_by_role("button", name="Open attempt").click()
     page.wait_for_function("() => document.body.innerText.includes('finger gap at the close')", timeout=60000)
     wait_for(lambda: session.busy is None, timeout=60, what="the attempt to open")
@@ -368,7 +387,7 @@ def test_malformed_upload_shows_an_error(page, unchanged_server):
     _, session, app = unchanged_server
     before = session.sim.get_state()["objects"]
     page.get_by_role("tab", name="Scene").click()
-    page.locator(f"[id='file_upload_{app.up_scene._impl.uuid}']").set_input_files(
+    page.locator(f"[id='file_upload_{app.panels.scene.up_scene._impl.uuid}']").set_input_files(
         files=[{"name": "broken.json", "mimeType": "application/json", "buffer": b"{this is not json"}]
     )
     page.wait_for_function("() => document.body.innerText.includes('not a JSON scene file')", timeout=30000)
@@ -381,13 +400,13 @@ def test_undo_clears_the_outcome_line_and_the_count(page, restored_server):
     session.select(0)  # an execution of its own to undo, whichever tests ran before
     app.run_long("execute", session.execute).result(timeout=120)
     n = len(session.attempts)
-    assert session.can_undo and not app.btn_reset.disabled
+    assert session.can_undo and not app.panels.execute.btn_reset.disabled
     page.get_by_role("button", name="Reset scene (undo last grasp)").click()
     page.wait_for_function(
         "() => document.body.innerText.includes('No grasp executed on this scene yet.')", timeout=60000
     )
     wait_for(lambda: session.busy is None, timeout=60, what="the undo to finish")
-    assert len(session.attempts) == n - 1 and not session.can_undo and app.btn_reset.disabled
+    assert len(session.attempts) == n - 1 and not session.can_undo and app.panels.execute.btn_reset.disabled
 
 
 def test_start_up_problems_show_in_the_page(pw, good_ckpt, tmp_path):
@@ -407,7 +426,7 @@ def test_start_up_problems_show_in_the_page(pw, good_ckpt, tmp_path):
     )
     try:
         assert any("nonexistent" in p for p in session.problems)
-        assert app.seed.value == 3  # not the seed the first New scene would take minus one
+        assert app.panels.scene.seed.value == 3  # not the seed the first New scene would take minus one
         ctx, pg = open_page(pw, server.get_port())
         pg.wait_for_function(
             "() => document.body.innerText.includes('Start-up problem') && "
@@ -424,7 +443,7 @@ def test_an_epsilon_change_sends_only_the_grippers(unchanged_server):
     """A slider redoes the post-processing: the page gets the grippers' new instances, not
     the TSDF surface, the quality volume (ε leaves it as it is) or new gripper meshes."""
     _, session, app = unchanged_server
-    app.eps.value = 0.5
+    app.panels.detection.eps.value = 0.5
     sent = []
     scene = app.server.scene
     real = {
@@ -443,10 +462,10 @@ def test_an_epsilon_change_sends_only_the_grippers(unchanged_server):
         setattr(scene, name, recorded(name, fn))
     try:
         for eps in (0.8, 0.5, 0.7):
-            app.eps.value = eps  # the callback a browser's change fires
-            assert app.n_grippers_drawn == len(session.detections)
+            app.panels.detection.eps.value = eps  # the callback a browser's change fires
+            assert app.grasps.grippers.count == len(session.detections)
     finally:
         for name, fn in real.items():
             setattr(scene, name, fn)
-        app.eps.value = 0.5  # as the other tests find it
+        app.panels.detection.eps.value = 0.5  # as the other tests find it
     assert sent == []

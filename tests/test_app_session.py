@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from app.session import MAX_ATTEMPTS, AppError, Session
+from app.texts import status_text
 from vgn.benchmark import ROUND_ENDS
 from vgn.grasp import SCHEMA_PATH
 from vgn.observation import Observation, save_observation
@@ -154,19 +155,19 @@ def test_clutter_removal_step_and_rounds(make_session):
     seen = []
     m = session.run_rounds(1, progress=lambda d, n, m: seen.append((d, n)))
     assert seen == [(1, 1)] and m["rounds"] == 1
-    assert sum(m["round_ends"].values()) == 1 and set(m["round_ends"]) == set(ROUND_ENDS)
+    assert sum(v["rounds"] for v in m["round_ends"].values()) == 1 and set(m["round_ends"]) == set(ROUND_ENDS)
     # the rate is the round's attempts', which the session lists after the steps' ones
     played = list(session.attempts)[n:]
     assert m["attempts"] == len(played) > 0
     assert m["success_rate"] == 100 * sum(a.success for a in played) / len(played)
     # and this seeded round's (seed 11, the session's): its 4 blocks, each removed at the first try
-    assert (m["attempts"], m["success_rate"], m["percent_cleared"], m["round_ends"]["cleared"]) == (
+    assert (m["attempts"], m["success_rate"], m["percent_cleared"], m["round_ends"]["cleared"]["rounds"]) == (
         4,
         100.0,
         100.0,
         1,
     )
-    assert session.filter_attempts(outcome="all") == list(range(len(session.attempts)))
+    assert session.runs.filter(outcome="all") == list(range(len(session.attempts)))
 
 
 def test_failure_inspection_opens_an_attempt(make_session):
@@ -238,7 +239,7 @@ def test_benchmark_run_directory(make_session, good_ckpt, tmp_path):
         print_table=False,
     )
     n = session.load_run(out)
-    assert n == len(session.attempts) > 0 and session.run_summary["rounds"] == 1
+    assert n == len(session.attempts) > 0 and session.runs.summary["rounds"] == 1
     a = session.open_attempt(0)
     assert session.selected is not None
     # the attempt's own detections (its payload), with the executed grasp among them
@@ -252,7 +253,7 @@ def test_no_checkpoint_runs_without_detection(tmp_path):
     s = Session(checkpoints=[tmp_path / "missing.pt"], n_objects=2)
     assert s.net is None and s.checkpoint_error is not None and "not found" in s.checkpoint_error
     s.new_scene(seed=1)
-    assert len(s.detections) == 0 and "No checkpoint" in s.status_markdown()
+    assert len(s.detections) == 0 and "No checkpoint" in status_text(s)
     s.close()
 
 
@@ -277,10 +278,10 @@ def test_collision_check_and_planner_in_the_app(tmp_path):
     s = Session(scene="pile", objects="blocks", n_objects=4, seed=11)  # no checkpoint at all
     try:
         s.new_scene(seed=11)
-        assert len(s.detections) == 0 and "No checkpoint" in s.status_markdown()
+        assert len(s.detections) == 0 and "No checkpoint" in status_text(s)
         s.set_planner("antipodal")
         assert len(s.detections) > 0 and s.detections.params["planner"] == "antipodal"
-        assert "antipodal" in s.status_markdown()
+        assert "antipodal" in status_text(s)
         assert s.execute(0, record=False).reason in ("success", *FAILURE_REASONS)
         summary = s.run_rounds(1, seed=5)
         assert summary["rounds"] == 1 and summary["attempts"] >= 1
@@ -303,7 +304,7 @@ def test_rejected_grasps_are_kept_and_exported(good_ckpt):
         doc = json.loads(s.export_grasps())
         jsonschema.validate(doc, json.loads(SCHEMA_PATH.read_text()))
         assert len(doc["rejected"]) == len(rejected) and doc["detection"]["collision"] == "reject"
-        assert str(len(rejected)) + " grasp" in s.status_markdown()
+        assert str(len(rejected)) + " grasp" in status_text(s)
         s.set_params(collision="rank")
         assert len(s.detections) == len(every) and not s.detections.rejected
         flagged = [g.collision is not None for g in s.detections]
@@ -318,10 +319,10 @@ def test_two_checkpoints_on_the_same_scan(good_ckpt, random_ckpt):
         s.new_scene(seed=13)
         s.set_params(threshold=0.5)
         s.set_compare_checkpoint(random_ckpt)
-        assert s.compare_checkpoint == random_ckpt
-        assert s.compare_detections.params == s.detections.params  # the same settings
+        assert s.detection.compare_checkpoint == random_ckpt
+        assert s.detection.compare_detections.params == s.detections.params  # the same settings
         c = s.comparison()
-        assert c["a"] == len(s.detections) and c["b"] == len(s.compare_detections)
+        assert c["a"] == len(s.detections) and c["b"] == len(s.detection.compare_detections)
         assert c["both"] + len(c["only_a"]) == c["a"] and c["both"] + len(c["only_b"]) == c["b"]
         # the same checkpoint twice agrees with itself on every grasp
         s.set_compare_checkpoint(good_ckpt)
@@ -329,15 +330,15 @@ def test_two_checkpoints_on_the_same_scan(good_ckpt, random_ckpt):
         assert c["a"] == c["b"] == c["both"] and not c["only_a"] and not c["only_b"]
         # the settings follow: a higher threshold for both
         s.set_params(threshold=0.95)
-        assert s.compare_detections.params["threshold"] == 0.95
-        assert len(s.compare_detections) == len(s.detections)
+        assert s.detection.compare_detections.params["threshold"] == 0.95
+        assert len(s.detection.compare_detections) == len(s.detections)
         s.scan()  # a new scan: both detect again
         assert s.comparison()["a"] == s.comparison()["b"]
         with pytest.raises(AppError, match="not a checkpoint|checkpoint"):
             s.set_compare_checkpoint(__file__)
-        assert s.compare_checkpoint == good_ckpt  # a bad file leaves the comparison as it was
+        assert s.detection.compare_checkpoint == good_ckpt  # a bad file leaves the comparison as it was
         s.set_compare_checkpoint(None)
-        assert s.compare_detector is None and len(s.compare_detections) == 0
+        assert s.detection.compare_detector is None and len(s.detection.compare_detections) == 0
     finally:
         s.close()
 
@@ -361,23 +362,25 @@ def test_two_benchmark_runs_side_by_side(tmp_path, good_ckpt):
             s.compare_with_run(tmp_path / "b")
         s.load_run(tmp_path / "a")
         c = s.compare_with_run(tmp_path / "b")
-        assert c["compared"] >= 2  # at least each round's first attempt starts from the same scene
-        for r, k, i, reason_a, reason_b in c["differ"]:
+        assert c.compared >= 2  # at least each round's first attempt starts from the same scene
+        for r, k, i, reason_a, reason_b in (
+            (d.round, d.attempt, d.index, d.reason, d.other_reason) for d in c.differ
+        ):
             assert s.attempts[i].round == r and s.attempts[i].attempt == k and reason_a != reason_b
-        assert s.filter_attempts(outcome="differs") == [d[2] for d in c["differ"]]
+        assert s.runs.filter(outcome="differs") == [d.index for d in c.differ]
         with pytest.raises(AppError, match="seed"):
             s.compare_with_run(tmp_path / "c")
         # what the hand touched on the approach: every attempt touched nothing, or the table or an object
-        every = set(s.filter_attempts())
-        nothing = set(s.filter_attempts(touched="nothing"))
-        touched = set(s.filter_attempts(touched="table")) | set(s.filter_attempts(touched="object"))
+        every = set(s.runs.filter())
+        nothing = set(s.runs.filter(touched="nothing"))
+        touched = set(s.runs.filter(touched="table")) | set(s.runs.filter(touched="object"))
         assert nothing | touched == every and not nothing & touched
-        for i in s.filter_attempts(touched="table"):
+        for i in s.runs.filter(touched="table"):
             contacts = s.attempts[i].contacts
             assert contacts is not None and any(
                 c["body"] == "table" and c["phase"] in ("pregrasp", "approach") for c in contacts
             )
         s.load_run(tmp_path / "a")  # a new run to browse: no comparison
-        assert s.run_comparison is None and s.filter_attempts(outcome="differs") == []
+        assert s.runs.comparison is None and s.runs.filter(outcome="differs") == []
     finally:
         s.close()

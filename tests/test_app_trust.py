@@ -8,8 +8,8 @@ import shutil
 import numpy as np
 import pytest
 
-from app.gui import rounds_text, run_text
 from app.session import AppError, Session
+from app.texts import rounds_text, run_text, status_text
 from vgn.cli import main as vgn_main
 from vgn.observation import Observation, ObservationError, load_observation, save_observation
 from vgn.paths import SCENES_DIR
@@ -33,9 +33,9 @@ def snapshot(s):
         "uids": list(s.sim.objects),
         "detections": [(g.pose.translation.tolist(), g.quality) for g in s.detections],
         "attempts": len(s.attempts),
-        "round_stats": dict(s.round_stats),
-        "outcomes": dict(s.outcomes),
-        "status": s.status_markdown(),
+        "round_stats": dict(s.rounds.stats),
+        "outcomes": dict(s.rounds.outcomes),
+        "status": status_text(s),
         "mode": s.mode,
     }
 
@@ -169,7 +169,7 @@ def test_the_exported_grasps_rebuild_the_scene_they_were_detected_on(session):
     scene = json.loads(session.export_scene())
     assert grasps["scene"]["format"] == "vgn-scene"
     # the status names the scene that is shown: its own seed, the seed both files hold
-    assert f"seed {scene['seed']}" in session.status_markdown()
+    assert f"seed {scene['seed']}" in status_text(session)
     assert grasps["scene"]["seed"] == scene["seed"]
     rebuilt = []
     for doc in (grasps["scene"], scene):
@@ -210,8 +210,8 @@ def test_undo_puts_the_counters_back(session):
 def test_the_rounds_summary_stays_in_the_panel(session):
     m = session.run_rounds(1)
     assert session.rounds_summary == m
-    text = rounds_text(session.rounds_summary, session.round_stats, session.sim.num_objects)
-    assert f"success {m['success_rate']:.1f} %" in text and "1 rounds" in text
+    text = rounds_text(session.rounds_summary, session.rounds.stats, session.sim.num_objects)
+    assert f"success {m['success_rate']:.1f} %" in text and "1 round," in text
     assert "None" not in text
 
 
@@ -274,17 +274,17 @@ def test_the_failure_browser_says_which_run_it_shows(session, good_ckpt):
         print_table=False,
     )
     n = session.load_run(out)
-    text = run_text(session.run_dir, session.run_summary, len(session.attempts))
+    text = run_text(session.runs.run_dir, session.runs.summary, len(session.attempts))
     assert str(out) in text and f"({n} attempts" in text and "1 rounds of pile / blocks, seed 6" in text
     (out / "summary.json").write_text("{not json")
     with pytest.raises(AppError, match="summary.json"):
         session.load_run(out)
-    assert session.run_dir == out and len(session.attempts) == n  # the run shown stays
+    assert session.runs.run_dir == out and len(session.attempts) == n  # the run shown stays
     session.new_scene(seed=23)
     session.select(0)
     session.execute()  # an attempt of this session: the browser shows this session's again
-    assert session.run_dir is None and len(session.attempts) == 1
-    assert run_text(session.run_dir, session.run_summary, 1) == "Browsing this session's attempts (1)."
+    assert session.runs.run_dir is None and len(session.attempts) == 1
+    assert run_text(session.runs.run_dir, session.runs.summary, 1) == "Browsing this session's attempts (1)."
 
 
 def test_runs_of_rounds_do_not_repeat_and_a_seed_replays_one(session):
@@ -332,13 +332,13 @@ def test_sliders_while_rounds_run_never_fail_a_redraw(good_ckpt):
         worker.start()
         k = 0
         while worker.is_alive():
-            app.eps.value = (0.6, 0.7, 0.8)[k % 3]  # the callback a browser's change fires
-            app.sigma.value = (1.0, 1.5)[k % 2]
+            app.panels.detection.eps.value = (0.6, 0.7, 0.8)[k % 3]  # the callback a browser's change fires
+            app.panels.detection.sigma.value = (1.0, 1.5)[k % 2]
             k += 1
         worker.join()
         assert k > 20  # the sliders moved all along the rounds
         assert errors == [] and failures == []
-        assert app.n_grippers_drawn == len(s.detections)
+        assert app.grasps.grippers.count == len(s.detections)
     finally:
         server.stop()
         s.close()
@@ -378,8 +378,8 @@ def test_a_slider_does_not_read_the_simulator_while_the_worker_holds_it(good_ckp
         held.wait(30)
         try:
             for eps in (0.6, 0.8, 0.7):
-                app.eps.value = eps
-                assert app.n_grippers_drawn == len(s.detections)  # the rest of the page follows
+                app.panels.detection.eps.value = eps
+                assert app.grasps.grippers.count == len(s.detections)  # the rest of the page follows
         finally:
             done.set()
             t.join()

@@ -259,6 +259,7 @@ def test_a_round_detects_with_the_settings_its_configuration_holds(tmp_path, goo
     assert rd.attempts, "seed 3's first round has a grasp above 0.97"
     for a in rd.attempts:
         assert a.grasp.quality >= 0.97
+        assert a.payload is not None  # a round keeps its attempts' payloads in memory
         det = a.payload.detections
         assert len(det) <= 3 and all(g.quality >= 0.97 for g in det)
     assert detector.params.nms_size == 2 and detector.params.top_k == 3
