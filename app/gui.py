@@ -222,7 +222,9 @@ class GraspApp:
         self.panels.failures.attempt_info.content = attempt_text(a)
 
     def replay_attempt(self) -> None:
-        self.replay(self.session.replay_attempt(self.panels.failures.chosen()))
+        rep = self.session.replay_attempt(self.panels.failures.chosen())
+        self.panels.failures.attempt_info.content = attempt_text(rep.attempt, rep)
+        self.replay(rep.result)
 
     def _download(self, ev: Any, name: str, fn: Any) -> None:
         data = self.worker.guard(fn, title="Export")
@@ -289,7 +291,7 @@ class GraspApp:
     def _draw_quality(self) -> None:
         s, panel = self.session, self.panels.detection
         d = s.detection.detector if s.planner == "vgn" else None
-        q = None if d is None or d.volumes is None else d.processed_quality
+        q = None if d is None or d.volumes is None or s.view.grid is None else d.processed_quality
         qv = panel.quality()
         panel.btn_slice_here.disabled = s.selected is None
         set_content(
@@ -328,7 +330,7 @@ class GraspApp:
         p.grasps.show(
             [grasp_label(i, g) for i, g in enumerate(det)], s.selected, grasp_text(s.selected, det, view)
         )
-        p.execute.show(outcome_text(s.last_result, s.explained),
+        p.execute.show(outcome_text(s.last_result, s.explained, s.replayed),
                        can_execute=not busy and s.can_execute and s.selected is not None, can_undo=not busy and s.can_undo)  # fmt: skip
         p.rounds.show(rounds_text(s.rounds_summary, s.rounds.stats, s.sim.num_objects if s.sim else 0),
                       can_step=not busy and s.can_execute, running=s.busy == "rounds")  # fmt: skip

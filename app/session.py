@@ -36,7 +36,8 @@ from vgn.detection import DetectionParams, Detector
 from vgn.grasp import Detections, Grasp, detections_to_dict
 from vgn.network import CheckpointError, ConvNet, load_network
 from vgn.paths import SCENES_DIR
-from vgn.sim.execution import ExecutionResult, execute_grasp
+from vgn.replay import Replay, execute_recorded
+from vgn.sim.execution import ExecutionResult
 from vgn.sim.objects import ObjectSetError, get_object_set
 from vgn.sim.scene import SCENE_KINDS, ClutterSim
 from vgn.sim.scene_file import SceneError, validate_scene
@@ -90,6 +91,8 @@ class Session:
         #: the attempt whose explanation (contacts, finger gap) the page shows: the last one
         #: executed here, or the one opened from the failure browser; None on a new scene
         self.explained: Attempt | None = None
+        #: the last replay of a recorded attempt, while its result is the one shown
+        self.replayed: Replay | None = None
         self.view = View()
         self.sim: ClutterSim | None = None
         self.kind, self.objects_name, self.n_objects, self.seed = scene, str(objects), n_objects, seed
@@ -211,6 +214,17 @@ class Session:
             raise AppError(f"{name}: {exc}") from None
         return self._install(sim, objects)
 
+    def _objects_of(self, scene: dict[str, Any]) -> str:
+        """The object set a scene document names when it loads here (an attempt of a run on
+        another set is labelled with that set), else the session's."""
+        name = scene.get("object_set")
+        if isinstance(name, str):
+            try:
+                return get_object_set(name).name
+            except ObjectSetError:
+                pass
+        return self.objects_name
+
     def _require_sim(self, what: str) -> ClutterSim:
         if self.sim is None or self.mode != "sim":
             raise AppError(f"{what} needs a simulated scene")
@@ -221,7 +235,7 @@ class Session:
         frames it, nothing on it is explained or can be undone, and its round begins."""
         self.scene_serial += 1
         self.mode = mode
-        self.explained, self.last_result, self._undo = None, None, None
+        self.explained, self.last_result, self._undo, self.replayed = None, None, None, None
         self.rounds.start(self.sim.num_objects if mode == "sim" and self.sim else 0)
 
     def new_scene(
@@ -371,10 +385,10 @@ class Session:
         sim = self._require_sim("executing a grasp")
         before = self.state_before_execute = sim.get_state()
         t = time.perf_counter()
-        res = execute_grasp(sim, self.detections[index], allow_contact=True, remove=True, record=record)
+        res = execute_recorded(sim, before, self.detections[index], record=record)
         exec_ms = (time.perf_counter() - t) * 1000
         self._undo = _Undo(before, self.rounds.copy(), self.detection.rng_seed)
-        self.last_result = res
+        self.last_result, self.replayed = res, None
         self.rounds.record(res.success, res.reason)
         assert self.view.grid is not None  # a simulated scene is scanned when it is made
         cams = np.stack([e.as_matrix() for e in self.view.extrinsics])
@@ -411,7 +425,7 @@ class Session:
             if undo.attempt is not None:
                 self.runs.drop_last(undo.attempt)
             self._undo = None
-            self.last_result, self.explained = None, None
+            self.last_result, self.explained, self.replayed = None, None, None
             self.detection.rng_seed = undo.detect_seed - 1  # the scan counts it up again: the same grasps
             self.scan()
 
@@ -472,12 +486,23 @@ class Session:
                 self.detection.antipodal if self.planner == "antipodal" else Detector(self.net, self.params)
             )
             self.rounds_seed = cfg.seed + 1
+            self.explained, self.last_result, self._undo, self.replayed = None, None, None, None
+
+        def attempted(a: Attempt) -> None:
+            # the scene has moved on unscanned: nothing shown may belong to an earlier scan
+            with self.lock:
+                self.view = View(size=sim.size, source=f"{a.where} of the rounds (not scanned)")
+                self.detection.detect(None)
+                self.explained = a
+            if on_attempt is not None:
+                on_attempt(a)
+
         records: list[RoundRecord] = []
         for r in range(n):
             if stop is not None and stop.is_set():
                 break
             with self.sim_lock:
-                rd = run_round(sim, planner, cfg, r, on_attempt=on_attempt)
+                rd = run_round(sim, planner, cfg, r, on_attempt=attempted)
             with self.lock:
                 for a in rd.attempts:
                     self.runs.add(a)
@@ -488,6 +513,7 @@ class Session:
                 progress(r + 1, n, summarize(records))
         with self._both():
             self.rounds_summary = summarize(records) | {"seed": cfg.seed}
+            self.explained = None
             self.scan()
         return self.rounds_summary
 
@@ -513,7 +539,9 @@ class Session:
                 payload = a.load_payload()
             except (SceneError, AttemptError) as exc:
                 raise AppError(f"attempt {i}: {exc}") from None
-            self._set_scene(a.scene.get("kind", self.kind), self.objects_name, a.scene, name=f"attempt {i}")
+            self._set_scene(
+                a.scene.get("kind", self.kind), self._objects_of(a.scene), a.scene, name=f"attempt {i}"
+            )
             self._begin_scene("sim")
             self.scan()  # TSDF and volumes of the restored scene
             self.detection.show(payload.detections if payload is not None else self.detections, a.grasp)
@@ -521,12 +549,19 @@ class Session:
             self.explained = a
             return a
 
-    def replay_attempt(self, i: int) -> ExecutionResult:
-        """Re-simulate attempt ``i``'s executed grasp from its saved scene, with motion."""
+    def replay_attempt(self, i: int) -> Replay:
+        """Run attempt ``i`` again from its record, with motion (:mod:`vgn.replay`): its scene
+        and grasp as recorded. The replay is not a new attempt (the attempts and the counts
+        stay as they were); :attr:`replayed` says whether it reproduced the record. The scene
+        goes on as the replay left it; undo returns to the attempt's scene."""
         with self._both():
-            self.open_attempt(i)
-            assert self.selected is not None  # open_attempt selects the executed grasp
-            return self._execute(self.selected, record=True)
+            a = self.open_attempt(i)
+            sim = self._require_sim("replaying an attempt")
+            rep = Replay(a, execute_recorded(sim, a.scene, a.grasp, record=True))
+            self._undo = _Undo(a.scene, self.rounds.copy(), self.detection.rng_seed)
+            self.last_result, self.replayed, self.explained = rep.result, rep, rep.as_attempt()
+            self.scan()
+            return rep
 
     # export --------------------------------------------------------------------------------------------
     def export_grasps(self) -> bytes:

@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     from app.runs import BrowsedComparison
     from app.session import Session
     from app.views import GraspColoring
+    from vgn.replay import Replay
 
 __all__ = [
     "status_text",
@@ -176,14 +177,19 @@ def rejected_text(g: Grasp) -> str:
     )
 
 
-def outcome_text(result: ExecutionResult | None, explained: Attempt | None) -> str:
-    """The Execute tab's text: the last execution's outcome and why."""
+def outcome_text(
+    result: ExecutionResult | None, explained: Attempt | None, replayed: Replay | None = None
+) -> str:
+    """The Execute tab's text: the last execution's outcome and why; for a replay of a
+    recorded attempt, first whether it reproduced the record."""
     if result is None:
         return "No grasp executed on this scene yet."
     colour = "green" if result.success else "red"
     why = explained.explain() if explained is not None else []
+    head = "" if replayed is None else f"Replay of {replayed.attempt.where}. {replayed.describe()}  \n"
     return (
-        f"<span style='color:{colour}'>**{result.reason}**</span> · width {1000 * result.width:.1f} mm"
+        head
+        + f"<span style='color:{colour}'>**{result.reason}**</span> · width {1000 * result.width:.1f} mm"
         + (f" · removed `{result.removed}`" if result.removed else "")
         + "".join(f"  \n{line}" for line in why)
         + (
@@ -194,13 +200,14 @@ def outcome_text(result: ExecutionResult | None, explained: Attempt | None) -> s
     )
 
 
-def attempt_text(a: Attempt) -> str:
-    """An attempt opened in the Failures tab."""
-    return (
-        f"{a.describe()}  \n"
-        + "".join(f"{line}  \n" for line in a.explain())
-        + "The executed grasp is selected (magenta); the contacts are drawn where they were."
+def attempt_text(a: Attempt, replayed: Replay | None = None) -> str:
+    """An attempt opened in the Failures tab (as recorded), and what its replay gave."""
+    last = (
+        "The executed grasp is selected (magenta); the contacts are drawn where they were."
+        if replayed is None
+        else f"**{replayed.describe()}** The Execute tab shows the replay; the contacts drawn are the replay's."
     )
+    return f"{a.describe()}  \n" + "".join(f"{line}  \n" for line in a.explain()) + last
 
 
 def reasons_text(attempts: Sequence[Attempt]) -> str:

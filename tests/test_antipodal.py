@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import unchecked
+from conftest import SHIPPED, unchecked
 
 from vgn.antipodal import AntipodalParams, AntipodalPlanner
 from vgn.benchmark import BenchmarkConfig, run_benchmark
@@ -51,7 +51,7 @@ def test_benchmark_runs_the_antipodal_planner_without_a_checkpoint(tmp_path):
     assert s["attempts"] >= 1
     lines = [json.loads(x) for x in (tmp_path / "anti" / "attempts.jsonl").read_text().splitlines()]
     assert len(lines) == s["attempts"]
-    with pytest.raises(ConfigError, match="needs a checkpoint"):
-        BenchmarkConfig(out=str(tmp_path / "x"), planner="vgn")
+    # the vgn planner without a checkpoint takes the shipped one, as the app does
+    assert BenchmarkConfig(out=str(tmp_path / "x"), planner="vgn").checkpoint == str(SHIPPED)
     with pytest.raises(ConfigError, match="planner"):
         BenchmarkConfig(out=str(tmp_path / "x"), planner=unchecked("gpd"))

@@ -374,6 +374,25 @@ def test_failures_tab_counts_and_describes_attempts(page, restored_server):
     page.wait_for_function("() => document.body.innerText.includes('after smoothing')", timeout=30000)
 
 
+def test_rounds_leave_no_earlier_contacts_or_grippers(page, restored_server):
+    """After a step's contacts are drawn, a run of rounds draws only the scene it leaves:
+    the earlier contacts are gone and the grippers are the final scan's (issue 29, item 2)."""
+    _, session, app = restored_server
+    best = max(range(len(session.detections)), key=lambda k: session.detections[k].quality)
+    session.select(best)
+    app.run_long("execute", session.execute).result(timeout=120)
+    app.close_motion()
+    wait_for(lambda: has_node(page, "/contacts/points"), what="the step's contacts in the page")
+    page.get_by_role("tab", name="Clutter removal").click()
+    app.panels.rounds.n_rounds.value = 1
+    page.get_by_role("button", name="Run rounds").click()
+    page.wait_for_function("() => document.body.innerText.includes('Rounds done')", timeout=180000)
+    wait_for(lambda: session.busy is None, timeout=120, what="the rounds to finish")
+    assert session.explained is None
+    wait_for(lambda: not has_node(page, "/contacts/points"), what="the earlier contacts removed")
+    wait_for(lambda: app.grasps.grippers.count == len(session.detections), what="the final scan's grippers")
+
+
 def test_export_downloads_valid_json(page, unchanged_server):
     page.get_by_role("tab", name="Export").click()
     with page.expect_download(timeout=30000) as dl:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from app.session import MAX_ATTEMPTS, AppError, Session
-from app.texts import status_text
+from app.texts import attempt_text, outcome_text, status_text
 from vgn.benchmark import ROUND_ENDS
 from vgn.grasp import SCHEMA_PATH
 from vgn.observation import Observation, save_observation
@@ -170,6 +170,27 @@ def test_clutter_removal_step_and_rounds(make_session):
     assert session.runs.filter(outcome="all") == list(range(len(session.attempts)))
 
 
+def test_rounds_show_only_what_belongs_to_the_scene(make_session):
+    """While rounds run, each attempt leaves a scene nobody scanned: no grasps, volumes or scan
+    of an earlier scene are shown with it, and no earlier step's contacts after the run."""
+    session = make_session(13)
+    session.select(0)
+    session.execute()
+    assert session.explained is not None and len(session.detections) > 0
+    seen = []
+
+    def on_attempt(a):
+        seen.append((a, len(session.detections), session.view.grid, session.explained))
+
+    session.run_rounds(2, seed=7, on_attempt=on_attempt)
+    assert seen
+    for a, n_grasps, grid, explained in seen:
+        assert n_grasps == 0 and grid is None and explained is a
+    assert session.explained is None and session.last_result is None
+    # afterwards the scene is scanned again: the grasps are the final scene's
+    assert same_scene(session.view.scene, session.sim.get_state())
+
+
 def test_failure_inspection_opens_an_attempt(make_session):
     session = make_session(12)
     session.select(0)
@@ -179,8 +200,16 @@ def test_failure_inspection_opens_an_attempt(make_session):
     assert session.selected is not None
     g = session.detections[session.selected]
     np.testing.assert_allclose(g.pose.translation, a.grasp.pose.translation, atol=1e-6)
-    res = session.replay_attempt(i)
-    assert res.reason == a.reason  # re-simulating the saved scene gives the same outcome
+    n, counts = len(session.attempts), session.rounds.copy()
+    rep = session.replay_attempt(i)
+    # the record alone replays it: the same outcome and finger gap, and no new attempt
+    assert rep.reproduced and rep.result.reason == a.reason and rep.result.close_width == a.close_width
+    assert len(session.attempts) == n and session.rounds.stats == counts.stats
+    assert session.replayed is rep and session.last_result is rep.result
+    assert "reproduced the record" in outcome_text(session.last_result, session.explained, session.replayed)
+    assert "reproduced the record" in attempt_text(a, rep)
+    session.reset_scene()  # undo returns to the attempt's scene
+    assert same_scene(session.sim.get_state(), a.scene) and session.replayed is None
 
 
 def test_bad_inputs_leave_the_state_alone(session, tmp_path):
@@ -232,6 +261,7 @@ def test_benchmark_run_directory(make_session, good_ckpt, tmp_path):
             out=str(out),
             rounds=1,
             seed=5,
+            objects="everyday/test",  # not the session's set (blocks)
             objects_per_round=3,
             threshold=0.5,
             progress=False,
@@ -242,6 +272,7 @@ def test_benchmark_run_directory(make_session, good_ckpt, tmp_path):
     assert n == len(session.attempts) > 0 and session.runs.summary["rounds"] == 1
     a = session.open_attempt(0)
     assert session.selected is not None
+    assert "Scene: pile / everyday/test, seed" in status_text(session)  # the run's set, not the session's
     # the attempt's own detections (its payload), with the executed grasp among them
     assert len(session.detections) == a.n_detections
     np.testing.assert_allclose(

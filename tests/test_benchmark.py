@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from conftest import load_bench, unchecked
 
-from vgn.attempts import AttemptError, load_attempts
+from vgn.attempts import RECORD_VERSION, AttemptError, load_attempts
 from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, run_benchmark
 from vgn.errors import ConfigError
 from vgn.network import CheckpointError
@@ -57,10 +57,11 @@ def test_toy_benchmark_output_and_determinism(tmp_path, good_ckpt):
     # the rates are the records': the attempts' successes, the rounds' objects removed
     assert s1["success_rate"] == 100 * sum(a.success for a in recs) / len(recs)
     assert s1["percent_cleared"] == 100 * sum(r["removed"] for r in rounds) / sum(r["placed"] for r in rounds)
-    # and this seeded run's: 6 of 7 attempts succeed (a collision on the approach in round 1),
-    # and the 3 blocks of each round are all removed
-    assert (s1["successes"], s1["attempts"], s1["objects_removed"], s1["objects_placed"]) == (6, 7, 6, 6)
-    assert s1["success_rate"] == pytest.approx(600 / 7) and s1["percent_cleared"] == 100.0
+    # and this seeded run's: each of the 3 blocks of each round is removed at the first try
+    # (record version 2, executed from the simulator as the scan left it, had a collision on
+    # the approach in round 1: 6 of 7)
+    assert (s1["successes"], s1["attempts"], s1["objects_removed"], s1["objects_placed"]) == (6, 6, 6, 6)
+    assert s1["success_rate"] == 100.0 and s1["percent_cleared"] == 100.0
     # each round says why it ended, consistently with its attempts, and the summary counts them
     for rd in rounds:
         tried = [a.success for a in recs if a.round == rd["round"]]
@@ -212,17 +213,19 @@ def test_gate_toy_run_reports_and_resumes(tmp_path, vgn_data, reference_ckpt, go
 
 
 def test_attempt_records_keep_the_deciding_contacts(tmp_path, good_ckpt):
-    """Record version 2: each attempt keeps the hand's contacts at the moments that decided it
+    """Since record version 2 each attempt keeps the hand's contacts at the moments that decided it
     and the finger gap at the close; a version 1 line (no contacts) still reads."""
     from vgn.attempts import Attempt
 
     run_benchmark(cfg(tmp_path / "run", good_ckpt), print_table=False)
     lines = [json.loads(x) for x in (tmp_path / "run" / "attempts.jsonl").read_text().splitlines()]
-    assert lines and all(x["record_version"] == 2 and isinstance(x["contacts"], list) for x in lines)
+    assert lines and all(
+        x["record_version"] == RECORD_VERSION == 3 and isinstance(x["contacts"], list) for x in lines
+    )
     attempts = load_attempts(tmp_path / "run")
     for a in attempts:
         assert a.close_width is not None and 0.0 <= a.close_width <= 0.081
-        assert a.contacts is not None  # a version 2 record has its contacts
+        assert a.contacts is not None  # a record of version 2 or later has its contacts
         phases = {c["phase"] for c in a.contacts}
         if a.success:  # it held something after the lift, and the fingers closed on it
             assert "lift" in phases and "close" in phases

@@ -195,3 +195,40 @@ def test_cli_takes_the_detection_settings():
     assert cfg.detection_params().floor is None
     with pytest.raises(SystemExit):
         p.parse_args(base + ["--collision", "maybe"])
+
+
+def test_record_with_an_object_whose_mesh_is_missing_gives_one_line(tmp_path, capsys):
+    """An object folder whose URDF names a mesh that is not there: one line naming the file, exit 2, nothing written."""
+    objs = tmp_path / "objs"
+    objs.mkdir()
+    (objs / "ghost.urdf").write_text(
+        '<?xml version="1.0"?><robot name="ghost"><link name="base"><inertial><mass value="0.1"/>'
+        '<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial>'
+        '<collision><geometry><mesh filename="gone.obj"/></geometry></collision></link></robot>'
+    )
+    obs = tmp_path / "obs.npz"
+    assert main(["record", "--out", str(obs), "--objects", str(objs), "--n-objects", "2", "--seed", "1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "vgn record: error: PyBullet cannot load" in err[0] and "ghost.urdf" in err[0]
+    assert not obs.exists() and not obs.with_suffix(".scene.json").exists()
+
+
+def test_benchmark_runs_on_the_shipped_checkpoint_when_none_is_given(tmp_path, good_ckpt):
+    from vgn.network import file_sha256
+
+    out = tmp_path / "run"
+    argv = [
+        "benchmark",
+        "--rounds",
+        "1",
+        "--objects-per-round",
+        "2",
+        "--seed",
+        "2",
+        "--out",
+        str(out),
+        "--no-progress",
+    ]
+    assert main(argv) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["checkpoint_sha256"] == file_sha256(good_ckpt)

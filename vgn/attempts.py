@@ -9,7 +9,9 @@ and ``file``, its npz payload's path relative to the run directory (or None). Si
 version 2 (``record_version``; lines without it are version 1 and still read) also
 ``contacts``, the hand's contacts at the moments that decided the outcome
 (:class:`~vgn.sim.execution.ContactRecord`), and ``close_width``, the finger opening when
-the fingers stopped closing (m).
+the fingers stopped closing (m). Since version 3 the execution started from the world
+rebuilt from ``scene`` with the grasp as recorded, so the record replays exactly
+(:mod:`vgn.replay`).
 
 The payload (:class:`AttemptPayload`, ``attempts/rRRRR_aAA.npz``): ``grid`` (1, 40, 40, 40)
 float16, ``extrinsics`` (n, 4, 4) T_cam_world, the detections as ``positions`` (K, 3),
@@ -47,8 +49,12 @@ __all__ = [
     "RunComparison",
 ]
 
-#: the version of the attempts.jsonl lines written now (1: no contacts, no close_width)
-RECORD_VERSION = 2
+#: the version of the attempts.jsonl lines written now (1: no contacts, no close_width;
+#: 2: the execution started from the simulator as the scan left it, so a replay from the
+#: record may differ; 3: from the world rebuilt from the record's scene, so it replays exactly)
+RECORD_VERSION = 3
+#: the first record version whose attempts a replay reproduces (:mod:`vgn.replay`)
+REPLAYABLE_VERSION = 3
 #: the fields every attempts.jsonl line has
 REQUIRED = ("round", "attempt", "success", "reason", "grasp", "scene")
 
@@ -125,6 +131,7 @@ class Attempt:
     run_dir: Path | None = None
     contacts: list[dict[str, Any]] | None = None  # ContactRecord.to_dict()s; None: not recorded
     close_width: float | None = None
+    record_version: int = RECORD_VERSION
 
     @classmethod
     def from_execution(
@@ -160,13 +167,17 @@ class Attempt:
             close_width=res.close_width,
         )
 
+    @property
+    def where(self) -> str:
+        """ "round R, attempt A" (the app's own attempts: "attempt A")."""
+        return (
+            f"attempt {self.attempt}" if self.round is None else f"round {self.round}, attempt {self.attempt}"
+        )
+
     def describe(self) -> str:
         """One line for a list of attempts: where, the outcome, and what the grasp was (its
         quality, the approach's angle from straight down, the opening, how many grasps the
         scan had, and the collision check's finding when it had one)."""
-        where = (
-            f"attempt {self.attempt}" if self.round is None else f"round {self.round}, attempt {self.attempt}"
-        )
         approach = self.grasp.pose.rotation.as_matrix()[:, 2]
         tilt = float(np.degrees(np.arccos(np.clip(-approach[2], -1.0, 1.0))))
         parts = [
@@ -179,7 +190,7 @@ class Attempt:
             parts.append(f"removed {self.removed}")
         if self.grasp.collision:
             parts.append(f"check: {self.grasp.collision}")
-        return f"{where}: {self.reason} · " + ", ".join(parts)
+        return f"{self.where}: {self.reason} · " + ", ".join(parts)
 
     def explain(self) -> list[str]:
         """Why it ended as it did, from the contacts recorded at the deciding moments (one
@@ -217,7 +228,7 @@ class Attempt:
             "timings_ms": dict(self.timings_ms),
             "scene": self.scene,
             "file": self.file,
-            "record_version": RECORD_VERSION,
+            "record_version": self.record_version,
             "contacts": self.contacts,
             "close_width": self.close_width,
         }
@@ -230,15 +241,8 @@ class Attempt:
         for key in REQUIRED:
             if key not in rec:
                 raise AttemptError(f"{where}: attempt record has no {key!r}")
-        g = rec["grasp"]
         try:
-            vi = g.get("voxel_index")
-            grasp = Grasp(
-                Transform(Rotation.from_quat(g["orientation_xyzw"]), g["position"]),
-                float(g["width"]),
-                float(g.get("quality", 0.0)),
-                tuple(vi) if vi else None,
-            )
+            grasp = Grasp.from_record(rec["grasp"])
         except (AttributeError, KeyError, TypeError, ValueError) as exc:
             raise AttemptError(
                 f"{where}: grasp: expected position, orientation_xyzw and width ({exc})"
@@ -259,6 +263,7 @@ class Attempt:
             run_dir,
             _contacts(rec.get("contacts"), where),
             None if rec.get("close_width") is None else float(rec["close_width"]),
+            int(rec.get("record_version", 1)),
         )
 
     def load_payload(self) -> AttemptPayload | None:

@@ -40,7 +40,9 @@ from vgn.attempts import Attempt, AttemptPayload, attempt_file
 from vgn.detection import DetectionParams, Detector
 from vgn.errors import ConfigError
 from vgn.files import write_atomic
-from vgn.sim.execution import FAILURE_REASONS, Outcome, execute_grasp
+from vgn.paths import DEFAULT_CHECKPOINT
+from vgn.replay import execute_recorded
+from vgn.sim.execution import FAILURE_REASONS, Outcome
 from vgn.sim.objects import get_object_set
 from vgn.sim.scene import SCENE_KINDS, ClutterSim, SceneKind
 from vgn.tsdf import fuse_grid
@@ -79,8 +81,8 @@ class BenchmarkConfig(DetectionParams):
     :class:`~vgn.detection.DetectionParams`).
 
     Attributes:
-        checkpoint: network checkpoint (ours or the original release's); needed by the vgn
-            planner, unused by the antipodal one.
+        checkpoint: network checkpoint (ours or the original release's) of the vgn planner;
+            left out, the shipped checkpoints/vgn_ours.pt; unused by the antipodal planner.
         planner: vgn (the network) or antipodal (the geometric baseline of
             :mod:`vgn.antipodal`, which needs no checkpoint; the detection settings other
             than strategy do not apply to it).
@@ -117,7 +119,7 @@ class BenchmarkConfig(DetectionParams):
         if self.planner not in PLANNERS:
             raise ConfigError(f"unknown planner {self.planner!r}: expected one of {PLANNERS}")
         if self.planner == "vgn" and not self.checkpoint:
-            raise ConfigError("the vgn planner needs a checkpoint (--checkpoint FILE)")
+            object.__setattr__(self, "checkpoint", str(DEFAULT_CHECKPOINT))
         if self.rounds < 1 or self.objects_per_round < 1 or self.views < 1 or self.workers < 1:
             raise ConfigError("rounds, objects_per_round, views and workers must be positive")
         super().__post_init__()
@@ -222,7 +224,7 @@ def run_round(
             end = "no_grasp"
             break
         t = time.perf_counter()
-        res = execute_grasp(sim, det[0], allow_contact=True, remove=True)
+        res = execute_recorded(sim, state, det[0])  # so that the record replays it (vgn.replay)
         t_exec = time.perf_counter() - t
         failures_in_row = 0 if res.success else failures_in_row + 1
         a = len(attempts)

@@ -66,6 +66,24 @@ class Grasp:
             "collision": self.collision,
         }
 
+    @classmethod
+    def from_record(cls, g: dict[str, Any]) -> Grasp:
+        """The grasp of a :meth:`to_dict` written by this project (an attempt record), read
+        back without validation (:func:`detections_from_dict` validates a user's file)."""
+        vi = g.get("voxel_index")
+        return cls(
+            Transform(Rotation.from_quat(g["orientation_xyzw"]), g["position"]),
+            float(g["width"]),
+            float(g.get("quality", 0.0)),
+            tuple(vi) if vi else None,
+            g.get("collision"),
+        )
+
+    def as_recorded(self) -> Grasp:
+        """This grasp as its record reads back (:meth:`to_dict`, then :meth:`from_record`):
+        the pose executed, so that a replay from the record runs the same numbers."""
+        return Grasp.from_record(self.to_dict())
+
 
 @dataclass
 class Detections:

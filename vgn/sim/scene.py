@@ -117,8 +117,14 @@ class ClutterSim:
         return len(self.objects)
 
     def add_object(self, urdf: Path | str, pose: Transform, scale: float) -> SceneObject:
-        """Load an object with its base (centre-of-mass frame) at ``pose`` (no stepping)."""
-        body = self.world.load_urdf(urdf, pose, scale=scale)
+        """Load an object with its base (centre-of-mass frame) at ``pose`` (no stepping); a file
+        PyBullet cannot load raises :class:`SceneError` naming it."""
+        try:
+            body = self.world.load_urdf(urdf, pose, scale=scale)
+        except pybullet.error as exc:
+            raise SceneError(
+                f"PyBullet cannot load {urdf} ({exc}): is a mesh file it names missing, or the URDF malformed?"
+            ) from None
         obj = SceneObject(body.uid, str(urdf), float(scale), Path(urdf).stem)
         self.objects[body.uid] = obj
         return obj
@@ -243,8 +249,19 @@ class ClutterSim:
         and leaves the current scene as it was."""
         objs = validate_scene(state, allowed_dirs=allowed_dirs)
         check_loadable(objs)
+        self._rebuild(objs, state.get("seed"))
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Rebuild the world from a document :meth:`get_state` made in this process (objects
+        already loaded once, so their files are not tried again): a fresh physics world with
+        the table, the parked hand and the objects at rest, in the document's order, exactly
+        as :meth:`set_state` builds it. What is simulated next depends only on the document,
+        so an attempt recorded with its scene document replays the same (:mod:`vgn.replay`)."""
+        self._rebuild(validate_scene(state), state.get("seed"))
+
+    def _rebuild(self, objs: Sequence[PlacedObject], seed: int | None) -> None:
         self.clear()
-        self.seed = state.get("seed")
+        self.seed = seed
         for o in objs:
             self.add_object(o.path, o.pose, o.scale).name = o.name
 
