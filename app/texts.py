@@ -189,7 +189,7 @@ def outcome_text(
     head = "" if replayed is None else f"Replay of {replayed.attempt.where}. {replayed.describe()}  \n"
     return (
         head
-        + f"<span style='color:{colour}'>**{result.reason}**</span> · width {1000 * result.width:.1f} mm"
+        + f"<span style='color:{colour}'>**{result.reason}**</span>"
         + (f" · removed `{result.removed}`" if result.removed else "")
         + "".join(f"  \n{line}" for line in why)
         + (

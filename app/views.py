@@ -8,6 +8,7 @@ Frames and units: the world frame (z up, metres); quality volumes are (N, N, N) 
 
 from __future__ import annotations
 
+import zlib
 from typing import Literal
 
 import numpy as np
@@ -29,6 +30,8 @@ __all__ = [
     "COMPARE",
     "TABLE_COLOR",
     "DEFAULT_OBJECT_COLOR",
+    "OBJECT_COLORS",
+    "object_color",
     "SUCCESS_COLOR",
     "FAILURE_COLOR",
     "CONTACT_COLORS",
@@ -165,12 +168,32 @@ HIGHLIGHT = (255, 0, 255)
 #: grasps the collision check left out (drawn faded), and grasps not executed (by outcome)
 REJECTED = (120, 120, 120)
 #: the second checkpoint's grasps
-COMPARE = (255, 140, 0)
+COMPARE = (235, 100, 0)
 #: the table's colour: lit with the toon material it shows (about 222, 222, 226) as the standard
 #: material's (200, 200, 200) did under the default lights (218-224)
 TABLE_COLOR = (245, 245, 250)
 #: objects whose meshes carry no colour of their own (white) are drawn in this one
 DEFAULT_OBJECT_COLOR = (120, 160, 200)
+#: the objects' colours: muted blues, greys and browns, apart from the grasps' red-to-green
+#: quality map, the rank map's cyans, the selection's magenta and the second checkpoint's orange
+OBJECT_COLORS = (
+    (118, 140, 170),
+    (176, 158, 128),
+    (150, 150, 156),
+    (92, 112, 132),
+    (198, 188, 170),
+    (136, 122, 150),
+    (110, 96, 82),
+    (168, 180, 194),
+)
+
+
+def object_color(name: str) -> tuple[int, int, int]:
+    """The colour an object is drawn in, fixed by its (unique) name, so that it keeps it while
+    the scene changes and in a recorded motion."""
+    return OBJECT_COLORS[zlib.crc32(name.encode()) % len(OBJECT_COLORS)]
+
+
 #: an executed grasp coloured by its outcome
 SUCCESS_COLOR, FAILURE_COLOR = (0, 200, 0), (230, 0, 0)
 #: the recorded contacts, by the phase of the execution they were recorded in

@@ -226,8 +226,8 @@ def main(argv=None) -> int:
         action="append",
         default=[],
         metavar="NAME:FIELD=VALUE[,FIELD=VALUE]",
-        help="a column ours_NAME: the shipped checkpoint with the detection defaults changed so "
-        "(DetectionParams fields, e.g. floor=0.8 or finger_clearance=0.005)",
+        help="columns ours_NAME and reference_NAME: the shipped and the reference checkpoint with "
+        "the detection defaults changed so (DetectionParams fields, e.g. floor=0.8 or finger_clearance=0.005)",
     )
     args = ap.parse_args(argv)
     if not URDFS.is_dir():
@@ -246,6 +246,7 @@ def main(argv=None) -> int:
         "ours_new": (args.checkpoint, {"checkpoint": args.checkpoint}),
         "ours_orig": (args.checkpoint, {"checkpoint": args.checkpoint, **original}),
     }
+    variants: dict[str, dict] = {}
     for spec in args.variant:
         name, _, changes = spec.partition(":")
         try:
@@ -255,9 +256,12 @@ def main(argv=None) -> int:
             print(f"gate: --variant {spec}: expected NAME:FIELD=VALUE[,FIELD=VALUE]", file=sys.stderr)
             return 2
         columns[f"ours_{name}"] = (args.checkpoint, {"checkpoint": args.checkpoint, **settings})
+        variants[name] = settings
     if Path(args.reference).is_file():
         columns["reference_new"] = (args.reference, {"checkpoint": args.reference})
         columns["reference_orig"] = (args.reference, {"checkpoint": args.reference, **original})
+        for name, settings in variants.items():  # the same planner change for the reference
+            columns[f"reference_{name}"] = (args.reference, {"checkpoint": args.reference, **settings})
     else:
         print(f"gate: no reference checkpoint at {args.reference}; no verdict", file=sys.stderr)
     if not args.no_antipodal:
@@ -334,6 +338,22 @@ def main(argv=None) -> int:
             print(
                 f"\nfamily rule {'MET' if ok else 'NOT MET'} ({column} against reference_new, the same planner):"
             )
+            for line in lines:
+                print("  " + line)
+    for name in variants:  # a planner change: ours and the reference both under it
+        ours, ref = f"ours_{name}", f"reference_{name}"
+        if ours in columns and ref in columns and all(groups[g] for g in family):
+            ok, lines = family_verdict({g: runs(ours, g) for g in family}, {g: runs(ref, g) for g in family})
+            print(f"\nfamily rule {'MET' if ok else 'NOT MET'} ({ours} against {ref}, the same planner):")
+            for line in lines:
+                print("  " + line)
+        if ours in columns and "ours_new" in columns and held_out:
+            kept, lines = train_rows_kept(
+                {r[0]: [results[(ours, s, r[0])] for s in args.seeds] for g in ("held-out pile", "held-out packed") for r in groups[g]},
+                {r[0]: [results[("ours_new", s, r[0])] for s in args.seeds] for g in ("held-out pile", "held-out packed") for r in groups[g]},
+                FAMILY_OTHER_SLACK,
+            )  # fmt: skip
+            print(f"\nother held-out rows {'KEPT' if kept else 'NOT KEPT'} ({ours} against ours_new):")
             for line in lines:
                 print("  " + line)
     if "candidate_new" in family_met:

@@ -4,9 +4,15 @@ import numpy as np
 import pytest
 
 from app.views import (
+    COMPARE,
+    FAILURE_COLOR,
+    HIGHLIGHT,
+    OBJECT_COLORS,
+    SUCCESS_COLOR,
     colorbar_html,
     depth_picture,
     framing,
+    object_color,
     quality_colors,
     rank_colors,
     slice_image,
@@ -69,3 +75,23 @@ def test_depth_picture_marks_missing_pixels():
     assert img.shape == (4, 5, 3) and img.dtype == np.uint8
     assert img[0, 0].sum() == 0 and img[1, 1].sum() == 0
     assert img[2, 2].sum() > img[3, 3].sum()  # near is brighter than far
+
+
+def test_object_colours_stay_apart_from_the_grasps_colours():
+    """Objects are drawn in muted colours that none of the grasps' colours come close to (the
+    quality map's reds to greens, the outcome's red and green, the selection's magenta, the
+    second checkpoint's orange, the rank map's cyans), and apart from each other."""
+    grasp_side = np.concatenate(
+        [
+            quality_colors(np.linspace(0, 1, 50)).reshape(-1, 3),
+            rank_colors(20).reshape(-1, 3),
+            np.array([COMPARE, HIGHLIGHT, SUCCESS_COLOR, FAILURE_COLOR]),
+        ]
+    ).astype(float)
+    objs = np.array(OBJECT_COLORS, float)
+    assert np.linalg.norm(objs[:, None] - grasp_side[None], axis=2).min() > 60
+    between = np.linalg.norm(objs[:, None] - objs[None], axis=2)
+    assert between[~np.eye(len(objs), dtype=bool)].min() > 25
+    # fixed by the name: the same object keeps its colour, a second one of its kind may differ
+    assert object_color("block_disc") == object_color("block_disc") in OBJECT_COLORS
+    assert len({object_color(f"block_disc#{k}") for k in range(2, 12)}) > 3

@@ -313,3 +313,43 @@ def test_gate_runs_the_original_familys_held_out_rows(
     assert "family rule " in out and "(ours_new against reference_new, the same planner)" in out
     cfg = json.loads((tmp_path / "ours_new_s3_family_packed" / "summary.json").read_text())["config"]
     assert cfg["objects"] == "original/packed/heldout" and cfg["scene"] == "packed"
+
+
+def test_explanations_agree_with_the_outcome(tmp_path, good_ckpt):
+    """The explanation ends with the rule that decided the outcome, so contacts after the lift
+    beside a failure, or objects left in a cleared round, do not read as a contradiction."""
+    from vgn.attempts import Attempt
+    from vgn.benchmark import format_round_end
+
+    run_benchmark(cfg(tmp_path / "run", good_ckpt), print_table=False)
+    line = json.loads((tmp_path / "run" / "attempts.jsonl").read_text().splitlines()[0])
+    a = Attempt.from_json(line)
+    assert a.success and a.explain()[-1].startswith(
+        f"held: after the lift the fingers still hold `{a.removed}`"
+    )
+    touched = {
+        "phase": "lift",
+        "body": "block_disc",
+        "point": [0.1, 0.1, 0.1],
+        "normal": [0, 0, 1],
+        "force": 1.0,
+    }
+    approach = dict(touched, phase="approach")
+    failed = Attempt.from_json(
+        dict(line, success=False, reason="collision_approach", removed=None, contacts=[approach, touched])
+    )
+    why = failed.explain()
+    assert "after the lift: the hand touched block_disc (1 point)" in why
+    assert why[-1] == (
+        "not held: after the lift the hand still touches something, but the fingers closed to 10 % of the "
+        "opening or less, so nothing is between them; collision_approach: the hand hit something on the way "
+        "in, stopped there and closed"
+    )
+    slipped = Attempt.from_json(dict(line, success=False, reason="slipped", removed=None, contacts=[]))
+    assert slipped.explain()[-1].startswith("not held: after the lift the hand touches nothing; slipped:")
+    assert format_round_end("cleared", {"rounds": 5, "objects_left": 2}) == (
+        "cleared (no object left): 5 rounds, 2 objects pushed out of the workspace, not grasped"
+    )
+    assert format_round_end("two_failures", {"rounds": 1, "objects_left": 3}).endswith(
+        "1 round, 3 objects left"
+    )

@@ -110,6 +110,24 @@ def test_scene_json_round_trip(tmp_path, kind, make_sim):
     np.testing.assert_allclose(d1, d2, atol=1e-5)
 
 
+def test_objects_of_the_same_file_have_names_of_their_own(make_sim):
+    """Two block_discs are block_disc and block_disc#2, in the scene, its document and its
+    records, and a scene loaded again keeps them apart (an older document's too)."""
+    sim = make_sim("pile", "blocks", egl=False)
+    urdf = "scenes/blocks/block_disc.urdf"
+    a = sim.add_object(urdf, Transform(Rotation.identity(), [0.1, 0.1, 0.1]), 1.0)
+    b = sim.add_object(urdf, Transform(Rotation.identity(), [0.2, 0.2, 0.1]), 1.0)
+    c = sim.add_object(urdf, Transform(Rotation.identity(), [0.15, 0.2, 0.1]), 1.0)
+    assert (a.name, b.name, c.name) == ("block_disc", "block_disc#2", "block_disc#3")
+    doc = sim.get_state()
+    assert [o["name"] for o in doc["objects"]] == ["block_disc", "block_disc#2", "block_disc#3"]
+    sim.restore(doc)
+    assert [o.name for o in sim.objects.values()] == ["block_disc", "block_disc#2", "block_disc#3"]
+    old = dict(doc, objects=[dict(o, name="block_disc") for o in doc["objects"]])
+    sim.set_state(old)
+    assert [o.name for o in sim.objects.values()] == ["block_disc", "block_disc#2", "block_disc#3"]
+
+
 @pytest.mark.parametrize(
     "bad,msg",
     [

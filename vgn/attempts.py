@@ -183,7 +183,7 @@ class Attempt:
         parts = [
             f"q {self.grasp.quality:.2f}",
             f"{tilt:.0f}° from vertical",
-            f"width {1000 * self.grasp.width:.0f} mm",
+            f"predicted width {1000 * self.grasp.width:.0f} mm",
             f"{plural(self.n_detections, 'grasp')} found",
         ]
         if self.removed:
@@ -206,13 +206,44 @@ class Attempt:
             if not cs and phase not in ("close", "lift"):
                 continue
             bodies = sorted({c["body"] for c in cs})
-            what = ", ".join(f"{b} ({sum(c['body'] == b for c in cs)} points)" for b in bodies) or "nothing"
+            what = (
+                ", ".join(f"{b} ({plural(sum(c['body'] == b for c in cs), 'point')})" for b in bodies)
+                or "nothing"
+            )
             lines.append(f"{names[phase]}: the hand touched {what}")
         if self.close_width is not None:
             lines.append(
-                f"finger gap at the close {1000 * self.close_width:.1f} mm, predicted width {1000 * self.grasp.width:.1f} mm"
+                f"finger gap at the close {1000 * self.close_width:.1f} mm (the opening when the fingers "
+                f"stopped), predicted width {1000 * self.grasp.width:.1f} mm"
             )
+        lines.append(self.verdict())
         return lines
+
+    def verdict(self) -> str:
+        """Why the outcome is what it is, from the rule that decides it
+        (:class:`~vgn.sim.execution.GraspExecution`): held means the fingers still touch an
+        object after the lift and are more than 10 % of the opening apart; a failure is named
+        after the first thing that went wrong."""
+        lifted = [c for c in self.contacts or [] if c["phase"] == "lift"]
+        if self.success:
+            what = f"`{self.removed}`" if self.removed else "an object"
+            return f"held: after the lift the fingers still hold {what}, {1000 * self.width:.1f} mm apart"
+        if self.contacts is None:
+            after = "not held after the lift"
+        elif lifted:
+            after = (
+                "not held: after the lift the hand still touches something, but the fingers closed to 10 % "
+                "of the opening or less, so nothing is between them"
+            )
+        else:
+            after = "not held: after the lift the hand touches nothing"
+        first = {
+            "collision_pregrasp": "the open hand already touched something at the pre-grasp pose",
+            "collision_approach": "the hand hit something on the way in, stopped there and closed",
+            "slipped": "the fingers closed on something that did not stay between them on the lift",
+            "nothing_grasped": "the fingers closed on nothing",
+        }.get(self.reason, self.reason)
+        return f"{after}; {self.reason}: {first}"
 
     def to_json(self) -> dict[str, Any]:
         """The attempts.jsonl line."""

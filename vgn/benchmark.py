@@ -398,7 +398,9 @@ def format_summary(s: dict) -> str:
 
 
 def format_round_end(key: str, counts: dict) -> str:
-    """One of summary.json's ``round_ends`` in words: "two failures in a row: 3 rounds, 4 objects left"."""
+    """One of summary.json's ``round_ends`` in words: "two failures in a row: 3 rounds, 4 objects
+    left". Objects placed but not grasped in a cleared round were pushed out of the workspace."""
     n, left = counts["rounds"], counts["objects_left"]
-    tail = f", {plural(left, 'object')} left" if left else ""
+    where = "pushed out of the workspace, not grasped" if key == "cleared" else "left"
+    tail = f", {plural(left, 'object')} {where}" if left else ""
     return f"{ROUND_ENDS[key]}: {plural(n, 'round')}{tail}"

@@ -49,7 +49,7 @@ class GraspLayers:
         self.scene = scene
         self.grippers = BatchedHands(scene, "/grasps", on_click=on_pick)
         self.rejected = BatchedHands(scene, "/rejected", opacity=0.35, on_click=on_rejected)
-        self.compared = BatchedHands(scene, "/compare", opacity=0.6)
+        self.compared = BatchedHands(scene, "/compare", opacity=0.9)  # 0.6 over the white table read as beige
         self.hand = PandaHand(scene, "/selected", color=HIGHLIGHT, opacity=0.4)
 
     def colors(self, g: GraspScene) -> np.ndarray:

@@ -17,6 +17,7 @@ import viser
 
 from app.draw.panda import PandaHand
 from app.draw.scene import draw_body
+from app.views import object_color
 from vgn.geometry import Transform, xyzw_to_wxyz
 from vgn.sim.execution import Recording
 from vgn.sim.scene_file import resolve_path
@@ -57,7 +58,8 @@ class MotionPlayer:
         try:
             for k, o in enumerate(scene.get("objects", [])[: len(recording.object_names)]):
                 body = tmp.load_urdf(resolve_path(o["urdf"]), Transform(), scale=o["scale"])
-                self._objects.append(draw_body(self.scene, f"/replay/o{k}", tmp, body.uid))
+                color = object_color(recording.object_names[k])  # as the scene draws it
+                self._objects.append(draw_body(self.scene, f"/replay/o{k}", tmp, body.uid, color=color))
         finally:
             tmp.close()
         self.arrays, self.dt = a, recording.dt

@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import viser
 
-from app.views import DEFAULT_OBJECT_COLOR, TABLE_COLOR
+from app.views import DEFAULT_OBJECT_COLOR, TABLE_COLOR, object_color
 from vgn.camera import CameraIntrinsic
 from vgn.geometry import Transform
 from vgn.sim.visual import body_meshes
@@ -47,17 +47,23 @@ def draw_static(scene: viser.SceneApi) -> None:
 
 
 def draw_body(
-    scene: viser.SceneApi, name: str, world: World, uid: int, *, pose: Transform | None = None
+    scene: viser.SceneApi,
+    name: str,
+    world: World,
+    uid: int,
+    *,
+    pose: Transform | None = None,
+    color: tuple[int, int, int] | None = None,
 ) -> viser.FrameHandle:
     """A frame ``name`` at ``pose`` (world frame; None: the origin) holding the visual meshes
-    of body ``uid`` of ``world`` in its base frame."""
+    of body ``uid`` of ``world`` in its base frame, in ``color`` (None: the meshes' own)."""
     pose = pose or Transform()
     frame = scene.add_frame(
         name, show_axes=False, position=tuple(pose.translation), wxyz=tuple(pose.quat_wxyz)
     )
     for k, part in enumerate(body_meshes(world, uid)):
         r, g, b = (int(255 * c) for c in part.rgba[:3])
-        rgb = (r, g, b)
+        rgb = color or (r, g, b)
         scene.add_mesh_simple(
             f"{name}/p{k}",
             np.asarray(part.mesh.vertices, np.float32),
@@ -70,8 +76,9 @@ def draw_body(
 
 
 class ObjectsLayer:
-    """The simulated objects under ``/objects``, one frame each (``o{uid}_{name}``): a body
-    drawn once is only moved afterwards."""
+    """The simulated objects under ``/objects``, one frame each (``o{uid}_{name}``), each in
+    its name's colour (:func:`app.views.object_color`): a body drawn once is only moved
+    afterwards."""
 
     def __init__(self, scene: viser.SceneApi) -> None:
         self.scene = scene
@@ -91,7 +98,9 @@ class ObjectsLayer:
                 h = self._drawn[uid]
                 h.position, h.wxyz = tuple(T.translation), tuple(T.quat_wxyz)
                 continue
-            self._drawn[uid] = draw_body(self.scene, f"/objects/o{uid}_{name}", world, uid, pose=T)
+            self._drawn[uid] = draw_body(
+                self.scene, f"/objects/o{uid}_{name}", world, uid, pose=T, color=object_color(name)
+            )
 
     def remove(self) -> None:
         for h in self._drawn.values():

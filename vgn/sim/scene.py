@@ -116,18 +116,29 @@ class ClutterSim:
     def num_objects(self) -> int:
         return len(self.objects)
 
-    def add_object(self, urdf: Path | str, pose: Transform, scale: float) -> SceneObject:
+    def add_object(
+        self, urdf: Path | str, pose: Transform, scale: float, *, name: str | None = None
+    ) -> SceneObject:
         """Load an object with its base (centre-of-mass frame) at ``pose`` (no stepping); a file
-        PyBullet cannot load raises :class:`SceneError` naming it."""
+        PyBullet cannot load raises :class:`SceneError` naming it. Its name (``name``, else the
+        file's stem) is made unique in the scene: a second ``block_disc`` is ``block_disc#2``,
+        so that the records and the page say which one."""
         try:
             body = self.world.load_urdf(urdf, pose, scale=scale)
         except pybullet.error as exc:
             raise SceneError(
                 f"PyBullet cannot load {urdf} ({exc}): is a mesh file it names missing, or the URDF malformed?"
             ) from None
-        obj = SceneObject(body.uid, str(urdf), float(scale), Path(urdf).stem)
+        obj = SceneObject(body.uid, str(urdf), float(scale), self._unique_name(name or Path(urdf).stem))
         self.objects[body.uid] = obj
         return obj
+
+    def _unique_name(self, name: str) -> str:
+        taken = {o.name for o in self.objects.values()}
+        k, unique = 2, name
+        while unique in taken:
+            unique, k = f"{name}#{k}", k + 1
+        return unique
 
     def remove_object(self, uid: int) -> None:
         self.world.remove_body(uid)
@@ -263,7 +274,7 @@ class ClutterSim:
         self.clear()
         self.seed = seed
         for o in objs:
-            self.add_object(o.path, o.pose, o.scale).name = o.name
+            self.add_object(o.path, o.pose, o.scale, name=o.name)
 
     def save(self, path: str | Path) -> None:
         """Write the scene as a scene file (:mod:`vgn.sim.scene_file`)."""
