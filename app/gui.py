@@ -15,16 +15,17 @@ import threading
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 import viser
 
 from app.draw.cache import LayerCache
+from app.draw.camera import Cameras
 from app.draw.contacts import ContactsLayer
 from app.draw.grasps import GraspLayers, GraspScene
 from app.draw.motion import MotionPlayer
 from app.draw.plot import outcomes_plot
 from app.draw.quality import QualityLayer
 from app.draw.scene import ObjectsLayer, SensingLayer, draw_static
+from app.errors import AppError
 from app.panels import set_content, set_value
 from app.panels.detection import DetectionPanel
 from app.panels.execute import ExecutePanel
@@ -50,7 +51,7 @@ from app.texts import (
     status_text,
     timings_text,
 )  # fmt: skip
-from app.views import colorbar_html, depth_picture, framing
+from app.views import colorbar_html, depth_picture
 from app.worker import Worker
 from vgn.benchmark import ROUND_ENDS, format_round_end
 from vgn.sim.execution import ExecutionResult
@@ -85,7 +86,7 @@ class GraspApp:
         self.grasps = GraspLayers(sc, on_pick=self._grasp_clicked, on_rejected=self._rejected_clicked)
         self.quality, self.contacts = QualityLayer(sc), ContactsLayer(sc)
         self.objects, self.scan_layer = ObjectsLayer(sc), SensingLayer(sc)
-        self.motion = MotionPlayer(sc, server)
+        self.motion, self.cameras = MotionPlayer(sc, server), Cameras(server)
         self._framed_serial: int | None = None  # the scene the camera was last framed on
         self.panels = self._build()
         sc.set_up_direction("+z")
@@ -143,7 +144,8 @@ class GraspApp:
                            on_params=params,
                            on_planner=planner, on_compare=lambda path: run("compare", s.set_compare_checkpoint, path),
                            on_change=self.redraw, on_slice_here=self._slice_at_selection),
-            GraspsPanel(gui, tabs, on_pick=self._grasp_clicked),
+            GraspsPanel(gui, tabs, on_pick=self._grasp_clicked, on_deselect=lambda: self._grasp_clicked(None),
+                        on_hand=self.redraw),
             ExecutePanel(gui, tabs, on_execute=lambda: run("execute", self.execute_selected),
                          on_reset=lambda: run("reset", s.reset_scene), on_frame=self.motion.show,
                          on_play=lambda: self._submit(self._play), on_pause=self.motion.pause,
@@ -153,6 +155,7 @@ class GraspApp:
             FailuresPanel(gui, tabs, on_filter=self._refresh_attempts,
                           on_open=lambda: run("open attempt", self.open_attempt),
                           on_replay=lambda: run("replay attempt", self.replay_attempt),
+                          on_frame=lambda: self.worker.guard(self.frame_attempt),
                           on_compare=lambda path: run("compare runs", s.compare_with_run, path)),
             ExportPanel(gui, tabs, on_grasps=lambda ev: self._download(ev, "grasps.json", s.export_grasps),
                         on_scene=lambda ev: self._download(ev, "scene.json", s.export_scene)),
@@ -172,7 +175,7 @@ class GraspApp:
         self.panels.detection.show_slice(vi)
         self.redraw()
 
-    def _grasp_clicked(self, i: int) -> None:
+    def _grasp_clicked(self, i: int | None) -> None:
         self.worker.guard(self.session.select, i)
         self.redraw()
 
@@ -317,7 +320,7 @@ class GraspApp:
         scene = GraspScene(
             s.detections, s.explained, s.selected, None if cdet is None else s.detection.compare_detections,
             panel.coloring(), bool(panel.show_first.value), bool(panel.show_rejected.value),
-            bool(panel.show_second.value), bool(panel.show_frames.value),
+            bool(panel.show_second.value), bool(panel.show_frames.value), self.panels.grasps.opacity,
         )  # fmt: skip
         self.grasps.draw(scene, self.cache)
 
@@ -351,20 +354,15 @@ class GraspApp:
         self.panels.rounds.show_plot(tuple(sorted(outcomes.items())), lambda: outcomes_plot(outcomes))
 
     def frame_view(self) -> None:
-        """Point every page's camera (and new pages') at the scene's objects, so that they fill
-        most of the view: the observed surface above the table, or the workspace."""
-        cloud = self.session.view.cloud
-        pts = np.zeros((0, 3)) if cloud is None else np.asarray(cloud)
-        pts = pts[pts[:, 2] > 0.056] if len(pts) else pts
-        position, look_at = framing(pts, float(self.server.initial_camera.fov))
-        self.server.initial_camera.position = tuple(position)
-        self.server.initial_camera.look_at = tuple(look_at)
-        for client in self.server.get_clients().values():
-            aspect = float(client.camera.aspect or 1.6)
-            position, look_at = framing(pts, float(client.camera.fov), aspect=aspect)
-            with client.atomic():
-                client.camera.position = tuple(position)
-                client.camera.look_at = tuple(look_at)  # after position, which moves it
+        """Point every page's camera (and new pages') at the scene's objects."""
+        self.cameras.frame_scene(self.session.view.cloud)
+
+    def frame_attempt(self) -> None:
+        """Point every page's camera at the attempt shown (its hand and contacts)."""
+        a = self.session.explained
+        if a is None:
+            raise AppError("no attempt shown: open one (Failures) or execute a grasp")
+        self.cameras.frame_attempt(a.grasp, a.contacts)
 
     # the recorded motion -------------------------------------------------------------------------------
     def replay(self, res: ExecutionResult | None) -> None:

@@ -9,12 +9,14 @@ Frames and units: the world frame (z up, metres); quality volumes are (N, N, N) 
 from __future__ import annotations
 
 import zlib
-from typing import Literal
+from collections.abc import Sequence
+from typing import Any, Literal
 
 import numpy as np
 
 from vgn.geometry import Rotation
-from vgn.grasp import Detections
+from vgn.grasp import Detections, Grasp
+from vgn.sim.execution import PREGRASP_DISTANCE
 
 __all__ = [
     "quality_colors",
@@ -23,9 +25,11 @@ __all__ = [
     "colorbar_html",
     "slice_image",
     "framing",
+    "attempt_points",
     "depth_picture",
     "SLICE_AXES",
     "HIGHLIGHT",
+    "HAND_OPACITY",
     "REJECTED",
     "COMPARE",
     "TABLE_COLOR",
@@ -148,6 +152,24 @@ def framing(
     return look_at + dist * d, look_at
 
 
+#: how far behind the TCP the Panda hand's back reaches (m), roughly: the fingers and the palm
+HAND_BACK = 0.12
+
+
+def attempt_points(grasp: Grasp, contacts: Sequence[dict[str, Any]] | None) -> np.ndarray:
+    """What a picture of an attempt must hold (P, 3), world frame, metres: the hand's path from
+    its pre-grasp pose to the grasp (the TCP, the finger tips at +-width/2 along the closing
+    axis, the hand's back) and the contacts recorded (:class:`~vgn.sim.execution.ContactRecord`
+    dicts). :func:`framing` of them frames the attempt."""
+    R = grasp.pose.rotation.as_matrix()
+    y, z, tcp = R[:, 1], R[:, 2], grasp.pose.translation
+    half = grasp.width / 2 + 0.01
+    pts = [tcp + s * half * y for s in (-1.0, 1.0)]
+    pts += [tcp - (PREGRASP_DISTANCE + HAND_BACK) * z, tcp - PREGRASP_DISTANCE * z]
+    pts += [np.asarray(c["point"], dtype=np.float64) for c in contacts or []]
+    return np.array(pts, dtype=np.float64)
+
+
 def depth_picture(depth: np.ndarray, near: float | None = None, far: float | None = None) -> np.ndarray:
     """A depth image (H, W) in metres as an RGB uint8 picture: near bright, far dark, missing
     pixels (NaN, inf, <= 0) black."""
@@ -165,6 +187,8 @@ def depth_picture(depth: np.ndarray, near: float | None = None, far: float | Non
 
 #: the selected grasp (its gripper and its Panda hand)
 HIGHLIGHT = (255, 0, 255)
+#: the selected grasp's Panda hand: translucent, so that the contacts inside it show
+HAND_OPACITY = 0.4
 #: grasps the collision check left out (drawn faded), and grasps not executed (by outcome)
 REJECTED = (120, 120, 120)
 #: the second checkpoint's grasps

@@ -393,6 +393,43 @@ def test_rounds_leave_no_earlier_contacts_or_grippers(page, restored_server):
     wait_for(lambda: app.grasps.grippers.count == len(session.detections), what="the final scan's grippers")
 
 
+def test_the_selected_hand_can_fade_hide_deselect_and_frame_the_attempt(page, restored_server):
+    """The selected grasp's hand: its opacity slider (0 hides it), "Deselect", and "Frame this
+    attempt" pointing the page's camera at the hand and its contacts (issue 29, item 3)."""
+    _, session, app = restored_server
+    best = max(range(len(session.detections)), key=lambda k: session.detections[k].quality)
+    session.select(best)
+    app.run_long("execute", session.execute).result(timeout=120)
+    app.close_motion()
+    a = session.explained
+    assert a is not None and a.contacts
+    session.select(0)
+    app.redraw()
+    wait_for(lambda: has_node(page, "/selected/hand"), what="the selected hand in the page")
+    page.get_by_role("tab", name="Grasps").click()
+    app.panels.grasps.hand_opacity.value = 0.0  # as the slider sets it
+    wait_for(
+        lambda: app.grasps.hand.frame is not None and not app.grasps.hand.frame.visible,
+        what="the hand hidden",
+    )
+    app.panels.grasps.hand_opacity.value = 0.7
+    wait_for(
+        lambda: app.grasps.hand.frame.visible and app.grasps.hand.opacity == 0.7, what="the hand shown at 0.7"
+    )
+    page.get_by_role("button", name="Deselect").click()
+    wait_for(lambda: session.selected is None and not app.grasps.hand.frame.visible, what="the deselection")
+    app.panels.grasps.hand_opacity.value = 0.4
+    page.get_by_role("tab", name="Failures").click()
+    page.get_by_role("button", name="Frame this attempt").click()
+    client = next(iter(app.server.get_clients().values()))
+    centre = np.asarray(a.grasp.pose.translation)
+    wait_for(
+        lambda: np.linalg.norm(np.asarray(client.camera.position) - centre) < 0.8,
+        what="the camera framing the attempt",
+    )
+    assert np.linalg.norm(np.asarray(client.camera.look_at) - centre) < 0.2
+
+
 def test_export_downloads_valid_json(page, unchanged_server):
     page.get_by_role("tab", name="Export").click()
     with page.expect_download(timeout=30000) as dl:

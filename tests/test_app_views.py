@@ -95,3 +95,28 @@ def test_object_colours_stay_apart_from_the_grasps_colours():
     # fixed by the name: the same object keeps its colour, a second one of its kind may differ
     assert object_color("block_disc") == object_color("block_disc") in OBJECT_COLORS
     assert len({object_color(f"block_disc#{k}") for k in range(2, 12)}) > 3
+
+
+def test_an_attempt_is_framed_with_its_hand_and_contacts():
+    """ "Frame this attempt": the points hold the hand from its pre-grasp pose to the grasp and
+    every contact, and the camera framing them sees all of them."""
+    from app.views import attempt_points
+    from vgn.geometry import Transform
+    from vgn.grasp import Grasp
+
+    down = Rotation.from_euler("x", np.pi)  # approach straight down
+    g = Grasp(Transform(down, [0.12, 0.18, 0.08]), 0.05, 0.9)
+    contacts = [
+        {"phase": "approach", "body": "x", "point": [0.2, 0.1, 0.06], "normal": [0, 0, 1], "force": 1.0}
+    ]
+    pts = attempt_points(g, contacts)
+    assert any(np.allclose(p, [0.2, 0.1, 0.06]) for p in pts)
+    assert any(np.allclose(p, [0.12, 0.18, 0.13]) for p in pts)  # the pre-grasp TCP, 5 cm up
+    assert pts[:, 2].max() >= 0.08 + 0.05 + 0.1  # the hand's back above it
+    fov = np.radians(50)
+    position, look_at = framing(pts, fov, aspect=1.6, fill=0.8)
+    axis = (look_at - position) / np.linalg.norm(look_at - position)
+    for p in pts:
+        d = (p - position) / np.linalg.norm(p - position)
+        assert np.degrees(np.arccos(np.clip(d @ axis, -1, 1))) < np.degrees(fov / 2) * 1.6
+    assert np.linalg.norm(position - pts.mean(0)) < 0.8  # close: the attempt fills the view

@@ -15,7 +15,7 @@ import viser
 from app.draw.cache import LayerCache
 from app.draw.hands import BatchedHands
 from app.draw.panda import PandaHand
-from app.views import COMPARE, HIGHLIGHT, REJECTED, GraspColoring, grasp_colors
+from app.views import COMPARE, HAND_OPACITY, HIGHLIGHT, REJECTED, GraspColoring, grasp_colors
 from vgn.attempts import Attempt
 from vgn.grasp import Detections
 
@@ -37,6 +37,7 @@ class GraspScene:
     show_rejected: bool = True
     show_second: bool = True
     show_frames: bool = False
+    hand_opacity: float = HAND_OPACITY  # the selected grasp's hand; 0: hidden
 
 
 class GraspLayers:
@@ -50,7 +51,7 @@ class GraspLayers:
         self.grippers = BatchedHands(scene, "/grasps", on_click=on_pick)
         self.rejected = BatchedHands(scene, "/rejected", opacity=0.35, on_click=on_rejected)
         self.compared = BatchedHands(scene, "/compare", opacity=0.9)  # 0.6 over the white table read as beige
-        self.hand = PandaHand(scene, "/selected", color=HIGHLIGHT, opacity=0.4)
+        self.hand = PandaHand(scene, "/selected", color=HIGHLIGHT, opacity=HAND_OPACITY)
 
     def colors(self, g: GraspScene) -> np.ndarray:
         a, executed = g.explained, None
@@ -91,9 +92,10 @@ class GraspLayers:
             cache.changed("selection", *selection)
         elif cache.changed("selection", *selection):
             self.grippers.recolor(self.colors(g))
-        if g.selected is None:
+        if g.selected is None or g.hand_opacity <= 0.0:
             self.hand.hide()
         else:
+            self.hand.set_opacity(None if g.hand_opacity >= 1.0 else g.hand_opacity)
             self.hand.show(det[g.selected].pose, det[g.selected].width)
 
     def take_down(self) -> None:

@@ -25,6 +25,7 @@ class PandaHand:
         self.scene, self.name, self.color, self.opacity = scene, name, color, opacity
         self.frame: viser.FrameHandle | None = None
         self._fingers: tuple[viser.MeshHandle, viser.MeshHandle] | None = None
+        self._meshes: list[viser.MeshHandle] = []
 
     def show(self, T_world_tcp: Transform, width: float) -> None:
         """The hand at ``T_world_tcp``, its fingers ``width`` apart (m)."""
@@ -35,6 +36,15 @@ class PandaHand:
         self.frame.position, self.frame.wxyz = tuple(T_world_tcp.translation), tuple(T_world_tcp.quat_wxyz)
         left.position, right.position = (0.0, width / 2, 0.0), (0.0, -width / 2, 0.0)
         self.frame.visible = True
+
+    def set_opacity(self, opacity: float | None) -> None:
+        """Draw the hand at ``opacity`` (None: opaque) from now on."""
+        if opacity == self.opacity:
+            return
+        self.opacity = opacity
+        if self.frame is not None:
+            for h in self._meshes:
+                h.opacity = opacity
 
     def hide(self) -> None:
         if self.frame is not None:
@@ -47,7 +57,7 @@ class PandaHand:
 
     def forget(self) -> None:
         """The meshes were removed with their parent: make them anew on the next show."""
-        self.frame, self._fingers = None, None
+        self.frame, self._fingers, self._meshes = None, None, []
 
     def _make(self) -> None:
         sc = self.scene
@@ -55,7 +65,7 @@ class PandaHand:
         self.frame = sc.add_frame(self.name, show_axes=True, axes_length=0.03, axes_radius=0.001)
 
         def mesh(part: str, sub: str, **kw) -> viser.MeshHandle:
-            return sc.add_mesh_simple(
+            h = sc.add_mesh_simple(
                 f"{self.name}/{sub}",
                 parts[part].vertices.astype(np.float32),
                 parts[part].faces.astype(np.uint32),
@@ -63,6 +73,8 @@ class PandaHand:
                 opacity=self.opacity,
                 **kw,
             )
+            self._meshes.append(h)
+            return h
 
         mesh("hand", "hand")
         self._fingers = (mesh("finger", "finger_l"), mesh("finger", "finger_r", wxyz=(0.0, 0.0, 0.0, 1.0)))

@@ -20,7 +20,7 @@ TOUCHED = {"anything": "all", "the table": "table", "an object": "object", "noth
 
 class FailuresPanel:
     """``on_filter()`` (a filter changed), ``on_open()`` and ``on_replay()`` (of the attempt
-    :meth:`chosen`), ``on_compare(path)``."""
+    :meth:`chosen`), ``on_frame()`` (the camera on the attempt shown), ``on_compare(path)``."""
 
     def __init__(
         self,
@@ -30,6 +30,7 @@ class FailuresPanel:
         on_filter: Callable[[], None],
         on_open: Callable[[], None],
         on_replay: Callable[[], None],
+        on_frame: Callable[[], None],
         on_compare: Callable[[str], None],
     ) -> None:
         with tabs.add_tab("Failures", viser.Icon.BUG):
@@ -44,6 +45,8 @@ class FailuresPanel:
             self.attempt = gui.add_dropdown("Attempt", ("(none)",))
             self.btn_open = gui.add_button("Open attempt", icon=viser.Icon.EYE)
             self.btn_replay = gui.add_button("Replay attempt (re-simulate)", icon=viser.Icon.PLAYER_PLAY)
+            self.btn_frame = gui.add_button("Frame this attempt", icon=viser.Icon.FOCUS_CENTERED,
+                                            hint="the camera on the hand, from its pre-grasp pose to the grasp, and its contacts")  # fmt: skip
             self.attempt_info = gui.add_markdown("")
             self.run_info = gui.add_markdown("")
             self.other_run = gui.add_text("Compare with run (path)", "",
@@ -54,6 +57,7 @@ class FailuresPanel:
             h.on_update(lambda _: on_filter())
         self.btn_open.on_click(lambda _: on_open())
         self.btn_replay.on_click(lambda _: on_replay())
+        self.btn_frame.on_click(lambda _: on_frame())
         self.btn_compare.on_click(lambda _: on_compare(self.other_run.value))
         self.long_buttons = [self.btn_compare, self.btn_open, self.btn_replay]
 

@@ -7,6 +7,7 @@ from collections.abc import Callable, Sequence
 import viser
 
 from app.panels import set_content
+from app.views import HAND_OPACITY
 
 __all__ = ["GraspsPanel", "NO_PICK"]
 
@@ -17,14 +18,30 @@ class GraspsPanel:
     """``on_pick(index)``: the user picked grasp ``index`` from the list."""
 
     def __init__(
-        self, gui: viser.GuiApi, tabs: viser.GuiTabGroupHandle, *, on_pick: Callable[[int], None]
+        self,
+        gui: viser.GuiApi,
+        tabs: viser.GuiTabGroupHandle,
+        *,
+        on_pick: Callable[[int], None],
+        on_deselect: Callable[[], None],
+        on_hand: Callable[[], None],
     ) -> None:
         with tabs.add_tab("Grasps", viser.Icon.HAND_GRAB):
             self.grasp_list = gui.add_dropdown("Grasp", (NO_PICK,))
+            self.btn_deselect = gui.add_button("Deselect", icon=viser.Icon.X)
+            self.hand_opacity = gui.add_slider("Hand opacity", 0.0, 1.0, 0.05, HAND_OPACITY,
+                                               hint="the selected grasp's Panda hand; 0 hides it")  # fmt: skip
             self.grasp_info = gui.add_markdown("Click a gripper or pick one from the list.")
         self._filling = False
         self._on_pick = on_pick
         self.grasp_list.on_update(lambda _: self._picked())
+        self.btn_deselect.on_click(lambda _: on_deselect())
+        self.hand_opacity.on_update(lambda _: on_hand())
+
+    @property
+    def opacity(self) -> float:
+        """The selected hand's opacity (0: hidden)."""
+        return float(self.hand_opacity.value)
 
     def _picked(self) -> None:
         if self._filling:
@@ -35,6 +52,7 @@ class GraspsPanel:
 
     def show(self, labels: Sequence[str], selected: int | None, text: str) -> None:
         """The list (``labels``, each starting "#i "), the selection and the panel's text."""
+        self.btn_deselect.disabled = selected is None
         self._filling = True
         try:
             opts = (NO_PICK, *labels)

@@ -1,0 +1,52 @@
+"""Where the pages' cameras look: framing the scene (a new scene, "Reset view") or one
+attempt (its hand from the pre-grasp pose to the grasp, and its contacts). The points come
+from :mod:`app.views`, which computes the framing headless.
+
+Frames and units: the world frame (z up, metres).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import viser
+
+from app.views import attempt_points, framing
+from vgn.grasp import Grasp
+
+__all__ = ["Cameras"]
+
+#: the table top is at z = 0.05: points of the scan above this are the objects
+_ABOVE_TABLE = 0.056
+
+
+class Cameras:
+    """The cameras of every page of ``server`` (and of pages opened later, for the scene)."""
+
+    def __init__(self, server: viser.ViserServer) -> None:
+        self.server = server
+
+    def frame_scene(self, cloud: np.ndarray | None) -> None:
+        """The scene's objects fill most of the view: the scan's surface above the table
+        (``cloud``, (P, 3)), or the workspace when there is none; new pages open so too."""
+        pts = np.zeros((0, 3)) if cloud is None else np.asarray(cloud)
+        pts = pts[pts[:, 2] > _ABOVE_TABLE] if len(pts) else pts
+        position, look_at = framing(pts, float(self.server.initial_camera.fov))
+        self.server.initial_camera.position = tuple(position)
+        self.server.initial_camera.look_at = tuple(look_at)
+        self._point(pts, fill=0.6)
+
+    def frame_attempt(self, grasp: Grasp, contacts: Sequence[dict[str, Any]] | None) -> None:
+        """The hand of ``grasp`` from its pre-grasp pose to the grasp, and ``contacts``, fill
+        most of the view (:func:`app.views.attempt_points`)."""
+        self._point(attempt_points(grasp, contacts), fill=0.8)
+
+    def _point(self, pts: np.ndarray, *, fill: float) -> None:
+        for client in self.server.get_clients().values():
+            aspect = float(client.camera.aspect or 1.6)
+            position, look_at = framing(pts, float(client.camera.fov), aspect=aspect, fill=fill)
+            with client.atomic():
+                client.camera.position = tuple(position)
+                client.camera.look_at = tuple(look_at)  # after position, which moves it
