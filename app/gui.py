@@ -366,9 +366,8 @@ class GraspApp:
 
     # the recorded motion -------------------------------------------------------------------------------
     def replay(self, res: ExecutionResult | None) -> None:
-        """Animate a recorded execution (the hand and the objects move as simulated), then leave
-        it on the timeline: the Execute tab's "Motion frame" scrubs it, "Play motion" plays it
-        again, "Back to the scene" returns to the scene as it is now."""
+        """Animate a recorded execution (the hand and the objects as simulated, the target's ghost),
+        then leave it on the Execute tab's timeline ("Back to the scene": the scene as it is now)."""
         rec = res.recording if res is not None else None
         if rec is None or not rec.gripper:
             return
@@ -379,13 +378,15 @@ class GraspApp:
         self.quality.clear()
         self.server.scene.remove_by_name("/tsdf")
         self.cache.clear()  # the next redraw sends those layers again
-        self.motion.load(rec, self.session.state_before_execute or {"objects": []})
-        self.panels.execute.motion(self.motion.frames)
+        a = self.session.explained
+        self.motion.load(rec, self.session.state_before_execute or {"objects": []}, a.grasp if a else None)
+        self.panels.execute.motion(self.motion.frames, rec.phases)
         self._play(start=0)
 
     def _play(self, start: int | None = None) -> None:
-        f = int(self.panels.execute.timeline.value) if start is None else start
-        self.motion.play(f, speed=self.panels.execute.speed, on_frame=self.panels.execute.at_frame)
+        e = self.panels.execute
+        f = int(e.timeline.value) if start is None else start
+        self.motion.play(f, speed=e.speed, on_frame=e.at_frame, on_hand=e.if_following(self.cameras.follow))
 
     def close_motion(self, *, redraw: bool = True) -> None:
         """Leave the timeline: the scene as it is now is drawn again."""

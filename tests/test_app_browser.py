@@ -306,6 +306,9 @@ def test_timeline_scrubs_the_recorded_motion(page, restored_server):
         and app.panels.execute.timeline.max > 1
         and has_node(page, "/replay/hand")
     )
+    # the target's ghost, and the phases under the timeline
+    assert has_node(page, "/replay/target/hand")
+    page.wait_for_function("() => document.body.innerText.includes('phases begin at')", timeout=30000)
     hand = app.motion.hand.frame
     box = slider_input(page, "Motion frame")
     box.fill("0")
@@ -323,6 +326,18 @@ def test_timeline_scrubs_the_recorded_motion(page, restored_server):
         what="playing from the start",
     )
     page.get_by_role("button", name="Pause").click()
+    # "Follow the hand": played, the camera ends looking at the hand
+    app.panels.execute.follow.value = True
+    page.get_by_role("button", name="Play motion").click()
+    client = next(iter(app.server.get_clients().values()))
+    wait_for(
+        lambda: (
+            int(app.panels.execute.timeline.value) == int(app.panels.execute.timeline.max)
+            and np.linalg.norm(np.asarray(client.camera.look_at) - np.array(hand.position)) < 0.01
+        ),
+        what="the camera on the hand at the end",
+    )
+    app.panels.execute.follow.value = False
     page.get_by_role("button", name="Back to the scene").click()
     wait_for(
         lambda: not has_node(page, "/replay/hand") and has_node(page, "/grasps/finger_l"),

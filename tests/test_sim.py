@@ -314,6 +314,16 @@ def test_top_down_grasp_lifts_a_block_and_records_motion(make_sim):
     assert arr["gripper"].shape[1] == 7 and arr["objects"].shape[1:] == (1, 7)
     assert np.nanmax(arr["objects"][:, 0, 6]) > TABLE_HEIGHT + 0.08  # the block went up with the hand
     assert np.isnan(arr["objects"][-1, 0, 0])  # and was removed
+    # the phases, in order, each where its motion is: the hand still at the pre-grasp pose, the
+    # fingers open until the close, closed on the 3 cm bar during the lift
+    ph = res.recording.phases
+    assert list(ph) == ["pregrasp", "approach", "close", "lift"]
+    assert 0 == ph["pregrasp"] < ph["approach"] <= ph["close"] < ph["lift"] < len(arr["gripper"])
+    assert arr["width"][ph["close"] - 1] > 0.07 and arr["width"][-1] == pytest.approx(0.03, abs=0.004)
+    assert (
+        res.recording.phase_at(0) == "pregrasp" and res.recording.phase_at(len(arr["gripper"]) - 1) == "lift"
+    )
+    assert res.recording.phase_at(ph["close"]) == "close"
 
 
 def test_failure_reasons(make_sim):

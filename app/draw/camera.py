@@ -43,6 +43,15 @@ class Cameras:
         most of the view (:func:`app.views.attempt_points`)."""
         self._point(attempt_points(grasp, contacts), fill=0.8)
 
+    def follow(self, point: np.ndarray) -> None:
+        """Every page's camera moved so that it looks at ``point`` from where it looked before
+        (a camera that follows the hand: the same view, shifted)."""
+        for client in self.server.get_clients().values():
+            shift = np.asarray(point, np.float64) - np.asarray(client.camera.look_at, np.float64)
+            with client.atomic():
+                client.camera.position = tuple(np.asarray(client.camera.position) + shift)
+                client.camera.look_at = tuple(np.asarray(point, np.float64))
+
     def _point(self, pts: np.ndarray, *, fill: float) -> None:
         for client in self.server.get_clients().values():
             aspect = float(client.camera.aspect or 1.6)

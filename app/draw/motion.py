@@ -19,13 +19,15 @@ from app.draw.panda import PandaHand
 from app.draw.scene import draw_body
 from app.views import object_color
 from vgn.geometry import Transform, xyzw_to_wxyz
+from vgn.grasp import Grasp
 from vgn.sim.execution import Recording
 from vgn.sim.scene_file import resolve_path
 from vgn.sim.world import World
 
-__all__ = ["MotionPlayer", "REPLAY_HAND_COLOR"]
+__all__ = ["MotionPlayer", "REPLAY_HAND_COLOR", "TARGET_HAND_COLOR"]
 
 REPLAY_HAND_COLOR = (240, 150, 40)
+TARGET_HAND_COLOR = (90, 90, 90)
 
 
 class MotionPlayer:
@@ -37,6 +39,8 @@ class MotionPlayer:
         self.arrays: dict[str, np.ndarray] | None = None
         self.dt = 0.0
         self.hand = PandaHand(scene, "/replay/hand", color=REPLAY_HAND_COLOR)
+        #: where the hand was sent: a faint hand at the grasp's TCP pose and predicted width
+        self.target = PandaHand(scene, "/replay/target", color=TARGET_HAND_COLOR, opacity=0.25)
         self._objects: list[viser.FrameHandle] = []
         self._pause = threading.Event()
 
@@ -49,9 +53,10 @@ class MotionPlayer:
     def frames(self) -> int:
         return 0 if self.arrays is None else len(self.arrays["gripper"])
 
-    def load(self, recording: Recording, scene: dict[str, Any]) -> None:
+    def load(self, recording: Recording, scene: dict[str, Any], target: Grasp | None = None) -> None:
         """Draw ``recording``'s first frame; ``scene`` is the scene document it started from
-        (its objects, in the recording's order, give the meshes)."""
+        (its objects, in the recording's order, give the meshes); ``target``, the grasp the
+        hand was sent to, is drawn as a ghost."""
         self.close()
         a = recording.arrays()
         tmp = World(egl=False)
@@ -63,6 +68,8 @@ class MotionPlayer:
         finally:
             tmp.close()
         self.arrays, self.dt = a, recording.dt
+        if target is not None:
+            self.target.show(target.pose, target.width)
         self.hand.show(Transform.from_list(a["gripper"][0]), float(a["width"][0]))
 
     def show(self, f: int) -> None:
@@ -81,9 +88,17 @@ class MotionPlayer:
                     h.visible = True
                     h.position, h.wxyz = tuple(p[4:]), tuple(xyzw_to_wxyz(p[:4]))
 
-    def play(self, start: int, *, speed: float, on_frame: Callable[[int], None]) -> None:
+    def play(
+        self,
+        start: int,
+        *,
+        speed: float,
+        on_frame: Callable[[int], None],
+        on_hand: Callable[[np.ndarray], None] | None = None,
+    ) -> None:
         """Play from frame ``start`` (from the beginning when at the end) at ``speed`` times
-        real time until the end or :meth:`pause`; ``on_frame(f)`` after each frame shown."""
+        real time until the end or :meth:`pause`; ``on_frame(f)`` after each frame shown, and
+        ``on_hand(tcp_position)`` (world frame, m) when given (a camera that follows)."""
         a = self.arrays
         if a is None:
             return
@@ -95,6 +110,8 @@ class MotionPlayer:
             t0 = time.perf_counter()
             self.show(f)
             on_frame(f)
+            if on_hand is not None:
+                on_hand(a["gripper"][f, 4:].astype(np.float64))
             time.sleep(max(0.0, dt - (time.perf_counter() - t0)))
             f += 1
 
@@ -108,3 +125,4 @@ class MotionPlayer:
             self.scene.remove_by_name("/replay")
         self.arrays, self._objects = None, []
         self.hand.forget()
+        self.target.forget()

@@ -5,11 +5,15 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import numpy as np
 import viser
 
 from app.panels import set_content
 
-__all__ = ["ExecutePanel"]
+__all__ = ["ExecutePanel", "PHASE_NAMES"]
+
+#: the execution's phases (:class:`vgn.sim.execution.GraspExecution`) in words
+PHASE_NAMES = {"pregrasp": "pre-grasp pose", "approach": "approach", "close": "close", "lift": "lift"}
 
 
 class ExecutePanel:
@@ -36,31 +40,57 @@ class ExecutePanel:
             # the timeline of the last recorded motion: scrub it, play it, pause it
             self.timeline = gui.add_slider("Motion frame", 0, 1, 1, 0, disabled=True,
                                            hint="the recorded motion of the last execution or replay")  # fmt: skip
+            self.phase_info = gui.add_markdown("")
+            self.follow = gui.add_checkbox("Follow the hand", False,
+                                           hint="while the motion plays, the camera keeps the hand in the middle")  # fmt: skip
             self.btn_play = gui.add_button("Play motion", icon=viser.Icon.PLAYER_PLAY, disabled=True)
             self.btn_pause = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE, disabled=True)
             self.btn_close_motion = gui.add_button("Back to the scene", icon=viser.Icon.X, disabled=True)
         self.btn_exec.on_click(lambda _: on_execute())
         self.btn_reset.on_click(lambda _: on_reset())
-        self.timeline.on_update(lambda _: on_frame(int(self.timeline.value)))
+        self.timeline.on_update(lambda _: self._scrubbed(on_frame))
         self.btn_play.on_click(lambda _: on_play())
         self.btn_pause.on_click(lambda _: on_pause())
         self.btn_close_motion.on_click(lambda _: on_close())
         self.long_buttons = [self.btn_exec, self.btn_reset]
+        self._frames, self._phases = 0, dict[str, int]()
 
     @property
     def speed(self) -> float:
         return float(self.replay_speed.value)
 
-    def motion(self, frames: int | None) -> None:
-        """The timeline for a motion of ``frames`` frames, at its start (None: no motion)."""
+    def if_following(self, follow: Callable[[np.ndarray], None]) -> Callable[[np.ndarray], None] | None:
+        """``follow`` (a camera's callback for the hand's position) when "Follow the hand" is on."""
+        return follow if self.follow.value else None
+
+    def motion(self, frames: int | None, phases: dict[str, int] | None = None) -> None:
+        """The timeline for a motion of ``frames`` frames whose phases begin at ``phases``
+        (:attr:`vgn.sim.execution.Recording.phases`), at its start (None: no motion)."""
+        self._frames, self._phases = frames or 0, dict(phases or {})
         if frames is not None:
             self.timeline.max = max(frames - 1, 1)
             self.timeline.value = 0  # type: ignore[misc]  # viser's stubs: a read-only property
         for ctl in (self.timeline, self.btn_play, self.btn_pause, self.btn_close_motion):
             ctl.disabled = frames is None
+        self._show_phase(0 if frames else None)
 
     def at_frame(self, f: int) -> None:
         self.timeline.value = f  # type: ignore[misc]  # (its callback shows the same frame)
+
+    def _scrubbed(self, on_frame: Callable[[int], None]) -> None:
+        f = int(self.timeline.value)
+        self._show_phase(f)
+        on_frame(f)
+
+    def _show_phase(self, f: int | None) -> None:
+        """Under the timeline: the phase of frame ``f`` and where each phase begins."""
+        if f is None or not self._frames:
+            set_content(self.phase_info, "")
+            return
+        started = [p for p, k in self._phases.items() if k <= f]
+        marks = " · ".join(f"{PHASE_NAMES.get(p, p)} {k}" for p, k in self._phases.items())
+        now = f"**{PHASE_NAMES.get(started[-1], started[-1])}**" if started else "before the pre-grasp pose"
+        set_content(self.phase_info, f"Frame {f} of {self._frames - 1}: {now}  \nphases begin at: {marks}")
 
     def show(self, text: str, *, can_execute: bool, can_undo: bool) -> None:
         set_content(self.outcome, text)

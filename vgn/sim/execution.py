@@ -66,7 +66,8 @@ class Recording:
 
     ``gripper`` (F, 7) TCP poses [qx, qy, qz, qw, x, y, z]; ``width`` (F,) finger opening in
     metres; ``objects`` (F, K, 7) base poses of the bodies named ``object_names`` (NaN once
-    a body is gone).
+    a body is gone); ``phases``: the first frame of each phase played ("pregrasp",
+    "approach", "close", "lift", in that order).
     """
 
     dt: float
@@ -74,6 +75,12 @@ class Recording:
     gripper: list[np.ndarray] = field(default_factory=list, repr=False)
     width: list[float] = field(default_factory=list, repr=False)
     objects: list[np.ndarray] = field(default_factory=list, repr=False)
+    phases: dict[str, int] = field(default_factory=dict)
+
+    def phase_at(self, frame: int) -> str | None:
+        """The phase frame ``frame`` belongs to (None before the first)."""
+        started = [p for p, f in self.phases.items() if f <= frame]
+        return started[-1] if started else None
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {
@@ -174,6 +181,10 @@ class Recorder:
             ).reshape(-1, 7)
         )
 
+    def mark(self, phase: str) -> None:
+        """``phase`` begins with the next sample."""
+        self.recording.phases.setdefault(phase, len(self.recording.gripper))
+
     def on_step(self) -> None:
         """Called after every physics step: a sample every ``every`` steps."""
         self._steps += 1
@@ -233,6 +244,7 @@ class GraspExecution:
         g = self.sim.gripper
         g.reset(self.T_world_pregrasp)
         self.sim.world.update_contacts()
+        self._mark("pregrasp")
         if self.recorder is not None:
             self.recorder.snap()
         self.pregrasp_contact = g.in_contact()
@@ -240,6 +252,7 @@ class GraspExecution:
             self.note_contacts("pregrasp")
             if not self.allow_contact:
                 return Outcome.COLLISION_PREGRASP
+        self._mark("approach")
         self.touched = g.move_tcp_xyz(self.T_world_grasp, abort_on_contact=True, on_step=self._on_step)
         if self.touched:
             self.note_contacts("approach")
@@ -252,6 +265,7 @@ class GraspExecution:
         of the opening left)."""
         g = self.sim.gripper
         self.before_close()
+        self._mark("close")
         g.close(on_step=self._on_step, abort_if=self._shut if self.early_exit else None)
         if self.allow_contact:
             self.close_width = g.read_width()
@@ -263,6 +277,7 @@ class GraspExecution:
         """Lift (or retreat along the approach) to :func:`retreat_pose`."""
         hooked = type(self).during_lift is not GraspExecution.during_lift
         check = self._lift_check if hooked else (self._shut if self.early_exit else None)
+        self._mark("lift")
         self.sim.gripper.move_tcp_xyz(
             self.T_world_retreat, abort_on_contact=False, on_step=self._on_step, abort_if=check
         )
@@ -329,6 +344,10 @@ class GraspExecution:
                     float(c.force),
                 )
             )
+
+    def _mark(self, phase: str) -> None:
+        if self.recorder is not None:
+            self.recorder.mark(phase)
 
     def _on_step(self) -> None:
         if self.recorder is not None:
