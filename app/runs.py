@@ -7,12 +7,12 @@ Holds state only; reading and comparing runs is the library's (:mod:`vgn.attempt
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 from app.errors import AppError
-from vgn.attempts import Attempt, AttemptError, compare_runs, read_run
+from vgn.attempts import Attempt, AttemptError, RoundSideBySide, compare_runs, read_run
 
 __all__ = ["RunBrowser", "BrowsedComparison", "DifferingAttempt", "MAX_ATTEMPTS"]
 
@@ -38,12 +38,13 @@ class DifferingAttempt:
 @dataclass(frozen=True)
 class BrowsedComparison:
     """The browsed run beside ``other``: the other's summary, how many attempts were compared
-    (both started from the same scene) and those that differ."""
+    (both started from the same scene), those that differ, and every round side by side."""
 
     other: Path
     summary: dict[str, Any]
     compared: int
     differ: list[DifferingAttempt]
+    rounds: list[RoundSideBySide] = field(default_factory=list)
 
 
 class RunBrowser:
@@ -98,7 +99,7 @@ class RunBrowser:
             for r, k, i, j in c.differ
             if i >= offset
         ]
-        self.comparison = BrowsedComparison(other, c.b, c.compared, differ)
+        self.comparison = BrowsedComparison(other, c.b, c.compared, differ, c.rounds)
         return self.comparison
 
     def filter(

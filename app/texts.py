@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     from app.runs import BrowsedComparison
     from app.session import Session
     from app.views import GraspColoring
+    from vgn.attempts import RoundSideBySide
     from vgn.replay import Replay
 
 __all__ = [
@@ -136,8 +137,41 @@ def compare_text(summary: dict | None, comparison: BrowsedComparison | None) -> 
         + "\n"
         + row(f"`{comparison.other.name}`", comparison.summary)
         + f"\n\n{len(comparison.differ)} of the {comparison.compared} attempts made on the same scene differ in "
-        "outcome (Outcome: differs lists them)."
+        "outcome (Outcome: differs lists them)." + rounds_side_by_side(comparison.rounds)
     )
+
+
+#: an outcome in a round's row: a tick for a success, else the reason's initials
+_SHORT = {
+    "success": "✓",
+    "collision_pregrasp": "cp",
+    "collision_approach": "ca",
+    "nothing_grasped": "ng",
+    "slipped": "sl",
+}
+
+
+def rounds_side_by_side(rounds: Sequence[RoundSideBySide], limit: int = 40) -> str:
+    """Every round of two runs, attempt by attempt (the first ``limit`` that went differently)."""
+    if not rounds:
+        return ""
+    differ = [r for r in rounds if r.differs]
+    lines = [
+        f"\n\n{plural(len(differ), 'round')} of {len(rounds)} went differently, attempt by attempt "
+        "(✓ success, ca collision on the approach, cp at the pre-grasp pose, sl slipped, ng nothing grasped; "
+        "‖ marks where the runs' scenes parted):\n\n| round | browsed | other |\n| --- | --- | --- |"
+    ]
+    for r in differ[:limit]:
+        cells = []
+        for outs in (r.a, r.b):
+            marks = [_SHORT.get(o, o) for o in outs]
+            cells.append(
+                " ".join(marks[: r.same]) + (" ‖ " if r.same < len(marks) else "") + " ".join(marks[r.same :])
+            )
+        lines.append(f"| {r.round} | {cells[0].strip() or '-'} | {cells[1].strip() or '-'} |")
+    if len(differ) > limit:
+        lines.append(f"| … | {len(differ) - limit} more | |")
+    return "\n".join(lines)
 
 
 def grasp_label(i: int, g: Grasp) -> str:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from app.session import MAX_ATTEMPTS, AppError, Session
-from app.texts import attempt_text, outcome_text, status_text
+from app.texts import attempt_text, compare_text, outcome_text, status_text
 from vgn.benchmark import ROUND_ENDS
 from vgn.grasp import SCHEMA_PATH
 from vgn.observation import Observation, save_observation
@@ -399,6 +399,22 @@ def test_two_benchmark_runs_side_by_side(tmp_path, good_ckpt):
         ):
             assert s.attempts[i].round == r and s.attempts[i].attempt == k and reason_a != reason_b
         assert s.runs.filter(outcome="differs") == [d.index for d in c.differ]
+        # every round side by side, attempt by attempt, also after the runs' scenes parted
+        from vgn.attempts import load_attempts
+
+        a_recs, b_recs = load_attempts(tmp_path / "a"), load_attempts(tmp_path / "b")
+        assert [r.round for r in c.rounds] == [0, 1]
+        for side in c.rounds:
+            assert side.a == [x.reason for x in a_recs if x.round == side.round]
+            assert side.b == [x.reason for x in b_recs if x.round == side.round]
+            assert (
+                1 <= side.same <= min(len(side.a), len(side.b))
+            )  # the first attempts start from the round's scene
+            assert side.differs == (side.a != side.b)
+        text = compare_text(s.runs.summary, c)
+        assert f"of {len(c.rounds)} went differently" in text
+        for side in c.rounds:
+            assert (f"| {side.round} | " in text) == side.differs
         with pytest.raises(AppError, match="seed"):
             s.compare_with_run(tmp_path / "c")
         # what the hand touched on the approach: every attempt touched nothing, or the table or an object

@@ -120,3 +120,21 @@ def test_an_attempt_is_framed_with_its_hand_and_contacts():
         d = (p - position) / np.linalg.norm(p - position)
         assert np.degrees(np.arccos(np.clip(d @ axis, -1, 1))) < np.degrees(fov / 2) * 1.6
     assert np.linalg.norm(position - pts.mean(0)) < 0.8  # close: the attempt fills the view
+
+
+@pytest.mark.parametrize("outcomes", [{}, {"success": 3, "slipped": 1}])
+def test_the_outcomes_plot_says_what_it_counts_and_never_goes_below_zero(outcomes):
+    import matplotlib.pyplot as plt
+
+    from app.draw.plot import outcomes_figure, outcomes_plot
+
+    fig = outcomes_figure(outcomes)
+    try:
+        ax = fig.axes[0]
+        assert ax.get_title() == "Outcomes: every attempt of this session"
+        lo, hi = ax.get_xlim()
+        ticks = [t for t in ax.get_xticks() if lo <= t <= hi]
+        assert lo == 0 and hi >= max([1, *outcomes.values()]) and all(t >= 0 and t == int(t) for t in ticks)
+    finally:
+        plt.close(fig)
+    assert outcomes_plot(outcomes).ndim == 3

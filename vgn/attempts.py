@@ -24,7 +24,7 @@ from __future__ import annotations
 import io
 import json
 import zipfile
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -47,6 +47,7 @@ __all__ = [
     "read_run",
     "compare_runs",
     "RunComparison",
+    "RoundSideBySide",
 ]
 
 #: the version of the attempts.jsonl lines written now (1: no contacts, no close_width;
@@ -377,10 +378,28 @@ SAME_SCENES = ("scene", "objects", "seed", "objects_per_round", "views")
 
 
 @dataclass(frozen=True)
+class RoundSideBySide:
+    """One round of two runs: each run's outcomes (reasons, in attempt order) and how many of
+    its first attempts started from the same scene in both (``same``; after that the runs'
+    rounds have parted: an earlier attempt grasped differently)."""
+
+    round: int | None
+    a: list[str]
+    b: list[str]
+    same: int
+
+    @property
+    def differs(self) -> bool:
+        """Whether the round went differently: other outcomes, or another number of attempts."""
+        return self.a != self.b
+
+
+@dataclass(frozen=True)
 class RunComparison:
     """Two benchmark runs of the same scenes side by side (:func:`compare_runs`): their
     summaries and attempts, how many attempts were ``compared`` (both started from the same
-    scene), and those whose outcomes differ, as (round, attempt, index in a, index in b)."""
+    scene), those whose outcomes differ, as (round, attempt, index in a, index in b), and
+    every round's outcomes in both (``rounds``)."""
 
     a: dict[str, Any]
     b: dict[str, Any]
@@ -388,6 +407,7 @@ class RunComparison:
     attempts_b: list[Attempt]
     compared: int
     differ: list[tuple[int | None, int, int, int]]
+    rounds: list[RoundSideBySide] = field(default_factory=list)
 
 
 def compare_runs(a: str | Path, b: str | Path) -> RunComparison:
@@ -416,7 +436,23 @@ def compare_runs(a: str | Path, b: str | Path) -> RunComparison:
         compared += 1
         if att_b[j].reason != x.reason:
             differ.append((x.round, x.attempt, i, j))
-    return RunComparison(sum_a, sum_b, att_a, att_b, compared, differ)
+    return RunComparison(sum_a, sum_b, att_a, att_b, compared, differ, _rounds_side_by_side(att_a, att_b))
+
+
+def _rounds_side_by_side(att_a: list[Attempt], att_b: list[Attempt]) -> list[RoundSideBySide]:
+    by_a: dict[int | None, list[Attempt]] = {}
+    by_b: dict[int | None, list[Attempt]] = {}
+    for att, by in ((att_a, by_a), (att_b, by_b)):
+        for x in att:
+            by.setdefault(x.round, []).append(x)
+    out = []
+    for r in sorted(set(by_a) | set(by_b), key=lambda r: -1 if r is None else r):
+        xa, xb = by_a.get(r, []), by_b.get(r, [])
+        same = 0
+        while same < min(len(xa), len(xb)) and _same_scene(xa[same].scene, xb[same].scene):
+            same += 1
+        out.append(RoundSideBySide(r, [x.reason for x in xa], [x.reason for x in xb], same))
+    return out
 
 
 def _same_scene(a: dict[str, Any], b: dict[str, Any], tol: float = 1e-4) -> bool:
