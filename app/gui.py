@@ -90,8 +90,6 @@ class GraspApp:
         self._framed_serial: int | None = None  # the scene the camera was last framed on
         self.panels = self._build()
         sc.set_up_direction("+z")
-        server.initial_camera.position = (0.42, -0.22, 0.42)
-        server.initial_camera.look_at = (0.15, 0.15, 0.07)
         draw_static(sc)
         self.redraw()
 
@@ -182,6 +180,8 @@ class GraspApp:
     def _rejected_clicked(self, i: int) -> None:
         rejected = self.session.detections.rejected
         if i < len(rejected):
+            self.grasps.inspected = rejected[i]  # the redraw draws what the check saw of it
+            self.redraw()
             self.panels.grasps.show_text(rejected_text(rejected[i]))
 
     def execute_selected(self) -> None:
@@ -320,7 +320,7 @@ class GraspApp:
         scene = GraspScene(
             s.detections, s.explained, s.selected, None if cdet is None else s.detection.compare_detections,
             panel.coloring(), bool(panel.show_first.value), bool(panel.show_rejected.value),
-            bool(panel.show_second.value), bool(panel.show_frames.value), self.panels.grasps.opacity,
+            bool(panel.show_second.value), bool(panel.show_frames.value), self.panels.grasps.opacity, s.params,
         )  # fmt: skip
         self.grasps.draw(scene, self.cache)
 

@@ -193,6 +193,17 @@ def test_collision_check_draws_the_rejected_grasps_faded(page, unchanged_server)
         "() => document.body.innerText.includes('rejected by the collision check')", timeout=30000
     )
     assert app.grasps.grippers.count == len(session.detections)
+    # a rejected grasp clicked: what the check saw, the swept boxes and the point they touched
+    app._rejected_clicked(0)  # what a click on a faded gripper calls
+    wait_for(
+        lambda: has_node(page, "/collision/hit") and has_node(page, "/collision/box0"),
+        what="the hit point drawn",
+    )
+    assert app.grasps.collision.shown is session.detections.rejected[0]
+    page.wait_for_function("() => document.body.innerText.includes('collision check')", timeout=30000)
+    app._grasp_clicked(0)  # a clear grasp selected: nothing of the check is drawn
+    wait_for(lambda: not has_node(page, "/collision/hit"), what="the hit point gone")
+    app._grasp_clicked(None)
     choose(page, app.panels.detection.collision, "off")
     wait_for(lambda: not has_node(page, "/rejected/finger_l"), what="the rejected grasps to go")
     assert not session.detections.rejected

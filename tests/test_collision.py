@@ -212,3 +212,46 @@ def test_finger_clearance_catches_an_object_as_wide_as_the_opening():
     assert report.hit[0] and report.part[0] == "finger"
     with pytest.raises(ConfigError, match="finger_clearance"):
         DetectionParams(finger_clearance=0.05)
+
+
+def test_the_check_says_where_it_touched_and_which_boxes_it_swept():
+    """The first observed point the hand touches is reported (and drawn in the app), and it lies
+    in one of the boxes swept from the pre-grasp pose to the grasp (swept_boxes)."""
+    from vgn.collision import swept_boxes
+
+    at = Transform(DOWN, [0.15, 0.15, 0.2])
+    pts = np.array([[0.15, 0.15 - 0.05, 0.17], [0.15, 0.15 - 0.05, 0.23], [0.15, 0.15, 0.18]])
+    r = check_grasps([at, Transform(DOWN, [0.05, 0.05, 0.2])], pts)
+    assert r.hit.tolist() == [True, False]
+    # moving in from 5 cm back, the finger meets the higher point (z 0.23) first
+    np.testing.assert_allclose(r.point[0], pts[1], atol=1e-6)
+    assert np.all(np.isnan(r.point[1]))
+    boxes = swept_boxes(at)
+    assert [name for name, _, _ in boxes] == ["palm", "palm", "finger", "finger"]
+
+    def inside(p, T, dims):
+        local = T.inverse().apply(np.asarray(p)[None])[0]
+        return bool(np.all(np.abs(local) <= dims / 2 + 1e-9))
+
+    assert any(inside(pts[1], T, dims) for _, T, dims in boxes)
+    assert not any(inside(pts[2], T, dims) for _, T, dims in boxes)  # held between the fingers
+    # every box reaches back to the pre-grasp pose: 5 cm more along the approach than the hand
+    assert all(dims[2] > APPROACH_DISTANCE for _, _, dims in boxes)
+    # a wider margin grows each box by twice the margin in each dimension
+    wide = swept_boxes(at, 0.002)
+    assert all(np.allclose(w[2], b[2] + 0.004) for w, b in zip(wide, boxes))
+
+
+def test_detection_records_the_hit_point_and_the_file_keeps_it():
+    base = DetectionParams(sigma=0.0, strategy="quality", collision="reject", floor=None)
+    det, grid = table_detector(base)
+    found = det.detect(grid, VS)
+    (hit,) = found.rejected
+    assert hit.collision_point is not None and all(g.collision_point is None for g in found)
+    assert det.volumes is not None
+    surface = occupied_points(det.volumes.grid, VS)
+    assert np.min(np.linalg.norm(surface - np.asarray(hit.collision_point), axis=1)) < 1e-6
+    assert hit.collision_point[2] == pytest.approx(0.05, abs=VS)  # on the table
+    back, _ = detections_from_dict(detections_to_dict(found))
+    assert back.rejected[0].collision_point == pytest.approx(hit.collision_point)
+    assert back.grasps[0].collision_point is None

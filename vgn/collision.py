@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vgn.geometry import Transform
+from vgn.geometry import Rotation, Transform
 from vgn.sim.execution import PREGRASP_DISTANCE
 from vgn.sim.gripper import FINGER_DEPTH, MAX_OPENING_WIDTH
 
@@ -42,6 +42,7 @@ __all__ = [
     "check_grasps",
     "check_poses",
     "hand_boxes",
+    "swept_boxes",
     "APPROACH_DISTANCE",
     "held_depths",
     "surface_offsets",
@@ -126,13 +127,15 @@ def occupied_points(grid: np.ndarray, voxel_size: float) -> np.ndarray:
 @dataclass(frozen=True)
 class CollisionReport:
     """Per grasp (K,): whether the hand's motion hits the observed geometry (``hit``), the
-    part that touches first (``part``: "palm", "finger" or "" when clear) and how far the
-    hand moves in from the pre-grasp pose before it touches (``travel``, m; 0 = already at
-    the pre-grasp pose, NaN when clear)."""
+    part that touches first (``part``: "palm", "finger" or "" when clear), how far the hand
+    moves in from the pre-grasp pose before it touches (``travel``, m; 0 = already at the
+    pre-grasp pose, NaN when clear) and the observed point it touches first (``point``
+    (K, 3), the points' frame, m; NaN when clear)."""
 
     hit: np.ndarray
     part: list[str]
     travel: np.ndarray
+    point: np.ndarray
 
     def reason(self, k: int) -> str | None:
         """A sentence for grasp ``k``'s rejection, or None when it is clear."""
@@ -173,7 +176,7 @@ def check_poses(
     columns are the hand's axes, ``positions`` (K, 3) TCP positions (m)."""
     k = len(rotations)
     if k == 0 or len(points) == 0:
-        return CollisionReport(np.zeros(k, bool), [""] * k, np.full(k, np.nan))
+        return CollisionReport(np.zeros(k, bool), [""] * k, np.full(k, np.nan), np.full((k, 3), np.nan))
     boxes = hand_boxes(margin, MAX_OPENING_WIDTH - 2 * clearance)
     lo, hi = boxes.lo.copy(), boxes.hi.copy()
     lo[:, 2] -= APPROACH_DISTANCE  # each box swept back to the pre-grasp pose
@@ -192,8 +195,9 @@ def check_poses(
     hit = np.zeros(k, bool)
     part = [""] * k
     travel = np.full(k, np.nan)
+    point = np.full((k, 3), np.nan)
     if len(pi) == 0:
-        return CollisionReport(hit, part, travel)
+        return CollisionReport(hit, part, travel, point)
     local = local[pi, ki].astype(np.float64)
     inside = np.all((local[:, None, :] >= lo[None]) & (local[:, None, :] <= hi[None]), axis=2)  # (N, B)
     # the hand at s metres back holds [lo_z - s, hi_z - s]: moving in from s = 5 cm, it first
@@ -209,9 +213,25 @@ def check_poses(
     first = n[np.r_[True, ki[n][1:] != ki[n][:-1]]] if len(n) else n
     hit[ki[first]] = True
     travel[ki[first]] = best_t[first]
+    point[ki[first]] = pts[pi[first]]
     for f in first:
         part[ki[f]] = boxes.names[best_box[f]]
-    return CollisionReport(hit, part, travel)
+    return CollisionReport(hit, part, travel, point)
+
+
+def swept_boxes(
+    pose: Transform, margin: float = 0.0, *, clearance: float = 0.0
+) -> list[tuple[str, Transform, np.ndarray]]:
+    """The boxes :func:`check_grasps` tests for the hand sent to ``pose`` (a TCP pose), each
+    swept back to the pre-grasp pose: (part, the box's centre pose, its dimensions (3,)), in
+    the frame ``pose`` is given in, metres."""
+    boxes = hand_boxes(margin, MAX_OPENING_WIDTH - 2 * clearance)
+    lo, hi = boxes.lo.copy(), boxes.hi.copy()
+    lo[:, 2] -= APPROACH_DISTANCE
+    return [
+        (name, pose * Transform(Rotation.identity(), (a + b) / 2), b - a)
+        for name, a, b in zip(boxes.names, lo, hi)
+    ]
 
 
 def held_depths(

@@ -23,7 +23,7 @@ from scipy import ndimage
 from vgn.collision import check_grasps, held_depths, occupied_points
 from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
-from vgn.grasp import Detections, Grasp
+from vgn.grasp import Detections, Grasp, point3
 
 if TYPE_CHECKING:
     from vgn.tsdf import FusedGrid
@@ -423,6 +423,7 @@ class Detector:
         )
         for n, g in enumerate(grasps):
             g.collision = report.reason(n)
+            g.collision_point = point3(report.point[n]) if report.hit[n] else None
         if self.params.min_depth is not None:
             depths = held_depths([g.pose for g in grasps], [g.width for g in grasps], self._surface[1])
             for g, d in zip(grasps, depths):

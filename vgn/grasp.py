@@ -44,6 +44,12 @@ class GraspFileError(VGNError):
     """A grasp file is malformed; the message names the offending field."""
 
 
+def point3(v: Any) -> tuple[float, float, float]:
+    """Three numbers as a point (x, y, z) of floats."""
+    x, y, z = (float(c) for c in v)
+    return x, y, z
+
+
 @dataclass
 class Grasp:
     """One grasp: TCP pose ``T_world_grasp``, opening ``width`` (m), ``quality`` in [0, 1],
@@ -55,6 +61,8 @@ class Grasp:
     quality: float = 0.0
     voxel_index: tuple[int, int, int] | None = None
     collision: str | None = None
+    #: where the collision check's hand touches the observed surface first (world frame, m)
+    collision_point: tuple[float, float, float] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -64,6 +72,9 @@ class Grasp:
             "quality": float(self.quality),
             "voxel_index": None if self.voxel_index is None else [int(v) for v in self.voxel_index],
             "collision": self.collision,
+            "collision_point": None
+            if self.collision_point is None
+            else [float(v) for v in self.collision_point],
         }
 
     @classmethod
@@ -77,6 +88,7 @@ class Grasp:
             float(g.get("quality", 0.0)),
             tuple(vi) if vi else None,
             g.get("collision"),
+            None if g.get("collision_point") is None else point3(g["collision_point"]),
         )
 
     def as_recorded(self) -> Grasp:
@@ -264,7 +276,10 @@ def _grasp_from_dict(g: Any, where: str) -> Grasp:
     collision = g.get("collision")
     if collision is not None and not isinstance(collision, str):
         raise GraspFileError(f"{where}.collision: expected a string or null")
-    return Grasp(Transform(Rotation.from_quat(q / nq), pos), width, quality, vi, collision)
+    point = g.get("collision_point")
+    if point is not None:
+        point = point3(_numbers(point, 3, f"{where}.collision_point"))
+    return Grasp(Transform(Rotation.from_quat(q / nq), pos), width, quality, vi, collision, point)
 
 
 def export_grasps(path: str | Path, det: Detections, **kwargs) -> dict[str, Any]:

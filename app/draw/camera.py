@@ -27,6 +27,9 @@ class Cameras:
 
     def __init__(self, server: viser.ViserServer) -> None:
         self.server = server
+        # until a scene is framed: the workspace from the front right, above the table
+        server.initial_camera.position = (0.42, -0.22, 0.42)
+        server.initial_camera.look_at = (0.15, 0.15, 0.07)
 
     def frame_scene(self, cloud: np.ndarray | None) -> None:
         """The scene's objects fill most of the view: the scan's surface above the table

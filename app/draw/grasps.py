@@ -1,5 +1,6 @@
 """The grasps in the 3D view: the detections' schematic hands (clickable) and their frames, the
-rejected ones faded, a second checkpoint's in orange, and the Panda hand at the selected grasp.
+rejected ones faded, a second checkpoint's in orange, the Panda hand at the selected grasp, and
+what the collision check saw of a flagged grasp (the selected one, or a rejected one clicked).
 
 Frames and units: grasp poses are TCP frames in the world frame, metres.
 """
@@ -7,17 +8,19 @@ Frames and units: grasp poses are TCP frames in the world frame, metres.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import viser
 
 from app.draw.cache import LayerCache
+from app.draw.collision import CollisionLayer
 from app.draw.hands import BatchedHands
 from app.draw.panda import PandaHand
 from app.views import COMPARE, HAND_OPACITY, HIGHLIGHT, REJECTED, GraspColoring, grasp_colors
 from vgn.attempts import Attempt
-from vgn.grasp import Detections
+from vgn.detection import DetectionParams
+from vgn.grasp import Detections, Grasp
 
 __all__ = ["GraspLayers", "GraspScene"]
 
@@ -38,6 +41,8 @@ class GraspScene:
     show_second: bool = True
     show_frames: bool = False
     hand_opacity: float = HAND_OPACITY  # the selected grasp's hand; 0: hidden
+    #: the collision check's settings, for drawing what it saw of a flagged grasp
+    params: DetectionParams = field(default_factory=DetectionParams)
 
 
 class GraspLayers:
@@ -52,6 +57,9 @@ class GraspLayers:
         self.rejected = BatchedHands(scene, "/rejected", opacity=0.35, on_click=on_rejected)
         self.compared = BatchedHands(scene, "/compare", opacity=0.9)  # 0.6 over the white table read as beige
         self.hand = PandaHand(scene, "/selected", color=HIGHLIGHT, opacity=HAND_OPACITY)
+        self.collision = CollisionLayer(scene)
+        #: a rejected grasp clicked: the collision check's view of it is drawn (until a selection)
+        self.inspected: Grasp | None = None
 
     def colors(self, g: GraspScene) -> np.ndarray:
         a, executed = g.explained, None
@@ -97,10 +105,15 @@ class GraspLayers:
         else:
             self.hand.set_opacity(None if g.hand_opacity >= 1.0 else g.hand_opacity)
             self.hand.show(det[g.selected].pose, det[g.selected].width)
+        if g.selected is not None or not any(r is self.inspected for r in det.rejected):
+            self.inspected = None  # a selection, or new detections, end the inspection
+        checked = det[g.selected] if g.selected is not None else self.inspected
+        p = g.params
+        self.collision.draw(checked, margin=p.collision_margin, clearance=p.finger_clearance)
 
     def take_down(self) -> None:
         """Remove every grasp layer (a recorded motion takes the screen); they are made anew."""
-        for name in ("/grasps", "/rejected", "/compare", "/selected"):
+        for name in ("/grasps", "/rejected", "/compare", "/selected", "/collision"):
             self.scene.remove_by_name(name)
-        for layer in (self.grippers, self.rejected, self.compared, self.hand):
+        for layer in (self.grippers, self.rejected, self.compared, self.hand, self.collision):
             layer.forget()
