@@ -26,6 +26,7 @@ __all__ = [
     "slice_image",
     "framing",
     "attempt_points",
+    "contact_labels",
     "depth_picture",
     "SLICE_AXES",
     "HIGHLIGHT",
@@ -168,6 +169,30 @@ def attempt_points(grasp: Grasp, contacts: Sequence[dict[str, Any]] | None) -> n
     pts += [tcp - (PREGRASP_DISTANCE + HAND_BACK) * z, tcp - PREGRASP_DISTANCE * z]
     pts += [np.asarray(c["point"], dtype=np.float64) for c in contacts or []]
     return np.array(pts, dtype=np.float64)
+
+
+#: how far apart contact labels are kept (m): closer, the page draws them over each other
+LABEL_SPACING = 0.015
+_PHASE_ORDER = ("pregrasp", "approach", "close", "lift")
+
+
+def contact_labels(contacts: Sequence[dict[str, Any]]) -> list[tuple[str, np.ndarray]]:
+    """One label per body touched (world frame, m): "block_disc: approach, close, lift" (its
+    phases in execution order) 1 cm above the mean of its contact points, each raised until it
+    is :data:`LABEL_SPACING` from every label placed before it."""
+    by_body: dict[str, list[dict[str, Any]]] = {}
+    for c in contacts:
+        by_body.setdefault(str(c["body"]), []).append(c)
+    out: list[tuple[str, np.ndarray]] = []
+    for body, cs in by_body.items():
+        phases = sorted(
+            {c["phase"] for c in cs}, key=lambda p: _PHASE_ORDER.index(p) if p in _PHASE_ORDER else 9
+        )
+        at = np.mean([np.asarray(c["point"], np.float64) for c in cs], axis=0) + [0.0, 0.0, 0.01]
+        while any(np.linalg.norm(at - p) < LABEL_SPACING for _, p in out):
+            at = at + [0.0, 0.0, LABEL_SPACING]
+        out.append((f"{body}: {', '.join(phases)}", at))
+    return out
 
 
 def depth_picture(depth: np.ndarray, near: float | None = None, far: float | None = None) -> np.ndarray:

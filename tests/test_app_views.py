@@ -138,3 +138,25 @@ def test_the_outcomes_plot_says_what_it_counts_and_never_goes_below_zero(outcome
     finally:
         plt.close(fig)
     assert outcomes_plot(outcomes).ndim == 3
+
+
+def test_contact_labels_name_each_body_once_and_do_not_overlap():
+    from app.views import LABEL_SPACING, contact_labels
+
+    def c(phase, body, p):
+        return {"phase": phase, "body": body, "point": p, "normal": [0, 0, 1], "force": 1.0}
+
+    contacts = [
+        c("close", "block_disc", [0.1, 0.1, 0.06]),
+        c("approach", "block_disc", [0.1, 0.102, 0.06]),
+        c("lift", "block_disc", [0.1, 0.1, 0.1]),
+        c("approach", "block_disc#2", [0.1, 0.105, 0.065]),  # right beside the first one
+        c("approach", "table", [0.2, 0.2, 0.05]),
+    ]
+    labels = contact_labels(contacts)
+    texts = [t for t, _ in labels]
+    assert texts == ["block_disc: approach, close, lift", "block_disc#2: approach", "table: approach"]
+    at = np.array([p for _, p in labels])
+    gaps = np.linalg.norm(at[:, None] - at[None], axis=2)[~np.eye(len(at), dtype=bool)]
+    assert gaps.min() >= LABEL_SPACING - 1e-9
+    assert contact_labels([]) == []

@@ -1,5 +1,6 @@
 """An attempt's recorded contacts (:class:`vgn.sim.execution.ContactRecord` dicts): points
-coloured by the phase they were recorded in, their normals, and the bodies touched named.
+coloured by the phase they were recorded in, their normals, and one label per body touched
+with its phases, kept apart (:func:`app.views.contact_labels`).
 
 Frames and units: points and normals in the world frame, metres.
 """
@@ -12,7 +13,7 @@ from typing import Any
 import numpy as np
 import viser
 
-from app.views import CONTACT_COLORS
+from app.views import CONTACT_COLORS, contact_labels
 
 __all__ = ["ContactsLayer"]
 
@@ -37,12 +38,5 @@ class ContactsLayer:
         sc.add_line_segments(
             "/contacts/normals", segs, np.repeat(cols[:, None, :], 2, axis=1), thickness=0.0015
         )
-        seen: set[tuple[str, str]] = set()
-        for c, p in zip(contacts, pts):
-            key = (c["phase"], c["body"])
-            if key in seen:
-                continue
-            seen.add(key)
-            sc.add_label(
-                f"/contacts/label_{len(seen)}", f"{c['phase']}: {c['body']}", position=tuple(p + [0, 0, 0.01])
-            )
+        for k, (text, at) in enumerate(contact_labels(contacts)):
+            sc.add_label(f"/contacts/label_{k}", text, position=tuple(at))
