@@ -309,7 +309,7 @@ class GraspApp:
 
     def _draw_grasps(self) -> None:
         s, panel = self.session, self.panels.detection
-        set_content(panel.grasp_bar, grasp_legend(panel.coloring()))
+        set_content(panel.grasp_bar, grasp_legend(panel.coloring(), s.detections))
         cdet = s.detection.compare_detector
         if cdet is None:
             set_content(panel.compare_info, "")

@@ -11,7 +11,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from app.views import colorbar_html
+import numpy as np
+
+from app.views import colorbar_html, quality_range
 from vgn.attempts import Attempt
 from vgn.benchmark import format_round_end
 from vgn.grasp import Detections, Grasp
@@ -275,8 +277,8 @@ def checkpoints_text(name_a: str, name_b: str, c: dict[str, Any]) -> str:
     )
 
 
-def grasp_legend(mode: GraspColoring) -> str:
-    """What the grippers' colours mean."""
+def grasp_legend(mode: GraspColoring, det: Detections | None = None) -> str:
+    """What the grippers' colours mean (for quality: over the range of ``det``'s qualities)."""
     if mode == "rank":
         return (
             "Grasps by rank: <span style='color:#00e6ff'>■</span> executed first → "
@@ -287,4 +289,5 @@ def grasp_legend(mode: GraspColoring) -> str:
             "Grasps by outcome (an opened or executed attempt): <span style='color:#00c800'>■</span> "
             "succeeded, <span style='color:#e60000'>■</span> failed, grey: not executed"
         )
-    return "Grasps by quality; magenta: selected" + colorbar_html("grasps")
+    lo, hi = quality_range(det.qualities if det is not None else np.zeros(0))
+    return "Grasps by quality, over the range shown; magenta: selected" + colorbar_html("grasps", lo, hi)

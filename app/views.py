@@ -20,6 +20,7 @@ from vgn.sim.execution import PREGRASP_DISTANCE
 
 __all__ = [
     "quality_colors",
+    "quality_range",
     "volume_colors",
     "rank_colors",
     "colorbar_html",
@@ -62,9 +63,27 @@ def _interp(stops: np.ndarray, t: np.ndarray) -> np.ndarray:
     return ((1 - f) * stops[i] + f * stops[i + 1]).astype(np.uint8)
 
 
-def quality_colors(q: np.ndarray) -> np.ndarray:
-    """Grasp quality in [0, 1] -> RGB uint8, red (0) through yellow (0.5) to green (1)."""
-    return _interp(_GRASP_MAP, q)
+def quality_colors(q: np.ndarray, lo: float = 0.0, hi: float = 1.0) -> np.ndarray:
+    """Grasp quality -> RGB uint8, red (``lo``) through yellow to green (``hi``)."""
+    return _interp(_GRASP_MAP, (np.asarray(q, dtype=np.float64) - lo) / max(hi - lo, 1e-9))
+
+
+#: the narrowest quality range the grippers' colours are stretched over
+MIN_QUALITY_SPAN = 0.05
+
+
+def quality_range(q: np.ndarray) -> tuple[float, float]:
+    """The range the grippers' quality colours span: the qualities shown, lowest to highest
+    (at least :data:`MIN_QUALITY_SPAN` wide, within [0, 1]), so that grasps all above ε 0.9 are
+    not all the same green; (0, 1) when there are none."""
+    q = np.asarray(q, dtype=np.float64)
+    if q.size == 0:
+        return 0.0, 1.0
+    hi = float(q.max())
+    lo = min(float(q.min()), hi - MIN_QUALITY_SPAN)
+    if lo < 0.0:
+        lo, hi = 0.0, max(hi, MIN_QUALITY_SPAN)
+    return lo, hi
 
 
 def volume_colors(q: np.ndarray, lo: float = 0.0, hi: float = 1.0) -> np.ndarray:
@@ -265,7 +284,7 @@ def grasp_colors(
     selected: int | None = None,
     executed: tuple[int, bool] | None = None,
 ) -> np.ndarray:
-    """One colour per grasp of ``det`` (n, 3): by quality, by rank (the strategy's order), or by
+    """One colour per grasp of ``det`` (n, 3): by quality (over :func:`quality_range`), by rank (the strategy's order), or by
     outcome (``executed`` = (index, success) green or red, the others grey); the ``selected``
     one magenta."""
     if mode == "rank":
@@ -275,7 +294,7 @@ def grasp_colors(
         if executed is not None:
             colors[executed[0]] = SUCCESS_COLOR if executed[1] else FAILURE_COLOR
     else:
-        colors = quality_colors(det.qualities)
+        colors = quality_colors(det.qualities, *quality_range(det.qualities))
     colors = colors.reshape(-1, 3)
     if selected is not None:
         colors[selected] = HIGHLIGHT

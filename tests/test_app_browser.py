@@ -129,10 +129,23 @@ def has_node(page, name: str) -> bool:
     return page.evaluate("(n) => !!(window.__viserMutable && window.__viserMutable.nodeRefFromName[n])", name)
 
 
+def in_scene(page, name: str) -> bool:
+    """Whether the page's scene tree holds ``name`` (labels are there without a 3D object)."""
+    return page.evaluate("(n) => !!window.__viserMutable && n in window.__viserMutable.nodeRefFromName", name)
+
+
 def test_page_shows_scene_and_grasps(page, unchanged_server):
     _, session, app = unchanged_server
     wait_for(lambda: has_node(page, "/grasps/finger_l"), what="grippers in the page")
     assert app.grasps.grippers.count == len(session.detections) > 0
+    # the first grasps carry the index the Grasps list gives them
+    from app.draw.grasps import LABELLED
+
+    n = min(LABELLED, len(session.detections))
+    wait_for(
+        lambda: all(in_scene(page, f"/grasp_labels/{i}") for i in range(n)), what="the grippers' indices"
+    )
+    assert not in_scene(page, f"/grasp_labels/{n}")
     assert any(has_node(page, f"/objects/o{uid}_{o.name}") for uid, o in session.sim.objects.items())
     assert has_node(page, "/world/table")
     assert not has_node(page, "/tsdf/surface")  # off by default: it would bury the objects

@@ -160,3 +160,26 @@ def test_contact_labels_name_each_body_once_and_do_not_overlap():
     gaps = np.linalg.norm(at[:, None] - at[None], axis=2)[~np.eye(len(at), dtype=bool)]
     assert gaps.min() >= LABEL_SPACING - 1e-9
     assert contact_labels([]) == []
+
+
+def test_grasp_colours_span_the_qualities_shown():
+    """Grasps all above ε 0.9 are not all one green: the colours are stretched over the range
+    shown, and the legend's colour bar is labelled with it."""
+    from app.texts import grasp_legend
+    from app.views import MIN_QUALITY_SPAN, grasp_colors, quality_range
+    from vgn.geometry import Transform
+    from vgn.grasp import Detections, Grasp
+
+    det = Detections([Grasp(Transform(), 0.05, q) for q in (0.99, 0.95, 0.91)])
+    assert quality_range(det.qualities) == pytest.approx((0.91, 0.99))
+    c = grasp_colors(det, "quality").astype(int)
+    np.testing.assert_array_equal(c[0], quality_colors(np.array([1.0]))[0])  # the best: green
+    np.testing.assert_array_equal(c[2], quality_colors(np.array([0.0]))[0])  # the worst shown: red
+    assert np.abs(c[0] - c[2]).sum() > 200
+    legend = grasp_legend("quality", det)
+    assert "0.91" in legend and "0.99" in legend
+    # one grasp, or none: a range of at least MIN_QUALITY_SPAN, inside [0, 1]
+    lo, hi = quality_range(np.array([0.97]))
+    assert (lo, hi) == pytest.approx((0.97 - MIN_QUALITY_SPAN, 0.97))
+    assert quality_range(np.array([0.01])) == pytest.approx((0.0, MIN_QUALITY_SPAN))
+    assert quality_range(np.zeros(0)) == (0.0, 1.0)

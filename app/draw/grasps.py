@@ -22,7 +22,12 @@ from vgn.attempts import Attempt
 from vgn.detection import DetectionParams
 from vgn.grasp import Detections, Grasp
 
-__all__ = ["GraspLayers", "GraspScene"]
+__all__ = ["GraspLayers", "GraspScene", "LABELLED"]
+
+#: how many grasps (the first, in the strategy's order) carry their index in the 3D view
+LABELLED = 10
+#: how far behind the TCP, along the approach, the index is drawn (m): behind the hand's back
+LABEL_BACK = 0.09
 
 
 @dataclass(frozen=True)
@@ -84,9 +89,11 @@ class GraspLayers:
                 self.compared.update(grasps, np.tile(np.array(COMPARE, np.uint8), (len(grasps), 1)))
         if cache.changed("first", (det,), (g.show_first,)):
             self.grippers.set_visible(g.show_first)
+            self._label(det, g.show_first)
         selection = ((det, g.explained), (g.selected, g.coloring))
         if cache.changed("grasps", (det,), (g.show_frames,)):
             self.grippers.update(list(det), self.colors(g))
+            self._label(det, g.show_first)  # (the "first" layer, just before, may have drawn them)
             self.scene.remove_by_name("/grasps/frames")
             if g.show_frames and len(det) and self.grippers.poses is not None:
                 wxyz, pos = self.grippers.poses
@@ -111,9 +118,19 @@ class GraspLayers:
         p = g.params
         self.collision.draw(checked, margin=p.collision_margin, clearance=p.finger_clearance)
 
+    def _label(self, det: Detections, shown: bool) -> None:
+        """ "#i" behind the hands of the first :data:`LABELLED` grasps, as the Grasps list names them."""
+        self.scene.remove_by_name("/grasp_labels")
+        labelled = list(det)[:LABELLED] if shown else []
+        if labelled:
+            self.scene.add_frame("/grasp_labels", show_axes=False)
+        for i, grasp in enumerate(labelled):
+            back = grasp.pose.translation - LABEL_BACK * grasp.pose.rotation.as_matrix()[:, 2]
+            self.scene.add_label(f"/grasp_labels/{i}", f"#{i}", position=tuple(back))
+
     def take_down(self) -> None:
         """Remove every grasp layer (a recorded motion takes the screen); they are made anew."""
-        for name in ("/grasps", "/rejected", "/compare", "/selected", "/collision"):
+        for name in ("/grasps", "/grasp_labels", "/rejected", "/compare", "/selected", "/collision"):
             self.scene.remove_by_name(name)
         for layer in (self.grippers, self.rejected, self.compared, self.hand, self.collision):
             layer.forget()
