@@ -41,6 +41,11 @@ def test_detect_cli_writes_grasps(observation, tmp_path, good_ckpt, capsys):
     assert det[0].quality >= det[-1].quality
     assert rest["checkpoint_sha256"] and len(rest["checkpoint_sha256"]) == 64
     assert all(0 <= g.pose.translation[0] <= 0.3 for g in det)
+    # the width limits in metres too, as every width of the file is (the settings stay in voxels)
+    d = json.loads(out.read_text())["detection"]
+    assert d["voxel_size"] == pytest.approx(0.3 / 40)
+    assert d["min_width_m"] == pytest.approx(d["min_width"] * 0.3 / 40)
+    assert d["max_width_m"] == pytest.approx(d["max_width"] * 0.3 / 40) and 0.06 < d["max_width_m"] < 0.08
 
 
 def test_original_raw_scene_layout(blocks_scene, tmp_path, good_ckpt):

@@ -380,9 +380,21 @@ class Detector:
                 "postprocess": post_ms,
                 "collision": collision_ms,
             },
-            self.params.to_dict() | {"precision": self.volumes.precision},
+            self.params.to_dict() | self._units(),
             rejected,
         )
+
+    def _units(self) -> dict[str, Any]:
+        """Beside the settings: the network's precision, the voxel's size (m) and the width
+        limits (voxels, as the commands take them) in metres, as the grasps' widths are."""
+        assert self.volumes is not None
+        vs = float(self.volumes.voxel_size)
+        return {
+            "precision": self.volumes.precision,
+            "voxel_size": vs,
+            "min_width_m": self.params.min_width * vs,
+            "max_width_m": self.params.max_width * vs,
+        }
 
     def grasp_view(self, grasp: Grasp, detections: Detections | None = None) -> dict[str, Any] | None:
         """The network's view of one of the last detection's grasps: its voxel's quality as
