@@ -43,9 +43,9 @@ from app.texts import (
     grasp_label,
     grasp_legend,
     grasp_text,
+    other_grasp_text,
     outcome_text,
     reasons_text,
-    rejected_text,
     rounds_text,
     run_text,
     status_text,
@@ -83,7 +83,7 @@ class GraspApp:
         self.stop_rounds = threading.Event()
         self.cache = LayerCache()
         sc = server.scene
-        self.grasps = GraspLayers(sc, on_pick=self._grasp_clicked, on_rejected=self._rejected_clicked)
+        self.grasps = GraspLayers(sc, on_pick=self._grasp_clicked, on_other=self._other_clicked)
         self.quality, self.contacts = QualityLayer(sc), ContactsLayer(sc)
         self.objects, self.scan_layer = ObjectsLayer(sc), SensingLayer(sc)
         self.motion, self.cameras = MotionPlayer(sc, server), Cameras(server)
@@ -99,9 +99,6 @@ class GraspApp:
 
     def notify(self, title: str, body: str, *, error: bool = False) -> None:
         self.worker.notify(title, body, error=error)
-
-    def _submit(self, fn: Any) -> None:
-        self.worker.submit(fn)
 
     def _busy(self, busy: bool) -> None:
         for b in self._long_buttons:
@@ -146,7 +143,7 @@ class GraspApp:
                         on_hand=self.redraw),
             ExecutePanel(gui, tabs, on_execute=lambda: run("execute", self.execute_selected),
                          on_reset=lambda: run("reset", s.reset_scene), on_frame=self.motion.show,
-                         on_play=lambda: self._submit(self._play), on_pause=self.motion.pause,
+                         on_play=lambda: self.worker.submit(self._play), on_pause=self.motion.pause,
                          on_close=self.close_motion),
             RoundsPanel(gui, tabs, seed=s.rounds_seed, on_step=lambda: run("step", self.step),
                         on_run=self._start_rounds, on_stop=self.stop_rounds.set),
@@ -177,12 +174,14 @@ class GraspApp:
         self.worker.guard(self.session.select, i)
         self.redraw()
 
-    def _rejected_clicked(self, i: int) -> None:
-        rejected = self.session.detections.rejected
-        if i < len(rejected):
-            self.grasps.inspected = rejected[i]  # the redraw draws what the check saw of it
+    def _other_clicked(self, kind: str, i: int) -> None:
+        """A rejected grasp or the second checkpoint's clicked: its text, what the check saw."""
+        s = self.session
+        grasps = s.detections.rejected if kind == "rejected" else list(s.detection.compare_detections)
+        if i < len(grasps):
+            self.grasps.inspected = grasps[i]  # the redraw draws what the check saw of it
             self.redraw()
-            self.panels.grasps.show_text(rejected_text(rejected[i]))
+            self.panels.grasps.show_text(other_grasp_text(kind, i, grasps[i]))
 
     def execute_selected(self) -> None:
         self.replay(self.session.execute())

@@ -33,7 +33,7 @@ __all__ = [
     "run_text",
     "compare_text",
     "grasp_text",
-    "rejected_text",
+    "other_grasp_text",
     "outcome_text",
     "attempt_text",
     "reasons_text",
@@ -205,11 +205,19 @@ def grasp_text(i: int | None, det: Detections, view: dict[str, Any] | None) -> s
     return text
 
 
-def rejected_text(g: Grasp) -> str:
-    """A rejected grasp, clicked: what its hand would hit."""
+def other_grasp_text(kind: str, i: int, g: Grasp) -> str:
+    """A grasp clicked that the Grasps list does not hold: ``kind`` "rejected" (by the collision
+    check: what its hand would hit) or "compare" (the second checkpoint's grasp ``i``)."""
+    if kind == "rejected":
+        return (
+            f"**Rejected grasp** · quality {g.quality:.3f} · width {1000 * g.width:.1f} mm  \n"
+            f"collision check: {g.collision}"
+        )
+    p = g.pose.translation
     return (
-        f"**Rejected grasp** · quality {g.quality:.3f} · width {1000 * g.width:.1f} mm  \n"
-        f"collision check: {g.collision}"
+        f"**Second checkpoint's grasp #{i}** (orange) · quality {g.quality:.3f} · width {1000 * g.width:.1f} mm  \n"
+        f"position [{p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}] m · voxel {g.voxel_index}"
+        + (f"  \n⚠ collision check: {g.collision}" if g.collision else "")
     )
 
 

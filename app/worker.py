@@ -81,6 +81,6 @@ class Worker:
 
         return self.pool.submit(job)
 
-    def submit(self, fn: Callable[[], Any]) -> Future:
+    def submit(self, fn: Callable[[], Any]) -> None:
         """Run ``fn`` on the worker thread without the busy state (playing a motion)."""
-        return self.pool.submit(fn)
+        self.pool.submit(fn)

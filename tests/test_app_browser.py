@@ -207,7 +207,7 @@ def test_collision_check_draws_the_rejected_grasps_faded(page, unchanged_server)
     )
     assert app.grasps.grippers.count == len(session.detections)
     # a rejected grasp clicked: what the check saw, the swept boxes and the point they touched
-    app._rejected_clicked(0)  # what a click on a faded gripper calls
+    app._other_clicked("rejected", 0)  # what a click on a faded gripper calls
     wait_for(
         lambda: has_node(page, "/collision/hit") and has_node(page, "/collision/box0"),
         what="the hit point drawn",
@@ -299,6 +299,13 @@ def test_compare_draws_the_second_checkpoints_grasps(page, unchanged_server, goo
         what="the first checkpoint's grasps hidden",
     )
     page.get_by_label("Show the first checkpoint's grasps").check()
+    # one of the second checkpoint's grasps clicked: its own panel text
+    app._other_clicked("compare", 0)  # what a click on an orange gripper calls
+    page.get_by_role("tab", name="Grasps").click()
+    page.wait_for_function(
+        '() => document.body.innerText.includes("Second checkpoint\'s grasp #0")', timeout=30000
+    )
+    page.get_by_role("tab", name="Detection").click()
     choose(page, app.panels.detection.compare, "(none)")
     wait_for(lambda: not has_node(page, "/compare/finger_l"), what="the comparison to go")
 

@@ -51,19 +51,26 @@ class GraspScene:
 
 
 class GraspLayers:
-    """``/grasps`` (``on_pick(i)`` when grasp i is clicked), ``/rejected`` (``on_rejected(i)``),
+    """``/grasps`` (``on_pick(i)`` when grasp i is clicked), ``/rejected`` and ``/compare``
+    (``on_other("rejected" | "compare", i)``),
     ``/compare`` and ``/selected``."""
 
     def __init__(
-        self, scene: viser.SceneApi, *, on_pick: Callable[[int], None], on_rejected: Callable[[int], None]
+        self, scene: viser.SceneApi, *, on_pick: Callable[[int], None], on_other: Callable[[str, int], None]
     ) -> None:
         self.scene = scene
         self.grippers = BatchedHands(scene, "/grasps", on_click=on_pick)
-        self.rejected = BatchedHands(scene, "/rejected", opacity=0.35, on_click=on_rejected)
-        self.compared = BatchedHands(scene, "/compare", opacity=0.9)  # 0.6 over the white table read as beige
+        self.rejected = BatchedHands(
+            scene, "/rejected", opacity=0.35, on_click=lambda i: on_other("rejected", i)
+        )
+        # (0.6 over the white table read as beige)
+        self.compared = BatchedHands(
+            scene, "/compare", opacity=0.9, on_click=lambda i: on_other("compare", i)
+        )
         self.hand = PandaHand(scene, "/selected", color=HIGHLIGHT, opacity=HAND_OPACITY)
         self.collision = CollisionLayer(scene)
-        #: a rejected grasp clicked: the collision check's view of it is drawn (until a selection)
+        #: a rejected or second-checkpoint grasp clicked: what the collision check saw of it is
+        #: drawn (until a selection or new detections)
         self.inspected: Grasp | None = None
 
     def colors(self, g: GraspScene) -> np.ndarray:
@@ -112,7 +119,8 @@ class GraspLayers:
         else:
             self.hand.set_opacity(None if g.hand_opacity >= 1.0 else g.hand_opacity)
             self.hand.show(det[g.selected].pose, det[g.selected].width)
-        if g.selected is not None or not any(r is self.inspected for r in det.rejected):
+        others = [*det.rejected, *(g.compare or [])]
+        if g.selected is not None or not any(r is self.inspected for r in others):
             self.inspected = None  # a selection, or new detections, end the inspection
         checked = det[g.selected] if g.selected is not None else self.inspected
         p = g.params
