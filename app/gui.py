@@ -46,6 +46,7 @@ from app.texts import (
     other_grasp_text,
     outcome_text,
     reasons_text,
+    rounds_done_text,
     rounds_text,
     run_text,
     status_text,
@@ -53,7 +54,7 @@ from app.texts import (
 )  # fmt: skip
 from app.views import colorbar_html, depth_picture
 from app.worker import Worker
-from vgn.benchmark import ROUND_ENDS, format_round_end
+from vgn.benchmark import ROUND_ENDS
 from vgn.sim.execution import ExecutionResult
 from vgn.sim.objects import REGISTRY
 
@@ -115,7 +116,9 @@ class GraspApp:
         def new(r: SceneRequest) -> None:
             run("new scene", s.new_scene, kind=r.kind, objects=r.objects, n_objects=r.n_objects, seed=r.seed)
 
-        def params(changes: dict[str, Any]) -> None:
+        def params(changes: dict[str, Any]) -> Any:
+            if changes.get("tta", s.params.tta) != s.params.tta:  # the network runs again: the worker, busy
+                return run("test-time augmentation", s.set_params, **changes)
             self.worker.guard(s.set_params, **changes)
             self.redraw()
 
@@ -211,11 +214,7 @@ class GraspApp:
                 n, seed=seed, progress=progress, stop=self.stop_rounds, on_attempt=lambda _: self.redraw()
             )
             set_value(panel.rounds_seed, s.rounds_seed)
-            ends = ", ".join(format_round_end(k, v) for k, v in m["round_ends"].items() if v["rounds"])
-            self.notify(
-                "Rounds done",
-                f"success {m['success_rate']:.1f} %, cleared {m['percent_cleared']:.1f} %; rounds ended: {ends}",
-            )
+            self.notify("Rounds done", rounds_done_text(m))
 
         self.run_long("rounds", job)
 

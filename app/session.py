@@ -257,6 +257,7 @@ class Session:
             self.n_objects = n
             self.seed = int(self.seed + 1 if seed is None else seed)
             sim.reset(n, np.random.default_rng(self.seed), seed=self.seed)
+            sim.settle_rebuilt()  # as the benchmark does: the executions start from this document
             self._begin_scene("sim")
             self.scan()
 
@@ -405,6 +406,7 @@ class Session:
         self._undo.attempt = attempt
         self.runs.add(attempt)
         self.explained = attempt
+        sim.settle_rebuilt()
         self.scan()
         return res
 

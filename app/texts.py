@@ -30,6 +30,7 @@ if TYPE_CHECKING:
 __all__ = [
     "status_text",
     "rounds_text",
+    "rounds_done_text",
     "run_text",
     "compare_text",
     "grasp_text",
@@ -103,6 +104,12 @@ def rounds_text(summary: dict | None, this_scene: Counter[str] | dict[str, int],
             f"{plural(objects_left, 'object')} of {this_scene.get('placed', 0)} left"
         )
     return "  \n".join(lines)
+
+
+def rounds_done_text(m: dict[str, Any]) -> str:
+    """The notification when Run rounds ends: its metrics (:func:`vgn.benchmark.summarize`)."""
+    ends = ", ".join(format_round_end(k, v) for k, v in m["round_ends"].items() if v["rounds"])
+    return f"success {m['success_rate']:.1f} %, cleared {m['percent_cleared']:.1f} %; rounds ended: {ends}"
 
 
 def run_text(run_dir: Path | None, summary: dict | None, n_attempts: int) -> str:

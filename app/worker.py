@@ -8,6 +8,7 @@ that would clash can be disabled while the sliders stay live.
 from __future__ import annotations
 
 import logging
+from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any, TypeVar
@@ -38,6 +39,8 @@ class Worker:
         self.server, self.session = server, session
         self.on_busy, self.after = on_busy, after
         self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vgn-work")
+        #: the labels of the last long jobs run, oldest first (what the busy sign said)
+        self.done: deque[str] = deque(maxlen=20)
 
     def notify(self, title: str, body: str, *, error: bool = False) -> None:
         """A notification in every connected page (errors stay until closed)."""
@@ -76,6 +79,7 @@ class Worker:
                 return self.guard(fn, *args, title=label, **kw)
             finally:
                 self.session.busy = None
+                self.done.append(label)
                 self.on_busy(False)
                 self.after()
 

@@ -476,6 +476,24 @@ def test_the_selected_hand_can_fade_hide_deselect_and_frame_the_attempt(page, re
     assert np.linalg.norm(np.asarray(client.camera.look_at) - centre) < 0.2
 
 
+def test_test_time_augmentation_runs_on_the_worker(page, unchanged_server):
+    """Changing test-time augmentation runs the network again (seconds): it runs as a long job,
+    with the busy sign, and the grasps drawn are the new detections' (issue 29, item 7)."""
+    _, session, app = unchanged_server
+    page.get_by_role("tab", name="Detection").click()
+    before = session.params.tta
+    choose(page, app.panels.detection.tta, "4")
+    wait_for(lambda: session.params.tta == 4 and session.busy is None, timeout=60, what="four passes")
+    assert app.worker.done[-1] == "test-time augmentation"
+    assert session.detections.params["tta"] == 4 and app.grasps.grippers.count == len(session.detections)
+    n = len(app.worker.done)
+    app.panels.detection.eps.value = 0.55  # another setting: at once, not a long job
+    assert len(app.worker.done) == n and session.params.threshold == 0.55
+    app.panels.detection.eps.value = 0.5
+    choose(page, app.panels.detection.tta, str(before))
+    wait_for(lambda: session.params.tta == before and session.busy is None, timeout=60, what="as it was")
+
+
 def test_export_downloads_valid_json(page, unchanged_server):
     page.get_by_role("tab", name="Export").click()
     with page.expect_download(timeout=30000) as dl:

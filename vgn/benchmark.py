@@ -211,6 +211,7 @@ def run_round(
         end = round_end(sim.num_objects, failures_in_row)
         if end is not None:
             break
+        sim.settle_rebuilt()  # the scene as its document rebuilds it, at rest: the execution starts there
         state = sim.get_state()
         t = time.perf_counter()
         depth, views = sim.scan(cfg.views)
