@@ -34,3 +34,16 @@ def open_page(pw, port: int, **kw):
     page.goto(f"http://127.0.0.1:{port}/")
     page.wait_for_function("() => !document.body.innerText.includes('Connecting...')", timeout=60000)
     return ctx, page
+
+
+def open_picture_page(pw, port: int):
+    """:func:`open_page` at 1280 x 800 for the README's pictures, drawn (3 s) and without
+    viser's "Software WebGL" notice (headless Chromium draws without a GPU)."""
+    import time
+
+    ctx, page = open_page(pw, port, viewport={"width": 1280, "height": 800})
+    time.sleep(3)
+    note = page.locator(".mantine-Notification-root", has_text="Software WebGL")
+    if note.count():
+        note.locator("button").click()
+    return ctx, page

@@ -48,7 +48,7 @@ def main() -> None:
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
-    from app.headless import open_page
+    from app.headless import open_picture_page
     from app.main import start
 
     runs = {"pile": args.pile, "packed": args.packed}
@@ -64,11 +64,7 @@ def main() -> None:
         ["--port", "0", "--data-root", str(args.pile.parent), "--run", str(args.pile)]
     )
     with sync_playwright() as p:
-        ctx, page = open_page(p, server.get_port(), viewport={"width": 1280, "height": 800})
-        time.sleep(3)
-        note = page.locator(".mantine-Notification-root", has_text="Software WebGL")
-        if note.count():
-            note.locator("button").click()
+        ctx, page = open_picture_page(p, server.get_port())
 
         def shot(name: str) -> None:
             page.get_by_role("tab", name="Failures").click()

@@ -28,7 +28,7 @@ def main() -> None:
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
-    from app.headless import open_page
+    from app.headless import open_picture_page
     from app.main import start
 
     out = Path(args.out_dir)
@@ -41,11 +41,7 @@ def main() -> None:
     app.panels.detection.eps.value = args.threshold
     app.redraw()
     with sync_playwright() as p:
-        ctx, page = open_page(p, server.get_port(), viewport={"width": 1280, "height": 800})
-        time.sleep(3)
-        note = page.locator(".mantine-Notification-root", has_text="Software WebGL")
-        if note.count():
-            note.locator("button").click()
+        ctx, page = open_picture_page(p, server.get_port())
         app.frame_view()
 
         def shot(tab: str, name: str, scroll_to: str | None = None) -> None:
