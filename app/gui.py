@@ -139,6 +139,7 @@ class GraspApp:
                            checkpoints=[str(c) for c in s.checkpoints],
                            checkpoint=None if s.checkpoint is None else str(s.checkpoint),
                            on_checkpoint=lambda path: run("load checkpoint", s.set_checkpoint, path),
+                           on_load_checkpoint=lambda path: run("load checkpoint", s.add_checkpoint, path),
                            on_params=params,
                            on_planner=planner, on_compare=lambda path: run("compare", s.set_compare_checkpoint, path),
                            on_change=self.redraw, on_slice_here=self._slice_at_selection),
@@ -325,6 +326,7 @@ class GraspApp:
     def _fill_panels(self) -> None:
         s, p = self.session, self.panels
         set_content(self.status, status_text(s))
+        p.detection.show_checkpoints(s.checkpoints, s.checkpoint)
         det, busy = s.detections, bool(s.busy)
         d = s.detection.detector if s.planner == "vgn" else None
         view = None if d is None or s.selected is None else d.grasp_view(det[s.selected], det)

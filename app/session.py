@@ -183,6 +183,14 @@ class Session:
             self.detection.set_network(net)
             self.detection.redetect()
 
+    def add_checkpoint(self, path: str | Path) -> None:
+        """Load a checkpoint file under the server's roots (:meth:`check_path`); it joins
+        :attr:`checkpoints`, the lists the page picks from."""
+        p = self.check_path(path)
+        self.set_checkpoint(p)
+        if p not in self.checkpoints:
+            self.checkpoints.append(p)
+
     @property
     def checkpoint_sha256(self) -> str | None:
         return None if self.net is None else self.net.metadata.get("sha256")

@@ -559,6 +559,44 @@ def test_start_up_problems_show_in_the_page(pw, good_ckpt, tmp_path):
         session.close()
 
 
+def test_a_checkpoint_file_is_loaded_from_the_page(pw, good_ckpt, tmp_path):
+    """A checkpoint under --data-root, typed in the Detection tab, is loaded and joins the
+    lists; one outside the roots is refused with the reason (issue 29, item 7)."""
+    import shutil
+
+    from app.main import start
+
+    mine = tmp_path / "mine.pt"
+    shutil.copy(good_ckpt, mine)
+    server, session, app = start(
+        ["--port", "0", "--data-root", str(tmp_path), "--n-objects", "3", "--seed", "2"]
+    )
+    try:
+        ctx, pg = open_page(pw, server.get_port())
+        pg.get_by_role("tab", name="Detection").click()
+        box = slider_input(pg, "Checkpoint file")  # (a text input, found the same way)
+        box.fill(str(tmp_path / "elsewhere" / ".." / ".." / "x.pt"))
+        box.press("Enter")
+        pg.get_by_role("button", name="Load checkpoint file").click()
+        pg.wait_for_function("() => document.body.innerText.includes('outside the folders')", timeout=30000)
+        assert session.checkpoint != mine.resolve()
+        box.fill(str(mine))
+        box.press("Enter")
+        pg.get_by_role("button", name="Load checkpoint file").click()
+        wait_for(
+            lambda: session.checkpoint == mine.resolve() and session.busy is None, what="the file loaded"
+        )
+        wait_for(
+            lambda: str(mine.resolve()) in app.panels.detection.ckpt.options, what="the file in the list"
+        )
+        assert app.panels.detection.ckpt.value == str(mine.resolve())
+        assert str(mine.resolve()) in app.panels.detection.compare.options
+        ctx.close()
+    finally:
+        server.stop()
+        session.close()
+
+
 def test_an_epsilon_change_sends_only_the_grippers(unchanged_server):
     """A slider redoes the post-processing: the page gets the grippers' new instances, not
     the TSDF surface, the quality volume (ε leaves it as it is) or new gripper meshes."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, cast
 
 import viser
@@ -44,6 +45,7 @@ class DetectionPanel:
         checkpoints: Sequence[str],
         checkpoint: str | None,
         on_checkpoint: Callable[[str], None],
+        on_load_checkpoint: Callable[[str], None],
         on_params: Callable[[dict[str, Any]], None],
         on_planner: Callable[[str], None],
         on_compare: Callable[[str | None], None],
@@ -54,6 +56,9 @@ class DetectionPanel:
         with tabs.add_tab("Detection", viser.Icon.TARGET):
             opts = tuple(checkpoints) or ("(none)",)
             self.ckpt = gui.add_dropdown("Checkpoint", opts, initial_value=checkpoint or opts[0])
+            self.ckpt_path = gui.add_text("Checkpoint file", "",
+                                          hint="a checkpoint under --data-root or --run; loaded, it joins the lists")  # fmt: skip
+            self.btn_ckpt = gui.add_button("Load checkpoint file", icon=viser.Icon.UPLOAD)
             self.eps = gui.add_slider("Quality threshold ε", 0.5, 1.0, 0.01, p.threshold)
             self.sigma = gui.add_slider("Smoothing σ (voxels)", 0.0, 3.0, 0.1, p.sigma)
             self.nms = gui.add_slider("NMS size (voxels)", 1, 9, 1, p.nms_size)
@@ -108,7 +113,9 @@ class DetectionPanel:
         #: the network's settings (disabled for the antipodal planner)
         self.network_controls = (self.eps, self.sigma, self.nms, self.strategy, self.top_k,
                                  self.collision, self.border, self.floor, self.tta)  # fmt: skip
-        self.ckpt.on_update(lambda _: on_checkpoint(str(self.ckpt.value)))
+        self._filling = False
+        self.ckpt.on_update(lambda _: None if self._filling else on_checkpoint(str(self.ckpt.value)))
+        self.btn_ckpt.on_click(lambda _: on_load_checkpoint(str(self.ckpt_path.value)))
         for h in self.network_controls:
             h.on_update(lambda _: on_params(self.params()))
         self.planner.on_update(lambda _: on_planner(str(self.planner.value)))
@@ -119,6 +126,21 @@ class DetectionPanel:
                   self.quality_view, self.quality_min, self.slice_axis, self.slice_index):  # fmt: skip
             h.on_update(lambda _: on_change())
         self.btn_slice_here.on_click(lambda _: on_slice_here())
+
+    def show_checkpoints(self, checkpoints: Sequence[Path], current: Path | None) -> None:
+        """The checkpoints to pick from (and to compare with), ``current`` shown, without
+        loading anything."""
+        names = [str(c) for c in checkpoints]
+        opts = tuple(names) or ("(none)",)
+        self._filling = True
+        try:
+            if tuple(self.ckpt.options) != opts:
+                self.ckpt.options = opts
+                self.compare.options = (NO_COMPARE, *names)
+            if current is not None and self.ckpt.value != str(current):
+                self.ckpt.value = str(current)  # type: ignore[misc]  # viser's stubs: a read-only property
+        finally:
+            self._filling = False
 
     def params(self) -> dict[str, Any]:
         """The settings as :class:`DetectionParams` fields (top-k 0: all; the floor at 0: off)."""
