@@ -38,7 +38,7 @@ from vgn.network import CheckpointError, ConvNet, load_network
 from vgn.paths import SCENES_DIR
 from vgn.replay import Replay, execute_recorded
 from vgn.sim.execution import ExecutionResult
-from vgn.sim.objects import ObjectSetError, get_object_set
+from vgn.sim.objects import ObjectSetError, get_object_set, original_urdfs_dir
 from vgn.sim.scene import SCENE_KINDS, ClutterSim
 from vgn.sim.scene_file import SceneError, validate_scene
 
@@ -113,9 +113,16 @@ class Session:
         #: counts the scenes shown (a new, loaded or opened one; not a rescan or an undo):
         #: the page frames its camera on each new one
         self.scene_serial = 0
-        #: the folders object files may come from: our object sets, pybullet_data's, the
-        #: folders the server may read, and the --objects folder when it is one
-        self.object_dirs = [SCENES_DIR, Path(pybullet_data.getDataPath()), *self.roots]
+        #: the folders object files may come from: our object sets (the original release's
+        #: original/* where they are here), pybullet_data's, the folders the server may read,
+        #: and the --objects folder when it is one
+        original = [original_urdfs_dir() / k / "train" for k in ("pile", "packed")]
+        self.object_dirs = [
+            SCENES_DIR,
+            Path(pybullet_data.getDataPath()),
+            *filter(Path.is_dir, original),
+            *self.roots,
+        ]
         if Path(str(objects)).expanduser().is_dir():
             self.object_dirs.append(Path(str(objects)).expanduser().resolve())
         #: the round on the current scene, and all outcomes

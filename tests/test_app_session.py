@@ -431,3 +431,23 @@ def test_two_benchmark_runs_side_by_side(tmp_path, good_ckpt):
         assert s.runs.comparison is None and s.runs.filter(outcome="differs") == []
     finally:
         s.close()
+
+
+def test_a_run_on_the_original_family_opens_without_data_root(vgn_data, good_ckpt, tmp_path):
+    """An attempt of a run on original/pile/heldout opens in a server started with only --run:
+    the original release's objects are one of the object sets it reads."""
+    from vgn.benchmark import BenchmarkConfig, run_benchmark
+
+    out = tmp_path / "run"
+    cfg = BenchmarkConfig(
+        checkpoint=str(good_ckpt), out=str(out), objects="original/pile/heldout", rounds=1, seed=2,
+        objects_per_round=2, threshold=0.5, progress=False,
+    )  # fmt: skip
+    run_benchmark(cfg, print_table=False)
+    s = Session(checkpoints=[good_ckpt], roots=[out])
+    try:
+        assert s.load_run(out) > 0
+        s.open_attempt(0)
+        assert "Scene: pile / original/pile/heldout" in status_text(s)
+    finally:
+        s.close()
