@@ -5,11 +5,11 @@ from benchmark runs, framed on its hand and contacts, in headless Chromium.
 
 Writes ``failure_slip.png`` (a pile attempt that slipped), ``failure_clutter.png`` (a pile
 attempt whose hand hit an object on the approach), ``failure_packed.png`` (the same in a
-packed scene), ``failure_nothing.png`` (the fingers closed on nothing) and
+packed scene), ``failure_nothing.png`` (the fingers closed to 10 % of the opening or less) and
 ``failure_rejected.png`` (a grasp the collision check rejected, with the boxes it swept and the
-point they touched, on the pile run's first scene). Each is the first such attempt of its run
-(the rejected one: the first rejected grasp of the scene's detections). The runs: any
-``vgn benchmark`` output of record version 2 or later (contacts recorded).
+point they touched, on the first new pile of original/pile/heldout, seeds 0-19, that has one).
+Each attempt is the first of its kind among those the app browses of the run (its last 300).
+The runs: any ``vgn benchmark`` output of record version 2 or later (contacts recorded).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from vgn.attempts import Attempt, load_attempts  # noqa: E402
+from vgn.attempts import Attempt  # noqa: E402
 
 #: picture -> (which run, what its attempt must be)
 KINDS = {
@@ -50,15 +50,9 @@ def main() -> None:
 
     from app.headless import open_picture_page
     from app.main import start
+    from app.texts import attempt_text
 
     runs = {"pile": args.pile, "packed": args.packed}
-    chosen: dict[str, tuple[str, int]] = {}
-    for name, (run, want) in KINDS.items():
-        k = next((i for i, a in enumerate(load_attempts(runs[run])) if want(a)), None)
-        if k is None:
-            print(f"{runs[run]}: no attempt for {name}")
-            continue
-        chosen[name] = (run, k)
     args.out_dir.mkdir(parents=True, exist_ok=True)
     server, session, app = start(
         ["--port", "0", "--data-root", str(args.pile.parent), "--run", str(args.pile)]
@@ -66,30 +60,40 @@ def main() -> None:
     with sync_playwright() as p:
         ctx, page = open_picture_page(p, server.get_port())
 
-        def shot(name: str) -> None:
-            page.get_by_role("tab", name="Failures").click()
+        def shot(name: str, tab: str = "Failures") -> None:
+            page.get_by_role("tab", name=tab).click()
             time.sleep(3)
             page.screenshot(path=str(args.out_dir / name))
             print(f"wrote {args.out_dir / name}")
 
-        app.panels.detection.grasp_colour.value = "outcome"  # the executed grasp red, the others grey
-        for name, (run, k) in chosen.items():
-            session.load_run(runs[run])
-            a = session.open_attempt(k)
-            app.panels.failures.attempt_info.content = f"**{name}** ({runs[run].name} {a.where})"
+        # the executed grasp red, the others grey; the hand faint and the quality volume off, so
+        # that the objects and the contacts show
+        app.panels.detection.grasp_colour.value = "outcome"
+        app.panels.detection.quality_view.value = "off"
+        app.panels.grasps.hand_opacity.value = 0.15
+        for name, (run, want) in KINDS.items():
+            session.load_run(runs[run])  # (the app browses a run's last MAX_ATTEMPTS attempts)
+            k = next((i for i, a in enumerate(session.attempts) if want(a)), None)
+            if k is None:
+                print(f"{runs[run]}: no attempt for {name}")
+                continue
+            app.panels.failures.attempt_info.content = attempt_text(session.open_attempt(k))  # as Open does
             app.redraw()
             app.frame_attempt()
             shot(name)
-        # a rejected grasp: the first scene of the pile run, detected with the collision check
-        session.load_run(args.pile)
-        session.open_attempt(0)
+        # a rejected grasp: the first new pile of the held-out family whose detections have one
+        app.panels.failures.attempt_info.content = ""
         session.set_params(collision="reject")
+        for seed in range(20):
+            session.new_scene(kind="pile", objects="original/pile/heldout", seed=seed)
+            if session.detections.rejected:
+                break
         if session.detections.rejected:
             app.panels.detection.grasp_colour.value = "quality"
             app._other_clicked("rejected", 0)
             g = session.detections.rejected[0]
             app.cameras.frame_attempt(g, [] if g.collision_point is None else [{"point": g.collision_point}])
-            shot("failure_rejected.png")
+            shot("failure_rejected.png", "Grasps")
         else:
             print("no rejected grasp on the pile run's first scene: no failure_rejected.png")
         ctx.close()

@@ -341,9 +341,9 @@ def test_explanations_agree_with_the_outcome(tmp_path, good_ckpt):
     why = failed.explain()
     assert "after the lift: the hand touched block_disc (1 point)" in why
     assert why[-1] == (
-        "not held: after the lift the hand still touches something, but the fingers closed to 10 % of the "
-        "opening or less, so nothing is between them; collision_approach: the hand hit something on the way "
-        "in, stopped there and closed"
+        "not held: after the lift the hand still touches something, but the fingers are 10 % of the opening "
+        "apart or less, which the rule counts as holding nothing (a part thinner than 8 mm, a rim or a handle, "
+        "counts so too); collision_approach: the hand hit something on the way in, stopped there and closed"
     )
     slipped = Attempt.from_json(dict(line, success=False, reason="slipped", removed=None, contacts=[]))
     assert slipped.explain()[-1].startswith("not held: after the lift the hand touches nothing; slipped:")

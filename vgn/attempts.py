@@ -233,8 +233,9 @@ class Attempt:
             after = "not held after the lift"
         elif lifted:
             after = (
-                "not held: after the lift the hand still touches something, but the fingers closed to 10 % "
-                "of the opening or less, so nothing is between them"
+                "not held: after the lift the hand still touches something, but the fingers are 10 % of the "
+                "opening apart or less, which the rule counts as holding nothing (a part thinner than 8 mm, "
+                "a rim or a handle, counts so too)"
             )
         else:
             after = "not held: after the lift the hand touches nothing"
@@ -242,7 +243,8 @@ class Attempt:
             "collision_pregrasp": "the open hand already touched something at the pre-grasp pose",
             "collision_approach": "the hand hit something on the way in, stopped there and closed",
             "slipped": "the fingers closed on something that did not stay between them on the lift",
-            "nothing_grasped": "the fingers closed on nothing",
+            "nothing_grasped": "the fingers closed to 10 % of the opening or less (nothing between them, or "
+            "something thinner than 8 mm)",
         }.get(self.reason, self.reason)
         return f"{after}; {self.reason}: {first}"
 

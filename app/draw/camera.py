@@ -44,7 +44,7 @@ class Cameras:
     def frame_attempt(self, grasp: Grasp, contacts: Sequence[dict[str, Any]] | None) -> None:
         """The hand of ``grasp`` from its pre-grasp pose to the grasp, and ``contacts``, fill
         most of the view (:func:`app.views.attempt_points`)."""
-        self._point(attempt_points(grasp, contacts), fill=0.8)
+        self._point(attempt_points(grasp, contacts), fill=0.5)  # with some of the scene around it
 
     def follow(self, point: np.ndarray) -> None:
         """Every page's camera moved so that it looks at ``point`` from where it looked before
