@@ -16,7 +16,7 @@ OUT=${2:-runs/c18.pt}
 EPOCHS=${3:-20}
 SHARED=$(realpath -m ../shared/data)
 used=("$SHARED/packed_train_s61:239" "$SHARED/packed_train_s62:246" "$SHARED/pile_train_s91:99"
-      "$ROOT/fit_pile_s101:${S101:-0}")
+      "$ROOT/fit_pile_s101:${S101:-94}")
 VIEW=$(mktemp -d -t vgn_c18_data.XXXXXX)
 trap 'rm -rf "$VIEW"' EXIT
 view_datasets "$VIEW" train_c18 "make_data_fit.sh makes it; ../shared/data holds the others" "${used[@]}"
