@@ -415,6 +415,9 @@ def test_failures_tab_counts_and_describes_attempts(page, restored_server):
     wait_for(lambda: session.busy is None, timeout=60, what="the attempt to open")
     assert session.explained is mine
     wait_for(lambda: has_node(page, "/contacts/points"), what="the contacts in the page")
+    # the executed grasp's hand at the finger gap it closed to, not at the predicted width
+    assert mine.close_width is not None
+    wait_for(lambda: abs(app.grasps.hand.width - mine.close_width) < 1e-9, what="the hand at its close width")
     # the network's view of the selected (executed) grasp
     page.get_by_role("tab", name="Grasps").click()
     page.wait_for_function("() => document.body.innerText.includes('after smoothing')", timeout=30000)

@@ -118,13 +118,23 @@ class GraspLayers:
             self.hand.hide()
         else:
             self.hand.set_opacity(None if g.hand_opacity >= 1.0 else g.hand_opacity)
-            self.hand.show(det[g.selected].pose, det[g.selected].width)
+            self.hand.show(det[g.selected].pose, self._hand_width(g))
         others = [*det.rejected, *(g.compare or [])]
         if g.selected is not None or not any(r is self.inspected for r in others):
             self.inspected = None  # a selection, or new detections, end the inspection
         checked = det[g.selected] if g.selected is not None else self.inspected
         p = g.params
         self.collision.draw(checked, margin=p.collision_margin, clearance=p.finger_clearance)
+
+    @staticmethod
+    def _hand_width(g: GraspScene) -> float:
+        """The selected hand's opening: an attempt's executed grasp at the finger gap it closed
+        to (the fingers pinched together where they closed on nothing), else the predicted width."""
+        a, det = g.explained, g.detections
+        assert g.selected is not None
+        if a is not None and a.close_width is not None and det.find(a.grasp) == g.selected:
+            return a.close_width
+        return det[g.selected].width
 
     def _label(self, det: Detections, shown: bool) -> None:
         """ "#i" behind the hands of the first :data:`LABELLED` grasps, as the Grasps list names them."""

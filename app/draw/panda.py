@@ -26,6 +26,8 @@ class PandaHand:
         self.frame: viser.FrameHandle | None = None
         self._fingers: tuple[viser.MeshHandle, viser.MeshHandle] | None = None
         self._meshes: list[viser.MeshHandle] = []
+        #: the opening shown last (m)
+        self.width = 0.0
 
     def show(self, T_world_tcp: Transform, width: float) -> None:
         """The hand at ``T_world_tcp``, its fingers ``width`` apart (m)."""
@@ -36,6 +38,7 @@ class PandaHand:
         self.frame.position, self.frame.wxyz = tuple(T_world_tcp.translation), tuple(T_world_tcp.quat_wxyz)
         left.position, right.position = (0.0, width / 2, 0.0), (0.0, -width / 2, 0.0)
         self.frame.visible = True
+        self.width = width
 
     def set_opacity(self, opacity: float | None) -> None:
         """Draw the hand at ``opacity`` (None: opaque) from now on."""
