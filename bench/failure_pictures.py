@@ -66,11 +66,11 @@ def main() -> None:
             page.screenshot(path=str(args.out_dir / name))
             print(f"wrote {args.out_dir / name}")
 
-        # the executed grasp red, the others grey; the hand faint and the quality volume off, so
+        # the executed grasp red, the others grey; the hand light and the quality volume off, so
         # that the objects and the contacts show
         app.panels.detection.grasp_colour.value = "outcome"
         app.panels.detection.quality_view.value = "off"
-        app.panels.grasps.hand_opacity.value = 0.15
+        app.panels.grasps.hand_opacity.value = 0.35
         for name, (run, want) in KINDS.items():
             session.load_run(runs[run])  # (the app browses a run's last MAX_ATTEMPTS attempts)
             k = next((i for i, a in enumerate(session.attempts) if want(a)), None)
