@@ -72,6 +72,18 @@ def sim_for(current: ClutterSim | None, kind: str, objects: str) -> ClutterSim:
     return ClutterSim(cast(SceneKind, kind), object_set)
 
 
+def objects_of(scene: dict[str, Any], default: str) -> str:
+    """The object set a scene document names when it loads here (an attempt of a run on
+    another set is labelled with that set), else ``default``."""
+    name = scene.get("object_set")
+    if isinstance(name, str):
+        try:
+            return get_object_set(name).name
+        except ObjectSetError:
+            pass
+    return default
+
+
 def seed_text(seed: int | None) -> str:
     return "seed unknown (a loaded scene)" if seed is None else f"seed {seed}"
 

@@ -18,21 +18,31 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 import pybullet_data
 
+from app.clutter import play_rounds
 from app.detecting import DetectionState
 from app.errors import AppError
 from app.rounds import RoundCounts
 from app.runs import MAX_ATTEMPTS, BrowsedComparison, RunBrowser
-from app.scenes import View, observation_view, parse_scene, read_observation, scan_view, seed_text, sim_for
+from app.scenes import (
+    View,
+    objects_of,
+    observation_view,
+    parse_scene,
+    read_observation,
+    scan_view,
+    seed_text,
+    sim_for,
+)
 from vgn.attempts import Attempt, AttemptError, AttemptPayload
-from vgn.benchmark import BenchmarkConfig, Planner, RoundRecord, run_round, summarize
-from vgn.detection import DetectionParams, Detector
+from vgn.benchmark import Planner
+from vgn.detection import DetectionParams
 from vgn.grasp import Detections, Grasp, detections_to_dict
 from vgn.network import CheckpointError, ConvNet, load_network
 from vgn.paths import SCENES_DIR
@@ -228,17 +238,6 @@ class Session:
                 sim.close()
             raise AppError(f"{name}: {exc}") from None
         return self._install(sim, objects)
-
-    def _objects_of(self, scene: dict[str, Any]) -> str:
-        """The object set a scene document names when it loads here (an attempt of a run on
-        another set is labelled with that set), else the session's."""
-        name = scene.get("object_set")
-        if isinstance(name, str):
-            try:
-                return get_object_set(name).name
-            except ObjectSetError:
-                pass
-        return self.objects_name
 
     def _require_sim(self, what: str) -> ClutterSim:
         if self.sim is None or self.mode != "sim":
@@ -474,65 +473,8 @@ class Session:
         stop: threading.Event | None = None,
         on_attempt: Callable[[Attempt], None] | None = None,
     ) -> dict[str, Any]:
-        """Play ``n`` full rounds of the benchmark on new scenes, with this session's planner and
-        detection settings (:func:`vgn.benchmark.run_round`); returns their metrics
-        (:func:`vgn.benchmark.summarize`) and the run's seed. ``progress(done, n, metrics)`` is
-        called after each round and ``on_attempt(attempt)`` after each attempt, in the calling
-        thread, holding the simulator's lock. ``seed``: the run's (default :attr:`rounds_seed`);
-        afterwards :attr:`rounds_seed` is the next one."""
-        if not 1 <= n <= 1000:
-            raise AppError(f"rounds must be between 1 and 1000, got {n}")
-        with self._both():
-            if self.planner == "vgn" and self.net is None:
-                raise AppError("no checkpoint loaded: detection is off")
-            sim = self._install(self._sim_for(self.kind, self.objects_name), self.objects_name)
-            cfg = BenchmarkConfig(
-                **self.params.to_dict(),
-                checkpoint=None if self.checkpoint is None else str(self.checkpoint),
-                planner=self.planner,
-                out="",
-                scene=sim.kind,
-                objects=self.objects_name,
-                rounds=n,
-                seed=self.rounds_seed if seed is None else int(seed),
-                objects_per_round=self.n_objects,
-                views=self.n_views,
-                progress=False,
-            )
-            planner = (
-                self.detection.antipodal if self.planner == "antipodal" else Detector(self.net, self.params)
-            )
-            self.rounds_seed = cfg.seed + 1
-            self.explained, self.last_result, self._undo, self.replayed = None, None, None, None
-
-        def attempted(a: Attempt) -> None:
-            # the scene has moved on unscanned: nothing shown may belong to an earlier scan
-            with self.lock:
-                self.view = View(size=sim.size, source=f"{a.where} of the rounds (not scanned)")
-                self.detection.detect(None)
-                self.explained = a
-            if on_attempt is not None:
-                on_attempt(a)
-
-        records: list[RoundRecord] = []
-        for r in range(n):
-            if stop is not None and stop.is_set():
-                break
-            with self.sim_lock:
-                rd = run_round(sim, planner, cfg, r, on_attempt=attempted)
-            with self.lock:
-                for a in rd.attempts:
-                    self.runs.add(a)
-                self.rounds.played(rd)
-                self.last_result, self._undo = None, None
-                records.append(replace(rd, attempts=[a.written(None) for a in rd.attempts]))  # no payloads
-            if progress is not None:
-                progress(r + 1, n, summarize(records))
-        with self._both():
-            self.rounds_summary = summarize(records) | {"seed": cfg.seed}
-            self.explained = None
-            self.scan()
-        return self.rounds_summary
+        """Play ``n`` full rounds of the benchmark on new scenes (:func:`app.clutter.play_rounds`)."""
+        return play_rounds(self, n, seed=seed, progress=progress, stop=stop, on_attempt=on_attempt)
 
     # attempts / failure inspection --------------------------------------------------------------------
     def load_run(self, run_dir: str | Path) -> int:
@@ -557,7 +499,10 @@ class Session:
             except (SceneError, AttemptError) as exc:
                 raise AppError(f"attempt {i}: {exc}") from None
             self._set_scene(
-                a.scene.get("kind", self.kind), self._objects_of(a.scene), a.scene, name=f"attempt {i}"
+                a.scene.get("kind", self.kind),
+                objects_of(a.scene, self.objects_name),
+                a.scene,
+                name=f"attempt {i}",
             )
             self._begin_scene("sim")
             self.scan()  # TSDF and volumes of the restored scene
