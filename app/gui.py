@@ -40,7 +40,7 @@ from app.texts import (
     attempt_text,
     checkpoints_text,
     compare_text,
-    grasp_label,
+    grasp_labels,
     grasp_legend,
     grasp_text,
     other_grasp_text,
@@ -144,7 +144,7 @@ class GraspApp:
                            on_planner=planner, on_compare=lambda path: run("compare", s.set_compare_checkpoint, path),
                            on_change=self.redraw, on_slice_here=self._slice_at_selection),
             GraspsPanel(gui, tabs, on_pick=self._grasp_clicked, on_deselect=lambda: self._grasp_clicked(None),
-                        on_hand=self.redraw),
+                        on_hand=self.redraw, on_second=lambda i: self._other_clicked("compare", i)),
             ExecutePanel(gui, tabs, on_execute=lambda: run("execute", self.execute_selected),
                          on_reset=lambda: run("reset", s.reset_scene), on_frame=self.motion.show,
                          on_play=lambda: self.worker.submit(self._play), on_pause=self.motion.pause,
@@ -330,9 +330,8 @@ class GraspApp:
         det, busy = s.detections, bool(s.busy)
         d = s.detection.detector if s.planner == "vgn" else None
         view = None if d is None or s.selected is None else d.grasp_view(det[s.selected], det)
-        p.grasps.show(
-            [grasp_label(i, g) for i, g in enumerate(det)], s.selected, grasp_text(s.selected, det, view)
-        )
+        labels = grasp_labels(det, s.detection.compare_detections if s.detection.compare_detector else None)
+        p.grasps.show(labels, s.selected, grasp_text(s.selected, det, view))
         p.execute.show(outcome_text(s.last_result, s.explained, s.replayed),
                        can_execute=not busy and s.can_execute and s.selected is not None, can_undo=not busy and s.can_undo)  # fmt: skip
         p.rounds.show(rounds_text(s.rounds_summary, s.rounds.stats, s.sim.num_objects if s.sim else 0),

@@ -41,6 +41,8 @@ __all__ = [
     "timings_text",
     "grasp_legend",
     "grasp_label",
+    "grasp_labels",
+    "SECOND",
     "checkpoints_text",
 ]
 
@@ -186,6 +188,18 @@ def rounds_side_by_side(rounds: Sequence[RoundSideBySide], limit: int = 40) -> s
 def grasp_label(i: int, g: Grasp) -> str:
     """Grasp ``i`` in the Grasps tab's list."""
     return f"#{i} q={g.quality:.3f} z={g.pose.translation[2]:.3f}{' ⚠ would collide' if g.collision else ''}"
+
+
+#: how the second checkpoint's grasps start in the Grasps tab's list
+SECOND = "2nd "
+
+
+def grasp_labels(det: Detections, second: Detections | None) -> list[str]:
+    """The Grasps tab's list: the detections (``#i ...``), then the second checkpoint's
+    (``2nd #i ...``) when one is compared."""
+    return [grasp_label(i, g) for i, g in enumerate(det)] + [
+        SECOND + grasp_label(i, g) for i, g in enumerate(second or [])
+    ]
 
 
 def grasp_text(i: int | None, det: Detections, view: dict[str, Any] | None) -> str:

@@ -299,11 +299,18 @@ def test_compare_draws_the_second_checkpoints_grasps(page, unchanged_server, goo
         what="the first checkpoint's grasps hidden",
     )
     page.get_by_label("Show the first checkpoint's grasps").check()
-    # one of the second checkpoint's grasps clicked: its own panel text
-    app._other_clicked("compare", 0)  # what a click on an orange gripper calls
+    # one of the second checkpoint's grasps, picked from the Grasps list (where they follow the
+    # first's) or clicked: its own panel text
     page.get_by_role("tab", name="Grasps").click()
+    second = next(str(o) for o in app.panels.grasps.grasp_list.options if str(o).startswith("2nd #0 "))
+    choose(page, app.panels.grasps.grasp_list, second)
     page.wait_for_function(
         '() => document.body.innerText.includes("Second checkpoint\'s grasp #0")', timeout=30000
+    )
+    assert session.selected is None  # shown, not selected: the list's selection is the first checkpoint's
+    app._other_clicked("compare", 1)  # what a click on an orange gripper calls
+    page.wait_for_function(
+        '() => document.body.innerText.includes("Second checkpoint\'s grasp #1")', timeout=30000
     )
     page.get_by_role("tab", name="Detection").click()
     choose(page, app.panels.detection.compare, "(none)")

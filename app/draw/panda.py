@@ -65,7 +65,8 @@ class PandaHand:
     def _make(self) -> None:
         sc = self.scene
         parts = gripper_parts("visual")
-        self.frame = sc.add_frame(self.name, show_axes=True, axes_length=0.03, axes_radius=0.001)
+        # no axes: drawn at the fingers they read as contact normals ("Show grasp frames" draws them)
+        self.frame = sc.add_frame(self.name, show_axes=False)
 
         def mesh(part: str, sub: str, **kw) -> viser.MeshHandle:
             h = sc.add_mesh_simple(

@@ -7,6 +7,7 @@ from collections.abc import Callable, Sequence
 import viser
 
 from app.panels import set_content
+from app.texts import SECOND
 from app.views import HAND_OPACITY
 
 __all__ = ["GraspsPanel", "NO_PICK"]
@@ -15,7 +16,8 @@ NO_PICK = "(pick a grasp)"
 
 
 class GraspsPanel:
-    """``on_pick(index)``: the user picked grasp ``index`` from the list."""
+    """``on_pick(index)``: the user picked grasp ``index`` from the list; ``on_second(index)``:
+    the second checkpoint's grasp ``index``."""
 
     def __init__(
         self,
@@ -25,6 +27,7 @@ class GraspsPanel:
         on_pick: Callable[[int], None],
         on_deselect: Callable[[], None],
         on_hand: Callable[[], None],
+        on_second: Callable[[int], None],
     ) -> None:
         with tabs.add_tab("Grasps", viser.Icon.HAND_GRAB):
             self.grasp_list = gui.add_dropdown("Grasp", (NO_PICK,))
@@ -33,7 +36,7 @@ class GraspsPanel:
                                                hint="the selected grasp's Panda hand; 0 hides it")  # fmt: skip
             self.grasp_info = gui.add_markdown("Click a gripper or pick one from the list.")
         self._filling = False
-        self._on_pick = on_pick
+        self._on_pick, self._on_second = on_pick, on_second
         self.grasp_list.on_update(lambda _: self._picked())
         self.btn_deselect.on_click(lambda _: on_deselect())
         self.hand_opacity.on_update(lambda _: on_hand())
@@ -49,6 +52,8 @@ class GraspsPanel:
         v = str(self.grasp_list.value)
         if v.startswith("#"):
             self._on_pick(int(v[1:].split(" ")[0]))
+        elif v.startswith(SECOND + "#"):  # the second checkpoint's: shown, not selected
+            self._on_second(int(v[len(SECOND) + 1 :].split(" ")[0]))
 
     def show(self, labels: Sequence[str], selected: int | None, text: str) -> None:
         """The list (``labels``, each starting "#i "), the selection and the panel's text."""
