@@ -1,13 +1,19 @@
 """Planning time (network + post-processing + collision check), the slider path, and
-fusion, at batch 1 on 40^3.
+fusion, at batch 1 on 40^3, for each arithmetic and each planner, in the same run.
 
     .venv/bin/python bench/bench_planning.py [--checkpoint CKPT] [--scenes 5] [--threads 2]
+        [--repeats 15] [--bf16-repeats N]
 
-"Ours" plans with the detection defaults (DetectionParams(): the collision check included)
-and bf16 + channels_last_3d. Baseline, measured in the same run: fp32 dense network + the
-same scipy post-processing and the original's settings (vgn.detection.ORIGINAL: no
+Rows, all with the detection defaults (DetectionParams(): the collision check included)
+unless said: the network in the arithmetic the product picks on this CPU (vgn.precision: bf16
++ channels_last_3d only where oneDNN runs bf16 natively and it measures faster), then each
+path forced (bf16 + channels_last_3d; fp32); the antipodal baseline planner; and the baseline
+measured in the same run, fp32 dense with the original's settings (vgn.detection.ORIGINAL: no
 collision check), as the original ran, and the original's Python loop for grid extraction.
-The collision check is also timed alone, on the scene's candidates and on 100 of them.
+The chosen path must never be slower than plain fp32 (issue 31). Where bf16 is emulated (a CPU
+without AVX512_BF16 or AMX) one bf16 pass takes tens of seconds: ``--bf16-repeats`` (default:
+the repeats, or 2 there) bounds it. The collision check is also timed alone, on the scene's
+candidates and on 100 of them.
 """
 
 from __future__ import annotations
@@ -23,12 +29,14 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import table, timeit  # noqa: E402
 
+from vgn.antipodal import AntipodalPlanner  # noqa: E402
 from vgn.collision import check_grasps, occupied_points  # noqa: E402
 from vgn.detection import ORIGINAL, DetectionParams, Detector  # noqa: E402
 from vgn.network import load_network  # noqa: E402
 from vgn.paths import DEFAULT_CHECKPOINT  # noqa: E402
+from vgn.precision import bf16_supported  # noqa: E402
 from vgn.sim.scene import ClutterSim  # noqa: E402
-from vgn.tsdf import TSDFVolume, fuse  # noqa: E402
+from vgn.tsdf import TSDFVolume, fuse, fuse_grid  # noqa: E402
 
 
 def loop_grid(vol: TSDFVolume) -> np.ndarray:
@@ -48,20 +56,34 @@ def main() -> None:
     ap.add_argument("--scenes", type=int, default=5)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=15)
+    ap.add_argument("--bf16-repeats", type=int, help="repeats of the forced bf16 path (default: see above)")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
+    bf16_repeats = args.bf16_repeats or (args.repeats if bf16_supported() else 2)
     net = load_network(args.checkpoint)
     sim = ClutterSim("pile", "blocks")
-    fast = Detector(net, DetectionParams(), fast=True)
+    chosen = net.precision_for(None)
+    fast = Detector(net, DetectionParams())  # the product's choice
+    bf16 = Detector(net, DetectionParams(), fast=True)
+    fp32 = Detector(net, DetectionParams(), fast=False)
     slow = Detector(net, ORIGINAL, fast=False)
-    plan_fast, plan_slow, post, fus, fus_loop, qdiff = [], [], [], [], [], []
+    antipodal = AntipodalPlanner()
+    plan_fast, plan_bf16, plan_fp32, plan_slow, plan_anti, post, fus, fus_loop, qdiff = ([] for _ in range(9))
     coll, coll100, n_cand = [], [], []
     for s in range(args.scenes):
         sim.reset(5, np.random.default_rng(100 + s))
         depth, views = sim.scan(6)
-        grid = fuse(depth, sim.intrinsic, views).grid()
+        fused = fuse_grid(depth, sim.intrinsic, views, size=sim.size)
+        grid = fused.grid
         plan_fast.append(np.median(timeit(lambda: fast.detect(grid, 0.3 / 40), args.repeats)))
+        plan_bf16.append(np.median(timeit(lambda: bf16.detect(grid, 0.3 / 40), bf16_repeats)))
+        plan_fp32.append(np.median(timeit(lambda: fp32.detect(grid, 0.3 / 40), args.repeats)))
         plan_slow.append(np.median(timeit(lambda: slow.detect(grid, 0.3 / 40), args.repeats)))
+        plan_anti.append(
+            np.median(
+                timeit(lambda: antipodal.detect_fused(fused, rng=np.random.default_rng(0)), args.repeats)
+            )
+        )
         post.append(
             np.median(timeit(lambda: fast.redetect(DetectionParams(threshold=0.85, sigma=1.5)), args.repeats))
         )
@@ -83,16 +105,21 @@ def main() -> None:
         from vgn.detection import surface_mask
 
         m = surface_mask(grid)
-        assert fast.volumes is not None and slow.volumes is not None
-        qdiff.append(float(np.abs(fast.volumes.quality - slow.volumes.quality)[m].max()))
-    pf, ps = np.median(plan_fast), np.median(plan_slow)
+        assert bf16.volumes is not None and fp32.volumes is not None
+        qdiff.append(float(np.abs(bf16.volumes.quality - fp32.volumes.quality)[m].max()))
+    pf, ps, p16, p32 = np.median(plan_fast), np.median(plan_slow), np.median(plan_bf16), np.median(plan_fp32)
     table(
-        f"planning at batch 1, 40^3, {args.threads} threads, median over {args.scenes} scenes x {args.repeats}",
+        f"planning at batch 1, 40^3, {args.threads} threads, median over {args.scenes} scenes x {args.repeats} "
+        f"(bf16 forced: x {bf16_repeats}); bf16 native on this CPU: {bf16_supported()}",
         [
-            ("ours (bf16 + channels_last_3d, scipy post, collision check)", f"{pf:7.1f} ms"),
+            (f"ours, the arithmetic picked here ({chosen}), scipy post, collision check", f"{pf:7.1f} ms"),
+            ("ours, bf16 + channels_last_3d forced", f"{p16:7.1f} ms"),
+            ("ours, fp32 forced", f"{p32:7.1f} ms"),
+            ("the pick against fp32 (below 1: slower)", f"{p32 / pf:7.2f} x"),
+            ("antipodal baseline planner (no network)", f"{np.median(plan_anti):7.1f} ms"),
             ("baseline (fp32 dense, scipy post, the original's settings)", f"{ps:7.1f} ms"),
-            ("speed-up", f"{ps / pf:7.2f} x"),
-            ("max |quality fast - fp32| on the surface mask", f"{max(qdiff):.4f}"),
+            ("speed-up of ours over the baseline", f"{ps / pf:7.2f} x"),
+            ("max |quality bf16 - fp32| on the surface mask", f"{max(qdiff):.4f}"),
             ("post-processing alone (slider path)", f"{np.median(post):7.2f} ms"),
             (
                 f"collision check alone, the scene's candidates (median {np.median(n_cand):.0f}), surface included",

@@ -113,10 +113,10 @@ class Replay:
 
 
 def replay(sim: ClutterSim, attempt: Attempt, *, record: bool = False) -> Replay:
-    """Run ``attempt`` again in ``sim`` from its record (:func:`execute_recorded`). The
-    caller checks the scene document first (:func:`~vgn.sim.scene_file.validate_scene`);
-    its object files are loaded here."""
-    sim.set_state(attempt.scene)  # validates and loads every object file once
+    """Run ``attempt`` again in ``sim`` from its record (:func:`execute_recorded`), its scene
+    document validated and its object files loaded first (a bad one raises
+    :class:`~vgn.sim.scene_file.SceneError`)."""
+    sim.set_state(attempt.scene)
     return Replay(attempt, execute_recorded(sim, attempt.scene, attempt.grasp, record=record))
 
 

@@ -9,6 +9,7 @@ import numpy as np
 import viser
 
 from app.panels import set_content
+from vgn.sim.execution import phase_at
 
 __all__ = ["ExecutePanel", "PHASE_NAMES"]
 
@@ -87,9 +88,9 @@ class ExecutePanel:
         if f is None or not self._frames:
             set_content(self.phase_info, "")
             return
-        started = [p for p, k in self._phases.items() if k <= f]
+        phase = phase_at(self._phases, f)
         marks = " · ".join(f"{PHASE_NAMES.get(p, p)} {k}" for p, k in self._phases.items())
-        now = f"**{PHASE_NAMES.get(started[-1], started[-1])}**" if started else "before the pre-grasp pose"
+        now = f"**{PHASE_NAMES.get(phase, phase)}**" if phase else "before the pre-grasp pose"
         set_content(self.phase_info, f"Frame {f} of {self._frames - 1}: {now}  \nphases begin at: {marks}")
 
     def show(self, text: str, *, can_execute: bool, can_undo: bool) -> None:

@@ -34,6 +34,7 @@ __all__ = [
     "PREGRASP_DISTANCE",
     "LIFT_DISTANCE",
     "execute_grasp",
+    "phase_at",
     "pregrasp_pose",
     "retreat_pose",
 ]
@@ -79,8 +80,7 @@ class Recording:
 
     def phase_at(self, frame: int) -> str | None:
         """The phase frame ``frame`` belongs to (None before the first)."""
-        started = [p for p, f in self.phases.items() if f <= frame]
-        return started[-1] if started else None
+        return phase_at(self.phases, frame)
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {
@@ -90,6 +90,13 @@ class Recording:
                 len(self.gripper), len(self.object_names), 7
             ),
         }
+
+
+def phase_at(phases: dict[str, int], frame: int) -> str | None:
+    """The phase of ``frame`` among ``phases`` (each phase's first frame, in order; None
+    before the first)."""
+    started = [p for p, f in phases.items() if f <= frame]
+    return started[-1] if started else None
 
 
 @dataclass(frozen=True)
