@@ -204,9 +204,10 @@ class Session:
         """Load a checkpoint file under the server's roots (:meth:`check_path`); it joins
         :attr:`checkpoints`, the lists the page picks from."""
         p = self.check_path(path)
-        self.set_checkpoint(p)
-        if p not in self.checkpoints:
-            self.checkpoints.append(p)
+        with self.lock:
+            self.set_checkpoint(p)
+            if p not in self.checkpoints:
+                self.checkpoints.append(p)
 
     @property
     def checkpoint_sha256(self) -> str | None:
