@@ -36,7 +36,9 @@ __all__ = [
 ]
 
 GRASP_FORMAT = "vgn-grasps"
-GRASP_FORMAT_VERSION = 1
+GRASP_FORMAT_VERSION = 2
+#: the versions read: 1 has no base-frame poses (T_base_workspace, base, flange)
+GRASP_FORMAT_VERSIONS = (1, 2)
 SCHEMA_PATH = SCHEMAS_DIR / "grasps.schema.json"
 
 
@@ -172,8 +174,23 @@ def detections_to_dict(
     checkpoint_sha256: str | None = None,
     scene: Any = None,
     timestamp: str | None = None,
+    T_base_workspace: Transform | None = None,
+    tcp_offset: float = 0.0,
 ) -> dict[str, Any]:
-    """The JSON document for ``det`` (see the schema)."""
+    """The JSON document for ``det`` (see the schema): the grasps in the workspace frame and,
+    beside each, its TCP pose in the robot's base frame (``base``) and its flange's pose there
+    (``flange``: ``tcp_offset`` m back along the approach), with ``T_base_workspace`` (None:
+    the identity, the workspace is the base frame; :mod:`vgn.workspace`)."""
+    from vgn.workspace import grasp_in_base, pose_dict
+
+    T = T_base_workspace or Transform()
+
+    def grasp(g: Grasp) -> dict[str, Any]:
+        return g.to_dict() | {
+            "base": pose_dict(grasp_in_base(g.pose, T)),
+            "flange": pose_dict(grasp_in_base(g.pose, T, tcp_offset)),
+        }
+
     timings = {
         k: float(det.timings_ms.get(k, 0.0)) for k in ("integration", "network", "postprocess", "collision")
     }
@@ -182,8 +199,10 @@ def detections_to_dict(
         "version": GRASP_FORMAT_VERSION,
         "frame": "world",
         "units": {"position": "m", "width": "m", "orientation": "quaternion xyzw"},
-        "grasps": [g.to_dict() for g in det.grasps],
-        "rejected": [g.to_dict() for g in det.rejected],
+        "grasps": [grasp(g) for g in det.grasps],
+        "rejected": [grasp(g) for g in det.rejected],
+        "T_base_workspace": T.as_matrix().tolist(),
+        "tcp_offset": float(tcp_offset),
         "detection": dict(det.params),
         "checkpoint_sha256": checkpoint_sha256,
         "scene": scene,
@@ -230,8 +249,10 @@ def detections_from_dict(doc: Any) -> tuple[Detections, dict[str, Any]]:
     if fmt != GRASP_FORMAT:
         raise GraspFileError(f"format: expected {GRASP_FORMAT!r}, got {fmt!r}")
     version = _require(doc, "version", "document")
-    if version != GRASP_FORMAT_VERSION:
-        raise GraspFileError(f"version: {version!r} is not supported (expected {GRASP_FORMAT_VERSION})")
+    if version not in GRASP_FORMAT_VERSIONS:
+        raise GraspFileError(
+            f"version: {version!r} is not supported (expected one of {GRASP_FORMAT_VERSIONS})"
+        )
     frame = _require(doc, "frame", "document")
     if frame != "world":
         raise GraspFileError(f"frame: expected 'world', got {frame!r}")

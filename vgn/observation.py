@@ -146,8 +146,10 @@ def _open_npz(path: Path):
         raise ObservationError(f"{path}: not a readable .npz file ({exc})") from None
 
 
-def load_observation(path: str | Path) -> Observation:
-    """Read either layout (see the module docstring)."""
+def load_observation(path: str | Path, T_base_workspace: Transform | None = None) -> Observation:
+    """Read either layout (see the module docstring). With ``T_base_workspace`` the file's
+    cameras are in the robot's base frame and are carried into the workspace cube placed
+    there (:func:`vgn.workspace.observation_in_workspace`)."""
     path = Path(path)
     src = str(path)
     setup = path.parent.parent / "setup.json"
@@ -176,10 +178,15 @@ def load_observation(path: str | Path) -> Observation:
     if depth.dtype.kind not in "fiu":
         raise ObservationError(f"{src}: depth_imgs must be numeric, got {depth.dtype}")
     obs = Observation(depth.astype(np.float32), intrinsic, _extrinsics(ex, src), size, src)
+    if T_base_workspace is not None:
+        from vgn.workspace import observation_in_workspace
+
+        obs = observation_in_workspace(obs, T_base_workspace)
     if obs.points_in_workspace() == 0:
+        placed = "" if T_base_workspace is None else " placed by the workspace given"
         raise ObservationError(
-            f"{src}: no valid depth pixel sees a point inside the {size} m workspace cube (check the depth "
-            f"units, metres, and that the extrinsics are world -> camera)"
+            f"{src}: no valid depth pixel sees a point inside the {size} m workspace cube{placed} (check the "
+            f"depth units, metres, and that the extrinsics are world -> camera)"
         )
     return obs
 
@@ -216,20 +223,33 @@ class DetectConfig(DetectionParams):
         checkpoint: checkpoint file (ours, or the original release's .pth).
         out: grasp JSON file to write.
         seed: seed of the random strategy.
+        workspace: where the workspace cube lies in the robot's base frame, when the
+            observation's cameras are given in the base frame: X,Y,Z,YAW_DEG (the cube's
+            corner, m, and a rotation about the base's z axis through it, degrees) or a JSON
+            file of a 4x4 rigid transform (vgn.workspace); left out, the cameras are in the
+            workspace frame, which is then the base frame.
+        tcp_offset: how far behind the TCP, along the approach, the hand's flange lies (m):
+            each grasp's flange pose in the base frame is written beside its TCP pose.
     """
 
     observation: str
     checkpoint: str
     out: str
     seed: int = 0
+    workspace: str | None = None
+    tcp_offset: float = 0.0
 
 
 def detect_file(cfg: DetectConfig, *, log=print) -> Detections:
     """``vgn detect``: observation file -> grasp JSON. Returns the detections written."""
     from vgn.grasp import export_grasps
     from vgn.network import load_network
+    from vgn.workspace import parse_workspace
 
-    obs = load_observation(cfg.observation)
+    T_base_workspace = None if cfg.workspace is None else parse_workspace(cfg.workspace)
+    if not np.isfinite(cfg.tcp_offset) or abs(cfg.tcp_offset) > 1.0:
+        raise ObservationError(f"tcp_offset: expected metres within 1 m, got {cfg.tcp_offset}")
+    obs = load_observation(cfg.observation, T_base_workspace)
     net = load_network(cfg.checkpoint, device="auto")
     det, _ = detect_observation(
         obs, Detector(net, cfg.detection_params()), rng=np.random.default_rng(cfg.seed)
@@ -239,6 +259,8 @@ def detect_file(cfg: DetectConfig, *, log=print) -> Detections:
         det,
         checkpoint_sha256=net.metadata["sha256"],
         scene={"observation": str(Path(cfg.observation).resolve())},
+        T_base_workspace=T_base_workspace,
+        tcp_offset=cfg.tcp_offset,
     )
     log(
         f"{cfg.out}: {len(det)} grasps (network {det.timings_ms['network']:.1f} ms, "
