@@ -494,8 +494,9 @@ def test_test_time_augmentation_runs_on_the_worker(page, unchanged_server):
     before = session.params.tta
     choose(page, app.panels.detection.tta, "4")
     wait_for(lambda: session.params.tta == 4 and session.busy is None, timeout=60, what="four passes")
-    assert app.worker.done[-1] == "test-time augmentation"
-    assert session.detections.params["tta"] == 4 and app.grasps.grippers.count == len(session.detections)
+    assert app.worker.done[-1] == "test-time augmentation" and session.detections.params["tta"] == 4
+    # the job's redraw follows it: the grippers drawn become the new detections'
+    wait_for(lambda: app.grasps.grippers.count == len(session.detections), what="the new grasps drawn")
     n = len(app.worker.done)
     app.panels.detection.eps.value = 0.55  # another setting: at once, not a long job
     assert len(app.worker.done) == n and session.params.threshold == 0.55
