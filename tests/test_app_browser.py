@@ -597,11 +597,15 @@ def test_a_checkpoint_file_is_loaded_from_the_page(pw, good_ckpt, tmp_path):
         wait_for(
             lambda: session.checkpoint == mine.resolve() and session.busy is None, what="the file loaded"
         )
+        # (the list, the value shown and the comparison's list are set by one redraw after the job)
         wait_for(
-            lambda: str(mine.resolve()) in app.panels.detection.ckpt.options, what="the file in the list"
+            lambda: (
+                str(mine.resolve()) in app.panels.detection.ckpt.options
+                and app.panels.detection.ckpt.value == str(mine.resolve())
+                and str(mine.resolve()) in app.panels.detection.compare.options
+            ),
+            what="the file in the lists, shown",
         )
-        assert app.panels.detection.ckpt.value == str(mine.resolve())
-        assert str(mine.resolve()) in app.panels.detection.compare.options
         ctx.close()
     finally:
         server.stop()
