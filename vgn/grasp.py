@@ -21,6 +21,7 @@ from vgn.errors import VGNError
 from vgn.files import write_atomic
 from vgn.geometry import Rotation, Transform
 from vgn.paths import SCHEMAS_DIR
+from vgn.workspace import grasp_in_base, pose_dict
 
 __all__ = [
     "Grasp",
@@ -181,8 +182,6 @@ def detections_to_dict(
     beside each, its TCP pose in the robot's base frame (``base``) and its flange's pose there
     (``flange``: ``tcp_offset`` m back along the approach), with ``T_base_workspace`` (None:
     the identity, the workspace is the base frame; :mod:`vgn.workspace`)."""
-    from vgn.workspace import grasp_in_base, pose_dict
-
     T = T_base_workspace or Transform()
 
     def grasp(g: Grasp) -> dict[str, Any]:

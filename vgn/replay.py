@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any, cast
 from vgn.attempts import REPLAYABLE_VERSION, Attempt, load_attempts
 from vgn.grasp import Grasp
 from vgn.sim.execution import ExecutionResult, execute_grasp
+from vgn.sim.scene_file import validate_scene
 
 if TYPE_CHECKING:
     from vgn.sim.scene import ClutterSim, SceneKind
@@ -116,7 +117,9 @@ def replay(sim: ClutterSim, attempt: Attempt, *, record: bool = False) -> Replay
     """Run ``attempt`` again in ``sim`` from its record (:func:`execute_recorded`), its scene
     document validated and its object files loaded first (a bad one raises
     :class:`~vgn.sim.scene_file.SceneError`)."""
-    sim.set_state(attempt.scene)
+    from vgn.sim.scene import check_loadable  # PyBullet only where a record is replayed
+
+    check_loadable(validate_scene(attempt.scene))  # execute_recorded then builds the world once
     return Replay(attempt, execute_recorded(sim, attempt.scene, attempt.grasp, record=record))
 
 
