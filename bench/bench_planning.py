@@ -67,7 +67,7 @@ def main() -> None:
     bf16 = Detector(net, DetectionParams(), fast=True)
     fp32 = Detector(net, DetectionParams(), fast=False)
     slow = Detector(net, ORIGINAL, fast=False)
-    antipodal = AntipodalPlanner()
+    antipodal = Detector(AntipodalPlanner())
     plan_fast, plan_bf16, plan_fp32, plan_slow, plan_anti, post, fus, fus_loop, qdiff = ([] for _ in range(9))
     coll, coll100, n_cand = [], [], []
     for s in range(args.scenes):

@@ -9,6 +9,7 @@ from conftest import SHIPPED, unchecked
 from vgn.antipodal import AntipodalParams, AntipodalPlanner
 from vgn.benchmark import BenchmarkConfig, run_benchmark
 from vgn.collision import check_grasps, occupied_points
+from vgn.detection import Detector
 from vgn.errors import ConfigError
 from vgn.sim.execution import execute_grasp
 from vgn.tsdf import fuse_grid
@@ -21,8 +22,8 @@ def test_antipodal_grasps_pick_up_a_lone_block(make_sim):
         sim.reset(1, np.random.default_rng(seed), seed=seed)
         depth, views = sim.scan(6)
         fused = fuse_grid(depth, sim.intrinsic, views, size=sim.size)
-        det = AntipodalPlanner().detect_fused(fused, rng=np.random.default_rng(0))
-        assert len(det) > 0 and det.params["planner"] == "antipodal"
+        det = Detector(AntipodalPlanner()).detect_fused(fused, rng=np.random.default_rng(0))
+        assert len(det) > 0 and det.planner["planner"] == "antipodal"
         q = det.qualities
         assert np.all((q >= 0) & (q <= 1)) and np.all(np.diff(q) <= 1e-12)  # best first
         # every grasp it returns is clear of the observed surface (with its own margin)

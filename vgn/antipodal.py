@@ -44,8 +44,9 @@ from scipy import ndimage
 from vgn.collision import check_poses, occupied_points
 from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
-from vgn.grasp import Detections, Grasp
+from vgn.grasp import Grasp
 from vgn.hands import MAX_OPENING_WIDTH
+from vgn.planners.base import Prediction, Scan
 
 __all__ = ["AntipodalParams", "AntipodalPlanner"]
 
@@ -98,19 +99,22 @@ def _normals(grid: np.ndarray, points: np.ndarray, voxel_size: float) -> np.ndar
 
 
 class AntipodalPlanner:
-    """Plans antipodal grasps on a fused grid; :meth:`detect_fused` mirrors
-    :meth:`vgn.detection.Detector.detect_fused`."""
+    """Plans antipodal grasps on a scan's fused grid: a :class:`vgn.planners.GraspPlanner`
+    of candidate grasps, best first, whose clearance it tested itself (``checked``)."""
 
     name = "antipodal"
 
     def __init__(self, params: AntipodalParams | None = None) -> None:
         self.params = params or AntipodalParams()
 
-    def detect_fused(self, fused, *, rng: np.random.Generator | None = None, params=None) -> Detections:
-        """Grasps for ``fused`` (:class:`vgn.tsdf.FusedGrid`), best first; ``rng`` draws the
-        surface samples (a fresh generator if None)."""
+    def identity(self) -> dict[str, Any]:
+        return self.params.to_dict()
+
+    def predict(self, scan: Scan, *, rng: np.random.Generator, tta: int = 1) -> Prediction:
+        """Grasps for ``scan``, best first; ``rng`` draws the surface samples (``tta`` does not
+        apply: there is no network)."""
         p = self.params
-        rng = rng if rng is not None else np.random.default_rng()
+        fused = scan.fused
         t0 = time.perf_counter()
         grid = np.asarray(fused.grid, dtype=np.float32)[0]
         vs = fused.voxel_size
@@ -141,15 +145,10 @@ class AntipodalPlanner:
             grasps = self._poses(p1, p2, y, width, antipodal, surface)
             collision_ms = (time.perf_counter() - t) * 1000
         total_ms = (time.perf_counter() - t0) * 1000
-        return Detections(
-            grasps,
-            {
-                "integration": float(getattr(fused, "integration_ms", 0.0)),
-                "network": 0.0,
-                "postprocess": total_ms - collision_ms,
-                "collision": collision_ms,
-            },
-            p.to_dict(),
+        return Prediction(
+            candidates=grasps,
+            timings_ms={"postprocess": total_ms - collision_ms, "collision": collision_ms},
+            checked=True,
         )
 
     def _opposite(

@@ -133,6 +133,8 @@ class Attempt:
     contacts: list[dict[str, Any]] | None = None  # ContactRecord.to_dict()s; None: not recorded
     close_width: float | None = None
     record_version: int = RECORD_VERSION
+    #: who planned the grasp (:meth:`vgn.planners.GraspPlanner.identity`); None in older records
+    planner: dict[str, Any] | None = None
 
     @classmethod
     def from_execution(
@@ -166,6 +168,7 @@ class Attempt:
             payload=payload,
             contacts=[c.to_dict() for c in res.contacts],
             close_width=res.close_width,
+            planner=dict(detections.planner) or None,
         )
 
     @property
@@ -265,6 +268,7 @@ class Attempt:
             "record_version": self.record_version,
             "contacts": self.contacts,
             "close_width": self.close_width,
+            "planner": self.planner,
         }
 
     @classmethod
@@ -298,6 +302,7 @@ class Attempt:
             _contacts(rec.get("contacts"), where),
             None if rec.get("close_width") is None else float(rec["close_width"]),
             int(rec.get("record_version", 1)),
+            rec.get("planner") if isinstance(rec.get("planner"), dict) else None,
         )
 
     def load_payload(self) -> AttemptPayload | None:

@@ -33,17 +33,17 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Literal, get_args
+from typing import Any
 
 import numpy as np
 
-from vgn.antipodal import AntipodalPlanner
 from vgn.attempts import Attempt, AttemptPayload, attempt_file
 from vgn.camera import ViewProtocol, scan_view_count
 from vgn.detection import DetectionParams, Detector
 from vgn.errors import ConfigError
 from vgn.files import write_atomic
-from vgn.paths import DEFAULT_CHECKPOINT
+from vgn.planners import Scan
+from vgn.planners.registry import PlannerChoice
 from vgn.replay import execute_recorded
 from vgn.sim.execution import FAILURE_REASONS, Outcome
 from vgn.sim.noise import DEPTH_NOISES, DepthNoise, apply_depth_noise, noise_generator
@@ -51,10 +51,6 @@ from vgn.sim.objects import get_object_set
 from vgn.sim.scene import SCENE_KINDS, ClutterSim, SceneKind
 from vgn.tsdf import fuse_grid
 from vgn.words import plural
-
-#: who proposes the grasps: the network, or the geometric baseline (vgn.antipodal)
-Planner = Literal["vgn", "antipodal"]
-PLANNERS: tuple[str, ...] = get_args(Planner)
 
 #: why a round ended (``end`` in rounds.jsonl, counted in summary.json's ``round_ends``)
 ROUND_ENDS = {
@@ -66,8 +62,6 @@ ROUND_ENDS = {
 
 __all__ = [
     "ROUND_ENDS",
-    "PLANNERS",
-    "Planner",
     "BenchmarkConfig",
     "RoundRecord",
     "run_benchmark",
@@ -80,16 +74,12 @@ __all__ = [
 
 
 @dataclass(frozen=True, kw_only=True)
-class BenchmarkConfig(DetectionParams):
+class BenchmarkConfig(PlannerChoice, DetectionParams):
     """Configuration of ``vgn benchmark`` (with the detection settings of
-    :class:`~vgn.detection.DetectionParams`).
+    :class:`~vgn.detection.DetectionParams` and the planner of
+    :class:`~vgn.planners.registry.PlannerChoice`).
 
     Attributes:
-        checkpoint: network checkpoint (ours or the original release's) of the vgn planner;
-            left out, the shipped checkpoints/vgn_ours.pt; unused by the antipodal planner.
-        planner: vgn (the network) or antipodal (the geometric baseline of
-            :mod:`vgn.antipodal`, which needs no checkpoint; the detection settings other
-            than strategy do not apply to it).
         out: output directory for summary.json, rounds.jsonl, attempts.jsonl, attempts/.
         scene: ``pile`` or ``packed``.
         objects: object set name or folder of URDFs.
@@ -119,8 +109,6 @@ class BenchmarkConfig(DetectionParams):
     """
 
     out: str
-    checkpoint: str | None = None
-    planner: Planner = "vgn"
     scene: SceneKind = "pile"
     objects: str = "blocks"
     rounds: int = 100
@@ -138,10 +126,6 @@ class BenchmarkConfig(DetectionParams):
     def __post_init__(self) -> None:
         if self.scene not in SCENE_KINDS:
             raise ConfigError(f"unknown scene {self.scene!r}: expected one of {SCENE_KINDS}")
-        if self.planner not in PLANNERS:
-            raise ConfigError(f"unknown planner {self.planner!r}: expected one of {PLANNERS}")
-        if self.planner == "vgn" and not self.checkpoint:
-            object.__setattr__(self, "checkpoint", str(DEFAULT_CHECKPOINT))
         object.__setattr__(self, "views", scan_view_count(self.views, self.view_protocol))
         if self.depth_noise not in DEPTH_NOISES:
             raise ConfigError(f"unknown depth noise {self.depth_noise!r}: expected one of {DEPTH_NOISES}")
@@ -156,17 +140,10 @@ class _Runner:
     def __init__(self, cfg: BenchmarkConfig) -> None:
         import torch
 
-        from vgn.network import load_network
-
         torch.set_num_threads(cfg.threads)
         self.cfg = cfg
         self.sim = ClutterSim(cfg.scene, cfg.objects)
-        self.detector: Detector | AntipodalPlanner
-        if cfg.planner == "antipodal":
-            self.detector = AntipodalPlanner()
-        else:
-            assert cfg.checkpoint is not None
-            self.detector = Detector(load_network(cfg.checkpoint, device="auto"), cfg.detection_params())
+        self.detector = Detector(cfg.make_planner(), cfg.detection_params())
 
     def round(self, r: int) -> RoundRecord:
         return run_round(self.sim, self.detector, self.cfg, r)
@@ -214,7 +191,7 @@ def round_end(num_objects: int, failures_in_row: int) -> str | None:
 
 def run_round(
     sim: ClutterSim,
-    detector: Detector | AntipodalPlanner,
+    detector: Detector,
     cfg: BenchmarkConfig,
     r: int,
     *,
@@ -249,7 +226,8 @@ def run_round(
         if not fused.visible:
             end = "nothing_visible"
             break
-        det = detector.detect_fused(fused, rng=rng, params=params)
+        scan = Scan(fused, depth, sim.intrinsic, tuple(views))
+        det = detector.detect_scan(scan, rng=rng, params=params)
         if len(det) == 0:
             end = "no_grasp"
             break
@@ -393,12 +371,7 @@ def summarize(rounds: list[RoundRecord], cfg: BenchmarkConfig | None = None) -> 
 
 def run_benchmark(cfg: BenchmarkConfig, *, print_table: bool = True) -> dict[str, Any]:
     """Run the benchmark and write its output directory; returns the summary."""
-    from vgn.network import read_checkpoint
-
-    sha = None
-    if cfg.checkpoint is not None and cfg.planner == "vgn":
-        _, meta = read_checkpoint(cfg.checkpoint)  # fail early, with the file named, on a bad checkpoint
-        sha = meta["sha256"]
+    identity = cfg.make_planner().identity()  # fail early, with the file named, on a bad checkpoint
     get_object_set(cfg.objects)  # and on an unknown object set, before anything is created
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -447,7 +420,8 @@ def run_benchmark(cfg: BenchmarkConfig, *, print_table: bool = True) -> dict[str
     write_atomic(out / "attempts.jsonl", "".join(line + "\n" for line in lines))
     write_atomic(out / "rounds.jsonl", "".join(json.dumps(rd.to_json()) + "\n" for rd in rounds))
     summary = summarize(rounds, cfg)
-    summary["checkpoint_sha256"] = sha
+    summary["planner"] = identity
+    summary["checkpoint_sha256"] = identity.get("sha256")
     # what rendered (EGL falls back to TinyRenderer where it does not load)
     summary["renderer"] = ",".join(sorted({rd.renderer for rd in rounds}))
     summary["wall_time_s"] = time.perf_counter() - t0

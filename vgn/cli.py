@@ -5,6 +5,7 @@ vgn generate  --out DIR --scene pile --objects blocks --grasps N --seed S
 vgn train     --data DIR [DIR ...] --out CKPT
 vgn benchmark --checkpoint CKPT --scene pile --objects blocks --rounds N --seed S --out DIR
 vgn objects
+vgn planners
 vgn export-view --run DIR --attempt K --out FOLDER   (or --observation FILE)
 """
 
@@ -118,6 +119,9 @@ def add_dataclass_args(
                 kw["nargs"] = nargs
         if choices is not None:
             kw["choices"] = choices
+        if "choices" in f.metadata:  # choices known only when the command runs (the planner registry)
+            kw["choices"] = tuple(f.metadata["choices"]())
+            kw["help"] += " (one of: " + ", ".join(kw["choices"]) + ")"
         if f.name in required or (default is None and f.default is dataclasses.MISSING):
             kw["required"] = True
         if kw.get("default") is not None and "required" not in kw:
@@ -148,6 +152,24 @@ def _cmd_objects(args: argparse.Namespace, line: str) -> int:
         print(f"{s.name:<{w}} {len(s):>7}  {s.global_scale:>5.2f}  {size:>28}  {s.description}")
     print("(sizes: largest extent of the collision shapes, of up to 24 objects, at 0.9 x the set's scale)")
     print("\nAny folder of URDFs can be passed by path, e.g. --objects ../shared/vgn-data/urdfs/pile/train")
+    return 0
+
+
+def _cmd_planners(args: argparse.Namespace, line: str) -> int:
+    from vgn.planners import ENTRY_POINT_GROUP, planner_names, planner_spec, plugin_problems
+
+    specs = [planner_spec(n) for n in planner_names()]
+    w = max(len(s.name) for s in specs)
+    for s in specs:
+        default = s.default_checkpoint() if s.default_checkpoint is not None else None
+        ckpt = (
+            f"checkpoint (default {default.name})" if default else "checkpoint" if s.needs_checkpoint else "-"
+        )
+        print(f"{s.name:<{w}}  {s.source:<12}  {ckpt:<30}  {s.description}")
+    for problem in plugin_problems():
+        print(f"(left out: {problem})")
+    print(f"\nAn installed package adds one through the entry point group {ENTRY_POINT_GROUP} "
+          "(see examples/planner_plugin).")  # fmt: skip
     return 0
 
 
@@ -241,6 +263,9 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
     p = sub.add_parser("objects", help="list the object sets")
     p.set_defaults(func=_cmd_objects)
+
+    p = sub.add_parser("planners", help="list the planners (built-in and installed plugins)")
+    p.set_defaults(func=_cmd_planners)
 
     p = sub.add_parser(
         "export-view",

@@ -14,7 +14,7 @@ volumes (see :meth:`Detector.redetect`): the app's sliders rely on that.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import TYPE_CHECKING, Any, Literal, get_args
 
 import numpy as np
@@ -24,6 +24,7 @@ from vgn.collision import check_grasps, held_depths, occupied_points
 from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
 from vgn.grasp import Detections, Grasp, point3
+from vgn.planners.base import GraspPlanner, Prediction, Scan
 
 if TYPE_CHECKING:
     from vgn.tsdf import FusedGrid
@@ -43,6 +44,7 @@ __all__ = [
     "COLLISION_MODES",
     "DEFAULT_BORDER",
     "TTA_CHOICES",
+    "order_grasps",
 ]
 
 #: the order of the grasps: at random (the paper's benchmark), by quality, or by height
@@ -75,6 +77,10 @@ class DetectionParams:
     rejecting, the side border, the adaptive floor at 0.5: chosen on the benchmark's held-out
     rows, README "Planner"); :data:`ORIGINAL` is the original's post-processing.
 
+    Voxel-valued settings (sigma, the widths, NMS, the border) are in the scan grid's voxels
+    (7.5 mm for 40³ over 0.3 m), also where a planner predicts on a finer grid: they mean the
+    same metres at every resolution.
+
     Attributes:
         threshold: quality threshold epsilon in [0, 1].
         sigma: Gaussian smoothing of the quality volume, in voxels (0 = none).
@@ -104,6 +110,11 @@ class DetectionParams:
             hold less than this depth (m) of the observed surface between them
             (:func:`vgn.collision.held_depths`: finger tips on an edge, or nothing seen between
             the fingers) is treated as one that would collide (None = off).
+        surface_threshold: the surface mask's level (:func:`surface_mask`): grasps lie in
+            voxels whose TSDF is above it, and within two voxels of them (0.5 in VGN's
+            release, 0.1 in GIGA's).
+        min_height: grasps lower than this in the workspace (m) are dropped (0 = none; GIGA's
+            release drops those below 0.055 m, the table top being at 0.05).
     """
 
     threshold: float = 0.9
@@ -120,6 +131,8 @@ class DetectionParams:
     tta: int = 1
     min_depth: float | None = None
     finger_clearance: float = 0.0
+    surface_threshold: float = 0.5
+    min_height: float = 0.0
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.threshold <= 1.0:
@@ -146,6 +159,10 @@ class DetectionParams:
             raise ConfigError(f"finger_clearance must be in [0, 0.02] m, got {self.finger_clearance}")
         if self.min_depth is not None and not 0.0 <= self.min_depth <= 0.05:
             raise ConfigError(f"min_depth must be in [0, 0.05] m or unset, got {self.min_depth}")
+        if not 0.0 < self.surface_threshold < 1.0:
+            raise ConfigError(f"surface_threshold must be in (0, 1), got {self.surface_threshold}")
+        if not 0.0 <= self.min_height <= 0.3:
+            raise ConfigError(f"min_height must be in [0, 0.3] m, got {self.min_height}")
         if not -0.01 <= self.collision_margin <= 0.02:
             raise ConfigError(f"collision_margin must be in [-0.01, 0.02] m, got {self.collision_margin}")
 
@@ -166,10 +183,13 @@ ORIGINAL = DetectionParams(collision="off", border=0, floor=None, tta=1)
 
 @dataclass
 class NetworkVolumes:
-    """What the network said about one grid: quality (N, N, N), rotation (4, N, N, N)
-    quaternions xyzw, width (N, N, N) in voxels, plus the input grid (1, N, N, N), the
-    network's time (ms), the test-time augmentation it was run with and its arithmetic
-    (``fp32`` or ``bf16``, :mod:`vgn.precision`)."""
+    """What a network said about one scan, on the grid of its predictions: quality (M, M, M),
+    rotation (4, M, M, M) quaternions xyzw, width (M, M, M) in that grid's voxels, plus the
+    scan's input grid (1, N, N, N), the predictions' voxel size (m), the network's time (ms),
+    the test-time augmentation it was run with and its arithmetic (``fp32`` or ``bf16``,
+    :mod:`vgn.precision`). M = N for VGN; a planner querying a finer grid (GIGA's 60³) has
+    M > N, and ``mask_grid`` is then the scan fused at M³ for the surface mask (None: the
+    input grid, resampled). ``extra`` holds other volumes on the M³ grid (GIGA's occupancy)."""
 
     grid: np.ndarray
     quality: np.ndarray
@@ -179,24 +199,46 @@ class NetworkVolumes:
     network_ms: float = 0.0
     tta: int = 1
     precision: str = "fp32"
+    mask_grid: np.ndarray | None = None
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def scan_voxel_size(self) -> float:
+        """The input grid's voxel size (m): the unit of the voxel-valued settings."""
+        return self.voxel_size * self.quality.shape[0] / self.grid.shape[-1]
+
+    @property
+    def scale(self) -> float:
+        """Prediction voxels per scan voxel (1 for VGN, 1.5 for GIGA's 60³)."""
+        return self.quality.shape[0] / self.grid.shape[-1]
 
 
-def surface_mask(grid: np.ndarray) -> np.ndarray:
-    """Voxels where grasps may be: "outside" voxels (grid > 0.5) dilated twice through
-    voxels that are not "inside" (1e-3 < grid < 0.5)."""
+def surface_mask(
+    grid: np.ndarray, threshold: float = 0.5, *, shape: tuple[int, ...] | None = None
+) -> np.ndarray:
+    """Voxels where grasps may be: "outside" voxels (grid > ``threshold``) dilated twice
+    through voxels that are not "inside" (1e-3 < grid < ``threshold``). With ``shape`` (a finer
+    grid's), the mask is resampled to it (nearest voxel)."""
     g = np.asarray(grid).reshape(np.asarray(grid).shape[-3:])
-    outside = g > 0.5
-    inside = (g > 1e-3) & (g < 0.5)
-    return ndimage.binary_dilation(outside, iterations=2, mask=~inside)
+    outside = g > threshold
+    inside = (g > 1e-3) & (g < threshold)
+    mask = ndimage.binary_dilation(outside, iterations=2, mask=~inside)
+    if shape is not None and tuple(shape) != mask.shape:
+        idx = [np.minimum((np.arange(m) * mask.shape[a] / m).astype(int), mask.shape[a] - 1)
+               for a, m in enumerate(shape)]  # fmt: skip
+        mask = mask[np.ix_(*idx)]
+    return mask
 
 
 def predict(
     net, grid: np.ndarray, voxel_size: float, *, fast: bool | None = None, tta: int = 1
 ) -> NetworkVolumes:
-    """Run the network on ``grid`` (1, N, N, N). With ``tta`` > 1 (test-time augmentation)
-    it also runs on the grid turned by quarter turns about z (and mirrored in x, for 8),
-    turns each output back, and averages the quality and width volumes; the orientations
-    are the unturned pass's (an average of orientations is not one of them)."""
+    """Run a grid network on ``grid`` (1, N, N, N) with voxel size ``voxel_size`` (m). ``net``
+    has ``predict(grid, fast=) -> (quality, rotation, width)`` on an M³ grid (widths in its
+    voxels) and ``precision_for(fast)``, as :class:`vgn.network.ConvNet` does. With ``tta`` > 1
+    (test-time augmentation) it also runs on the grid turned by quarter turns about z (and
+    mirrored in x, for 8), turns each output back, and averages the quality and width volumes;
+    the orientations are the unturned pass's (an average of orientations is not one of them)."""
     if tta not in _AUGMENTATIONS:
         raise ConfigError(f"tta must be one of {TTA_CHOICES}, got {tta}")
     t = time.perf_counter()
@@ -215,21 +257,35 @@ def predict(
         q /= tta
         w /= tta
     ms = (time.perf_counter() - t) * 1000
-    return NetworkVolumes(g.reshape((1,) + q.shape), q, r, w, voxel_size, ms, tta, net.precision_for(fast))
+    query_vs = voxel_size * g.shape[-1] / q.shape[0]
+    return NetworkVolumes(g.reshape((1,) + g.shape[-3:]), q, r, w, query_vs, ms, tta, net.precision_for(fast))
+
+
+def _in_voxels(vol: NetworkVolumes, n: float) -> int:
+    """``n`` scan voxels in the prediction grid's voxels (at least 1 where ``n`` >= 1)."""
+    return max(int(round(n * vol.scale)), 1 if n >= 1 else 0)
 
 
 def process(vol: NetworkVolumes, params: DetectionParams, *, mask: np.ndarray | None = None) -> np.ndarray:
-    """The post-processed quality volume (a new array; ``vol`` is not changed)."""
+    """The post-processed quality volume (a new array; ``vol`` is not changed): smoothed,
+    masked to the surface (``mask``, else :func:`surface_mask` of the scan), widths outside
+    the limits dropped, the side border and what lies below ``min_height`` dropped."""
     q = vol.quality.astype(np.float32, copy=True)
     if params.sigma > 0:
-        q = ndimage.gaussian_filter(q, params.sigma, mode="nearest")
+        q = ndimage.gaussian_filter(q, params.sigma * vol.scale, mode="nearest")
     if mask is None:
-        mask = surface_mask(vol.grid)
+        mask = surface_mask(
+            vol.grid if vol.mask_grid is None else vol.mask_grid, params.surface_threshold, shape=q.shape
+        )
     q[~mask] = 0.0
-    q[(vol.width < params.min_width) | (vol.width > params.max_width)] = 0.0
+    width_m = vol.width * vol.voxel_size
+    svs = vol.scan_voxel_size
+    q[(width_m < params.min_width * svs) | (width_m > params.max_width * svs)] = 0.0
     if params.border > 0:
-        b = params.border
+        b = _in_voxels(vol, params.border)
         q[:b], q[-b:], q[:, :b], q[:, -b:], q[:, :, :b], q[:, :, -b:] = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    if params.min_height > 0:
+        q[:, :, : int(params.min_height / vol.voxel_size)] = 0.0
     return q
 
 
@@ -242,7 +298,7 @@ def select(
     """Threshold, non-maximum suppression and ordering. ``rng`` drives the ``random``
     strategy (a fresh default generator if None)."""
     q = np.where(quality < params.threshold, 0.0, quality)
-    q = np.where(q == ndimage.maximum_filter(q, size=params.nms_size), q, 0.0)
+    q = np.where(q == ndimage.maximum_filter(q, size=_in_voxels(vol, params.nms_size)), q, 0.0)
     idx = np.argwhere(q > 0)
     grasps = []
     if len(idx):
@@ -258,6 +314,13 @@ def select(
                     (int(i), int(j), int(k)),
                 )
             )
+    return order_grasps(grasps, params, rng)
+
+
+def order_grasps(
+    grasps: list[Grasp], params: DetectionParams, rng: np.random.Generator | None
+) -> list[Grasp]:
+    """``grasps`` in the strategy's order, at most ``top_k``."""
     if params.strategy == "random":
         rng = rng if rng is not None else np.random.default_rng()
         order = rng.permutation(len(grasps))
@@ -271,26 +334,62 @@ def select(
     return grasps
 
 
+def _as_planner(planner: Any, fast: bool | None) -> GraspPlanner:
+    """A :class:`GraspPlanner`; a bare :class:`vgn.network.ConvNet` is taken as VGN on it."""
+    if isinstance(planner, GraspPlanner):
+        return planner
+    from vgn.planners.vgn import VGNPlanner
+
+    return VGNPlanner(planner, fast=fast)
+
+
 class Detector:
-    """Runs detection and keeps the last network volumes so that parameter changes only
-    redo the post-processing.
+    """The shared post-processing of every planner (:mod:`vgn.planners.base`): runs a
+    planner on a scan, keeps its prediction, and turns it into :class:`Detections`, so that
+    parameter changes only redo the post-processing.
 
     Args:
-        net: a :class:`vgn.network.ConvNet` (``load_network``).
+        planner: a :class:`vgn.planners.GraspPlanner` (or a :class:`vgn.network.ConvNet`,
+            taken as the VGN planner on it).
         params: initial parameters.
-        fast: bf16 + channels_last_3d inference on CPU; None (default): where that is this
-            CPU's faster path (:func:`vgn.precision.cpu_precision`).
+        fast: for a bare ConvNet: bf16 + channels_last_3d inference on CPU; None (default):
+            where that is this CPU's faster path (:func:`vgn.precision.cpu_precision`).
     """
 
-    def __init__(self, net, params: DetectionParams | None = None, *, fast: bool | None = None) -> None:
-        self.net = net
+    def __init__(
+        self, planner: Any, params: DetectionParams | None = None, *, fast: bool | None = None
+    ) -> None:
+        self.planner: GraspPlanner = _as_planner(planner, fast)
         self.params = params or DetectionParams()
-        self.fast = fast
-        self.volumes: NetworkVolumes | None = None
-        self._mask: np.ndarray | None = None
-        self._processed: tuple | None = None  # (volumes, (sigma, widths), processed quality)
-        self._surface: tuple | None = None  # (volumes, occupied points) for the collision check
+        self.prediction: Prediction | None = None
+        self._scan: Scan | None = None
+        self._mask: tuple | None = None  # (volumes, surface threshold, mask)
+        self._processed: tuple | None = None  # (volumes, (sigma, widths, ...), processed quality)
+        self._surface: tuple | None = None  # (grid, occupied points) for the collision check
         self.integration_ms = 0.0
+
+    @property
+    def net(self):
+        """The network of a network planner (None for others)."""
+        return getattr(self.planner, "net", None)
+
+    @property
+    def volumes(self) -> NetworkVolumes | None:
+        """The last prediction's grasp volumes (None before a detection or for a planner of
+        candidate grasps)."""
+        return None if self.prediction is None else self.prediction.volumes
+
+    @property
+    def extra_volumes(self) -> dict[str, np.ndarray]:
+        """The last prediction's other volumes (GIGA's ``occupancy``), by name."""
+        return {} if self.prediction is None else self.prediction.extra
+
+    @property
+    def extra_voxel_size(self) -> float:
+        """The voxel size (m) of :attr:`extra_volumes`."""
+        if self.volumes is not None:
+            return self.volumes.voxel_size
+        return 0.0 if self._scan is None else self._scan.fused.voxel_size
 
     @property
     def processed_quality(self) -> np.ndarray | None:
@@ -307,14 +406,14 @@ class Detector:
         integration_ms: float = 0.0,
         params: DetectionParams | None = None,
     ) -> Detections:
+        """:meth:`detect_scan` on a bare grid (1, N, N, N) of ``voxel_size`` m voxels."""
+        from vgn.tsdf import FusedGrid
+
         grid = np.asarray(grid, dtype=np.float32)
         if grid.ndim != 4 or grid.shape[0] != 1 or len(set(grid.shape[1:])) != 1:
             raise ValueError(f"expected a grid of shape (1, N, N, N), got {grid.shape}")
-        tta = (params or self.params).tta
-        self.volumes = predict(self.net, grid, voxel_size, fast=self.fast, tta=tta)
-        self._mask = surface_mask(grid)
-        self.integration_ms = integration_ms
-        return self.redetect(params, rng=rng)
+        fused = FusedGrid(grid, voxel_size * grid.shape[-1], integration_ms)
+        return self.detect_scan(Scan(fused), rng=rng, params=params)
 
     def detect_fused(
         self,
@@ -323,75 +422,124 @@ class Detector:
         rng: np.random.Generator | None = None,
         params: DetectionParams | None = None,
     ) -> Detections:
-        """:meth:`detect` on a scan fused by :func:`vgn.tsdf.fuse_grid` (its voxel size and
-        integration time go with it)."""
-        return self.detect(
-            fused.grid, fused.voxel_size, rng=rng, integration_ms=fused.integration_ms, params=params
-        )
+        """:meth:`detect_scan` on a scan fused by :func:`vgn.tsdf.fuse_grid` (its voxel size and
+        integration time go with it), without its depth images."""
+        return self.detect_scan(Scan(fused), rng=rng, params=params)
+
+    def detect_scan(
+        self, scan: Scan, *, rng: np.random.Generator | None = None, params: DetectionParams | None = None
+    ) -> Detections:
+        """Run the planner on ``scan`` and post-process; ``rng`` drives the planner's draws and
+        the random strategy (a fresh generator if None)."""
+        if params is not None:
+            self.params = params
+        rng = rng if rng is not None else np.random.default_rng()
+        self._scan = scan
+        self.integration_ms = float(scan.fused.integration_ms)
+        self.prediction = self.planner.predict(scan, rng=rng, tta=self.params.tta)
+        return self.redetect(rng=rng)
 
     def redetect(
         self, params: DetectionParams | None = None, *, rng: np.random.Generator | None = None
     ) -> Detections:
-        """Post-process the kept volumes again: no network, unless ``params`` asks for
-        another test-time augmentation (``tta``)."""
-        if self.volumes is None:
+        """Post-process the kept prediction again: no planner, unless ``params`` asks a
+        network for another test-time augmentation (``tta``)."""
+        if self.prediction is None or self._scan is None:
             raise RuntimeError("redetect() needs a detect() first")
         if params is not None:
             self.params = params
-        if self.volumes.tta != self.params.tta:  # another augmentation: the network again
-            self.volumes = predict(
-                self.net, self.volumes.grid, self.volumes.voxel_size, fast=self.fast, tta=self.params.tta
+        vol = self.prediction.volumes
+        if vol is not None and vol.tta != self.params.tta:  # another augmentation: the network again
+            self.prediction = self.planner.predict(
+                self._scan, rng=np.random.default_rng(0), tta=self.params.tta
             )
+        if self.prediction.volumes is not None:
+            return self._from_volumes(self.prediction.volumes, rng)
+        return self._from_candidates(self.prediction, rng)
+
+    def _from_candidates(self, pred: Prediction, rng: np.random.Generator | None) -> Detections:
         t = time.perf_counter()
-        # the processed volume depends on sigma, the width limits and the border only: an
-        # epsilon (or NMS, strategy, top-k, collision) change keeps it, the same array (the
-        # app then does not redraw it)
-        key = (self.params.sigma, self.params.min_width, self.params.max_width, self.params.border)
-        if self._processed is None or self._processed[0] is not self.volumes or self._processed[1] != key:
-            self._processed = (self.volumes, key, process(self.volumes, self.params, mask=self._mask))
-        q = self._processed[2]
-        grasps = select(self.volumes, q, replace(self.params, top_k=None), rng)
+        grasps = [replace(g) for g in pred.candidates or []]
+        if self.params.strategy == "highest":  # random and quality keep the planner's order (best first)
+            grasps = order_grasps(grasps, replace(self.params, top_k=None), rng)
         post_ms = (time.perf_counter() - t) * 1000
         t = time.perf_counter()
-        grasps, rejected = self._check_collisions(grasps)
+        rejected: list[Grasp] = []
+        if not pred.checked:
+            grasps, rejected = self._check_collisions(grasps, self._scan_grid(), self._scan_voxel())
         collision_ms = (time.perf_counter() - t) * 1000
-        floor = self.params.floor
-        if not grasps and floor is not None:
+        if self.params.top_k is not None:
+            grasps = grasps[: self.params.top_k]
+        timings = dict(pred.timings_ms)
+        timings["postprocess"] = timings.get("postprocess", 0.0) + post_ms
+        timings["collision"] = timings.get("collision", 0.0) + collision_ms
+        applied = {
+            k: self.params.to_dict()[k] for k in ("strategy", "top_k", "collision", "collision_margin")
+        }
+        return self._detections(grasps, timings, applied, rejected)
+
+    def _from_volumes(self, vol: NetworkVolumes, rng: np.random.Generator | None) -> Detections:
+        t = time.perf_counter()
+        if self._mask is None or self._mask[0] is not vol or self._mask[1] != self.params.surface_threshold:
+            src = vol.grid if vol.mask_grid is None else vol.mask_grid
+            mask = surface_mask(src, self.params.surface_threshold, shape=vol.quality.shape)
+            self._mask = (vol, self.params.surface_threshold, mask)
+        # the processed volume depends on sigma, the width limits, the border, the height and
+        # the mask only: an epsilon (or NMS, strategy, top-k, collision) change keeps it, the
+        # same array (the app then does not redraw it)
+        p = self.params
+        key = (p.sigma, p.min_width, p.max_width, p.border, p.min_height, p.surface_threshold)
+        if self._processed is None or self._processed[0] is not vol or self._processed[1] != key:
+            self._processed = (vol, key, process(vol, p, mask=self._mask[2]))
+        q = self._processed[2]
+        grasps = select(vol, q, replace(p, top_k=None), rng)
+        post_ms = (time.perf_counter() - t) * 1000
+        t = time.perf_counter()
+        grid, svs = vol.grid, vol.scan_voxel_size
+        grasps, rejected = self._check_collisions(grasps, grid, svs)
+        collision_ms = (time.perf_counter() - t) * 1000
+        if not grasps and p.floor is not None:
             # the adaptive threshold: the grasps between the floor and epsilon, best first
             t = time.perf_counter()
-            low = select(
-                self.volumes, q, replace(self.params, threshold=floor, strategy="quality", top_k=None)
-            )
-            low = [g for g in low if g.quality < self.params.threshold]
+            low = select(vol, q, replace(p, threshold=p.floor, strategy="quality", top_k=None))
+            low = [g for g in low if g.quality < p.threshold]
             post_ms += (time.perf_counter() - t) * 1000
             t = time.perf_counter()
             # below epsilon only clear grasps are worth trying: with the check on, those the
             # check flags are left out whatever the mode (README, "Planner")
-            grasps, low_rejected = self._check_collisions(low, reject=True)
+            grasps, low_rejected = self._check_collisions(low, grid, svs, reject=True)
             rejected += low_rejected
             collision_ms += (time.perf_counter() - t) * 1000
-        if self.params.top_k is not None:
-            grasps = grasps[: self.params.top_k]
-        return Detections(
-            grasps,
-            {
-                "integration": self.integration_ms,
-                "network": self.volumes.network_ms,
-                "postprocess": post_ms,
-                "collision": collision_ms,
-            },
-            self.params.to_dict() | self._units(),
-            rejected,
-        )
+        if p.top_k is not None:
+            grasps = grasps[: p.top_k]
+        assert self.prediction is not None
+        timings = {**self.prediction.timings_ms, "network": vol.network_ms}
+        timings |= {"postprocess": post_ms, "collision": collision_ms}
+        return self._detections(grasps, timings, p.to_dict() | self._units(vol), rejected)
 
-    def _units(self) -> dict[str, Any]:
-        """Beside the settings: the network's precision, the voxel's size (m) and the width
+    def _detections(
+        self, grasps: list[Grasp], timings: dict[str, float], params: dict[str, Any], rejected: list[Grasp]
+    ) -> Detections:
+        assert self.prediction is not None
+        timings = {"integration": self.integration_ms, "network": 0.0, **timings}
+        params = params | {"precision": self.prediction.precision}
+        return Detections(grasps, timings, params, rejected, planner=self.planner.identity())
+
+    def _scan_grid(self) -> np.ndarray:
+        assert self._scan is not None
+        return self._scan.fused.grid
+
+    def _scan_voxel(self) -> float:
+        assert self._scan is not None
+        return self._scan.fused.voxel_size
+
+    def _units(self, vol: NetworkVolumes) -> dict[str, Any]:
+        """Beside the settings: the scan's voxel size (m), the predictions' grid and the width
         limits (voxels, as the commands take them) in metres, as the grasps' widths are."""
-        assert self.volumes is not None
-        vs = float(self.volumes.voxel_size)
+        vs = float(vol.scan_voxel_size)
         return {
-            "precision": self.volumes.precision,
             "voxel_size": vs,
+            "prediction_resolution": int(vol.quality.shape[0]),
             "min_width_m": self.params.min_width * vs,
             "max_width_m": self.params.max_width * vs,
         }
@@ -400,14 +548,15 @@ class Detector:
         """The network's view of one of the last detection's grasps: its voxel's quality as
         the network gave it and after the post-processing, the predicted width (m), and its
         rank among ``detections`` (by quality, 1 = best); None without volumes or voxel."""
-        if self.volumes is None or grasp.voxel_index is None:
+        vol = self.volumes
+        if vol is None or grasp.voxel_index is None:
             return None
         i, j, k = grasp.voxel_index
         processed = self.processed_quality
         out: dict[str, Any] = {
-            "raw_quality": float(self.volumes.quality[i, j, k]),
+            "raw_quality": float(vol.quality[i, j, k]),
             "processed_quality": None if processed is None else float(processed[i, j, k]),
-            "predicted_width": float(self.volumes.width[i, j, k]) * self.volumes.voxel_size,
+            "predicted_width": float(vol.width[i, j, k]) * vol.voxel_size,
             "sigma": self.params.sigma,
         }
         if detections is not None and len(detections):
@@ -417,16 +566,15 @@ class Detector:
         return out
 
     def _check_collisions(
-        self, grasps: list[Grasp], *, reject: bool = False
+        self, grasps: list[Grasp], grid: np.ndarray, voxel_size: float, *, reject: bool = False
     ) -> tuple[list[Grasp], list[Grasp]]:
         """The grasps in the order the collision mode gives (or, with ``reject``, as if it
         were "reject"), and those it left out; each checked grasp's ``collision`` names what
         its hand would hit (None when clear)."""
         if self.params.collision == "off" or not grasps:
             return grasps, []
-        assert self.volumes is not None
-        if self._surface is None or self._surface[0] is not self.volumes:
-            self._surface = (self.volumes, occupied_points(self.volumes.grid, self.volumes.voxel_size))
+        if self._surface is None or self._surface[0] is not grid:
+            self._surface = (grid, occupied_points(grid, voxel_size))
         report = check_grasps(
             [g.pose for g in grasps],
             self._surface[1],

@@ -103,12 +103,16 @@ class Grasp:
 @dataclass
 class Detections:
     """The output of detection: grasps in selection order, timings in ms, the parameters,
-    and the grasps the collision check left out (``rejected``, in the same order)."""
+    the grasps the collision check left out (``rejected``, in the same order) and the
+    planner's identity."""
 
     grasps: list[Grasp] = field(default_factory=list)
     timings_ms: dict[str, float] = field(default_factory=dict)
     params: dict[str, Any] = field(default_factory=dict)
     rejected: list[Grasp] = field(default_factory=list)
+    #: who planned them (:meth:`vgn.planners.GraspPlanner.identity`: the planner's name and,
+    #: for a network, its checkpoint and settings); empty when not known (an older file)
+    planner: dict[str, Any] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return len(self.grasps)
@@ -217,7 +221,8 @@ def detections_to_dict(
         "hand": hand,
         "T_tcp_flange": flange.as_matrix().tolist(),
         "detection": dict(det.params),
-        "checkpoint_sha256": checkpoint_sha256,
+        "planner": dict(det.planner) or None,
+        "checkpoint_sha256": checkpoint_sha256 or det.planner.get("sha256"),
         "scene": scene,
         "timestamp": timestamp or _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "timings_ms": timings,
@@ -283,10 +288,15 @@ def detections_from_dict(doc: Any) -> tuple[Detections, dict[str, Any]]:
         raise GraspFileError("timings_ms: expected an object")
     for k in ("integration", "network", "postprocess"):
         _number(_require(timings, k, "timings_ms"), f"timings_ms.{k}", 0.0)
+    planner = doc.get("planner") or {}  # since the planner interface; older files have none
+    if not isinstance(planner, dict) or not isinstance(planner.get("planner", ""), str):
+        raise GraspFileError("planner: expected an object naming the planner ({'planner': NAME, ...})")
     det = Detections(
-        grasps, {k: float(v) for k, v in timings.items()}, dict(doc.get("detection") or {}), rejected
+        grasps, {k: float(v) for k, v in timings.items()}, dict(doc.get("detection") or {}), rejected, planner
     )
-    rest = {k: v for k, v in doc.items() if k not in ("grasps", "rejected", "timings_ms", "detection")}
+    rest = {
+        k: v for k, v in doc.items() if k not in ("grasps", "rejected", "timings_ms", "detection", "planner")
+    }
     return det, rest
 
 

@@ -29,6 +29,8 @@ from vgn.errors import VGNError
 from vgn.files import write_atomic
 from vgn.geometry import Transform
 from vgn.grasp import Detections
+from vgn.planners.base import Scan
+from vgn.planners.registry import PlannerChoice
 from vgn.tsdf import fuse_grid
 
 if TYPE_CHECKING:
@@ -264,20 +266,21 @@ def detect_observation(
 ) -> tuple[Detections, np.ndarray]:
     """Fuse an observation at the grid resolution and detect; returns (Detections, grid)."""
     fused = fuse_grid(obs.depth_imgs, obs.intrinsic, obs.extrinsics, size=obs.size)
-    return detector.detect_fused(fused, rng=rng), fused.grid
+    scan = Scan(fused, np.asarray(obs.depth_imgs), obs.intrinsic, tuple(obs.extrinsics))
+    return detector.detect_scan(scan, rng=rng), fused.grid
 
 
 @dataclass(frozen=True, kw_only=True)
-class DetectConfig(DetectionParams):
+class DetectConfig(PlannerChoice, DetectionParams):
     """Configuration of ``vgn detect`` (with the detection settings of
-    :class:`~vgn.detection.DetectionParams`).
+    :class:`~vgn.detection.DetectionParams` and the planner of
+    :class:`~vgn.planners.registry.PlannerChoice`).
 
     Attributes:
         observation: a recording, its layout told from the file (vgn.formats): an .npz
             observation, an original VGN raw scene ROOT/scenes/<id>.npz, a nerfstudio
             transforms.json (or its folder), a folder of depth images with an intrinsics
             JSON, a ROS 1 .bag, a ROS 2 bag folder, or an .mcap / .db3 file.
-        checkpoint: checkpoint file (ours, or the original release's .pth).
         out: grasp JSON file to write.
         seed: seed of the random strategy.
         workspace: where the workspace cube lies in the recording's world (the robot's base)
@@ -299,7 +302,6 @@ class DetectConfig(DetectionParams):
     """
 
     observation: str
-    checkpoint: str
     out: str
     seed: int = 0
     workspace: str | None = None
@@ -327,7 +329,6 @@ def detect_file(cfg: DetectConfig, *, log=print) -> Detections:
     """``vgn detect``: recording -> grasp JSON. Returns the detections written."""
     from vgn.grasp import export_grasps
     from vgn.hands import hand
-    from vgn.network import load_network
     from vgn.workspace import parse_workspace
 
     placement: Transform | Literal["auto"] | None = None
@@ -344,14 +345,12 @@ def detect_file(cfg: DetectConfig, *, log=print) -> Detections:
         log(
             f"{cfg.observation}: workspace placed on the table: T_base_workspace =\n{np.round(obs.T_base_workspace.as_matrix(), 4)}"
         )
-    net = load_network(cfg.checkpoint, device="auto")
     det, _ = detect_observation(
-        obs, Detector(net, cfg.detection_params()), rng=np.random.default_rng(cfg.seed)
+        obs, Detector(cfg.make_planner(), cfg.detection_params()), rng=np.random.default_rng(cfg.seed)
     )
     export_grasps(
         cfg.out,
         det,
-        checkpoint_sha256=net.metadata["sha256"],
         scene={
             "observation": str(Path(cfg.observation).resolve()),
             "workspace": cfg.workspace or "recording",

@@ -325,7 +325,7 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict[str, Any]:
                 progress = (epoch + step / n_steps) / cfg.epochs
                 for group in opt.param_groups:
                     group["lr"] = cfg.lr * 0.5 * (1.0 + math.cos(math.pi * progress))
-            samples = []
+            samples: list[tuple] = []
             for i in order[s : s + cfg.batch_size]:
                 sc = tr[i]
                 x = (

@@ -1,0 +1,27 @@
+"""Grasp planners behind one interface (:mod:`vgn.planners.base`), by name
+(:mod:`vgn.planners.registry`): the built-in ``vgn``, ``giga`` and ``antipodal``, and those an
+installed package adds through the entry point group ``vgn_inspect.planners``."""
+
+from vgn.planners.base import GraspPlanner, Prediction, Scan
+from vgn.planners.registry import (
+    ENTRY_POINT_GROUP,
+    PlannerSpec,
+    make_planner,
+    planner_names,
+    planner_spec,
+    plugin_problems,
+    register,
+)
+
+__all__ = [
+    "GraspPlanner",
+    "Prediction",
+    "Scan",
+    "ENTRY_POINT_GROUP",
+    "PlannerSpec",
+    "make_planner",
+    "planner_names",
+    "planner_spec",
+    "plugin_problems",
+    "register",
+]

@@ -1,0 +1,206 @@
+"""Planners by name: the built-in ones and those installed packages add.
+
+A planner is registered as a :class:`PlannerSpec`: its name, a one-line description, how to
+make it (``factory(checkpoint, **options)``), whether it needs a checkpoint file and which
+one it uses by default, and its own original post-processing (the settings its authors'
+release uses, the gate's "own post-processing" column).
+
+An installed package adds a planner without editing this project by declaring an entry point
+in the group ``vgn_inspect.planners`` whose object is a :class:`PlannerSpec` (or a function
+returning one); it then appears in ``vgn benchmark --planner``, ``vgn detect --planner`` and
+the app's planner dropdown. ``examples/planner_plugin`` is such a package. A plugin that
+fails to load is left out with a warning naming its entry point; the built-in planners still
+work.
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from importlib.metadata import entry_points
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from vgn.errors import ConfigError
+
+if TYPE_CHECKING:
+    from vgn.detection import DetectionParams
+    from vgn.planners.base import GraspPlanner
+
+__all__ = [
+    "ENTRY_POINT_GROUP",
+    "PlannerSpec",
+    "register",
+    "planner_names",
+    "planner_spec",
+    "make_planner",
+    "plugin_problems",
+    "PlannerChoice",
+    "parse_planner_options",
+]
+
+ENTRY_POINT_GROUP = "vgn_inspect.planners"
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    """One registered planner.
+
+    Attributes:
+        name: its name (``--planner NAME``): lower case letters, digits, ``-`` and ``_``.
+        description: one line for the help and the app.
+        factory: ``factory(checkpoint, **options) -> GraspPlanner``; ``checkpoint`` is a path
+            or None (then the default, or none for a planner without one).
+        needs_checkpoint: whether it runs a network from a checkpoint file.
+        default_checkpoint: the file it uses when none is given (None: it must be given, or
+            it needs none).
+        original_params: its authors' post-processing (None: it has no other than the
+            defaults).
+        source: where it came from: ``built-in`` or the entry point's ``module:object``.
+    """
+
+    name: str
+    description: str
+    factory: Callable[..., GraspPlanner]
+    needs_checkpoint: bool = False
+    default_checkpoint: Callable[[], Path | None] | None = None
+    original_params: DetectionParams | None = None
+    source: str = "built-in"
+
+    def __post_init__(self) -> None:
+        ok = self.name and all(c.isalnum() and not c.isupper() or c in "-_" for c in self.name)
+        if not ok:
+            raise ConfigError(
+                f"a planner's name must be lower case letters, digits, - or _: got {self.name!r}"
+            )
+
+    def make(self, checkpoint: str | Path | None = None, **options: Any) -> GraspPlanner:
+        """The planner, on ``checkpoint`` (or its default)."""
+        if checkpoint is None and self.default_checkpoint is not None:
+            checkpoint = self.default_checkpoint()
+        if self.needs_checkpoint and checkpoint is None:
+            raise ConfigError(f"planner {self.name!r} needs a checkpoint: give --checkpoint FILE")
+        return self.factory(None if checkpoint is None else Path(checkpoint), **options)
+
+
+_BUILT_IN: dict[str, PlannerSpec] = {}
+_PLUGINS: dict[str, PlannerSpec] | None = None
+_PROBLEMS: list[str] = []
+
+
+def register(spec: PlannerSpec) -> PlannerSpec:
+    """Add a built-in planner (the project's own; packages use entry points)."""
+    _BUILT_IN[spec.name] = spec
+    return spec
+
+
+def _load_plugins() -> dict[str, PlannerSpec]:
+    global _PLUGINS
+    if _PLUGINS is not None:
+        return _PLUGINS
+    _builtins()
+    found: dict[str, PlannerSpec] = {}
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        where = f"entry point {ep.name!r} ({ep.value}) of group {ENTRY_POINT_GROUP}"
+        try:
+            obj = ep.load()
+            spec = obj() if callable(obj) and not isinstance(obj, PlannerSpec) else obj
+            if not isinstance(spec, PlannerSpec):
+                raise TypeError(f"it gives a {type(spec).__name__}, not a vgn.planners.PlannerSpec")
+            if spec.name in _BUILT_IN or spec.name in found:
+                raise ValueError(f"planner name {spec.name!r} is taken")
+        except Exception as exc:  # a broken plugin must not break the built-in planners
+            msg = f"{where} left out: {type(exc).__name__}: {exc}"
+            _PROBLEMS.append(msg)
+            warnings.warn(msg, stacklevel=2)
+            continue
+        found[spec.name] = PlannerSpec(**{**spec.__dict__, "source": ep.value})
+    _PLUGINS = found
+    return found
+
+
+def _builtins() -> None:
+    if not _BUILT_IN:
+        import vgn.planners.builtin  # noqa: F401  (registers vgn, giga, antipodal)
+
+
+def _all() -> dict[str, PlannerSpec]:
+    _builtins()
+    return {**_BUILT_IN, **_load_plugins()}
+
+
+def planner_names() -> tuple[str, ...]:
+    """Every planner's name: the built-in ones first, then the plugins'."""
+    return tuple(_all())
+
+
+def planner_spec(name: str) -> PlannerSpec:
+    """The registered planner ``name``; a :class:`ConfigError` lists the others."""
+    specs = _all()
+    if name not in specs:
+        raise ConfigError(f"unknown planner {name!r}: expected one of {tuple(specs)}")
+    return specs[name]
+
+
+def make_planner(name: str, checkpoint: str | Path | None = None, **options: Any) -> GraspPlanner:
+    """The planner ``name`` on ``checkpoint`` (its default when None)."""
+    return planner_spec(name).make(checkpoint, **options)
+
+
+def plugin_problems() -> list[str]:
+    """The plugins that were left out, and why."""
+    _load_plugins()
+    return list(_PROBLEMS)
+
+
+def parse_planner_options(options: tuple[str, ...] | list[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` options as keyword arguments (values as JSON where they parse)."""
+    out: dict[str, Any] = {}
+    for opt in options:
+        key, eq, value = str(opt).partition("=")
+        if not eq or not key.strip().isidentifier():
+            raise ConfigError(f"planner option {opt!r}: expected KEY=VALUE, e.g. resolution=60")
+        try:
+            out[key.strip()] = json.loads(value)
+        except json.JSONDecodeError:
+            out[key.strip()] = value
+    return out
+
+
+@dataclass(frozen=True, kw_only=True)
+class PlannerChoice:
+    """Which planner a command runs (a part of its configuration).
+
+    Attributes:
+        planner: who plans the grasps, by its registered name (vgn.planners: vgn, giga,
+            antipodal, and those installed packages add); a planner of candidate grasps
+            (antipodal) is given only the strategy, top_k and the collision settings.
+        checkpoint: the planner's network checkpoint (vgn: ours or the original release's,
+            left out the shipped checkpoints/vgn_ours.pt; giga: a released giga_pile.pt or
+            giga_packed.pt); none for the antipodal planner.
+        planner_options: KEY=VALUE options of the planner (values read as JSON where they
+            parse, else as text), e.g. resolution=60 for GIGA's finer query grid.
+    """
+
+    planner: str = field(default="vgn", metadata={"choices": planner_names})
+    checkpoint: str | None = None
+    planner_options: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        spec = planner_spec(self.planner)  # a ConfigError names the registered ones
+        if not self.checkpoint and spec.default_checkpoint is not None:
+            object.__setattr__(self, "checkpoint", str(spec.default_checkpoint()))
+        object.__setattr__(self, "planner_options", tuple(self.planner_options))
+        parse_planner_options(self.planner_options)
+        post = getattr(super(), "__post_init__", None)  # the other bases' checks (DetectionParams)
+        if post is not None:
+            post()
+
+    def make_planner(self) -> GraspPlanner:
+        """The chosen planner on its checkpoint, with its options."""
+        try:
+            return make_planner(self.planner, self.checkpoint, **parse_planner_options(self.planner_options))
+        except TypeError as exc:  # an option the planner does not take
+            raise ConfigError(f"planner {self.planner!r}: {exc}") from None
