@@ -25,8 +25,13 @@ Rows (5 objects, epsilon 0.9, strategy random, 6 views, ``--rounds`` rounds each
   own and no verdict: they say what the planner and the network do on such depth.
 
 Columns: ``ours`` and ``reference`` with the detection defaults (``new``) and with the
-original post-processing (``orig``: :data:`vgn.detection.ORIGINAL`), and ``antipodal``
-(:mod:`vgn.antipodal`). Each run is a ``vgn benchmark`` output directory
+original post-processing (``orig``: :data:`vgn.detection.ORIGINAL`), ``antipodal``
+(:mod:`vgn.antipodal`), and GIGA (since 2026-12-22, issue 31; where its released checkpoints
+are, ``--giga DIR``) on its pile checkpoint for pile rows and its packed one for packed rows,
+with the detection defaults (``giga_new``) and with its release's post-processing
+(``giga_orig``: :data:`vgn.planners.builtin.GIGA_ORIGINAL`). The table of planning time per
+scan (mean over the attempts: network, post-processing and collision check) is printed for
+every column of the run. Each run is a ``vgn benchmark`` output directory
 ``OUT/<column>_s<seed>_<row>``; one whose summary.json holds the same checkpoint (sha256)
 and settings is read, not run again, so a stopped gate resumes.
 
@@ -70,6 +75,7 @@ from vgn.camera import ViewProtocol  # noqa: E402
 from vgn.detection import ORIGINAL, DetectionParams  # noqa: E402
 from vgn.errors import ConfigError  # noqa: E402
 from vgn.network import file_sha256  # noqa: E402
+from vgn.planners.builtin import GIGA_ORIGINAL  # noqa: E402
 from vgn.sim.noise import DepthNoise  # noqa: E402
 from vgn.sim.scene import SceneKind  # noqa: E402
 
@@ -143,10 +149,12 @@ FAMILY_OTHER_SLACK = 2.0
 _SAME = (
     "scene", "objects", "rounds", "seed", "objects_per_round", "threshold", "sigma", "strategy",
     "views", "planner", "collision", "collision_margin", "border", "floor", "tta", "min_depth", "finger_clearance",
-    "depth_noise", "view_protocol",
+    "depth_noise", "view_protocol", "min_width", "max_width", "nms_size", "surface_threshold", "min_height",
+    "planner_options",
 )  # fmt: skip
 #: what a summary written before a setting existed ran with
-_BEFORE = {"depth_noise": "none", "view_protocol": "circle"}
+_BEFORE = {"depth_noise": "none", "view_protocol": "circle", "min_width": 1.33, "max_width": 9.33, "nms_size": 4,
+           "surface_threshold": 0.5, "min_height": 0.0, "planner_options": []}  # fmt: skip
 #: the groups of rows the verdicts read (the others: depth like a camera's, issue 32)
 _VERDICT_GROUPS = ("held-out pile", "held-out packed", "train", "family pile", "family packed")
 #: the failure reasons and round ends printed for the family groups beside the sensing ones
@@ -192,12 +200,17 @@ def run_cell(
             old = json.loads(summary_path.read_text())
             want = asdict(cfg)
             if old.get("checkpoint_sha256") == sha and all(
-                old["config"].get(k, _BEFORE.get(k)) == want[k] for k in _SAME
+                _same(old["config"].get(k, _BEFORE.get(k)), want[k]) for k in _SAME
             ):
                 return old, True
         except (ValueError, KeyError, TypeError):
             pass  # unreadable or from another version: run it again
     return run_benchmark(cfg, print_table=False), False
+
+
+def _same(a, b) -> bool:
+    """Two settings equal, a list read back from JSON equal to the tuple it was written from."""
+    return list(a) == list(b) if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)) else a == b
 
 
 def mean(summaries: list[dict]) -> tuple[float, float]:
@@ -315,6 +328,12 @@ def _main(argv=None) -> int:
     )
     ap.add_argument("--only", nargs="+", choices=[r[0] for r in ROWS], help="run these rows only")
     ap.add_argument("--no-antipodal", action="store_true", help="leave the antipodal column out")
+    ap.add_argument(
+        "--giga",
+        default=str(SHARED / "reference" / "giga"),
+        help="the folder of GIGA's released giga_pile.pt and giga_packed.pt (columns giga_new, giga_orig); "
+        "left out when they are missing",
+    )
     ap.add_argument("--candidate", help="a checkpoint that would replace --checkpoint: adds candidate_new")
     ap.add_argument("--columns", nargs="+", help="run only these columns")
     ap.add_argument(
@@ -331,8 +350,8 @@ def _main(argv=None) -> int:
         return 2
     out = Path(args.out)
     original = {k: getattr(ORIGINAL, k) for k in ("collision", "border", "floor", "tta")}
-    # column -> (checkpoint or None, settings)
-    columns: dict[str, tuple[str | None, dict]] = {}
+    # column -> (checkpoint, or one per scene kind, or None; settings)
+    columns: dict[str, tuple[str | dict[str, str] | None, dict]] = {}
     if args.candidate:
         if not Path(args.candidate).is_file():
             print(f"gate: --candidate {args.candidate}: no such file", file=sys.stderr)
@@ -362,6 +381,12 @@ def _main(argv=None) -> int:
         print(f"gate: no reference checkpoint at {args.reference}; no verdict", file=sys.stderr)
     if not args.no_antipodal:
         columns["antipodal"] = (None, {"planner": "antipodal"})
+    giga = {k: str(Path(args.giga) / f"giga_{k}.pt") for k in ("pile", "packed")}
+    if all(Path(p).is_file() for p in giga.values()):  # its checkpoint for the row's scene kind
+        columns["giga_new"] = (giga, {"planner": "giga"})
+        columns["giga_orig"] = (giga, {"planner": "giga", **GIGA_ORIGINAL.to_dict()})
+    else:
+        print(f"gate: no GIGA checkpoints in {args.giga}; no GIGA columns", file=sys.stderr)
     if args.columns:
         unknown = sorted(set(args.columns) - set(columns))
         if unknown:
@@ -381,10 +406,18 @@ def _main(argv=None) -> int:
         elif _RAY_STARTED:
             ray.init(address=args.ray, log_to_driver=False)
     results: dict[tuple, dict] = {}
-    shas = {ck: file_sha256(ck) for ck, _ in columns.values() if ck is not None}
+    files = {
+        f
+        for ck, _ in columns.values()
+        for f in ((ck.values() if isinstance(ck, dict) else [ck]) if ck else [])
+    }
+    shas = {f: file_sha256(f) for f in files}  # fmt: skip
     for seed in args.seeds:
         for row in rows:
             for column, (ck, settings) in columns.items():
+                if isinstance(ck, dict):  # one checkpoint per scene kind (GIGA's)
+                    ck = ck[row.scene]
+                    settings = {**settings, "checkpoint": ck}
                 sha = shas[ck] if ck is not None else None
                 summary, reused = run_cell(
                     column, settings, sha, row, seed, args.rounds, out, args.workers, args.ray
@@ -429,6 +462,13 @@ def _main(argv=None) -> int:
             cells = [mean([results[(c, s, r[0])] for s in args.seeds for r in rs]) for c in names]
             print(f"| **mean, {g}** | " + " | ".join(f"{a:.1f} / {b:.1f}" for a, b in cells) + " |")
     held_out = groups["held-out pile"] and groups["held-out packed"]
+    print(
+        f"\nplanning time per scan (ms; network, post-processing, collision check), median over the runs of "
+        f"each column, {args.workers} worker(s) of one torch thread:"
+    )
+    for c in names:
+        times = sorted(results[(c, s, r[0])]["planning_time_ms"] for s in args.seeds for r in rows)
+        print(f"  {c:15s} {times[len(times) // 2]:8.1f} ms (runs: {times[0]:.1f} to {times[-1]:.1f})")  # fmt: skip
 
     def runs(column: str, group: str) -> list[dict]:
         return [results[(column, s, r[0])] for s in args.seeds for r in groups[group]]
