@@ -42,8 +42,8 @@ def play_rounds(
     if not 1 <= n <= 1000:
         raise AppError(f"rounds must be between 1 and 1000, got {n}")
     with s._both():
-        if s.planner == "vgn" and s.net is None:
-            raise AppError("no checkpoint loaded: detection is off")
+        if s.detection.detector is None:
+            raise AppError(f"planner {s.planner}: detection is off ({s.checkpoint_error})")
         sim = s._install(s._sim_for(s.kind, s.objects_name), s.objects_name)
         cfg = BenchmarkConfig(
             **s.params.to_dict(),
@@ -58,7 +58,7 @@ def play_rounds(
             views=s.n_views,
             progress=False,
         )
-        planner = s.detection.antipodal if s.planner == "antipodal" else Detector(s.net, s.params)
+        planner = Detector(s.detection.detector.planner, s.params)  # the loaded planner, as it is
         s.rounds_seed = cfg.seed + 1
         s.explained, s.last_result, s._undo, s.replayed = None, None, None, None
 

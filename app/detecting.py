@@ -1,27 +1,40 @@
-"""The grasps on the scan shown: who detects them (the planner and its settings), the
-detections, the selection, and a second checkpoint's grasps on the same scan.
+"""The grasps on the scan shown: who plans them (a registered planner, :mod:`vgn.planners`, on
+its checkpoint), the settings, the detections, the selection, and a second planner's grasps on
+the same scan (the comparison: VGN against GIGA, VGN against the antipodal baseline, or two
+checkpoints of one network).
 
 State only, without locks (the :class:`app.session.Session` that holds it takes them); the
-detection itself is the library's (:class:`vgn.detection.Detector`, :mod:`vgn.antipodal`).
+planning and the post-processing are the library's (:class:`vgn.detection.Detector`).
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
 from app.errors import AppError
-from vgn.antipodal import AntipodalPlanner
-from vgn.benchmark import PLANNERS, Planner
 from vgn.detection import DetectionParams, Detector
+from vgn.errors import VGNError
 from vgn.grasp import Detections, Grasp, match_grasps
-from vgn.network import ConvNet
-from vgn.tsdf import FusedGrid
+from vgn.planners import GraspPlanner, Scan, planner_spec
 
-__all__ = ["DetectionState"]
+__all__ = ["DetectionState", "APP_OPTIONS", "planner_label"]
+
+#: options the app gives a planner beyond the benchmark's: GIGA also predicts its occupancy,
+#: which the page draws
+APP_OPTIONS: dict[str, dict[str, Any]] = {"giga": {"occupancy": True}}
+#: planners kept loaded (by planner and checkpoint), so that switching back is immediate
+_KEEP = 6
+
+
+def planner_label(identity: dict[str, Any]) -> str:
+    """A planner's identity in a few words: its name and its checkpoint's file name."""
+    name = identity.get("planner", "?")
+    ckpt = identity.get("checkpoint")
+    return f"{name} · {ckpt}" if ckpt else str(name)
 
 
 class DetectionState:
@@ -29,76 +42,131 @@ class DetectionState:
 
     def __init__(self) -> None:
         self.params = DetectionParams()
-        #: who proposes grasps: the network (with :attr:`params`) or the geometric baseline
-        self.planner: Planner = "vgn"
+        #: the planner's registered name
+        self.planner = "vgn"
+        #: the post-processing over the planner (None: the planner cannot run, see :attr:`problem`)
         self.detector: Detector | None = None
-        self.antipodal = AntipodalPlanner()
+        #: why the planner cannot run (no checkpoint, a file that is not its checkpoint)
+        self.problem: str | None = None
+        #: the checkpoint each planner runs on, by name (the last one it loaded)
+        self.checkpoints: dict[str, Path] = {}
         self.detections = Detections()
         #: the index into :attr:`detections` of the grasp selected, or None
         self.selected: int | None = None
-        #: a second checkpoint detecting on the same scan with the same settings (compare)
-        self.compare_checkpoint: Path | None = None
+        #: a second planner detecting on the same scan with the same settings (compare)
         self.compare_detector: Detector | None = None
         self.compare_detections = Detections()
+        #: the second planner's checkpoint (None: none, or it has none)
+        self.compare_checkpoint: Path | None = None
         #: the scan's seed of the random strategy: the same scan gives the same order
         self.rng_seed = 0
-        self._fused: FusedGrid | None = None
+        self._scan: Scan | None = None
+        self._loaded: dict[tuple[str, Path | None], GraspPlanner] = {}
 
-    def planner_now(self) -> Detector | AntipodalPlanner | None:
-        """What detects grasps now (None: the vgn planner without a checkpoint)."""
-        return self.antipodal if self.planner == "antipodal" else self.detector
+    # planners ---------------------------------------------------------------------------
+    def _checkpoint_for(self, name: str, checkpoint: str | Path | None) -> Path | None:
+        """The file planner ``name`` runs on: ``checkpoint``, else the one it last ran on,
+        else its default (None: it needs none)."""
+        try:
+            spec = planner_spec(name)
+        except VGNError as exc:
+            raise AppError(str(exc)) from None
+        path = Path(checkpoint) if checkpoint is not None else self.checkpoints.get(name)
+        if path is None and spec.default_checkpoint is not None:
+            path = spec.default_checkpoint()
+        if spec.needs_checkpoint and path is None:
+            raise AppError(f"planner {name!r} needs a checkpoint: load its file (Checkpoint file)")
+        return path if spec.needs_checkpoint else None
 
-    def set_network(self, net: ConvNet) -> None:
-        self.detector = Detector(net, self.params)
+    def load(self, name: str, checkpoint: str | Path | None = None) -> GraspPlanner:
+        """Planner ``name`` on ``checkpoint`` (:meth:`_checkpoint_for`); loaded once and kept.
+        An :class:`AppError` names the problem (an unknown planner, a missing checkpoint, a
+        file that is not this planner's)."""
+        path = self._checkpoint_for(name, checkpoint)
+        key = (name, None if path is None else path.resolve())
+        if key not in self._loaded:
+            try:
+                planner = planner_spec(name).make(path, **APP_OPTIONS.get(name, {}))
+            except VGNError as exc:
+                raise AppError(f"planner {name!r}: {exc}") from None
+            if len(self._loaded) >= _KEEP:
+                self._loaded.pop(next(iter(self._loaded)))
+            self._loaded[key] = planner
+        return self._loaded[key]
 
-    def detect(self, fused: FusedGrid | None) -> None:
-        """Detect on ``fused`` (None: no scan, no grasps); the selection is cleared."""
-        self._fused = fused
+    def use(self, name: str, checkpoint: str | Path | None = None) -> None:
+        """Plan with ``name`` on ``checkpoint`` (see :meth:`load`) and detect again; on an
+        error nothing changes."""
+        planner = self.load(name, checkpoint)
+        path = self._checkpoint_for(name, checkpoint)
+        self.planner, self.problem = name, None
+        self.detector = Detector(planner, self.params)
+        if path is not None:
+            self.checkpoints[name] = path
+        self.redetect()
+
+    def set_unavailable(self, name: str, problem: str) -> None:
+        """Planner ``name`` chosen but unable to run (``problem`` says why): no grasps."""
+        self.planner, self.detector, self.problem = name, None, problem
+        self.redetect()
+
+    @property
+    def identity(self) -> dict[str, Any]:
+        """The current planner's identity (:meth:`vgn.planners.GraspPlanner.identity`)."""
+        return {"planner": self.planner} if self.detector is None else self.detector.planner.identity()
+
+    @property
+    def checkpoint(self) -> Path | None:
+        """The checkpoint the current planner runs on (None: none, or it has none)."""
+        return self.checkpoints.get(self.planner) if self.detector is not None else None
+
+    @property
+    def has_volumes(self) -> bool:
+        """Whether the current planner predicts volumes (its settings all apply)."""
+        return self.detector is not None and self.detector.volumes is not None
+
+    # detection --------------------------------------------------------------------------
+    def detect(self, scan: Scan | None) -> None:
+        """Detect on ``scan`` (None: no scan, no grasps); the selection is cleared."""
+        self._scan = scan
         self.selected = None
-        planner = self.planner_now()
-        if planner is None or fused is None:
+        if self.detector is None or scan is None:
             self.detections = Detections()
         else:
-            self.detections = planner.detect_fused(fused, rng=self._rng(), params=self.params)
+            self.detections = self.detector.detect_scan(scan, rng=self._rng(), params=self.params)
         self._detect_compare()
 
     def redetect(self) -> None:
         """Detect again on the last scan (another planner or checkpoint)."""
-        self.detect(self._fused)
+        self.detect(self._scan)
 
-    def set_compare(self, path: Path | None, net: ConvNet | None) -> None:
-        """Detect with checkpoint ``path`` (its network ``net``) too (None: stop comparing)."""
-        if path is None or net is None:
-            self.compare_checkpoint, self.compare_detector = None, None
-            self.compare_detections = Detections()
+    def set_compare(self, name: str | None, checkpoint: str | Path | None = None) -> None:
+        """Detect with planner ``name`` on ``checkpoint`` too (None: stop comparing)."""
+        if name is None:
+            self.compare_detector, self.compare_detections, self.compare_checkpoint = None, Detections(), None
             return
-        self.compare_checkpoint, self.compare_detector = path, Detector(net, self.params)
+        planner = self.load(name, checkpoint)
+        self.compare_checkpoint = self._checkpoint_for(name, checkpoint)
+        self.compare_detector = Detector(planner, self.params)
         self._detect_compare()
 
     def _detect_compare(self) -> None:
-        if self.compare_detector is None or self._fused is None or self.planner != "vgn":
+        if self.compare_detector is None or self._scan is None:
             self.compare_detections = Detections()
             return
-        self.compare_detections = self.compare_detector.detect_fused(
-            self._fused, rng=self._rng(), params=self.params
+        self.compare_detections = self.compare_detector.detect_scan(
+            self._scan, rng=self._rng(), params=self.params
         )
 
     def _rng(self) -> np.random.Generator:
         return np.random.default_rng(self.rng_seed)
 
     def comparison(self) -> dict[str, Any]:
-        """The two checkpoints' grasps on this scan: counts, and which grasps only one has
+        """The two planners' grasps on this scan: counts, and which grasps only one has
         (:func:`vgn.grasp.match_grasps`)."""
         pairs, only_a, only_b = match_grasps(self.detections, self.compare_detections)
         return {"a": len(self.detections), "b": len(self.compare_detections), "both": len(pairs),
                 "only_a": only_a, "only_b": only_b}  # fmt: skip
-
-    def set_planner(self, name: str) -> None:
-        """Detect with the network ("vgn") or the geometric baseline ("antipodal")."""
-        if name not in PLANNERS:
-            raise AppError(f"unknown planner {name!r}: expected one of {PLANNERS}")
-        self.planner = cast(Planner, name)
-        self.redetect()
 
     def set_params(self, **changes: Any) -> None:
         """Change the detection parameters (:class:`DetectionParams`); only the post-processing
@@ -111,11 +179,14 @@ class DetectionState:
         except (TypeError, ValueError) as exc:
             raise AppError(f"bad detection parameter: {exc}") from None
         self.params = params
-        if self.planner == "vgn" and self.detector is not None and self.detector.volumes is not None:
-            self.detections = self.detector.redetect(params, rng=self._rng())
-            self.selected = None
-        if self.compare_detector is not None and self.compare_detector.volumes is not None:
-            self.compare_detections = self.compare_detector.redetect(params, rng=self._rng())
+        for d, compare in ((self.detector, False), (self.compare_detector, True)):
+            if d is None or d.prediction is None:
+                continue
+            det = d.redetect(params, rng=self._rng())
+            if compare:
+                self.compare_detections = det
+            else:
+                self.detections, self.selected = det, None
 
     def select(self, index: int | None) -> Grasp | None:
         """Select grasp ``index`` of :attr:`detections` (None: none)."""
@@ -129,6 +200,11 @@ class DetectionState:
         selected (put first if they do not hold it)."""
         idx = detections.find(executed)
         if idx is None:
-            detections = Detections([executed] + list(detections), detections.timings_ms, detections.params)
+            detections = Detections(
+                [executed] + list(detections),
+                detections.timings_ms,
+                detections.params,
+                planner=detections.planner,
+            )
             idx = 0
         self.detections, self.selected = detections, idx

@@ -17,11 +17,13 @@ from typing import Any
 
 import viser
 
+from app.detecting import planner_label
 from app.draw.cache import LayerCache
 from app.draw.camera import Cameras
 from app.draw.contacts import ContactsLayer
 from app.draw.grasps import GraspLayers, GraspScene
 from app.draw.motion import MotionPlayer
+from app.draw.occupancy import OccupancyLayer
 from app.draw.plot import outcomes_plot
 from app.draw.quality import QualityLayer
 from app.draw.scene import ObjectsLayer, SensingLayer, draw_static
@@ -58,6 +60,7 @@ from app.texts import (
 from app.views import colorbar_html, depth_picture
 from app.worker import Worker
 from vgn.benchmark import ROUND_ENDS
+from vgn.planners import planner_names
 from vgn.sim.execution import ExecutionResult
 from vgn.sim.objects import REGISTRY
 
@@ -89,6 +92,7 @@ class GraspApp:
         sc = server.scene
         self.grasps = GraspLayers(sc, on_pick=self._grasp_clicked, on_other=self._other_clicked)
         self.quality, self.contacts = QualityLayer(sc), ContactsLayer(sc)
+        self.occupancy = OccupancyLayer(sc)
         self.objects, self.scan_layer = ObjectsLayer(sc), SensingLayer(sc)
         self.workspace = WorkspaceLayer(
             sc, lambda T: self.run_long("move the cube", session.move_workspace, T)
@@ -129,9 +133,7 @@ class GraspApp:
             self.redraw()
 
         def planner(name: str) -> None:
-            self.worker.guard(s.set_planner, name)
-            p.detection.network_enabled(s.planner == "vgn")  # its settings do not apply to the baseline
-            self.redraw()
+            run("planner", s.set_planner, name)  # (a network loads: the worker, busy)
 
         p = Panels(
             ScenePanel(gui, tabs, request=SceneRequest(s.kind, s.objects_name, s.n_objects, s.seed),
@@ -142,13 +144,13 @@ class GraspApp:
                        on_reset_view=self.frame_view,
                        on_auto_place=lambda: run("auto-place", s.place_workspace, "auto"), on_gizmo=self.redraw),
             SensingPanel(gui, tabs, n_views=s.n_views, on_scan=lambda n: run("scan", s.scan, n), on_change=self.redraw),
-            DetectionPanel(gui, tabs, params=s.params, planner=s.planner,
+            DetectionPanel(gui, tabs, params=s.params, planner=s.planner, planners=planner_names(),
                            checkpoints=[str(c) for c in s.checkpoints],
                            checkpoint=None if s.checkpoint is None else str(s.checkpoint),
                            on_checkpoint=lambda path: run("load checkpoint", s.set_checkpoint, path),
                            on_load_checkpoint=lambda path: run("load checkpoint", s.add_checkpoint, path),
                            on_params=params,
-                           on_planner=planner, on_compare=lambda path: run("compare", s.set_compare_checkpoint, path),
+                           on_planner=planner, on_compare=lambda name, path: run("compare", s.set_compare, name, path),
                            on_change=self.redraw, on_slice_here=self._slice_at_selection),
             GraspsPanel(gui, tabs, on_pick=self._grasp_clicked, on_deselect=lambda: self._grasp_clicked(None),
                         on_hand=self.redraw, on_second=lambda i: self._other_clicked("compare", i)),
@@ -188,7 +190,7 @@ class GraspApp:
         self.redraw()
 
     def _other_clicked(self, kind: str, i: int) -> None:
-        """A rejected grasp or the second checkpoint's clicked: its text, what the check saw."""
+        """A rejected grasp or the second planner's clicked: its text, what the check saw."""
         s = self.session
         grasps = s.detections.rejected if kind == "rejected" else list(s.detection.compare_detections)
         if i < len(grasps):
@@ -320,9 +322,9 @@ class GraspApp:
 
     def _draw_quality(self) -> None:
         s, panel = self.session, self.panels.detection
-        d = s.detection.detector if s.planner == "vgn" else None
+        d = s.detection.detector
         q = None if d is None or d.volumes is None or s.view.grid is None else d.processed_quality
-        qv = panel.quality()
+        qv = panel.quality(occupancy_slice=panel.occupancy() == "slice")
         panel.btn_slice_here.disabled = s.selected is None
         set_content(
             panel.volume_bar,
@@ -332,7 +334,14 @@ class GraspApp:
         )
         if self.cache.changed("quality", (d, q), (qv,)):
             vs = 0.0 if d is None or d.volumes is None else d.volumes.voxel_size
-            self.quality.draw(q, vs, mode=qv.mode, lo=qv.lo, axis=qv.axis, index=qv.index)
+            index = qv.index if d is None or d.volumes is None else int(round(qv.index * d.volumes.scale))
+            self.quality.draw(q, vs, mode=qv.mode, lo=qv.lo, axis=qv.axis, index=index)
+        occ = None if d is None or s.view.grid is None else d.extra_volumes.get("occupancy")
+        view = panel.occupancy()
+        if self.cache.changed("occupancy", (d, occ), (view, qv.axis, qv.index)):
+            vs = 0.0 if d is None else d.extra_voxel_size
+            scale = 1.0 if d is None or d.volumes is None else d.volumes.scale
+            self.occupancy.draw(occ, vs, mode=view, axis=qv.axis, index=int(round(qv.index * scale)))
 
     def _draw_grasps(self) -> None:
         s, panel = self.session, self.panels.detection
@@ -341,8 +350,8 @@ class GraspApp:
         if cdet is None:
             set_content(panel.compare_info, "")
         else:
-            name_a = s.checkpoint.name if s.checkpoint is not None else "?"
-            name_b = s.detection.compare_checkpoint.name if s.detection.compare_checkpoint else "?"
+            name_a = planner_label(s.detection.identity)
+            name_b = planner_label(cdet.planner.identity())
             set_content(panel.compare_info, checkpoints_text(name_a, name_b, s.detection.comparison()))
         scene = GraspScene(
             s.detections, s.explained, s.selected, None if cdet is None else s.detection.compare_detections,
@@ -359,8 +368,9 @@ class GraspApp:
         )
         p.export.btn_scene.disabled = s.mode != "sim"  # a recording has no scene document
         p.detection.show_checkpoints(s.checkpoints, s.checkpoint)
+        p.detection.show_planner(s.planner, volumes=s.detection.detector is None or s.detection.has_volumes)
         det, busy = s.detections, bool(s.busy)
-        d = s.detection.detector if s.planner == "vgn" else None
+        d = s.detection.detector
         view = None if d is None or s.selected is None else d.grasp_view(det[s.selected], det)
         labels = grasp_labels(det, s.detection.compare_detections if s.detection.compare_detector else None)
         p.grasps.show(labels, s.selected, grasp_text(s.selected, det, view))
@@ -408,6 +418,7 @@ class GraspApp:
         # only the motion on screen: the detections belong to the scene before the grasp
         self.grasps.take_down()
         self.quality.clear()
+        self.occupancy.clear()
         self.server.scene.remove_by_name("/tsdf")
         self.cache.clear()  # the next redraw sends those layers again
         a = self.session.explained

@@ -1,6 +1,6 @@
 """``vgn-app``: the grasp inspection web app.
 
-vgn-app [--host 127.0.0.1] [--port 8080] [--checkpoint CKPT ...] [--scene pile|packed]
+vgn-app [--host 127.0.0.1] [--port 8080] [--planner NAME] [--checkpoint CKPT ...] [--scene pile|packed]
         [--objects SET_OR_DIR] [--run BENCHMARK_DIR] [--data-root DIR]
 """
 
@@ -21,10 +21,17 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--port", type=int, default=8080, help="port (default: 8080; the next free one if taken)")
     p.add_argument(
+        "--planner",
+        default="vgn",
+        help="the planner, by its registered name (vgn planners lists them: vgn, giga, antipodal and "
+        "installed plugins; default: vgn)",
+    )
+    p.add_argument(
         "--checkpoint",
         nargs="+",
         default=None,
-        help="checkpoint files for the picker (default: the shipped checkpoints/vgn_ours.pt)",
+        help="checkpoint files for the picker, the first the planner loads is used (default: the shipped "
+        "checkpoints/vgn_ours.pt; GIGA's: giga_pile.pt or giga_packed.pt of its release)",
     )
     p.add_argument(
         "--scene", choices=("pile", "packed"), default="pile", help="first scene kind (default: pile)"
@@ -50,18 +57,24 @@ def start(argv: list[str] | None = None):
     args = _parser().parse_args(argv)
     ckpts = [Path(c) for c in args.checkpoint] if args.checkpoint else [DEFAULT_CHECKPOINT]
     roots = [r for r in (args.run, args.data_root) if r]
+    from vgn.errors import VGNError
+    from vgn.planners import planner_spec
+
+    try:
+        planner_spec(args.planner)
+    except VGNError as exc:
+        raise SystemExit(f"vgn-app: {exc}") from None
     session = Session(
         checkpoints=ckpts,
+        planner=args.planner,
         scene=args.scene,
         objects=args.objects,
         n_objects=args.n_objects,
         seed=args.seed,
         roots=roots,
     )
-    if session.net is None:  # the status says so too, in the page
-        print(
-            f"vgn-app: no usable checkpoint ({session.checkpoint_error}); detection is off", file=sys.stderr
-        )
+    if session.detection.detector is None:  # the status says so too, in the page
+        print(f"vgn-app: {session.checkpoint_error}; detection is off", file=sys.stderr)
     try:
         session.new_scene(seed=args.seed)
     except AppError as exc:

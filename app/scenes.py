@@ -18,10 +18,11 @@ from typing import Any, Literal, cast
 import numpy as np
 
 from app.errors import AppError
-from vgn.camera import circle_views
+from vgn.camera import CameraIntrinsic, circle_views
 from vgn.formats import ReadOptions, read_recording
 from vgn.geometry import Transform
 from vgn.observation import Observation, ObservationError
+from vgn.planners import Scan
 from vgn.sim.objects import ObjectSetError, get_object_set
 from vgn.sim.scene import SCENE_KINDS, ClutterSim, SceneKind
 from vgn.sim.scene_file import SceneError, validate_scene
@@ -64,10 +65,21 @@ class View:
     surroundings: np.ndarray | None = None
     T_base_workspace: Transform | None = None
     placement: str = ""  # how the recording's cube was placed, in words
+    intrinsic: CameraIntrinsic | None = None  # the depth images' camera
 
     def fused(self) -> FusedGrid | None:
-        """The scan as the planners take it (None: no scan)."""
+        """The scan's fused grid (None: no scan)."""
         return None if self.grid is None else FusedGrid(self.grid, self.size, self.integration_ms)
+
+    def scan(self) -> Scan | None:
+        """The scan as the planners take it, with its depth images where they are kept (None:
+        no scan)."""
+        fused = self.fused()
+        if fused is None:
+            return None
+        if self.depth is None or self.intrinsic is None or len(self.extrinsics) != len(self.depth):
+            return Scan(fused)
+        return Scan(fused, self.depth, self.intrinsic, tuple(self.extrinsics))
 
 
 def sim_for(current: ClutterSim | None, kind: str, objects: str) -> ClutterSim:
@@ -241,6 +253,7 @@ def observation_view(obs: Observation, source: str, placement: str = "as recorde
         recording_points(obs),
         obs.T_base_workspace,
         placement,
+        obs.intrinsic,
     )
 
 
@@ -254,5 +267,5 @@ def scan_view(sim: ClutterSim, n_views: int, source: str) -> View:
     cloud, _ = fuse_surface(depth, sim.intrinsic, views, size=sim.size)
     return View(
         fused.grid, cloud, views, sim.size, fused.integration_ms, render_ms, source, sim.get_state(),
-        np.asarray(depth, np.float32),
+        np.asarray(depth, np.float32), intrinsic=sim.intrinsic,
     )  # fmt: skip

@@ -45,13 +45,13 @@ from app.scenes import (
     sim_for,
 )
 from vgn.attempts import Attempt, AttemptError, AttemptPayload
-from vgn.benchmark import Planner
 from vgn.detection import DetectionParams
+from vgn.errors import VGNError
 from vgn.geometry import Transform
 from vgn.grasp import Detections, Grasp, detections_to_dict
-from vgn.network import CheckpointError, ConvNet, load_network
 from vgn.observation import Observation
 from vgn.paths import SCENES_DIR
+from vgn.planners import planner_names, planner_spec
 from vgn.replay import Replay, execute_recorded
 from vgn.sim.execution import ExecutionResult
 from vgn.sim.objects import ObjectSetError, get_object_set, original_urdfs_dir
@@ -77,6 +77,7 @@ class _Undo:
 class Session:
     """Args:
     checkpoints: checkpoint files offered in the picker (the first that loads is used).
+    planner: the planner's registered name (vgn.planners).
     scene, objects, n_objects, seed: the first simulated scene.
     roots: folders the server may read (run directories, data root); uploads aside,
         nothing outside them is read.
@@ -87,6 +88,7 @@ class Session:
         self,
         *,
         checkpoints: Sequence[str | Path] = (),
+        planner: str = "vgn",
         scene: str = "pile",
         objects: str = "blocks",
         n_objects: int = 5,
@@ -99,9 +101,6 @@ class Session:
         self.busy: str | None = None
         self.roots = [Path(r).resolve() for r in roots]
         self.checkpoints = [Path(c) for c in checkpoints]
-        self.net: ConvNet | None = None
-        self.checkpoint: Path | None = None
-        self.checkpoint_error: str | None = None
         #: the planner, its settings and the grasps on the scan shown
         self.detection = DetectionState()
         #: the attempt whose explanation (contacts, finger gap) the page shows: the last one
@@ -145,12 +144,26 @@ class Session:
             self.object_dirs.append(Path(str(objects)).expanduser().resolve())
         #: the round on the current scene, and all outcomes
         self.rounds = RoundCounts()
+        self._start_planner(planner)
+
+    def _start_planner(self, name: str) -> None:
+        """Plan with ``name`` on the first of :attr:`checkpoints` that it loads (or on none,
+        for a planner without one); if none loads, detection is off and the status says why."""
+        try:
+            spec = planner_spec(name)
+        except VGNError as exc:
+            raise AppError(str(exc)) from None
+        if not spec.needs_checkpoint:
+            self.detection.use(name)
+            return
+        problem = f"planner {name!r} needs a checkpoint: start with --checkpoint FILE"
         for c in self.checkpoints:
             try:
-                self.set_checkpoint(c)
-                break
+                self.detection.use(name, c)
+                return
             except AppError as exc:
-                self.checkpoint_error = str(exc)
+                problem = str(exc)
+        self.detection.set_unavailable(name, problem)
 
     def close(self) -> None:
         """Close the simulator (the session cannot simulate afterwards)."""
@@ -178,8 +191,25 @@ class Session:
         return self.detection.params
 
     @property
-    def planner(self) -> Planner:
+    def planner(self) -> str:
+        """The planner's registered name."""
         return self.detection.planner
+
+    @property
+    def checkpoint(self) -> Path | None:
+        """The checkpoint the planner runs on (None: none loaded, or a planner without one)."""
+        return self.detection.checkpoint
+
+    @property
+    def checkpoint_error(self) -> str | None:
+        """Why the planner cannot run (None: it can)."""
+        return self.detection.problem
+
+    @property
+    def net(self) -> Any:
+        """The planner's network (None: none loaded, or a planner without one)."""
+        d = self.detection.detector
+        return None if d is None else d.net
 
     # helpers ------------------------------------------------------------------------------
     @contextlib.contextmanager
@@ -199,14 +229,11 @@ class Session:
 
     # checkpoint ---------------------------------------------------------------------------
     def set_checkpoint(self, path: str | Path) -> None:
+        """Run the planner on checkpoint ``path`` (the vgn planner, when the planner has no
+        checkpoint); an error names the file and changes nothing."""
         with self.lock:
-            try:
-                net = load_network(path, device="auto")
-            except CheckpointError as exc:
-                raise AppError(str(exc)) from None
-            self.net, self.checkpoint, self.checkpoint_error = net, Path(path), None
-            self.detection.set_network(net)
-            self.detection.redetect()
+            name = self.planner if planner_spec(self.planner).needs_checkpoint else "vgn"
+            self.detection.use(name, path)
 
     def add_checkpoint(self, path: str | Path) -> None:
         """Load a checkpoint file under the server's roots (:meth:`check_path`); it joins
@@ -219,7 +246,7 @@ class Session:
 
     @property
     def checkpoint_sha256(self) -> str | None:
-        return None if self.net is None else self.net.metadata.get("sha256")
+        return self.detection.identity.get("sha256")
 
     # scenes -------------------------------------------------------------------------------
     def _sim_for(self, kind: str, objects: str) -> ClutterSim:
@@ -372,7 +399,7 @@ class Session:
         self.view = view
         if new:
             self._begin_scene("observation")
-        self.detection.detect(self.view.fused())  # (the selection is cleared)
+        self.detection.detect(self.view.scan())  # (the selection is cleared)
 
     # sensing --------------------------------------------------------------------------------
     def scan(self, n_views: int | None = None) -> None:
@@ -387,28 +414,43 @@ class Session:
                 sim, self.n_views, f"simulated {self.kind} / {self.objects_name}, {seed_text(sim.seed)}"
             )
             self.detection.rng_seed += 1
-            self.detection.detect(self.view.fused())
+            self.detection.detect(self.view.scan())
 
     # detection ----------------------------------------------------------------------------------
-    def set_compare_checkpoint(self, path: str | Path | None) -> None:
-        """Detect on every scan with a second checkpoint too (None: stop comparing); its
-        grasps are ``detection.compare_detections``, made with the same settings and seed."""
+    def set_compare(self, planner: str | None, checkpoint: str | Path | None = None) -> None:
+        """Detect on every scan with a second planner too, on ``checkpoint`` (None: the one it
+        last ran on, or its default; ``planner`` None: stop comparing); its grasps are
+        ``detection.compare_detections``, made with the same settings and seed."""
         with self.lock:
-            try:
-                net = None if path is None else load_network(path, device="auto")
-            except CheckpointError as exc:
-                raise AppError(str(exc)) from None
-            self.detection.set_compare(None if path is None else Path(path), net)
+            self.detection.set_compare(planner, checkpoint)
+
+    def set_compare_checkpoint(self, path: str | Path | None) -> None:
+        """Compare with the current planner on a second checkpoint (None: stop comparing)."""
+        self.set_compare(None if path is None else self.planner, path)
 
     def comparison(self) -> dict[str, Any]:
-        """The two checkpoints' grasps on this scan (:meth:`DetectionState.comparison`)."""
+        """The two planners' grasps on this scan (:meth:`DetectionState.comparison`)."""
         with self.lock:
             return self.detection.comparison()
 
     def set_planner(self, name: str) -> None:
-        """Detect with the network ("vgn") or the geometric baseline ("antipodal")."""
+        """Plan with the registered planner ``name`` (:mod:`vgn.planners`) on the checkpoint it
+        last ran on, else its default, else the first of :attr:`checkpoints` it loads; an
+        error changes nothing."""
         with self.lock:
-            self.detection.set_planner(name)
+            try:
+                self.detection.use(name)
+                return
+            except AppError as exc:
+                problem = exc
+            if name in planner_names() and planner_spec(name).needs_checkpoint:
+                for c in self.checkpoints:
+                    try:
+                        self.detection.use(name, c)
+                        return
+                    except AppError:
+                        pass
+            raise problem
 
     def set_params(self, **changes: Any) -> float:
         """Change the detection parameters (:meth:`DetectionState.set_params`); returns the
@@ -426,7 +468,7 @@ class Session:
     @property
     def can_execute(self) -> bool:
         """Whether grasps can be executed now: a simulated scene and a planner that detects."""
-        return self.mode == "sim" and (self.net is not None or self.planner == "antipodal")
+        return self.mode == "sim" and self.detection.detector is not None
 
     def execute(self, index: int | None = None, *, record: bool = True) -> ExecutionResult:
         """Execute a grasp (default: the selected one) in the current scene; the scene goes

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 import viser
 
+from app.texts import planner_text
 from vgn.files import write_atomic
 
 if TYPE_CHECKING:
@@ -44,12 +45,7 @@ def caption_text(app: GraspApp) -> str:
     """The checkpoint, the planner, the detection settings, and the attempt shown with its outcome."""
     s = app.session
     with s.lock:
-        if s.planner == "antipodal":
-            who = "planner antipodal (no network)"
-        elif s.net is not None and s.checkpoint is not None:
-            who = f"checkpoint {s.checkpoint.name} (sha256 {s.net.metadata['sha256'][:12]}), planner vgn"
-        else:
-            who = "no checkpoint"
+        who = planner_text(s.detection.identity) if s.detection.detector is not None else "no planner running"
         p = s.params
         settings = f"ε {p.threshold:.2f}, σ {p.sigma:g}, strategy {p.strategy}, collision check {p.collision}"
         scene = (
@@ -177,6 +173,8 @@ def export_view(
             config = {}
         names = {f.name for f in dataclasses.fields(DetectionParams)}
         run_params = {k: v for k, v in (config or {}).items() if k in names}  # the run's detection settings
+        if (config or {}).get("planner"):
+            argv += ["--planner", str(config["planner"])]
         if checkpoint is None:
             checkpoint = (config or {}).get("checkpoint")
         if checkpoint is not None and not Path(checkpoint).is_file():

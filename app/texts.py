@@ -45,6 +45,7 @@ __all__ = [
     "grasp_labels",
     "SECOND",
     "checkpoints_text",
+    "planner_text",
 ]
 
 
@@ -52,16 +53,13 @@ def status_text(s: Session) -> str:
     """The line at the top of the page: start-up problems, the checkpoint, the scene, the grasps."""
     with s.lock:
         lines = [f"**Start-up problem:** {p}" for p in s.problems]
-        if s.planner == "antipodal":
-            lines.append("Planner: antipodal (the geometric baseline; no network)")
-        elif s.net is None:
+        if s.detection.detector is None:
             lines.append(
-                "**No checkpoint loaded: detection is off.** "
-                + (s.checkpoint_error or "Start with `--checkpoint FILE`.")
+                f"**No checkpoint loaded: detection is off** (planner {s.planner}). "
+                + (s.checkpoint_error or "")
             )
         else:
-            name = s.checkpoint.name if s.checkpoint is not None else "?"
-            lines.append(f"Checkpoint `{name}` (sha256 {s.net.metadata['sha256'][:12]}…)")
+            lines.append(planner_text(s.detection.identity))
         if s.mode == "sim" and s.sim is not None:
             seed = "seed unknown (a loaded scene)" if s.sim.seed is None else f"seed {s.sim.seed}"
             lines.append(f"Scene: {s.kind} / {s.objects_name}, {seed}, {plural(s.sim.num_objects, 'object')}")
@@ -191,12 +189,12 @@ def grasp_label(i: int, g: Grasp) -> str:
     return f"#{i} q={g.quality:.3f} z={g.pose.translation[2]:.3f}{' ⚠ would collide' if g.collision else ''}"
 
 
-#: how the second checkpoint's grasps start in the Grasps tab's list
+#: how the second planner's grasps start in the Grasps tab's list
 SECOND = "2nd "
 
 
 def grasp_labels(det: Detections, second: Detections | None) -> list[str]:
-    """The Grasps tab's list: the detections (``#i ...``), then the second checkpoint's
+    """The Grasps tab's list: the detections (``#i ...``), then the second planner's
     (``2nd #i ...``) when one is compared."""
     return [grasp_label(i, g) for i, g in enumerate(det)] + [
         SECOND + grasp_label(i, g) for i, g in enumerate(second or [])
@@ -229,7 +227,7 @@ def grasp_text(i: int | None, det: Detections, view: dict[str, Any] | None) -> s
 
 def other_grasp_text(kind: str, i: int, g: Grasp) -> str:
     """A grasp clicked that the Grasps list does not hold: ``kind`` "rejected" (by the collision
-    check: what its hand would hit) or "compare" (the second checkpoint's grasp ``i``)."""
+    check: what its hand would hit) or "compare" (the second planner's grasp ``i``)."""
     if kind == "rejected":
         return (
             f"**Rejected grasp** · quality {g.quality:.3f} · width {1000 * g.width:.1f} mm  \n"
@@ -237,7 +235,7 @@ def other_grasp_text(kind: str, i: int, g: Grasp) -> str:
         )
     p = g.pose.translation
     return (
-        f"**Second checkpoint's grasp #{i}** (orange) · quality {g.quality:.3f} · width {1000 * g.width:.1f} mm  \n"
+        f"**Second planner's grasp #{i}** (orange) · quality {g.quality:.3f} · width {1000 * g.width:.1f} mm  \n"
         f"position [{p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}] m · voxel {g.voxel_index}"
         + (f"  \n⚠ collision check: {g.collision}" if g.collision else "")
     )
@@ -297,8 +295,18 @@ def timings_text(render_ms: float, integration_ms: float, timings: dict[str, flo
     )
 
 
+def planner_text(identity: dict[str, Any]) -> str:
+    """Who plans, in a line: the planner, its checkpoint and the checkpoint's sha256."""
+    name = identity.get("planner", "?")
+    if identity.get("checkpoint") is None:
+        return f"Planner {name} (no network)" if name == "antipodal" else f"Planner {name}"
+    sha = identity.get("sha256") or ""
+    extra = f", {identity['resolution']}³ queries" if identity.get("resolution") else ""
+    return f"Planner {name}, checkpoint `{identity['checkpoint']}` (sha256 {sha[:12]}…{extra})"
+
+
 def checkpoints_text(name_a: str, name_b: str, c: dict[str, Any]) -> str:
-    """Two checkpoints' grasps on one scan (:meth:`app.detecting.DetectionState.comparison`)."""
+    """Two planners' grasps on one scan (:meth:`app.detecting.DetectionState.comparison`)."""
     only_a = ", ".join(f"#{i}" for i in c["only_a"][:12]) or "none"
     return (
         f"**First** `{name_a}`: {c['a']} grasps · **second** `{name_b}` (orange): "

@@ -101,3 +101,22 @@ def load_bench(name: str, monkeypatch):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def install_example_plugin(target: Path) -> Path:
+    """The example planner plugin (examples/planner_plugin) installed with pip into ``target``,
+    as a user's ``pip install`` would (its entry point in its dist-info), built from a copy so
+    that the source tree gets no build folder."""
+    import shutil
+    import subprocess
+    import sys
+
+    src = target / "src"
+    shutil.copytree(REPO / "examples" / "planner_plugin", src)
+    site = target / "site"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", "--no-index",
+         "--target", str(site), str(src)],
+        check=True, capture_output=True, timeout=300,
+    )  # fmt: skip
+    return site

@@ -69,6 +69,7 @@ def found_state(session, app) -> dict:
                 app.panels.detection.floor,
                 app.panels.detection.collision,
                 app.panels.detection.compare,
+                app.panels.detection.compare_ckpt,
                 app.panels.detection.show_first,
                 app.panels.detection.quality_view,
                 app.panels.sensing.depth_view,
@@ -283,39 +284,42 @@ def test_slice_view_depth_image_and_reset_view(page, unchanged_server):
 def test_compare_draws_the_second_checkpoints_grasps(page, unchanged_server, good_ckpt):
     _, session, app = unchanged_server
     page.get_by_role("tab", name="Detection").click()
-    choose(page, app.panels.detection.compare, str(good_ckpt))
+    choose(page, app.panels.detection.compare_ckpt, str(good_ckpt))  # (nothing compared yet)
+    choose(page, app.panels.detection.compare, "vgn")  # the same network, on that checkpoint
     wait_for(
         lambda: session.detection.compare_detector is not None and session.busy is None,
         what="the second checkpoint",
     )
+    assert session.detection.compare_checkpoint == good_ckpt
     wait_for(lambda: has_node(page, "/compare/finger_l"), what="the second checkpoint's grasps in the page")
     n = len(session.detections)
     page.wait_for_function(
         "(n) => document.body.innerText.includes(`at the same spot (1.5 cm): ${n}`)", arg=n, timeout=30000
     )
-    page.get_by_label("Show the first checkpoint's grasps").uncheck()
+    page.get_by_label("Show the first planner's grasps").uncheck()
     wait_for(lambda: not app.panels.detection.show_first.value, what="the toggle to reach the server")
     wait_for(
         lambda: all(not h.visible for h in app.grasps.grippers.handles),
         what="the first checkpoint's grasps hidden",
     )
-    page.get_by_label("Show the first checkpoint's grasps").check()
+    page.get_by_label("Show the first planner's grasps").check()
     # one of the second checkpoint's grasps, picked from the Grasps list (where they follow the
     # first's) or clicked: its own panel text
     page.get_by_role("tab", name="Grasps").click()
     second = next(str(o) for o in app.panels.grasps.grasp_list.options if str(o).startswith("2nd #0 "))
     choose(page, app.panels.grasps.grasp_list, second)
     page.wait_for_function(
-        '() => document.body.innerText.includes("Second checkpoint\'s grasp #0")', timeout=30000
+        '() => document.body.innerText.includes("Second planner\'s grasp #0")', timeout=30000
     )
     assert session.selected is None  # shown, not selected: the list's selection is the first checkpoint's
     app._other_clicked("compare", 1)  # what a click on an orange gripper calls
     page.wait_for_function(
-        '() => document.body.innerText.includes("Second checkpoint\'s grasp #1")', timeout=30000
+        '() => document.body.innerText.includes("Second planner\'s grasp #1")', timeout=30000
     )
     page.get_by_role("tab", name="Detection").click()
     choose(page, app.panels.detection.compare, "(none)")
     wait_for(lambda: not has_node(page, "/compare/finger_l"), what="the comparison to go")
+    choose(page, app.panels.detection.compare_ckpt, "(its own)")
 
 
 def test_execute_shows_an_outcome(page, restored_server):

@@ -311,7 +311,7 @@ def test_collision_check_and_planner_in_the_app(tmp_path):
         s.new_scene(seed=11)
         assert len(s.detections) == 0 and "No checkpoint" in status_text(s)
         s.set_planner("antipodal")
-        assert len(s.detections) > 0 and s.detections.params["planner"] == "antipodal"
+        assert len(s.detections) > 0 and s.detections.planner["planner"] == "antipodal"
         assert "antipodal" in status_text(s)
         assert s.execute(0, record=False).reason in ("success", *FAILURE_REASONS)
         summary = s.run_rounds(1, seed=5)
@@ -449,5 +449,47 @@ def test_a_run_on_the_original_family_opens_without_data_root(vgn_data, good_ckp
         assert s.load_run(out) > 0
         s.open_attempt(0)
         assert "Scene: pile / original/pile/heldout" in status_text(s)
+    finally:
+        s.close()
+
+
+def test_giga_beside_vgn_in_the_app(good_ckpt):
+    """GIGA's grasps as VGN's (the same settings, execution, records), its occupancy kept for
+    the page, and the comparison of any two planners on one scan."""
+    from conftest import SHARED
+
+    giga = SHARED / "reference" / "giga" / "giga_pile.pt"
+    if not giga.is_file():
+        pytest.skip(f"GIGA's released checkpoint is not at {giga}")
+    s = Session(checkpoints=[good_ckpt], scene="pile", objects="blocks", n_objects=4, seed=14)
+    try:
+        s.new_scene(seed=14)
+        s.set_params(threshold=0.8)
+        vgn_grasps = len(s.detections)
+        with pytest.raises(AppError, match="giga"):  # no GIGA checkpoint offered: nothing changes
+            s.set_planner("giga")
+        assert s.planner == "vgn" and len(s.detections) == vgn_grasps
+        s.checkpoints.append(giga)
+        s.set_planner("giga")  # the first offered file it loads
+        assert s.planner == "giga" and s.checkpoint == giga and "giga_pile.pt" in status_text(s)
+        assert len(s.detections) > 0 and s.detections.planner["planner"] == "giga"
+        assert s.detections.params["threshold"] == 0.8  # the same settings
+        assert s.detection.detector is not None
+        occ = s.detection.detector.extra_volumes["occupancy"]
+        assert occ.shape == (40, 40, 40) and 0 < (occ > 0.5).mean() < 0.5
+        doc = json.loads(s.export_grasps())
+        assert doc["planner"]["planner"] == "giga" and doc["checkpoint_sha256"] == doc["planner"]["sha256"]
+        s.execute(0)
+        assert (s.attempts[-1].planner or {}).get("planner") == "giga"
+        # compare with VGN (its checkpoint as it last ran) and with the geometric baseline
+        s.set_compare("vgn")
+        assert s.detection.compare_checkpoint == good_ckpt
+        c = s.comparison()
+        assert c["a"] == len(s.detections) and c["b"] == len(s.detection.compare_detections) > 0
+        s.set_compare("antipodal")
+        assert s.detection.compare_detections.planner["planner"] == "antipodal"
+        s.set_compare(None)
+        s.set_planner("vgn")
+        assert s.checkpoint == good_ckpt and s.detections.planner["planner"] == "vgn"
     finally:
         s.close()

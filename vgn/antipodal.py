@@ -86,7 +86,12 @@ class AntipodalParams:
             raise ConfigError(f"friction must be > 0, got {self.friction}")
 
     def to_dict(self) -> dict[str, Any]:
-        return {"planner": "antipodal", **{k: getattr(self, k) for k in self.__dataclass_fields__}}
+        """The settings as JSON has them (tuples as lists), with the planner's name."""
+        values = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        return {
+            "planner": "antipodal",
+            **{k: list(v) if isinstance(v, tuple) else v for k, v in values.items()},
+        }
 
 
 def _normals(grid: np.ndarray, points: np.ndarray, voxel_size: float) -> np.ndarray:

@@ -1,5 +1,5 @@
 """The grasps in the 3D view: the detections' schematic hands (clickable) and their frames, the
-rejected ones faded, a second checkpoint's in orange, the Panda hand at the selected grasp, and
+rejected ones faded, a second planner's in orange, the Panda hand at the selected grasp, and
 what the collision check saw of a flagged grasp (the selected one, or a rejected one clicked).
 
 Frames and units: grasp poses are TCP frames in the world frame, metres.
@@ -33,7 +33,7 @@ LABEL_BACK = 0.09
 @dataclass(frozen=True)
 class GraspScene:
     """What to draw: the detections (and their rejected grasps), the attempt explained (its
-    executed grasp, by outcome), the selection, the second checkpoint's detections (None: no
+    executed grasp, by outcome), the selection, the second planner's detections (None: no
     comparison), and the page's choices."""
 
     detections: Detections

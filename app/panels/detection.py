@@ -1,5 +1,5 @@
-"""The Detection tab: the checkpoint, the planner and its settings, how grasps and the quality
-volume are drawn, and a second checkpoint on the same scan."""
+"""The Detection tab: the planner, its checkpoint and its settings, how grasps, the quality
+volume and a network's occupancy are drawn, and a second planner on the same scan."""
 
 from __future__ import annotations
 
@@ -12,12 +12,15 @@ import viser
 
 from app.draw.quality import QualityMode
 from app.views import GRASP_COLORINGS, SLICE_AXES, GraspColoring
-from vgn.benchmark import PLANNERS
 from vgn.detection import COLLISION_MODES, DEFAULT_BORDER, STRATEGIES, TTA_CHOICES, DetectionParams
 
-__all__ = ["DetectionPanel", "QualityView", "NO_COMPARE"]
+__all__ = ["DetectionPanel", "QualityView", "NO_COMPARE", "ITS_DEFAULT", "OCCUPANCY_VIEWS"]
 
 NO_COMPARE = "(none)"
+#: the compared planner's checkpoint: the one it last ran on, or its default
+ITS_DEFAULT = "(its own)"
+#: how a network's occupancy is drawn: its 0.5 surface, its outline in the quality's slice, or not
+OCCUPANCY_VIEWS = ("surface", "slice", "off")
 
 
 @dataclass(frozen=True)
@@ -33,7 +36,8 @@ class QualityView:
 
 class DetectionPanel:
     """``on_checkpoint(path)``, ``on_params(changes)`` (:meth:`params`), ``on_planner(name)``,
-    ``on_compare(path or None)``, ``on_change()`` (what is drawn changed), ``on_slice_here()``."""
+    ``on_compare(planner or None, checkpoint or None)``, ``on_change()`` (what is drawn
+    changed), ``on_slice_here()``."""
 
     def __init__(
         self,
@@ -42,18 +46,24 @@ class DetectionPanel:
         *,
         params: DetectionParams,
         planner: str,
+        planners: Sequence[str],
         checkpoints: Sequence[str],
         checkpoint: str | None,
         on_checkpoint: Callable[[str], None],
         on_load_checkpoint: Callable[[str], None],
         on_params: Callable[[dict[str, Any]], None],
         on_planner: Callable[[str], None],
-        on_compare: Callable[[str | None], None],
+        on_compare: Callable[[str | None, str | None], None],
         on_change: Callable[[], None],
         on_slice_here: Callable[[], None],
     ) -> None:
         p = params
         with tabs.add_tab("Detection", viser.Icon.TARGET):
+            self.planner = gui.add_dropdown(
+                "Planner", tuple(planners), initial_value=planner,
+                hint="who plans the grasps (vgn planners lists them): vgn and giga are networks with the "
+                "settings below; antipodal is the geometric baseline; installed plugins add more",
+            )  # fmt: skip
             opts = tuple(checkpoints) or ("(none)",)
             self.ckpt = gui.add_dropdown("Checkpoint", opts, initial_value=checkpoint or opts[0])
             self.ckpt_path = gui.add_text("Checkpoint file", "",
@@ -81,16 +91,15 @@ class DetectionPanel:
                 "Test-time augmentation", tuple(str(t) for t in TTA_CHOICES), initial_value=str(p.tta),
                 hint="network passes on the grid turned about z (and mirrored), averaged",
             )  # fmt: skip
-            self.planner = gui.add_dropdown(
-                "Planner", PLANNERS, initial_value=planner,
-                hint="vgn: the network with the settings above; antipodal: the geometric baseline",
-            )  # fmt: skip
             self.show_rejected = gui.add_checkbox("Show rejected grasps", True)
-            copts = (NO_COMPARE,) + tuple(checkpoints)
-            self.compare = gui.add_dropdown("Compare with", copts, initial_value=NO_COMPARE,
-                                            hint="a second checkpoint detecting on the same scan, drawn orange")  # fmt: skip
-            self.show_first = gui.add_checkbox("Show the first checkpoint's grasps", True)
-            self.show_second = gui.add_checkbox("Show the second checkpoint's grasps", True)
+            self.compare = gui.add_dropdown("Compare with", (NO_COMPARE, *planners), initial_value=NO_COMPARE,
+                                            hint="a second planner detecting on the same scan with the same settings, drawn orange")  # fmt: skip
+            self.compare_ckpt = gui.add_dropdown(
+                "Its checkpoint", (ITS_DEFAULT, *checkpoints), initial_value=ITS_DEFAULT,
+                hint="the second planner's checkpoint: two checkpoints of one network, or another network's",
+            )  # fmt: skip
+            self.show_first = gui.add_checkbox("Show the first planner's grasps", True)
+            self.show_second = gui.add_checkbox("Show the second planner's grasps", True)
             self.compare_info = gui.add_markdown("")
             self.grasp_colour = gui.add_dropdown(
                 "Colour grasps by", GRASP_COLORINGS, initial_value="quality",
@@ -110,6 +119,11 @@ class DetectionPanel:
                 "Slice through the selected grasp", icon=viser.Icon.CROSSHAIR
             )
             self.volume_bar = gui.add_markdown("")
+            self.occupancy_view = gui.add_dropdown(
+                "Occupancy (GIGA)", OCCUPANCY_VIEWS, initial_value="surface",
+                hint="where the network believes matter is: its occupancy's 0.5 surface (violet), or its "
+                "outline in the quality volume's slice; against the scan's surface",
+            )  # fmt: skip
         #: the network's settings (disabled for the antipodal planner)
         self.network_controls = (self.eps, self.sigma, self.nms, self.strategy, self.top_k,
                                  self.collision, self.border, self.floor, self.tta)  # fmt: skip
@@ -118,11 +132,17 @@ class DetectionPanel:
         self.btn_ckpt.on_click(lambda _: on_load_checkpoint(str(self.ckpt_path.value)))
         for h in self.network_controls:
             h.on_update(lambda _: on_params(self.params()))
-        self.planner.on_update(lambda _: on_planner(str(self.planner.value)))
-        self.compare.on_update(
-            lambda _: on_compare(None if self.compare.value == NO_COMPARE else str(self.compare.value))
-        )
-        for h in (self.show_rejected, self.show_first, self.show_second, self.grasp_colour, self.show_frames,
+        self.planner.on_update(lambda _: None if self._filling else on_planner(str(self.planner.value)))
+
+        def compare(_: Any) -> None:
+            name = None if self.compare.value == NO_COMPARE else str(self.compare.value)
+            ckpt = None if self.compare_ckpt.value == ITS_DEFAULT else str(self.compare_ckpt.value)
+            if not self._filling:
+                on_compare(name, ckpt)
+
+        self.compare.on_update(compare)
+        self.compare_ckpt.on_update(compare)
+        for h in (self.show_rejected, self.occupancy_view, self.show_first, self.show_second, self.grasp_colour, self.show_frames,
                   self.quality_view, self.quality_min, self.slice_axis, self.slice_index):  # fmt: skip
             h.on_update(lambda _: on_change())
         self.btn_slice_here.on_click(lambda _: on_slice_here())
@@ -136,7 +156,7 @@ class DetectionPanel:
         try:
             if tuple(self.ckpt.options) != opts:
                 self.ckpt.options = opts
-                self.compare.options = (NO_COMPARE, *names)
+                self.compare_ckpt.options = (ITS_DEFAULT, *names)
             if current is not None and self.ckpt.value != str(current):
                 self.ckpt.value = str(current)  # type: ignore[misc]  # viser's stubs: a read-only property
         finally:
@@ -159,9 +179,11 @@ class DetectionPanel:
     def coloring(self) -> GraspColoring:
         return cast(GraspColoring, str(self.grasp_colour.value))
 
-    def quality(self) -> QualityView:
+    def quality(self, *, occupancy_slice: bool = False) -> QualityView:
+        """How the quality is drawn; the slice's controls show where a slice is drawn (of the
+        quality, or the occupancy's outline)."""
         mode = cast(QualityMode, str(self.quality_view.value))
-        self.slice_axis.visible = self.slice_index.visible = mode == "slice"
+        self.slice_axis.visible = self.slice_index.visible = mode == "slice" or occupancy_slice
         return QualityView(
             mode, float(self.quality_min.value), str(self.slice_axis.value), int(self.slice_index.value)
         )
@@ -171,6 +193,17 @@ class DetectionPanel:
         self.quality_view.value = "slice"  # type: ignore[misc]  # viser's stubs: read-only
         self.slice_index.value = int(voxel[SLICE_AXES.index(str(self.slice_axis.value))])  # type: ignore[misc]
 
-    def network_enabled(self, enabled: bool) -> None:
+    def show_planner(self, name: str, *, volumes: bool) -> None:
+        """The planner in use (after a change that failed: the one still in use); its
+        network settings enabled where it predicts volumes (they do not apply to candidates)."""
+        self._filling = True
+        try:
+            if self.planner.value != name:
+                self.planner.value = name  # type: ignore[misc]  # viser's stubs: a read-only property
+        finally:
+            self._filling = False
         for h in self.network_controls:
-            h.disabled = not enabled
+            h.disabled = not volumes
+
+    def occupancy(self) -> str:
+        return str(self.occupancy_view.value)

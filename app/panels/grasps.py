@@ -17,7 +17,7 @@ NO_PICK = "(pick a grasp)"
 
 class GraspsPanel:
     """``on_pick(index)``: the user picked grasp ``index`` from the list; ``on_second(index)``:
-    the second checkpoint's grasp ``index``."""
+    the second planner's grasp ``index``."""
 
     def __init__(
         self,
@@ -52,7 +52,7 @@ class GraspsPanel:
         v = str(self.grasp_list.value)
         if v.startswith("#"):
             self._on_pick(int(v[1:].split(" ")[0]))
-        elif v.startswith(SECOND + "#"):  # the second checkpoint's: shown, not selected
+        elif v.startswith(SECOND + "#"):  # the second planner's: shown, not selected
             self._on_second(int(v[len(SECOND) + 1 :].split(" ")[0]))
 
     def show(self, labels: Sequence[str], selected: int | None, text: str) -> None:

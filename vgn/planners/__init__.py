@@ -11,6 +11,7 @@ from vgn.planners.registry import (
     planner_spec,
     plugin_problems,
     register,
+    reload_plugins,
 )
 
 __all__ = [
@@ -24,4 +25,5 @@ __all__ = [
     "planner_spec",
     "plugin_problems",
     "register",
+    "reload_plugins",
 ]

@@ -37,6 +37,7 @@ __all__ = [
     "planner_spec",
     "make_planner",
     "plugin_problems",
+    "reload_plugins",
     "PlannerChoice",
     "parse_planner_options",
 ]
@@ -147,6 +148,15 @@ def planner_spec(name: str) -> PlannerSpec:
 def make_planner(name: str, checkpoint: str | Path | None = None, **options: Any) -> GraspPlanner:
     """The planner ``name`` on ``checkpoint`` (its default when None)."""
     return planner_spec(name).make(checkpoint, **options)
+
+
+def reload_plugins() -> tuple[str, ...]:
+    """Look for plugins again (after a package was installed into a running process, or a
+    folder added to ``sys.path``); returns every planner's name."""
+    global _PLUGINS
+    _PLUGINS = None
+    _PROBLEMS.clear()
+    return planner_names()
 
 
 def plugin_problems() -> list[str]:

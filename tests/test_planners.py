@@ -1,0 +1,206 @@
+"""One planner interface (vgn.planners): the built-in planners and an installed plugin pass the
+same tests, the registry finds plugins by entry point, and every record names its planner."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import pytest
+from conftest import REPO, SHARED, SHIPPED, install_example_plugin
+
+from vgn.detection import Detector, NetworkVolumes
+from vgn.errors import ConfigError
+from vgn.grasp import SCHEMA_PATH, Detections, detections_from_dict, detections_to_dict
+from vgn.planners import GraspPlanner, Prediction, Scan, make_planner, planner_names, reload_plugins
+from vgn.planners import registry as registry_module
+from vgn.tsdf import fuse_grid
+
+GIGA = SHARED / "reference" / "giga"
+
+
+@pytest.fixture(scope="module")
+def plugin_site(tmp_path_factory) -> Path:
+    """The example plugin installed with pip into a folder of its own (its entry point in
+    its dist-info), as a user's ``pip install`` would."""
+    return install_example_plugin(tmp_path_factory.mktemp("plugin"))
+
+
+@pytest.fixture
+def with_plugin(plugin_site, monkeypatch):
+    """The plugin on sys.path and the registry reloaded; afterwards the registry without it."""
+    monkeypatch.syspath_prepend(str(plugin_site))
+    reload_plugins()
+    yield plugin_site
+    monkeypatch.undo()
+    sys.modules.pop("vgn_example_planner", None)
+    reload_plugins()
+
+
+@pytest.fixture(scope="module")
+def scan(blocks_scene) -> Scan:
+    sim, depth, views, _ = blocks_scene  # a pile of 4 blocks (its sim left as it is)
+    fused = fuse_grid(depth, sim.intrinsic, views, size=sim.size)
+    return Scan(fused, depth, sim.intrinsic, tuple(views))
+
+
+def _planner(name: str) -> GraspPlanner:
+    if name == "vgn":
+        return make_planner("vgn", SHIPPED)
+    if name.startswith("giga"):
+        if not (GIGA / "giga_pile.pt").is_file():
+            pytest.skip(f"GIGA's released checkpoints are not in {GIGA}")
+        return make_planner("giga", GIGA / "giga_pile.pt", resolution=60 if name == "giga60" else 40)
+    return make_planner(name)
+
+
+def _check_interface(planner: GraspPlanner, scan: Scan) -> None:
+    """What every planner must do (vgn.planners.base)."""
+    assert isinstance(planner, GraspPlanner)
+    assert planner.name in planner_names()
+    ident = planner.identity()
+    assert ident["planner"] == planner.name
+    json.dumps(ident)  # it goes into JSON records
+    a = planner.predict(scan, rng=np.random.default_rng(3))
+    b = planner.predict(scan, rng=np.random.default_rng(3))
+    assert isinstance(a, Prediction)
+    if a.volumes is not None:
+        v, w = a.volumes, b.volumes
+        assert isinstance(v, NetworkVolumes) and w is not None
+        m = v.quality.shape[0]
+        assert v.quality.shape == v.width.shape == (m, m, m) and v.rotation.shape == (4, m, m, m)
+        assert np.all((v.quality >= 0) & (v.quality <= 1))
+        assert np.allclose(np.linalg.norm(v.rotation, axis=0), 1.0, atol=1e-4)
+        assert np.isclose(v.scan_voxel_size, scan.fused.voxel_size)
+        assert np.array_equal(v.quality, w.quality)  # the same scan gives the same prediction
+    else:
+        assert a.candidates is not None and b.candidates is not None
+        assert [g.pose.translation.tolist() for g in a.candidates] == [
+            g.pose.translation.tolist() for g in b.candidates
+        ]
+    det = Detector(planner).detect_scan(scan, rng=np.random.default_rng(3))
+    assert len(det) > 0, f"{planner.name} found no grasp on a scene of 4 blocks"
+    assert det.planner == ident
+    for g in det:
+        assert np.all((g.pose.translation >= 0) & (g.pose.translation <= scan.fused.size))
+        assert 0.0 <= g.quality <= 1.0 and 0.0 < g.width <= 0.09
+    # the grasp file names the planner, validates, and reads back with it
+    doc = json.loads(json.dumps(detections_to_dict(det)))
+    jsonschema.validate(doc, json.loads(SCHEMA_PATH.read_text()))
+    assert doc["planner"]["planner"] == planner.name
+    back, _ = detections_from_dict(doc)
+    assert back.planner == ident and len(back) == len(det)
+
+
+@pytest.mark.parametrize("name", ["vgn", "giga", "giga60", "antipodal"])
+def test_built_in_planners_pass_the_interface(name, scan):
+    _check_interface(_planner(name), scan)
+
+
+def test_the_example_plugin_passes_the_same_interface(with_plugin, scan):
+    assert "top-down" in planner_names()
+    planner = make_planner("top-down")
+    _check_interface(planner, scan)
+    assert type(planner).__module__ == "vgn_example_planner"
+    # the shared collision check runs on its candidates (it did not test them itself)
+    det = Detector(planner).detect_scan(scan, rng=np.random.default_rng(0))
+    assert all(g.collision is None for g in det) and all(g.collision for g in det.rejected)
+
+
+def test_a_plugin_shows_in_the_command_line_and_runs_the_benchmark(plugin_site, tmp_path):
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(plugin_site), os.environ.get("PYTHONPATH", "")])}
+    vgn = [sys.executable, "-m", "vgn.cli"]
+    listed = subprocess.run([*vgn, "planners"], env=env, capture_output=True, text=True, check=True).stdout
+    assert "top-down" in listed and "vgn_example_planner:SPEC" in listed
+    helptext = subprocess.run(
+        [*vgn, "benchmark", "--help"], env=env, capture_output=True, text=True, check=True
+    )
+    assert "top-down" in helptext.stdout
+    out = tmp_path / "run"
+    subprocess.run(
+        [*vgn, "benchmark", "--planner", "top-down", "--out", str(out), "--rounds", "2", "--objects-per-round", "4",
+         "--seed", "1", "--no-progress"],
+        env=env, check=True, capture_output=True, timeout=600,
+    )  # fmt: skip
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["planner"]["planner"] == "top-down" and summary["config"]["planner"] == "top-down"
+    records = [json.loads(x) for x in (out / "attempts.jsonl").read_text().splitlines()]
+    assert records and all(r["planner"]["planner"] == "top-down" for r in records)
+    # without the plugin on the path the name is unknown, and the message lists the others
+    bad = subprocess.run([*vgn, "benchmark", "--planner", "top-down", "--out", str(tmp_path / "x")],
+                         capture_output=True, text=True)  # fmt: skip
+    assert bad.returncode != 0 and "top-down" in bad.stderr and "vgn" in bad.stderr
+
+
+def test_a_broken_plugin_is_left_out_with_a_warning(tmp_path, monkeypatch):
+    dist = tmp_path / "broken_planner-0.1.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: broken-planner\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text("[vgn_inspect.planners]\nbroken = no_such_module_here:SPEC\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    try:
+        with pytest.warns(UserWarning, match="broken.*left out.*no_such_module_here"):
+            names = reload_plugins()
+        assert "broken" not in names and {"vgn", "giga", "antipodal"} <= set(names)
+        assert any("no_such_module_here" in p for p in registry_module.plugin_problems())
+        make_planner("antipodal")  # the built-in planners still work
+    finally:
+        monkeypatch.undo()
+        reload_plugins()
+
+
+def test_registry_errors_name_the_problem(tmp_path):
+    with pytest.raises(ConfigError, match=r"unknown planner 'gpd'.*'vgn'"):
+        make_planner("gpd")
+    with pytest.raises(ConfigError, match="needs a checkpoint"):
+        make_planner("giga")
+    with pytest.raises(ConfigError, match="no network"):
+        make_planner("antipodal", SHIPPED)
+    with pytest.raises(ConfigError, match="KEY=VALUE"):
+        registry_module.parse_planner_options(["resolution"])
+    assert registry_module.parse_planner_options(["resolution=60", "name=x"]) == {
+        "resolution": 60,
+        "name": "x",
+    }
+    with pytest.raises(ConfigError, match="planner 'vgn'"):
+        registry_module.PlannerChoice(planner="vgn", planner_options=("nonsense=1",)).make_planner()
+    with pytest.raises(ConfigError, match="lower case"):
+        registry_module.PlannerSpec("Bad Name", "", make_planner)
+    if (GIGA / "giga_pile.pt").is_file():
+        with pytest.raises(ConfigError, match="one of"):
+            make_planner("giga", GIGA / "giga_pile.pt", resolution=50)
+    with pytest.raises(Exception, match=str(SHIPPED.name)):  # VGN's checkpoint is not GIGA's
+        make_planner("giga", SHIPPED)
+
+
+def test_giga_finer_grid_fuses_its_own_mask_and_keeps_the_settings_in_metres(scan):
+    coarse, fine = _planner("giga"), _planner("giga60")
+    vc = coarse.predict(scan, rng=np.random.default_rng(0)).volumes
+    vf = fine.predict(scan, rng=np.random.default_rng(0)).volumes
+    assert vc is not None and vf is not None
+    assert vf.quality.shape == (60, 60, 60) and vf.mask_grid is not None and vf.mask_grid.shape[-1] == 60
+    assert np.isclose(vf.voxel_size, 0.005) and np.isclose(vf.scale, 1.5)
+    # without the depth images the 40³ mask is resampled
+    no_depth = fine.predict(Scan(scan.fused), rng=np.random.default_rng(0)).volumes
+    assert no_depth is not None and no_depth.mask_grid is None
+    det = Detector(fine).detect_scan(scan, rng=np.random.default_rng(0))
+    assert det.params["prediction_resolution"] == 60 and np.isclose(det.params["voxel_size"], 0.0075)
+    # widths within the limits in metres, whatever the grid
+    assert all(0.01 <= g.width <= 0.07 for g in det)
+
+
+def test_planners_do_not_branch_on_names():
+    """The benchmark, the CLI and the app use only the interface (issue 31)."""
+    hits = subprocess.run(
+        ["grep", "-rn", "planner ==", "vgn", "app"], cwd=REPO, capture_output=True, text=True
+    )
+    assert hits.stdout == "", hits.stdout
+
+
+def test_empty_detections_have_no_planner():
+    assert Detections().planner == {}
