@@ -2,12 +2,13 @@
 fusion, at batch 1 on 40^3, for each arithmetic and each planner, in the same run.
 
     .venv/bin/python bench/bench_planning.py [--checkpoint CKPT] [--scenes 5] [--threads 2]
-        [--repeats 15] [--bf16-repeats N]
+        [--repeats 15] [--bf16-repeats N] [--giga ../shared/reference/giga/giga_pile.pt]
 
 Rows, all with the detection defaults (DetectionParams(): the collision check included)
 unless said: the network in the arithmetic the product picks on this CPU (vgn.precision: bf16
 + channels_last_3d only where oneDNN runs bf16 natively and it measures faster), then each
-path forced (bf16 + channels_last_3d; fp32); the antipodal baseline planner; and the baseline
+path forced (bf16 + channels_last_3d; fp32); GIGA (vgn.planners.giga, fp32) on the 40³ and 60³
+query grids, where its released checkpoint is (``--giga``); the antipodal baseline planner; and the baseline
 measured in the same run, fp32 dense with the original's settings (vgn.detection.ORIGINAL: no
 collision check), as the original ran, and the original's Python loop for grid extraction.
 The chosen path must never be slower than plain fp32 (issue 31). Where bf16 is emulated (a CPU
@@ -34,6 +35,7 @@ from vgn.collision import check_grasps, occupied_points  # noqa: E402
 from vgn.detection import ORIGINAL, DetectionParams, Detector  # noqa: E402
 from vgn.network import load_network  # noqa: E402
 from vgn.paths import DEFAULT_CHECKPOINT  # noqa: E402
+from vgn.planners import Scan  # noqa: E402
 from vgn.precision import bf16_supported  # noqa: E402
 from vgn.sim.scene import ClutterSim  # noqa: E402
 from vgn.tsdf import TSDFVolume, fuse, fuse_grid  # noqa: E402
@@ -57,6 +59,11 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--bf16-repeats", type=int, help="repeats of the forced bf16 path (default: see above)")
+    ap.add_argument(
+        "--giga",
+        default=str(Path(__file__).resolve().parents[2] / "shared" / "reference" / "giga" / "giga_pile.pt"),
+        help="GIGA's released checkpoint (its rows are left out where the file is missing)",
+    )
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     bf16_repeats = args.bf16_repeats or (args.repeats if bf16_supported() else 2)
@@ -68,6 +75,12 @@ def main() -> None:
     fp32 = Detector(net, DetectionParams(), fast=False)
     slow = Detector(net, ORIGINAL, fast=False)
     antipodal = Detector(AntipodalPlanner())
+    gigas = {}
+    if Path(args.giga).is_file():
+        from vgn.planners import make_planner
+
+        gigas = {r: Detector(make_planner("giga", args.giga, resolution=r)) for r in (40, 60)}
+    plan_giga: dict[int, list[float]] = {r: [] for r in gigas}
     plan_fast, plan_bf16, plan_fp32, plan_slow, plan_anti, post, fus, fus_loop, qdiff = ([] for _ in range(9))
     coll, coll100, n_cand = [], [], []
     for s in range(args.scenes):
@@ -79,10 +92,18 @@ def main() -> None:
         plan_bf16.append(np.median(timeit(lambda: bf16.detect(grid, 0.3 / 40), bf16_repeats)))
         plan_fp32.append(np.median(timeit(lambda: fp32.detect(grid, 0.3 / 40), args.repeats)))
         plan_slow.append(np.median(timeit(lambda: slow.detect(grid, 0.3 / 40), args.repeats)))
-        plan_anti.append(
-            np.median(
-                timeit(lambda: antipodal.detect_fused(fused, rng=np.random.default_rng(0)), args.repeats)
+        scan = Scan(fused, depth, sim.intrinsic, tuple(views))
+        for r, d in gigas.items():
+            plan_giga[r].append(
+                np.median(
+                    timeit(
+                        lambda d=d: d.detect_scan(scan, rng=np.random.default_rng(0)),
+                        max(3, args.repeats // 3),
+                    )
+                )
             )
+        plan_anti.append(
+            np.median(timeit(lambda: antipodal.detect_scan(scan, rng=np.random.default_rng(0)), args.repeats))
         )
         post.append(
             np.median(timeit(lambda: fast.redetect(DetectionParams(threshold=0.85, sigma=1.5)), args.repeats))
@@ -116,6 +137,10 @@ def main() -> None:
             ("ours, bf16 + channels_last_3d forced", f"{p16:7.1f} ms"),
             ("ours, fp32 forced", f"{p32:7.1f} ms"),
             ("the pick against fp32 (below 1: slower)", f"{p32 / pf:7.2f} x"),
+            *[
+                (f"GIGA, {r}³ queries (fp32), the defaults", f"{np.median(t):7.1f} ms")
+                for r, t in plan_giga.items()
+            ],
             ("antipodal baseline planner (no network)", f"{np.median(plan_anti):7.1f} ms"),
             ("baseline (fp32 dense, scipy post, the original's settings)", f"{ps:7.1f} ms"),
             ("speed-up of ours over the baseline", f"{ps / pf:7.2f} x"),

@@ -7,8 +7,12 @@ Writes ``screenshot.png`` (the default page: the Detection tab, the camera frami
 ``screenshot_depth.png`` (one of the scan's depth images in the Sensing tab, grasps coloured
 by rank), ``screenshot_failure.png`` (the first failed attempt of up to 30 steps on piles of
 everyday/test objects, opened in the failure browser with its contacts) and, with ``--compare CKPT``, ``screenshot_compare.png``
-(the second checkpoint's grasps beside the first's). The README's comparison picture uses an
+(the second checkpoint's grasps beside the first's) and, with ``--giga CKPT`` (GIGA's
+released giga_pile.pt), ``screenshot_giga.png`` (GIGA's grasps and its occupancy's 0.5 surface,
+VGN's grasps on the same scan in orange). The README's comparison picture uses an
 earlier shipped checkpoint, c15: ``git show 5060ae0:checkpoints/vgn_ours.pt > /tmp/c15.pt``.
+
+    .venv/bin/python bench/screenshot.py --giga ../shared/reference/giga/giga_pile.pt --only-giga
 """
 
 from __future__ import annotations
@@ -25,7 +29,13 @@ def main() -> None:
     ap.add_argument("--objects", default="blocks")
     ap.add_argument("--threshold", type=float, default=0.8)
     ap.add_argument("--compare", help="a second checkpoint for the comparison picture")
+    ap.add_argument("--giga", help="GIGA's released checkpoint for its picture")
+    ap.add_argument("--only-giga", action="store_true", help="make only GIGA's picture")
     args = ap.parse_args()
+    if args.giga:
+        giga_picture(args)
+    if args.only_giga:
+        return
     from playwright.sync_api import sync_playwright
 
     from app.headless import open_picture_page
@@ -73,7 +83,8 @@ def main() -> None:
         app.panels.detection.grasp_colour.value = "quality"
         if args.compare:
             session.set_compare_checkpoint(args.compare)
-            app.panels.detection.compare.value = args.compare
+            app.panels.detection.compare_ckpt.value = args.compare
+            app.panels.detection.compare.value = "vgn"
             app.redraw()
             shot("Detection", "screenshot_compare.png", scroll_to="at the same spot")
             session.set_compare_checkpoint(None)
@@ -103,6 +114,37 @@ def main() -> None:
         ctx.close()
     server.stop()
     print(f"wrote the pictures in {out}")
+
+
+def giga_picture(args) -> None:
+    """GIGA's grasps and occupancy beside VGN's grasps on one scan: ``screenshot_giga.png``."""
+    from playwright.sync_api import sync_playwright
+
+    from app.headless import open_picture_page
+    from app.main import start
+
+    out = Path(args.out_dir)
+    shipped = str(Path(__file__).resolve().parents[1] / "checkpoints" / "vgn_ours.pt")
+    server, session, app = start(
+        ["--port", "0", "--seed", str(args.seed), "--objects", args.objects, "--planner", "giga",
+         "--checkpoint", args.giga, shipped]
+    )  # fmt: skip
+    session.set_params(threshold=args.threshold)
+    app.panels.detection.eps.value = args.threshold
+    session.set_compare("vgn")
+    app.panels.detection.compare.value = "vgn"
+    app.redraw()
+    with sync_playwright() as p:
+        ctx, page = open_picture_page(p, server.get_port())
+        app.frame_view()
+        page.get_by_role("tab", name="Detection").click()
+        time.sleep(2)
+        page.get_by_text("at the same spot").scroll_into_view_if_needed()
+        time.sleep(2)
+        page.screenshot(path=str(out / "screenshot_giga.png"))
+        ctx.close()
+    server.stop()
+    session.close()
 
 
 if __name__ == "__main__":

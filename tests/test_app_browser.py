@@ -607,7 +607,7 @@ def test_a_checkpoint_file_is_loaded_from_the_page(pw, good_ckpt, tmp_path):
             lambda: (
                 str(mine.resolve()) in app.panels.detection.ckpt.options
                 and app.panels.detection.ckpt.value == str(mine.resolve())
-                and str(mine.resolve()) in app.panels.detection.compare.options
+                and str(mine.resolve()) in app.panels.detection.compare_ckpt.options
             ),
             what="the file in the lists, shown",
         )

@@ -3,7 +3,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from conftest import load_bench, unchecked
+from conftest import SHARED, load_bench, unchecked
 
 from vgn.attempts import RECORD_VERSION, AttemptError, load_attempts
 from vgn.benchmark import ROUND_ENDS, BenchmarkConfig, run_benchmark
@@ -202,13 +202,23 @@ def test_gate_toy_run_reports_and_resumes(tmp_path, vgn_data, reference_ckpt, go
         json.loads((tmp_path / "antipodal_s3_blocks" / "summary.json").read_text())["config"]["planner"]
         == "antipodal"
     )
+    # GIGA's columns where its released checkpoints are: its pile one on piles, its packed one packed
+    giga = (SHARED / "reference" / "giga" / "giga_pile.pt").is_file()
+    if giga:
+        for row, kind in (("blocks", "pile"), ("random_pile", "pile"), ("random_packed", "packed")):
+            for column in ("giga_new", "giga_orig"):
+                s = json.loads((tmp_path / f"{column}_s3_{row}" / "summary.json").read_text())
+                assert s["planner"]["planner"] == "giga" and s["planner"]["checkpoint"] == f"giga_{kind}.pt"
+        cfg = json.loads((tmp_path / "giga_orig_s3_blocks" / "summary.json").read_text())["config"]
+        assert (cfg["surface_threshold"], cfg["min_height"], cfg["strategy"]) == (0.1, 0.055, "quality")
+        assert "giga_new" in first and "planning time per scan" in first
     # a second call reads the runs it finds instead of running them again, with the same table
     assert gate.main(argv) == 0
     second = capsys.readouterr().out
-    assert second.count("(reused)") == 15
+    assert second.count("(reused)") == 3 * (len(columns) + (2 if giga else 0))
     assert second.split("\n\n", 1)[1] == first.split("\n\n", 1)[1]
     # another seed is a new run
-    assert gate.main(argv[:5] + ["4"] + argv[6:]) == 0
+    assert gate.main(argv[:5] + ["4"] + argv[6:] + ["--columns", "ours_new"]) == 0
     assert "(reused)" not in capsys.readouterr().out
 
 
