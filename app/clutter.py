@@ -55,7 +55,8 @@ def play_rounds(
             rounds=n,
             seed=s.rounds_seed if seed is None else int(seed),
             objects_per_round=s.n_objects,
-            views=s.n_views,
+            views=None if s.view_protocol == "side" else s.n_views,
+            view_protocol=s.view_protocol,
             progress=False,
         )
         planner = Detector(s.detection.detector.planner, s.params)  # the loaded planner, as it is

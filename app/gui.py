@@ -143,7 +143,7 @@ class GraspApp:
                        on_open_path=lambda path: run("open path", lambda: self.notify("Opened", s.open_path(path))),
                        on_reset_view=self.frame_view,
                        on_auto_place=lambda: run("auto-place", s.place_workspace, "auto"), on_gizmo=self.redraw),
-            SensingPanel(gui, tabs, n_views=s.n_views, on_scan=lambda n: run("scan", s.scan, n), on_change=self.redraw),
+            SensingPanel(gui, tabs, n_views=s.n_views, on_scan=lambda n, cams: run("scan", s.scan, n, cams), on_change=self.redraw),
             DetectionPanel(gui, tabs, params=s.params, planner=s.planner, planners=planner_names(),
                            checkpoints=[str(c) for c in s.checkpoints],
                            checkpoint=None if s.checkpoint is None else str(s.checkpoint),

@@ -18,7 +18,7 @@ from typing import Any, Literal, cast
 import numpy as np
 
 from app.errors import AppError
-from vgn.camera import CameraIntrinsic, circle_views
+from vgn.camera import CameraIntrinsic, ViewProtocol, scan_views
 from vgn.formats import ReadOptions, read_recording
 from vgn.geometry import Transform
 from vgn.observation import Observation, ObservationError
@@ -257,10 +257,11 @@ def observation_view(obs: Observation, source: str, placement: str = "as recorde
     )
 
 
-def scan_view(sim: ClutterSim, n_views: int, source: str) -> View:
-    """Render ``n_views`` views of ``sim`` on the benchmark circle and fuse them."""
+def scan_view(sim: ClutterSim, n_views: int, source: str, protocol: ViewProtocol = "circle") -> View:
+    """Render ``n_views`` views of ``sim`` on the benchmark circle (or GIGA's one side view,
+    ``protocol`` side: :func:`vgn.camera.scan_views`) and fuse them."""
     t = time.perf_counter()
-    views = circle_views(sim.size, n_views)
+    views = scan_views(sim.size, protocol, n_views)
     depth = sim.render(views)
     render_ms = (time.perf_counter() - t) * 1000
     fused = fuse_grid(depth, sim.intrinsic, views, size=sim.size)

@@ -20,7 +20,7 @@ from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import numpy as np
 import pybullet_data
@@ -45,6 +45,7 @@ from app.scenes import (
     sim_for,
 )
 from vgn.attempts import Attempt, AttemptError, AttemptPayload
+from vgn.camera import VIEW_PROTOCOLS, ViewProtocol
 from vgn.detection import DetectionParams
 from vgn.errors import VGNError
 from vgn.geometry import Transform
@@ -114,6 +115,8 @@ class Session:
         self.sim: ClutterSim | None = None
         self.kind, self.objects_name, self.n_objects, self.seed = scene, str(objects), n_objects, seed
         self.n_views = n_views
+        #: where the scan looks from: the benchmark's circle, or GIGA's one side view
+        self.view_protocol: ViewProtocol = "circle"
         self.mode: Mode = "sim"
         self.last_result: ExecutionResult | None = None
         self.state_before_execute: dict | None = None
@@ -402,17 +405,25 @@ class Session:
         self.detection.detect(self.view.scan())  # (the selection is cleared)
 
     # sensing --------------------------------------------------------------------------------
-    def scan(self, n_views: int | None = None) -> None:
-        """Render the views on the benchmark circle, fuse them, and detect."""
+    def scan(self, n_views: int | None = None, protocol: str | None = None) -> None:
+        """Render the views on the benchmark circle (or, ``protocol`` side, GIGA's one side
+        view), fuse them, and detect."""
         with self._both():
             sim = self._require_sim("scanning")
             if n_views is not None:
                 if not 1 <= int(n_views) <= 12:
                     raise AppError(f"views must be between 1 and 12, got {n_views}")
                 self.n_views = int(n_views)
+            if protocol is not None:
+                if protocol not in VIEW_PROTOCOLS:
+                    raise AppError(f"cameras must be one of {VIEW_PROTOCOLS}, got {protocol!r}")
+                self.view_protocol = cast(ViewProtocol, protocol)
+            n = 1 if self.view_protocol == "side" else self.n_views
+            where = "one side view" if self.view_protocol == "side" else f"{n} views"
             self.view = scan_view(
-                sim, self.n_views, f"simulated {self.kind} / {self.objects_name}, {seed_text(sim.seed)}"
-            )
+                sim, n, f"simulated {self.kind} / {self.objects_name}, {seed_text(sim.seed)}, {where}",
+                self.view_protocol,
+            )  # fmt: skip
             self.detection.rng_seed += 1
             self.detection.detect(self.view.scan())
 

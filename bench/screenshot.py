@@ -8,8 +8,8 @@ Writes ``screenshot.png`` (the default page: the Detection tab, the camera frami
 by rank), ``screenshot_failure.png`` (the first failed attempt of up to 30 steps on piles of
 everyday/test objects, opened in the failure browser with its contacts) and, with ``--compare CKPT``, ``screenshot_compare.png``
 (the second checkpoint's grasps beside the first's) and, with ``--giga CKPT`` (GIGA's
-released giga_pile.pt), ``screenshot_giga.png`` (GIGA's grasps and its occupancy's 0.5 surface,
-VGN's grasps on the same scan in orange). The README's comparison picture uses an
+released giga_pile.pt), ``screenshot_giga.png`` (GIGA's grasps and its occupancy's 0.5 surface
+on one side view, GIGA's own setting; VGN's grasps on the same scan in orange). The README's comparison picture uses an
 earlier shipped checkpoint, c15: ``git show 5060ae0:checkpoints/vgn_ours.pt > /tmp/c15.pt``.
 
     .venv/bin/python bench/screenshot.py --giga ../shared/reference/giga/giga_pile.pt --only-giga
@@ -131,6 +131,8 @@ def giga_picture(args) -> None:
     )  # fmt: skip
     session.set_params(threshold=args.threshold)
     app.panels.detection.eps.value = args.threshold
+    session.scan(protocol="side")  # GIGA's own setting: one side view (its networks were trained on such)
+    app.panels.sensing.cameras.value = "side"
     session.set_compare("vgn")
     app.panels.detection.compare.value = "vgn"
     app.redraw()
@@ -140,6 +142,7 @@ def giga_picture(args) -> None:
         page.get_by_role("tab", name="Detection").click()
         time.sleep(2)
         page.get_by_text("at the same spot").scroll_into_view_if_needed()
+        page.mouse.move(300, 760)  # no hint over the panel
         time.sleep(2)
         page.screenshot(path=str(out / "screenshot_giga.png"))
         ctx.close()

@@ -5,6 +5,7 @@ import json
 import jsonschema
 import numpy as np
 import pytest
+from scipy import ndimage
 
 from app.session import MAX_ATTEMPTS, AppError, Session
 from app.texts import attempt_text, compare_text, outcome_text, status_text
@@ -488,7 +489,20 @@ def test_giga_beside_vgn_in_the_app(good_ckpt):
         assert c["a"] == len(s.detections) and c["b"] == len(s.detection.compare_detections) > 0
         s.set_compare("antipodal")
         assert s.detection.compare_detections.planner["planner"] == "antipodal"
+        # GIGA's own setting, one side view: its occupancy stays on the objects the 6 views saw
+        seen = s.view.grid
+        assert seen is not None
         s.set_compare(None)
+        s.scan(protocol="side")
+        assert len(s.view.extrinsics) == 1 and "one side view" in s.view.source
+        assert s.detection.detector is not None
+        occ = s.detection.detector.extra_volumes["occupancy"] > 0.5
+        objects = (seen[0] > 1e-3) & (seen[0] < 0.5)
+        objects[:, :, :8] = False  # above the table
+        assert (occ & ndimage.binary_dilation(objects)).sum() > 0.8 * occ.sum()
+        with pytest.raises(AppError, match="cameras"):
+            s.scan(protocol="above")
+        s.scan(protocol="circle")
         s.set_planner("vgn")
         assert s.checkpoint == good_ckpt and s.detections.planner["planner"] == "vgn"
     finally:

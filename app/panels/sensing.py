@@ -8,6 +8,7 @@ import numpy as np
 import viser
 
 from app.panels import set_content
+from vgn.camera import VIEW_PROTOCOLS
 
 __all__ = ["SensingPanel"]
 
@@ -15,7 +16,7 @@ NO_DEPTH = "(none)"
 
 
 class SensingPanel:
-    """``on_scan(views)``, ``on_change()`` (what is drawn changed)."""
+    """``on_scan(views, cameras)``, ``on_change()`` (what is drawn changed)."""
 
     def __init__(
         self,
@@ -23,10 +24,15 @@ class SensingPanel:
         tabs: viser.GuiTabGroupHandle,
         *,
         n_views: int,
-        on_scan: Callable[[int], None],
+        on_scan: Callable[[int, str], None],
         on_change: Callable[[], None],
     ) -> None:
         with tabs.add_tab("Sensing", viser.Icon.CAMERA):
+            self.cameras = gui.add_dropdown(
+                "Cameras", VIEW_PROTOCOLS, initial_value="circle",
+                hint="circle: the views evenly on the benchmark's circle (VGN's protocol); side: GIGA's one "
+                "side view, from -y, 30° below the horizontal (its networks were trained on such views)",
+            )  # fmt: skip
             self.n_views = gui.add_slider("Views", 1, 12, 1, n_views)
             self.btn_scan = gui.add_button("Scan", icon=viser.Icon.SCAN)
             self.show_cams = gui.add_checkbox("Show cameras", True)
@@ -38,7 +44,7 @@ class SensingPanel:
                                                hint="one of the scan's depth images: near bright, far dark, missing black")  # fmt: skip
             self.depth_image = gui.add_image(np.zeros((48, 64, 3), np.uint8), label="depth", format="jpeg")
             self.depth_image.visible = False
-        self.btn_scan.on_click(lambda _: on_scan(int(self.n_views.value)))
+        self.btn_scan.on_click(lambda _: on_scan(int(self.n_views.value), str(self.cameras.value)))
         for h in (self.show_cams, self.show_cloud, self.depth_view):
             h.on_update(lambda _: on_change())
         self.long_buttons = [self.btn_scan]
