@@ -120,3 +120,29 @@ def install_example_plugin(target: Path) -> Path:
         check=True, capture_output=True, timeout=300,
     )  # fmt: skip
     return site
+
+
+# the browser tests' helpers ------------------------------------------------------------------
+
+
+def wait_for(cond, timeout: float = 30.0, what: str = "condition") -> None:
+    """Poll ``cond`` every 0.1 s until it holds; an AssertionError names ``what`` after ``timeout`` s."""
+    import time
+
+    t = time.time()
+    while time.time() - t < timeout:
+        if cond():
+            return
+        time.sleep(0.1)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def has_node(page, name: str) -> bool:
+    """Whether the page's viser scene has a drawn node ``name``."""
+    return page.evaluate("(n) => !!(window.__viserMutable && window.__viserMutable.nodeRefFromName[n])", name)
+
+
+def choose(page, dropdown, option: str) -> None:
+    """Pick ``option`` of a viser dropdown in the page, as a user does."""
+    page.locator(f"[id='{dropdown._impl.uuid}']").click()
+    page.get_by_role("option", name=option, exact=True).click()

@@ -11,21 +11,13 @@ import time
 import jsonschema
 import numpy as np
 import pytest
+from conftest import choose, has_node, wait_for
 
 from app.draw.workspace import GIZMO_NAME
 from app.headless import CHROMIUM, open_page
 from vgn.grasp import SCHEMA_PATH
 
 pytestmark = pytest.mark.browser
-
-
-def wait_for(cond, timeout=30.0, what="condition"):
-    t = time.time()
-    while time.time() - t < timeout:
-        if cond():
-            return
-        time.sleep(0.1)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 @pytest.fixture(scope="module")
@@ -127,10 +119,6 @@ def page(app_server, pw):
     ctx.close()
 
 
-def has_node(page, name: str) -> bool:
-    return page.evaluate("(n) => !!(window.__viserMutable && window.__viserMutable.nodeRefFromName[n])", name)
-
-
 def in_scene(page, name: str) -> bool:
     """Whether the page's scene tree holds ``name`` (labels are there without a 3D object)."""
     return page.evaluate("(n) => !!window.__viserMutable && n in window.__viserMutable.nodeRefFromName", name)
@@ -190,11 +178,6 @@ def test_epsilon_slider_changes_the_grippers_drawn(page, unchanged_server):
         lambda: (session.params.threshold, session.params.floor) == (0.5, 0.5), what="ε and the floor back"
     )
     wait_for(lambda: app.grasps.grippers.count == before, what="the grippers to come back")
-
-
-def choose(page, dropdown, option: str) -> None:
-    page.locator(f"[id='{dropdown._impl.uuid}']").click()
-    page.get_by_role("option", name=option, exact=True).click()
 
 
 def test_collision_check_draws_the_rejected_grasps_faded(page, unchanged_server):

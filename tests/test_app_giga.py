@@ -7,25 +7,15 @@ from __future__ import annotations
 import os
 import shutil
 import sys
-import time
 
 import pytest
-from conftest import SHARED, SHIPPED, install_example_plugin
+from conftest import SHARED, SHIPPED, choose, has_node, install_example_plugin, wait_for
 
 from app.headless import CHROMIUM, open_page
 from vgn.planners import reload_plugins
 
 pytestmark = pytest.mark.browser
 GIGA = SHARED / "reference" / "giga" / "giga_pile.pt"
-
-
-def wait_for(cond, timeout=60.0, what="condition"):
-    t = time.time()
-    while time.time() - t < timeout:
-        if cond():
-            return
-        time.sleep(0.1)
-    raise AssertionError(f"timed out waiting for {what}")
 
 
 @pytest.fixture(scope="module")
@@ -61,15 +51,6 @@ def giga_app(tmp_path_factory):
         reload_plugins()
 
 
-def has_node(page, name: str) -> bool:
-    return page.evaluate("(n) => !!(window.__viserMutable && window.__viserMutable.nodeRefFromName[n])", name)
-
-
-def choose(page, dropdown, option: str) -> None:
-    page.locator(f"[id='{dropdown._impl.uuid}']").click()
-    page.get_by_role("option", name=option, exact=True).click()
-
-
 def test_giga_grasps_and_occupancy_in_the_page(giga_app):
     server, session, app, page = giga_app
     assert session.planner == "giga" and len(session.detections) > 0
@@ -101,7 +82,7 @@ def test_planner_dropdown_and_comparison_of_two_planners(giga_app):
     assert "top-down" in panel.compare.options
     page.get_by_role("tab", name="Detection").click()
     choose(page, panel.compare, "vgn")  # VGN on its shipped checkpoint beside GIGA
-    wait_for(lambda: session.detection.compare_detector is not None and session.busy is None, what="VGN")
+    wait_for(lambda: session.detection.compare_detector is not None and session.busy is None, 60, "VGN")
     assert len(session.detection.compare_detections) > 0
     wait_for(lambda: has_node(page, "/compare/finger_l"), what="VGN's grasps in orange")
     page.wait_for_function("() => document.body.innerText.includes('giga · giga_pile.pt')", timeout=30000)

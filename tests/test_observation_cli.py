@@ -237,3 +237,34 @@ def test_benchmark_runs_on_the_shipped_checkpoint_when_none_is_given(tmp_path, g
     assert main(argv) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["checkpoint_sha256"] == file_sha256(good_ckpt)
+
+
+def test_detect_with_another_planner(observation, tmp_path, good_ckpt):
+    """``vgn detect --planner``: the grasp file names the planner and its identity; the vgn
+    planner without --checkpoint takes the shipped one; a checkpoint another planner's is
+    refused with the file named, and nothing is written."""
+    from conftest import SHARED, SHIPPED
+
+    out = tmp_path / "anti.json"
+    assert (
+        main(["detect", "--observation", str(observation), "--planner", "antipodal", "--out", str(out)]) == 0
+    )
+    doc = json.loads(out.read_text())
+    assert doc["planner"]["planner"] == "antipodal" and doc["checkpoint_sha256"] is None and doc["grasps"]
+    out = tmp_path / "vgn.json"
+    assert main(["detect", "--observation", str(observation), "--out", str(out), "--threshold", "0.5"]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["planner"] == {
+        "planner": "vgn",
+        "checkpoint": SHIPPED.name,
+        "sha256": doc["checkpoint_sha256"],
+    }
+    giga = SHARED / "reference" / "giga" / "giga_packed.pt"
+    if giga.is_file():
+        out = tmp_path / "giga.json"
+        argv = ["detect", "--observation", str(observation), "--planner", "giga", "--out", str(out)]
+        assert main([*argv, "--checkpoint", str(giga), "--threshold", "0.5"]) == 0
+        assert json.loads(out.read_text())["planner"]["checkpoint"] == "giga_packed.pt"
+        bad = tmp_path / "bad.json"
+        assert main([*argv[:-1], str(bad), "--checkpoint", str(good_ckpt)]) == 2
+        assert not bad.exists()
