@@ -89,6 +89,8 @@ class DetectionState:
                 planner = planner_spec(name).make(path, **APP_OPTIONS.get(name, {}))
             except VGNError as exc:
                 raise AppError(f"planner {name!r}: {exc}") from None
+            except Exception as exc:  # a plugin's own error: named, and nothing changes
+                raise AppError(f"planner {name!r} could not be made: {type(exc).__name__}: {exc}") from None
             if len(self._loaded) >= _KEEP:
                 self._loaded.pop(next(iter(self._loaded)))
             self._loaded[key] = planner
@@ -99,11 +101,13 @@ class DetectionState:
         error nothing changes."""
         planner = self.load(name, checkpoint)
         path = self._checkpoint_for(name, checkpoint)
-        self.planner, self.problem = name, None
-        self.detector = Detector(planner, self.params)
+        detector = Detector(planner, self.params)
+        detections = self._run(detector, self._scan)  # before anything changes: an error leaves all as it was
+        self.planner, self.problem, self.detector = name, None, detector
         if path is not None:
             self.checkpoints[name] = path
-        self.redetect()
+        self.detections, self.selected = detections, None
+        self._detect_compare()
 
     def set_unavailable(self, name: str, problem: str) -> None:
         """Planner ``name`` chosen but unable to run (``problem`` says why): no grasps."""
@@ -126,14 +130,25 @@ class DetectionState:
         return self.detector is not None and self.detector.volumes is not None
 
     # detection --------------------------------------------------------------------------
+    def _run(self, detector: Detector | None, scan: Scan | None) -> Detections:
+        """``detector``'s detections on ``scan`` (none without either); a planner's own error
+        (a plugin's) is an :class:`AppError` naming it."""
+        if detector is None or scan is None:
+            return Detections()
+        try:
+            return detector.detect_scan(scan, rng=self._rng(), params=self.params)
+        except (AppError, VGNError):
+            raise
+        except Exception as exc:
+            name = detector.planner.name
+            raise AppError(f"planner {name!r} failed on this scan: {type(exc).__name__}: {exc}") from exc
+
     def detect(self, scan: Scan | None) -> None:
         """Detect on ``scan`` (None: no scan, no grasps); the selection is cleared."""
         self._scan = scan
         self.selected = None
-        if self.detector is None or scan is None:
-            self.detections = Detections()
-        else:
-            self.detections = self.detector.detect_scan(scan, rng=self._rng(), params=self.params)
+        self.detections = Detections()
+        self.detections = self._run(self.detector, scan)
         self._detect_compare()
 
     def redetect(self) -> None:
@@ -146,17 +161,14 @@ class DetectionState:
             self.compare_detector, self.compare_detections, self.compare_checkpoint = None, Detections(), None
             return
         planner = self.load(name, checkpoint)
+        detector = Detector(planner, self.params)
+        detections = self._run(detector, self._scan)  # an error leaves the comparison as it was
         self.compare_checkpoint = self._checkpoint_for(name, checkpoint)
-        self.compare_detector = Detector(planner, self.params)
-        self._detect_compare()
+        self.compare_detector, self.compare_detections = detector, detections
 
     def _detect_compare(self) -> None:
-        if self.compare_detector is None or self._scan is None:
-            self.compare_detections = Detections()
-            return
-        self.compare_detections = self.compare_detector.detect_scan(
-            self._scan, rng=self._rng(), params=self.params
-        )
+        self.compare_detections = Detections()
+        self.compare_detections = self._run(self.compare_detector, self._scan)
 
     def _rng(self) -> np.random.Generator:
         return np.random.default_rng(self.rng_seed)
@@ -180,7 +192,7 @@ class DetectionState:
             raise AppError(f"bad detection parameter: {exc}") from None
         self.params = params
         for d, compare in ((self.detector, False), (self.compare_detector, True)):
-            if d is None or d.prediction is None:
+            if d is None or d.prediction is None or self._scan is None:  # (no scan shown: no grasps)
                 continue
             det = d.redetect(params, rng=self._rng())
             if compare:

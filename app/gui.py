@@ -182,7 +182,11 @@ class GraspApp:
         if vi is None:
             self.notify("No grasp selected", "select a grasp (click a gripper) to slice through it")
             return
-        self.panels.detection.show_slice(vi)
+        d = s.detection.detector
+        vol = None if d is None else d.volumes
+        self.panels.detection.show_slice(
+            vi if vol is None else vol.scan_index(vi)
+        )  # (the slider: scan voxels)
         self.redraw()
 
     def _grasp_clicked(self, i: int | None) -> None:

@@ -430,10 +430,24 @@ class Session:
     # detection ----------------------------------------------------------------------------------
     def set_compare(self, planner: str | None, checkpoint: str | Path | None = None) -> None:
         """Detect on every scan with a second planner too, on ``checkpoint`` (None: the one it
-        last ran on, or its default; ``planner`` None: stop comparing); its grasps are
-        ``detection.compare_detections``, made with the same settings and seed."""
+        last ran on, or its default, else the first of :attr:`checkpoints` it loads;
+        ``planner`` None: stop comparing); its grasps are ``detection.compare_detections``,
+        made with the same settings and seed. An error leaves the comparison as it was."""
         with self.lock:
-            self.detection.set_compare(planner, checkpoint)
+            try:
+                self.detection.set_compare(planner, checkpoint)
+                return
+            except AppError as exc:
+                problem = exc
+            if planner is None or checkpoint is not None or planner not in planner_names():
+                raise problem
+            for c in self.checkpoints:
+                try:
+                    self.detection.set_compare(planner, c)
+                    return
+                except AppError:
+                    pass
+            raise problem
 
     def set_compare_checkpoint(self, path: str | Path | None) -> None:
         """Compare with the current planner on a second checkpoint (None: stop comparing)."""
@@ -446,22 +460,26 @@ class Session:
 
     def set_planner(self, name: str) -> None:
         """Plan with the registered planner ``name`` (:mod:`vgn.planners`) on the checkpoint it
-        last ran on, else its default, else the first of :attr:`checkpoints` it loads; an
-        error changes nothing."""
+        last ran on, else its default, else the first of :attr:`checkpoints` it loads. A
+        planner that needs a checkpoint none of those is is chosen with detection off, the
+        status saying so, and the next checkpoint file loaded goes to it; any other error
+        changes nothing."""
         with self.lock:
-            try:
-                self.detection.use(name)
+            if name not in planner_names():
+                raise AppError(f"unknown planner {name!r}: expected one of {planner_names()}")
+            known = name in self.detection.checkpoints or planner_spec(name).default_checkpoint is not None
+            if known or not planner_spec(name).needs_checkpoint:
+                self.detection.use(name)  # (an error names the file and changes nothing)
                 return
-            except AppError as exc:
-                problem = exc
-            if name in planner_names() and planner_spec(name).needs_checkpoint:
-                for c in self.checkpoints:
-                    try:
-                        self.detection.use(name, c)
-                        return
-                    except AppError:
-                        pass
-            raise problem
+            for c in self.checkpoints:
+                try:
+                    self.detection.use(name, c)
+                    return
+                except AppError:
+                    pass
+            self.detection.set_unavailable(
+                name, f"planner {name!r} needs a checkpoint: load its file (Detection tab, Checkpoint file)"
+            )
 
     def set_params(self, **changes: Any) -> float:
         """Change the detection parameters (:meth:`DetectionState.set_params`); returns the

@@ -54,10 +54,7 @@ def status_text(s: Session) -> str:
     with s.lock:
         lines = [f"**Start-up problem:** {p}" for p in s.problems]
         if s.detection.detector is None:
-            lines.append(
-                f"**No checkpoint loaded: detection is off** (planner {s.planner}). "
-                + (s.checkpoint_error or "")
-            )
+            lines.append(f"**Detection is off** (planner {s.planner}): " + (s.checkpoint_error or ""))
         else:
             lines.append(planner_text(s.detection.identity))
         if s.mode == "sim" and s.sim is not None:
@@ -299,7 +296,7 @@ def planner_text(identity: dict[str, Any]) -> str:
     """Who plans, in a line: the planner, its checkpoint and the checkpoint's sha256."""
     name = identity.get("planner", "?")
     if identity.get("checkpoint") is None:
-        return f"Planner {name} (no network)" if name == "antipodal" else f"Planner {name}"
+        return f"Planner {name} (no checkpoint)"
     sha = identity.get("sha256") or ""
     extra = f", {identity['resolution']}³ queries" if identity.get("resolution") else ""
     return f"Planner {name}, checkpoint `{identity['checkpoint']}` (sha256 {sha[:12]}…{extra})"

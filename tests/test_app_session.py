@@ -285,7 +285,7 @@ def test_no_checkpoint_runs_without_detection(tmp_path):
     s = Session(checkpoints=[tmp_path / "missing.pt"], n_objects=2)
     assert s.net is None and s.checkpoint_error is not None and "not found" in s.checkpoint_error
     s.new_scene(seed=1)
-    assert len(s.detections) == 0 and "No checkpoint" in status_text(s)
+    assert len(s.detections) == 0 and "Detection is off" in status_text(s)
     s.close()
 
 
@@ -310,7 +310,7 @@ def test_collision_check_and_planner_in_the_app(tmp_path):
     s = Session(scene="pile", objects="blocks", n_objects=4, seed=11)  # no checkpoint at all
     try:
         s.new_scene(seed=11)
-        assert len(s.detections) == 0 and "No checkpoint" in status_text(s)
+        assert len(s.detections) == 0 and "Detection is off" in status_text(s)
         s.set_planner("antipodal")
         assert len(s.detections) > 0 and s.detections.planner["planner"] == "antipodal"
         assert "antipodal" in status_text(s)
@@ -467,12 +467,19 @@ def test_giga_beside_vgn_in_the_app(good_ckpt):
         s.new_scene(seed=14)
         s.set_params(threshold=0.8)
         vgn_grasps = len(s.detections)
-        with pytest.raises(AppError, match="giga"):  # no GIGA checkpoint offered: nothing changes
-            s.set_planner("giga")
-        assert s.planner == "vgn" and len(s.detections) == vgn_grasps
-        s.checkpoints.append(giga)
-        s.set_planner("giga")  # the first offered file it loads
+        # no GIGA checkpoint offered: GIGA chosen, detection off, and the next file loaded is its
+        s.set_planner("giga")
+        assert s.planner == "giga" and len(s.detections) == 0 and not s.can_execute
+        assert "needs a checkpoint" in status_text(s)
+        with pytest.raises(AppError, match="vgn_ours.pt"):  # VGN's file is not GIGA's: nothing changes
+            s.set_checkpoint(good_ckpt)
+        assert s.planner == "giga" and len(s.detections) == 0
+        s.set_checkpoint(giga)
         assert s.planner == "giga" and s.checkpoint == giga and "giga_pile.pt" in status_text(s)
+        s.set_planner("vgn")  # back on its own checkpoint, and to GIGA on its
+        assert s.checkpoint == good_ckpt and len(s.detections) == vgn_grasps
+        s.set_planner("giga")
+        assert s.checkpoint == giga
         assert len(s.detections) > 0 and s.detections.planner["planner"] == "giga"
         assert s.detections.params["threshold"] == 0.8  # the same settings
         assert s.detection.detector is not None

@@ -159,7 +159,7 @@ def test_registry_errors_name_the_problem(tmp_path):
         make_planner("gpd")
     with pytest.raises(ConfigError, match="needs a checkpoint"):
         make_planner("giga")
-    with pytest.raises(ConfigError, match="no network"):
+    with pytest.raises(ConfigError, match="takes no checkpoint"):
         make_planner("antipodal", SHIPPED)
     with pytest.raises(ConfigError, match="KEY=VALUE"):
         registry_module.parse_planner_options(["resolution"])
@@ -204,3 +204,77 @@ def test_planners_do_not_branch_on_names():
 
 def test_empty_detections_have_no_planner():
     assert Detections().planner == {}
+
+
+class _Broken:
+    """A planner with bugs of the kinds a plugin may have."""
+
+    name = "broken-test"
+
+    def __init__(self, mode: str) -> None:
+        self.mode = mode
+
+    def identity(self) -> dict:
+        return {}  # (leaves its name out: the records name it anyway)
+
+    def predict(self, scan: Scan, *, rng: np.random.Generator, tta: int = 1) -> Prediction:
+        if self.mode == "raises":
+            raise RuntimeError("a bug in the plugin")
+        from vgn.geometry import Transform
+        from vgn.grasp import Grasp
+
+        return Prediction(candidates=[Grasp(Transform(), 0.05, 2.0 if self.mode == "quality" else 0.5)])
+
+
+@pytest.fixture
+def broken_planner():
+    spec = registry_module.register(
+        registry_module.PlannerSpec(
+            "broken-test", "a planner with bugs (tests)", lambda c, mode="raises": _Broken(mode)
+        )
+    )
+    yield spec
+    registry_module._BUILT_IN.pop(spec.name)
+
+
+def test_a_planners_bad_output_is_refused_and_named(broken_planner, scan):
+    with pytest.raises(ConfigError, match="broken-test.*quality outside"):
+        Detector(make_planner("broken-test", mode="quality")).detect_scan(scan)
+    det = Detector(make_planner("broken-test", mode="fine")).detect_scan(scan)
+    assert det.planner == {"planner": "broken-test"}  # named though its identity left the name out
+
+
+def test_a_failing_plugin_in_the_app_changes_nothing(broken_planner, good_ckpt):
+    from app.session import AppError, Session
+
+    s = Session(checkpoints=[good_ckpt], scene="pile", objects="blocks", n_objects=3, seed=2)
+    try:
+        s.new_scene(seed=2)
+        before = [g.pose.translation.tolist() for g in s.detections]
+        with pytest.raises(AppError, match="broken-test.*failed on this scan.*a bug in the plugin"):
+            s.set_planner("broken-test")
+        assert s.planner == "vgn" and [g.pose.translation.tolist() for g in s.detections] == before
+        with pytest.raises(AppError, match="broken-test"):
+            s.set_compare("broken-test")
+        assert s.detection.compare_detector is None
+    finally:
+        s.close()
+
+
+def test_giga_options_are_checked(scan):
+    if not (GIGA / "giga_pile.pt").is_file():
+        pytest.skip(f"GIGA's released checkpoints are not in {GIGA}")
+    for bad in ("resolution=60.0", "resolution=true", 'occupancy="no"'):
+        with pytest.raises(ConfigError, match="resolution|occupancy"):
+            registry_module.PlannerChoice(
+                planner="giga", checkpoint=str(GIGA / "giga_pile.pt"), planner_options=(bad,)
+            ).make_planner()
+    with pytest.raises(ConfigError, match="planner 'giga'.*nonsense"):
+        registry_module.PlannerChoice(
+            planner="giga", checkpoint=str(GIGA / "giga_pile.pt"), planner_options=("nonsense=1",)
+        ).make_planner()
+    fine = _planner("giga60")
+    with pytest.raises(ConfigError, match="test-time augmentation"):
+        fine.predict(scan, rng=np.random.default_rng(0), tta=4)
+    vol = fine.predict(scan, rng=np.random.default_rng(0)).volumes
+    assert vol is not None and vol.scan_index((59, 0, 30)) == (39, 0, 20)

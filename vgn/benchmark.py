@@ -90,7 +90,7 @@ class BenchmarkConfig(PlannerChoice, DetectionParams):
             protocol (its only number).
         view_protocol: where the scan looks from: ``circle`` (the VGN paper's: ``views``
             views evenly spaced on a circle at 30 degrees from the vertical) or ``side``
-            (GIGA's single side view, from the -y side at 30 degrees below the horizontal:
+            (GIGA's single side view, from the -y side, 30 degrees above the table looking down:
             vgn.camera.side_view).
         depth_noise: noise on the rendered depth: ``none`` or ``dexnet`` (the Dex-Net model of
             GIGA's benchmark, vgn.sim.noise: per image a Gamma(1000, 1/1000) factor and, on
@@ -239,8 +239,14 @@ def run_round(
         payload = None
         if cfg.save_attempts:
             payload = AttemptPayload(fused.grid, np.stack([v.as_matrix() for v in views]), det, executed=0)
+        t_ms = (
+            det.timings_ms
+        )  # planning: the planner's network and fusion of its own, and the post-processing
         planning = (
-            det.timings_ms["network"] + det.timings_ms["postprocess"] + det.timings_ms.get("collision", 0.0)
+            t_ms["network"]
+            + t_ms.get("integration_fine", 0.0)
+            + t_ms["postprocess"]
+            + t_ms.get("collision", 0.0)
         )
         timings = {
             "render": t_render * 1000,

@@ -122,7 +122,7 @@ def circle_views(
 
 def side_view(size: float, *, theta: float = np.pi / 3, radius_factor: float = 2.0) -> Transform:
     """GIGA's single side view (its ``sideview`` option): one camera at polar angle ``theta``
-    (60 degrees from +z, so 30 degrees below the horizontal), radius ``radius_factor * size``,
+    (60 degrees from +z: 30 degrees above the horizontal, looking down), radius ``radius_factor * size``,
     azimuth -90 degrees (on the -y side of the workspace), looking at ``(size/2, size/2,
     size/3)``. For the 0.3 m workspace the camera is at (0.15, -0.37, 0.40)."""
     center = np.array([size / 2, size / 2, size / 3])

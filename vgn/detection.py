@@ -113,8 +113,9 @@ class DetectionParams:
         surface_threshold: the surface mask's level (:func:`surface_mask`): grasps lie in
             voxels whose TSDF is above it, and within two voxels of them (0.5 in VGN's
             release, 0.1 in GIGA's).
-        min_height: grasps lower than this in the workspace (m) are dropped (0 = none; GIGA's
-            release drops those below 0.055 m, the table top being at 0.05).
+        min_height: grasps in the voxels below ``int(min_height / voxel)`` are dropped, as
+            GIGA's release counts them (0 = none; GIGA's 0.055 m drops z < 0.0525 m on the 40³
+            grid, the table top being at 0.05).
     """
 
     threshold: float = 0.9
@@ -212,6 +213,11 @@ class NetworkVolumes:
         """Prediction voxels per scan voxel (1 for VGN, 1.5 for GIGA's 60³)."""
         return self.quality.shape[0] / self.grid.shape[-1]
 
+    def scan_index(self, voxel: tuple[int, int, int]) -> tuple[int, int, int]:
+        """The scan grid's voxel nearest to prediction voxel ``voxel``."""
+        n = self.grid.shape[-1] - 1
+        return tuple(int(min(max(round(v / self.scale), 0), n)) for v in voxel)  # type: ignore[return-value]
+
 
 def surface_mask(
     grid: np.ndarray, threshold: float = 0.5, *, shape: tuple[int, ...] | None = None
@@ -224,7 +230,7 @@ def surface_mask(
     inside = (g > 1e-3) & (g < threshold)
     mask = ndimage.binary_dilation(outside, iterations=2, mask=~inside)
     if shape is not None and tuple(shape) != mask.shape:
-        idx = [np.minimum((np.arange(m) * mask.shape[a] / m).astype(int), mask.shape[a] - 1)
+        idx = [np.minimum(np.rint(np.arange(m) * mask.shape[a] / m).astype(int), mask.shape[a] - 1)
                for a, m in enumerate(shape)]  # fmt: skip
         mask = mask[np.ix_(*idx)]
     return mask
@@ -334,6 +340,20 @@ def order_grasps(
     return grasps
 
 
+def _check_candidates(grasps: list[Grasp], name: str) -> None:
+    """A planner's candidate grasps as the records need them: finite poses, qualities in
+    [0, 1], widths within the hand's opening; a :class:`ConfigError` names the planner."""
+    from vgn.hands import MAX_OPENING_WIDTH
+
+    for i, g in enumerate(grasps):
+        ok = np.all(np.isfinite(g.pose.translation)) and np.all(np.isfinite(g.pose.rotation.as_quat()))
+        if not ok or not 0.0 <= g.quality <= 1.0 or not 0.0 < g.width <= MAX_OPENING_WIDTH + 1e-9:
+            raise ConfigError(
+                f"planner {name!r} gave candidate {i} with a pose that is not finite, a quality outside "
+                f"[0, 1] or a width outside (0, {MAX_OPENING_WIDTH}] m (quality {g.quality}, width {g.width})"
+            )
+
+
 def _as_planner(planner: Any, fast: bool | None) -> GraspPlanner:
     """A :class:`GraspPlanner`; a bare :class:`vgn.network.ConvNet` is taken as VGN on it."""
     if isinstance(planner, GraspPlanner):
@@ -431,12 +451,13 @@ class Detector:
     ) -> Detections:
         """Run the planner on ``scan`` and post-process; ``rng`` drives the planner's draws and
         the random strategy (a fresh generator if None)."""
-        if params is not None:
-            self.params = params
+        params = params or self.params
         rng = rng if rng is not None else np.random.default_rng()
-        self._scan = scan
+        prediction = self.planner.predict(scan, rng=rng, tta=params.tta)  # (an error changes nothing)
+        if prediction.candidates is not None:
+            _check_candidates(prediction.candidates, self.planner.name)
+        self.params, self._scan, self.prediction = params, scan, prediction
         self.integration_ms = float(scan.fused.integration_ms)
-        self.prediction = self.planner.predict(scan, rng=rng, tta=self.params.tta)
         return self.redetect(rng=rng)
 
     def redetect(
@@ -523,7 +544,8 @@ class Detector:
         assert self.prediction is not None
         timings = {"integration": self.integration_ms, "network": 0.0, **timings}
         params = params | {"precision": self.prediction.precision}
-        return Detections(grasps, timings, params, rejected, planner=self.planner.identity())
+        identity = {"planner": self.planner.name, **self.planner.identity()}
+        return Detections(grasps, timings, params, rejected, planner=identity)
 
     def _scan_grid(self) -> np.ndarray:
         assert self._scan is not None

@@ -31,7 +31,7 @@ class SensingPanel:
             self.cameras = gui.add_dropdown(
                 "Cameras", VIEW_PROTOCOLS, initial_value="circle",
                 hint="circle: the views evenly on the benchmark's circle (VGN's protocol); side: GIGA's one "
-                "side view, from -y, 30° below the horizontal (its networks were trained on such views)",
+                "side view, from -y, 30° above the table looking down (its networks were trained on such views)",
             )  # fmt: skip
             self.n_views = gui.add_slider("Views", 1, 12, 1, n_views)
             self.btn_scan = gui.add_button("Scan", icon=viser.Icon.SCAN)

@@ -11,9 +11,9 @@ their camera when there are some) and returns a :class:`Prediction`, one of two 
   adaptive threshold) turns them into grasps, the same for every planner of this kind, and
   the app's ε and σ sliders redo only that part.
 - **candidates**: grasps already chosen and scored (quality in [0, 1], best first), as a
-  geometric planner gives them. The shared part orders them by the strategy (when it is not
-  ``random``), runs the collision check unless the planner has tested its grasps' clearance
-  itself (``checked``), and keeps ``top_k``.
+  geometric planner gives them. The shared part keeps the planner's order (re-ordered only by
+  the ``highest`` strategy), runs the collision check unless the planner has tested its
+  grasps' clearance itself (``checked``), and keeps ``top_k``.
 
 Besides grasps a prediction may hold other volumes it can show (``extra``, e.g. GIGA's
 occupancy probability), its timings (ms) and its arithmetic (``precision``).
@@ -78,7 +78,7 @@ class Prediction:
     on the grid of ``volumes`` or, without volumes, on the scan's grid), its timings (ms; a
     ``network`` entry is shown as the network's time), its arithmetic, and for candidates
     whether the planner already tested their clearance (``checked``: the shared collision check
-    then only annotates nothing and leaves them as they are)."""
+    is then not run on them)."""
 
     volumes: NetworkVolumes | None = None
     candidates: list[Grasp] | None = None
@@ -100,7 +100,8 @@ class GraspPlanner(Protocol):
     what the records say about it (a grasp file's and an attempt's ``planner``): at least
     ``{"planner": name}``, and for a network its checkpoint's file name and sha256 and the
     settings that change its output. :meth:`predict` must not keep state that changes later
-    predictions: the same scan and ``rng`` give the same prediction."""
+    predictions: the same scan and ``rng`` give the same prediction. The app may call it from
+    two threads at once (a detection and a clutter-removal run) on one planner object."""
 
     name: str
 

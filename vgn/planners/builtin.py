@@ -12,8 +12,10 @@ from vgn.planners.registry import PlannerSpec, register
 
 __all__ = ["GIGA_ORIGINAL"]
 
-#: GIGA's release's post-processing (its detection_implicit.py, as its clutter benchmark calls
-#: it: out_th 0.1, best, force_detection): the surface mask at TSDF 0.1, sigma 1 voxel, widths
+#: GIGA's release's post-processing on its 40³ query grid (its detection_implicit.py, as its
+#: clutter benchmark calls it: out_th 0.1, best, force_detection; on 60³ its release keeps sigma,
+#: NMS and a 4-voxel side bound in 5 mm voxels, where these settings, in scan voxels, give
+#: sigma 1.5, NMS 6 and a 3-voxel border): the surface mask at TSDF 0.1, sigma 1 voxel, widths
 #: 0.033-0.233 of the cube's side (1.32-9.32 voxels), 0.02 m of the sides (2 voxels) and what
 #: lies below 0.055 m dropped, threshold 0.9, NMS 4, the best grasp first, and when none
 #: reaches 0.9 the best one at or above 0.5; no collision check
@@ -45,10 +47,6 @@ def _giga(checkpoint: Path | None, **options: Any):
 def _antipodal(checkpoint: Path | None, **options: Any):
     from vgn.antipodal import AntipodalParams, AntipodalPlanner
 
-    if checkpoint is not None:
-        from vgn.errors import ConfigError
-
-        raise ConfigError(f"the antipodal planner has no network: leave out --checkpoint ({checkpoint})")
     return AntipodalPlanner(AntipodalParams(**options))
 
 

@@ -83,8 +83,12 @@ class GIGAPlanner:
     def __init__(
         self, net: GIGANet, *, checkpoint: Path, sha256: str, resolution: int = 40, occupancy: bool = False
     ) -> None:
-        if resolution not in RESOLUTIONS:
-            raise ConfigError(f"GIGA's query grid must be one of {RESOLUTIONS}, got {resolution}")
+        if isinstance(resolution, bool) or not isinstance(resolution, int) or resolution not in RESOLUTIONS:
+            raise ConfigError(
+                f"GIGA's query grid (resolution) must be one of {RESOLUTIONS}, got {resolution!r}"
+            )
+        if not isinstance(occupancy, bool):
+            raise ConfigError(f"GIGA's occupancy option must be true or false, got {occupancy!r}")
         self.net = net
         self.checkpoint = Path(checkpoint)
         self.sha256 = sha256
@@ -102,6 +106,11 @@ class GIGAPlanner:
 
     def predict(self, scan: Scan, *, rng: np.random.Generator, tta: int = 1) -> Prediction:
         fused = scan.fused
+        if tta > 1 and self.resolution != fused.grid.shape[-1]:
+            # the grid and the queries turn about centres 1.25 mm apart: the passes would not align
+            raise ConfigError(
+                f"test-time augmentation needs GIGA's {fused.grid.shape[-1]}³ query grid, not {self.resolution}³"
+            )
         vol = predict(self._query, fused.grid, fused.voxel_size, tta=tta)
         timings = {"network": vol.network_ms}
         if self.resolution != fused.grid.shape[-1] and scan.depth is not None:

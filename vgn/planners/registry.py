@@ -15,7 +15,9 @@ work.
 
 from __future__ import annotations
 
+import inspect
 import json
+import re
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -71,8 +73,7 @@ class PlannerSpec:
     source: str = "built-in"
 
     def __post_init__(self) -> None:
-        ok = self.name and all(c.isalnum() and not c.isupper() or c in "-_" for c in self.name)
-        if not ok:
+        if not re.fullmatch(r"[a-z0-9][a-z0-9_-]*", self.name or ""):
             raise ConfigError(
                 f"a planner's name must be lower case letters, digits, - or _: got {self.name!r}"
             )
@@ -83,6 +84,10 @@ class PlannerSpec:
             checkpoint = self.default_checkpoint()
         if self.needs_checkpoint and checkpoint is None:
             raise ConfigError(f"planner {self.name!r} needs a checkpoint: give --checkpoint FILE")
+        if not self.needs_checkpoint and checkpoint is not None:
+            raise ConfigError(
+                f"planner {self.name!r} takes no checkpoint: leave out --checkpoint ({checkpoint})"
+            )
         return self.factory(None if checkpoint is None else Path(checkpoint), **options)
 
 
@@ -103,7 +108,12 @@ def _load_plugins() -> dict[str, PlannerSpec]:
         return _PLUGINS
     _builtins()
     found: dict[str, PlannerSpec] = {}
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
+    try:
+        eps = list(entry_points(group=ENTRY_POINT_GROUP))
+    except Exception as exc:  # a broken installation's metadata must not break the built-in planners
+        _PROBLEMS.append(f"the installed packages' entry points could not be read: {exc}")
+        eps = []
+    for ep in eps:
         where = f"entry point {ep.name!r} ({ep.value}) of group {ENTRY_POINT_GROUP}"
         try:
             obj = ep.load()
@@ -185,8 +195,9 @@ class PlannerChoice:
 
     Attributes:
         planner: who plans the grasps, by its registered name (vgn.planners: vgn, giga,
-            antipodal, and those installed packages add); a planner of candidate grasps
-            (antipodal) is given only the strategy, top_k and the collision settings.
+            antipodal, and those installed packages add); of the detection settings a planner
+            of candidate grasps is given only the order (strategy highest), top_k and, where it
+            did not test its grasps' clearance itself (antipodal does), the collision check.
         checkpoint: the planner's network checkpoint (vgn: ours or the original release's,
             left out the shipped checkpoints/vgn_ours.pt; giga: a released giga_pile.pt or
             giga_packed.pt); none for the antipodal planner.
@@ -209,8 +220,20 @@ class PlannerChoice:
             post()
 
     def make_planner(self) -> GraspPlanner:
-        """The chosen planner on its checkpoint, with its options."""
+        """The chosen planner on its checkpoint, with its options (one it does not take is
+        named with those it does)."""
+        options = parse_planner_options(self.planner_options)
+        spec = planner_spec(self.planner)
+        params = inspect.signature(spec.factory).parameters
+        takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
+        if not takes_any:
+            unknown = sorted(set(options) - set(params))
+            if unknown:
+                raise ConfigError(f"planner {self.planner!r} takes no option {unknown[0]!r} (it takes: "
+                                  f"{', '.join(p for p in params if p != 'checkpoint') or 'none'})")  # fmt: skip
         try:
-            return make_planner(self.planner, self.checkpoint, **parse_planner_options(self.planner_options))
-        except TypeError as exc:  # an option the planner does not take
+            return spec.make(self.checkpoint, **options)
+        except TypeError as exc:  # an option its factory passes on to the planner, which does not take it
+            if "argument" not in str(exc):
+                raise
             raise ConfigError(f"planner {self.planner!r}: {exc}") from None

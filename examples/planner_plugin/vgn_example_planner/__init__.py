@@ -52,9 +52,7 @@ class TopDownPlanner:
         return Prediction(candidates=grasps)
 
 
-def _make(checkpoint, **options):
-    if checkpoint is not None:
-        raise ValueError("the top-down planner has no checkpoint")
+def _make(checkpoint, **options):  # (no checkpoint: the registry refuses one)
     return TopDownPlanner(**options)
 
 
