@@ -437,6 +437,14 @@ def run_benchmark(cfg: BenchmarkConfig, *, print_table: bool = True) -> dict[str
     return summary
 
 
+def _planner_words(identity: dict) -> str:
+    """A run's planner in a few words: its name, checkpoint file and sha256's start."""
+    words = str(identity.get("planner", "?"))
+    if identity.get("checkpoint"):
+        words += f" on {identity['checkpoint']} (sha256 {str(identity.get('sha256') or '')[:12]})"
+    return words
+
+
 def format_summary(s: dict) -> str:
     c = s.get("config") or {}
     sensing = []
@@ -447,9 +455,10 @@ def format_summary(s: dict) -> str:
     lines = [
         f"clutter removal: {c.get('scene')} / {c.get('objects')}, {s['rounds']} rounds, seed {c.get('seed')}"
         + "".join(f", {x}" for x in sensing),
+        "  planner           " + _planner_words(s.get("planner") or {"planner": c.get("planner", "vgn")}),
         f"  success rate      {s['success_rate']:6.1f} %  ({s['successes']}/{s['attempts']})",
         f"  percent cleared   {s['percent_cleared']:6.1f} %  ({s['objects_removed']}/{s['objects_placed']})",
-        f"  planning time     {s['planning_time_ms']:6.1f} ms (network + post-processing, mean)",
+        f"  planning time     {s['planning_time_ms']:6.1f} ms (network + post-processing + collision check, mean)",
         f"  integration time  {s['integration_time_ms']:6.1f} ms (mean)",
         "  outcomes          " + ", ".join(f"{k} {v}" for k, v in s["outcomes"].items()),
         "  rounds ended      "
