@@ -19,7 +19,7 @@ from app.errors import AppError
 from vgn.detection import DetectionParams, Detector
 from vgn.errors import VGNError
 from vgn.grasp import Detections, Grasp, match_grasps
-from vgn.planners import GraspPlanner, Scan, planner_spec
+from vgn.planners import GraspPlanner, Scan, identity_of, planner_spec
 
 __all__ = ["DetectionState", "APP_OPTIONS", "planner_label"]
 
@@ -66,23 +66,23 @@ class DetectionState:
     # planners ---------------------------------------------------------------------------
     def _checkpoint_for(self, name: str, checkpoint: str | Path | None) -> Path | None:
         """The file planner ``name`` runs on: ``checkpoint``, else the one it last ran on,
-        else its default (None: it needs none)."""
+        else its default (:meth:`vgn.planners.PlannerSpec.checkpoint_for`); None for a
+        planner that takes none (a file picked in the page is then left aside)."""
         try:
             spec = planner_spec(name)
         except VGNError as exc:
             raise AppError(str(exc)) from None
-        path = Path(checkpoint) if checkpoint is not None else self.checkpoints.get(name)
-        if path is None and spec.default_checkpoint is not None:
-            path = spec.default_checkpoint()
-        if spec.needs_checkpoint and path is None:
-            raise AppError(f"planner {name!r} needs a checkpoint: load its file (Checkpoint file)")
-        return path if spec.needs_checkpoint else None
+        if not spec.needs_checkpoint:
+            return None
+        try:
+            return spec.checkpoint_for(checkpoint if checkpoint is not None else self.checkpoints.get(name))
+        except VGNError:
+            raise AppError(f"planner {name!r} needs a checkpoint: load its file (Checkpoint file)") from None
 
-    def load(self, name: str, checkpoint: str | Path | None = None) -> GraspPlanner:
-        """Planner ``name`` on ``checkpoint`` (:meth:`_checkpoint_for`); loaded once and kept.
-        An :class:`AppError` names the problem (an unknown planner, a missing checkpoint, a
-        file that is not this planner's)."""
-        path = self._checkpoint_for(name, checkpoint)
+    def _load(self, name: str, path: Path | None) -> GraspPlanner:
+        """Planner ``name`` on ``path`` (:meth:`_checkpoint_for`), loaded once and kept; an
+        :class:`AppError` names the problem (a file that is not this planner's, a plugin's
+        own error)."""
         key = (name, None if path is None else path.resolve())
         if key not in self._loaded:
             try:
@@ -97,11 +97,10 @@ class DetectionState:
         return self._loaded[key]
 
     def use(self, name: str, checkpoint: str | Path | None = None) -> None:
-        """Plan with ``name`` on ``checkpoint`` (see :meth:`load`) and detect again; on an
-        error nothing changes."""
-        planner = self.load(name, checkpoint)
+        """Plan with ``name`` on ``checkpoint`` (:meth:`_checkpoint_for`) and detect again; on
+        an error nothing changes."""
         path = self._checkpoint_for(name, checkpoint)
-        detector = Detector(planner, self.params)
+        detector = Detector(self._load(name, path), self.params)
         detections = self._run(detector, self._scan)  # before anything changes: an error leaves all as it was
         self.planner, self.problem, self.detector = name, None, detector
         if path is not None:
@@ -117,7 +116,7 @@ class DetectionState:
     @property
     def identity(self) -> dict[str, Any]:
         """The current planner's identity (:meth:`vgn.planners.GraspPlanner.identity`)."""
-        return {"planner": self.planner} if self.detector is None else self.detector.planner.identity()
+        return {"planner": self.planner} if self.detector is None else identity_of(self.detector.planner)
 
     @property
     def checkpoint(self) -> Path | None:
@@ -147,7 +146,7 @@ class DetectionState:
         """Detect on ``scan`` (None: no scan, no grasps); the selection is cleared."""
         self._scan = scan
         self.selected = None
-        self.detections = Detections()
+        self.detections = Detections()  # (should the planner fail, no grasps of an earlier scan stay)
         self.detections = self._run(self.detector, scan)
         self._detect_compare()
 
@@ -160,11 +159,10 @@ class DetectionState:
         if name is None:
             self.compare_detector, self.compare_detections, self.compare_checkpoint = None, Detections(), None
             return
-        planner = self.load(name, checkpoint)
-        detector = Detector(planner, self.params)
+        path = self._checkpoint_for(name, checkpoint)
+        detector = Detector(self._load(name, path), self.params)
         detections = self._run(detector, self._scan)  # an error leaves the comparison as it was
-        self.compare_checkpoint = self._checkpoint_for(name, checkpoint)
-        self.compare_detector, self.compare_detections = detector, detections
+        self.compare_checkpoint, self.compare_detector, self.compare_detections = path, detector, detections
 
     def _detect_compare(self) -> None:
         self.compare_detections = Detections()

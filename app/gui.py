@@ -60,7 +60,7 @@ from app.texts import (
 from app.views import colorbar_html, depth_picture
 from app.worker import Worker
 from vgn.benchmark import ROUND_ENDS
-from vgn.planners import planner_names
+from vgn.planners import identity_of, planner_names
 from vgn.sim.execution import ExecutionResult
 from vgn.sim.objects import REGISTRY
 
@@ -355,7 +355,7 @@ class GraspApp:
             set_content(panel.compare_info, "")
         else:
             name_a = planner_label(s.detection.identity)
-            name_b = planner_label(cdet.planner.identity())
+            name_b = planner_label(identity_of(cdet.planner))
             set_content(panel.compare_info, checkpoints_text(name_a, name_b, s.detection.comparison()))
         scene = GraspScene(
             s.detections, s.explained, s.selected, None if cdet is None else s.detection.compare_detections,

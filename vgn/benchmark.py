@@ -42,7 +42,7 @@ from vgn.camera import ViewProtocol, scan_view_count
 from vgn.detection import DetectionParams, Detector
 from vgn.errors import ConfigError
 from vgn.files import write_atomic
-from vgn.planners import Scan
+from vgn.planners import Scan, identity_of
 from vgn.planners.registry import PlannerChoice
 from vgn.replay import execute_recorded
 from vgn.sim.execution import FAILURE_REASONS, Outcome
@@ -377,7 +377,7 @@ def summarize(rounds: list[RoundRecord], cfg: BenchmarkConfig | None = None) -> 
 
 def run_benchmark(cfg: BenchmarkConfig, *, print_table: bool = True) -> dict[str, Any]:
     """Run the benchmark and write its output directory; returns the summary."""
-    identity = cfg.make_planner().identity()  # fail early, with the file named, on a bad checkpoint
+    identity = identity_of(cfg.make_planner())  # fail early, with the file named, on a bad checkpoint
     get_object_set(cfg.objects)  # and on an unknown object set, before anything is created
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)

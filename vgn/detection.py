@@ -24,7 +24,7 @@ from vgn.collision import check_grasps, held_depths, occupied_points
 from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
 from vgn.grasp import Detections, Grasp, point3
-from vgn.planners.base import GraspPlanner, Prediction, Scan
+from vgn.planners.base import GraspPlanner, Prediction, Scan, identity_of
 
 if TYPE_CHECKING:
     from vgn.tsdf import FusedGrid
@@ -544,8 +544,7 @@ class Detector:
         assert self.prediction is not None
         timings = {"integration": self.integration_ms, "network": 0.0, **timings}
         params = params | {"precision": self.prediction.precision}
-        identity = {"planner": self.planner.name, **self.planner.identity()}
-        return Detections(grasps, timings, params, rejected, planner=identity)
+        return Detections(grasps, timings, params, rejected, planner=identity_of(self.planner))
 
     def _scan_grid(self) -> np.ndarray:
         assert self._scan is not None

@@ -2,7 +2,7 @@
 (:mod:`vgn.planners.registry`): the built-in ``vgn``, ``giga`` and ``antipodal``, and those an
 installed package adds through the entry point group ``vgn_inspect.planners``."""
 
-from vgn.planners.base import GraspPlanner, Prediction, Scan
+from vgn.planners.base import GraspPlanner, Prediction, Scan, identity_of
 from vgn.planners.registry import (
     ENTRY_POINT_GROUP,
     PlannerSpec,
@@ -18,6 +18,7 @@ __all__ = [
     "GraspPlanner",
     "Prediction",
     "Scan",
+    "identity_of",
     "ENTRY_POINT_GROUP",
     "PlannerSpec",
     "make_planner",

@@ -38,7 +38,7 @@ if TYPE_CHECKING:
     from vgn.grasp import Grasp
     from vgn.tsdf import FusedGrid
 
-__all__ = ["Scan", "Prediction", "GraspPlanner"]
+__all__ = ["Scan", "Prediction", "GraspPlanner", "identity_of"]
 
 
 @dataclass(frozen=True)
@@ -108,3 +108,9 @@ class GraspPlanner(Protocol):
     def identity(self) -> dict[str, Any]: ...
 
     def predict(self, scan: Scan, *, rng: np.random.Generator, tta: int = 1) -> Prediction: ...
+
+
+def identity_of(planner: GraspPlanner) -> dict[str, Any]:
+    """What the records say about ``planner``: its :meth:`~GraspPlanner.identity`, named by
+    its ``name`` whatever the identity says."""
+    return {"planner": planner.name, **planner.identity()}

@@ -78,8 +78,9 @@ class PlannerSpec:
                 f"a planner's name must be lower case letters, digits, - or _: got {self.name!r}"
             )
 
-    def make(self, checkpoint: str | Path | None = None, **options: Any) -> GraspPlanner:
-        """The planner, on ``checkpoint`` (or its default)."""
+    def checkpoint_for(self, checkpoint: str | Path | None = None) -> Path | None:
+        """The file it runs on: ``checkpoint``, else its default (None: it takes none); a
+        :class:`ConfigError` where it needs one and has none, or takes none and is given one."""
         if checkpoint is None and self.default_checkpoint is not None:
             checkpoint = self.default_checkpoint()
         if self.needs_checkpoint and checkpoint is None:
@@ -88,7 +89,11 @@ class PlannerSpec:
             raise ConfigError(
                 f"planner {self.name!r} takes no checkpoint: leave out --checkpoint ({checkpoint})"
             )
-        return self.factory(None if checkpoint is None else Path(checkpoint), **options)
+        return None if checkpoint is None else Path(checkpoint)
+
+    def make(self, checkpoint: str | Path | None = None, **options: Any) -> GraspPlanner:
+        """The planner, on ``checkpoint`` (or its default: :meth:`checkpoint_for`)."""
+        return self.factory(self.checkpoint_for(checkpoint), **options)
 
 
 _BUILT_IN: dict[str, PlannerSpec] = {}
