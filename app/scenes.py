@@ -19,6 +19,7 @@ import numpy as np
 
 from app.errors import AppError
 from vgn.camera import CameraIntrinsic, ViewProtocol, scan_views
+from vgn.errors import WorkspaceError
 from vgn.formats import ReadOptions, read_recording
 from vgn.geometry import Transform
 from vgn.observation import Observation, ObservationError
@@ -27,7 +28,7 @@ from vgn.sim.objects import ObjectSetError, get_object_set
 from vgn.sim.scene import SCENE_KINDS, ClutterSim, SceneKind
 from vgn.sim.scene_file import SceneError, validate_scene
 from vgn.tsdf import FusedGrid, fuse_grid, fuse_surface
-from vgn.workspace import WorkspaceError, auto_workspace, observation_in_workspace
+from vgn.workspace import auto_workspace, observation_in_workspace
 
 __all__ = [
     "View",

@@ -14,6 +14,7 @@ import pytest
 from PIL import Image
 
 from vgn.cli import main
+from vgn.errors import WorkspaceError
 from vgn.formats import ReadOptions, read_recording, recording_format
 from vgn.formats.folder import write_folder
 from vgn.formats.nerfstudio import write_transforms
@@ -22,7 +23,7 @@ from vgn.grasp import load_grasps
 from vgn.observation import Observation, ObservationError, load_observation
 from vgn.sim.noise import apply_depth_noise
 from vgn.sim.scene import TABLE_HEIGHT, ClutterSim
-from vgn.workspace import WorkspaceError, auto_workspace, base_points, parse_workspace, place_on_table
+from vgn.workspace import auto_workspace, base_points, parse_workspace, place_on_table
 
 #: where the simulated workspace lies in the fixtures' base frame: raised 0.73 m, 0.6 m out,
 #: turned 37 deg and tilted a few degrees (a camera's "base" is rarely level with the table)

@@ -10,7 +10,7 @@ earlier plain ``ValueError`` still catches them.
 
 from __future__ import annotations
 
-__all__ = ["VGNError", "ConfigError"]
+__all__ = ["VGNError", "ConfigError", "WorkspaceError"]
 
 
 class VGNError(ValueError):
@@ -20,3 +20,8 @@ class VGNError(ValueError):
 class ConfigError(VGNError):
     """A configuration value that is unknown or out of range (a command-line option, a
     detection parameter, an object count)."""
+
+
+class WorkspaceError(VGNError):
+    """A workspace placement or a pose that cannot be used (not a rigid transform, no table
+    seen); the message names it and the problem."""

@@ -17,7 +17,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.spatial.transform import Rotation
 
-__all__ = ["Transform", "Rotation", "xyzw_to_wxyz", "wxyz_to_xyzw"]
+from vgn.errors import WorkspaceError
+
+__all__ = ["Transform", "Rotation", "rigid", "xyzw_to_wxyz", "wxyz_to_xyzw"]
+
+#: how far a matrix may be from rigid (orthonormal rotation, determinant +1, last row 0 0 0 1)
+RIGID_TOLERANCE = 1e-6
 
 
 def xyzw_to_wxyz(q: np.ndarray) -> np.ndarray:
@@ -133,3 +138,18 @@ class Transform:
         q = np.round(self.rotation.as_quat(), 4).tolist()
         t = np.round(self.translation, 4).tolist()
         return f"Transform(xyzw={q}, t={t})"
+
+
+def rigid(m: np.ndarray, where: str, tolerance: float = RIGID_TOLERANCE) -> Transform:
+    """The transform of a 4x4 matrix that is rigid to ``tolerance`` (else :class:`WorkspaceError`
+    naming ``where``); the rotation is made exactly orthonormal (the nearest rotation)."""
+    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+        raise WorkspaceError(f"{where}: expected a 4x4 matrix of finite numbers, got shape {m.shape}")
+    R = m[:3, :3]
+    if (
+        np.abs(R @ R.T - np.eye(3)).max() > tolerance
+        or abs(np.linalg.det(R) - 1.0) > tolerance
+        or np.abs(m[3] - [0, 0, 0, 1]).max() > tolerance
+    ):
+        raise WorkspaceError(f"{where}: not a rigid transform (a rotation, a translation and 0 0 0 1 below)")
+    return Transform.from_matrix(m)

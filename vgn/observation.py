@@ -25,9 +25,9 @@ import numpy as np
 
 from vgn.camera import CameraIntrinsic
 from vgn.detection import DetectionParams, Detector
-from vgn.errors import VGNError
+from vgn.errors import VGNError, WorkspaceError
 from vgn.files import write_atomic
-from vgn.geometry import Transform
+from vgn.geometry import Transform, rigid
 from vgn.grasp import Detections
 from vgn.planners.base import Scan
 from vgn.planners.registry import PlannerChoice
@@ -184,8 +184,6 @@ def read_npz(path: Path) -> Observation:
                 raise ObservationError(f"{src}: bad intrinsic ({exc})") from None
             size = float(z["size"]) if "size" in z.files else 0.3
             if "T_base_workspace" in z.files:
-                from vgn.workspace import WorkspaceError, rigid
-
                 try:
                     T_base_workspace = rigid(
                         np.asarray(z["T_base_workspace"], np.float64), f"{src}: T_base_workspace"

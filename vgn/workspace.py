@@ -21,14 +21,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from vgn.errors import VGNError
-from vgn.geometry import Rotation, Transform
+from vgn.errors import WorkspaceError
+from vgn.geometry import Rotation, Transform, rigid
 
 if TYPE_CHECKING:
     from vgn.observation import Observation
 
 __all__ = [
-    "WorkspaceError",
+    "TABLE_HEIGHT",
     "parse_workspace",
     "observation_in_workspace",
     "base_points",
@@ -38,12 +38,9 @@ __all__ = [
     "pose_dict",
 ]
 
-#: how far a matrix may be from rigid (orthonormal rotation, determinant +1, last row 0 0 0 1)
-RIGID_TOLERANCE = 1e-6
-
-
-class WorkspaceError(VGNError):
-    """A workspace placement that cannot be used; the message names it and the problem."""
+#: the table's height (m) in the workspace frame: where the simulator lays it and the network
+#: was trained to see it
+TABLE_HEIGHT = 0.05
 
 
 def parse_workspace(spec: str) -> Transform:
@@ -68,21 +65,6 @@ def parse_workspace(spec: str) -> Transform:
     except (OSError, UnicodeDecodeError, ValueError, TypeError) as exc:
         raise WorkspaceError(f"{path}: not a JSON 4x4 matrix ({exc})") from None
     return rigid(m, str(path))
-
-
-def rigid(m: np.ndarray, where: str, tolerance: float = RIGID_TOLERANCE) -> Transform:
-    """The transform of a 4x4 matrix that is rigid to ``tolerance`` (else :class:`WorkspaceError`
-    naming ``where``); the rotation is made exactly orthonormal (the nearest rotation)."""
-    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
-        raise WorkspaceError(f"{where}: expected a 4x4 matrix of finite numbers, got shape {m.shape}")
-    R = m[:3, :3]
-    if (
-        np.abs(R @ R.T - np.eye(3)).max() > tolerance
-        or abs(np.linalg.det(R) - 1.0) > tolerance
-        or np.abs(m[3] - [0, 0, 0, 1]).max() > tolerance
-    ):
-        raise WorkspaceError(f"{where}: not a rigid transform (a rotation, a translation and 0 0 0 1 below)")
-    return Transform.from_matrix(m)
 
 
 def observation_in_workspace(obs: Observation, T_base_workspace: Transform) -> Observation:
@@ -178,8 +160,6 @@ def auto_workspace(obs: Observation, *, table_height: float | None = None, seed:
     workspace frame (default: the simulator's, 0.05 m, where the network was trained to see
     it). Raises :class:`WorkspaceError` when no table or no object is seen."""
     if table_height is None:
-        from vgn.sim.scene import TABLE_HEIGHT
-
         table_height = TABLE_HEIGHT
     src = obs.source or "observation"
     views = view_points(obs)

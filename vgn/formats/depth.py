@@ -18,9 +18,9 @@ from typing import Any
 import numpy as np
 
 from vgn.camera import CameraIntrinsic
-from vgn.geometry import Transform
+from vgn.errors import WorkspaceError
+from vgn.geometry import Transform, rigid
 from vgn.observation import ObservationError
-from vgn.workspace import WorkspaceError, rigid
 
 __all__ = [
     "MAX_DEPTH",

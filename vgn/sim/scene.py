@@ -32,13 +32,13 @@ from vgn.sim.scene_file import (
     write_scene_file,
 )
 from vgn.sim.world import Camera, Renderer, World, renderer_choice
+from vgn.workspace import TABLE_HEIGHT
 
 __all__ = ["ClutterSim", "SceneObject", "SceneKind", "SCENE_KINDS", "TABLE_HEIGHT"]
 
 #: the scene kinds: objects dropped in a pile, or stood upright side by side
 SceneKind = Literal["pile", "packed"]
 SCENE_KINDS: tuple[str, ...] = get_args(SceneKind)
-TABLE_HEIGHT = 0.05
 
 
 @dataclass
