@@ -16,9 +16,10 @@ from typing import Any
 import numpy as np
 
 from app.errors import AppError
-from vgn.detection import DetectionParams, Detector
+from vgn.detection import Detector
 from vgn.errors import VGNError
 from vgn.grasp import Detections, Grasp, match_grasps
+from vgn.params import DetectionParams
 from vgn.planners import GraspPlanner, Scan, identity_of, planner_spec
 
 __all__ = ["DetectionState", "APP_OPTIONS", "planner_label"]

@@ -13,7 +13,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Literal, cast
+from typing import Any, cast
 
 import numpy as np
 
@@ -28,7 +28,7 @@ from vgn.sim.objects import ObjectSetError, get_object_set
 from vgn.sim.scene import SCENE_KINDS, ClutterSim, SceneKind
 from vgn.sim.scene_file import SceneError, validate_scene
 from vgn.tsdf import FusedGrid, fuse_grid, fuse_surface
-from vgn.workspace import auto_workspace, observation_in_workspace
+from vgn.workspace import Placement, place
 
 __all__ = [
     "View",
@@ -212,21 +212,14 @@ def needs_placing(obs: Observation) -> bool:
     return obs.points_in_workspace() < AUTO_PLACE_BELOW * max(valid, 1)
 
 
-def place_recording(obs: Observation, T_base_workspace: Transform | Literal["auto"] | None) -> Observation:
-    """``obs`` with its workspace placed (:func:`vgn.workspace.observation_in_workspace`, or
-    ``"auto"``: :func:`vgn.workspace.auto_workspace`; None: as it is); raises
-    :class:`AppError` naming the recording when the cube then holds no depth point."""
+def place_recording(obs: Observation, T_base_workspace: Placement) -> Observation:
+    """``obs`` with its workspace placed (:func:`vgn.workspace.place`); raises
+    :class:`AppError` naming the recording when that fails or the cube then holds no depth
+    point."""
     try:
-        if T_base_workspace == "auto":
-            T_base_workspace = auto_workspace(obs)
-        placed = obs if T_base_workspace is None else observation_in_workspace(obs, T_base_workspace)
-    except WorkspaceError as exc:
+        return place(obs, T_base_workspace)
+    except (WorkspaceError, ObservationError) as exc:
         raise AppError(str(exc)) from None
-    if placed.points_in_workspace() == 0:
-        raise AppError(
-            f"{obs.source}: no valid depth pixel sees a point inside the workspace cube placed there"
-        )
-    return placed
 
 
 def recording_points(obs: Observation, max_points: int = 40_000) -> np.ndarray:

@@ -46,11 +46,11 @@ from app.scenes import (
 )
 from vgn.attempts import Attempt, AttemptError, AttemptPayload
 from vgn.camera import VIEW_PROTOCOLS, ViewProtocol
-from vgn.detection import DetectionParams
 from vgn.errors import VGNError
 from vgn.geometry import Transform
 from vgn.grasp import Detections, Grasp, detections_to_dict
 from vgn.observation import Observation
+from vgn.params import DetectionParams
 from vgn.paths import SCENES_DIR
 from vgn.planners import planner_names, planner_spec
 from vgn.replay import Replay, execute_recorded

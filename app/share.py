@@ -162,7 +162,7 @@ def export_view(
         raise AppError("export-view: give a run directory (with an attempt) or an observation")
     import dataclasses
 
-    from vgn.detection import DetectionParams
+    from vgn.params import DetectionParams
 
     argv = ["--port", "0", "--n-objects", "1"]
     run_params: dict = {}

@@ -9,7 +9,7 @@ unless said: the network in the arithmetic the product picks on this CPU (vgn.pr
 + channels_last_3d only where oneDNN runs bf16 natively and it measures faster), then each
 path forced (bf16 + channels_last_3d; fp32); GIGA (vgn.planners.giga, fp32) on the 40³ and 60³
 query grids, where its released checkpoint is (``--giga``); the antipodal baseline planner; and the baseline
-measured in the same run, fp32 dense with the original's settings (vgn.detection.ORIGINAL: no
+measured in the same run, fp32 dense with the original's settings (vgn.params.ORIGINAL: no
 collision check), as the original ran, and the original's Python loop for grid extraction.
 The chosen path must never be slower than plain fp32 (issue 31). Where bf16 is emulated (a CPU
 without AVX512_BF16 or AMX) one bf16 pass takes tens of seconds: ``--bf16-repeats`` (default:
@@ -32,10 +32,12 @@ from common import table, timeit  # noqa: E402
 
 from vgn.antipodal import AntipodalPlanner  # noqa: E402
 from vgn.collision import check_grasps, occupied_points  # noqa: E402
-from vgn.detection import ORIGINAL, DetectionParams, Detector  # noqa: E402
+from vgn.detection import Detector  # noqa: E402
 from vgn.network import load_network  # noqa: E402
+from vgn.params import ORIGINAL, DetectionParams  # noqa: E402
 from vgn.paths import DEFAULT_CHECKPOINT  # noqa: E402
 from vgn.planners import Scan  # noqa: E402
+from vgn.planners.vgn import VGNPlanner  # noqa: E402
 from vgn.precision import bf16_supported  # noqa: E402
 from vgn.sim.scene import ClutterSim  # noqa: E402
 from vgn.tsdf import TSDFVolume, fuse, fuse_grid  # noqa: E402
@@ -70,10 +72,10 @@ def main() -> None:
     net = load_network(args.checkpoint)
     sim = ClutterSim("pile", "blocks")
     chosen = net.precision_for(None)
-    fast = Detector(net, DetectionParams())  # the product's choice
-    bf16 = Detector(net, DetectionParams(), fast=True)
-    fp32 = Detector(net, DetectionParams(), fast=False)
-    slow = Detector(net, ORIGINAL, fast=False)
+    fast = Detector(VGNPlanner(net), DetectionParams())  # the product's choice
+    bf16 = Detector(VGNPlanner(net, fast=True), DetectionParams())
+    fp32 = Detector(VGNPlanner(net, fast=False), DetectionParams())
+    slow = Detector(VGNPlanner(net, fast=False), ORIGINAL)
     antipodal = Detector(AntipodalPlanner())
     gigas = {}
     if Path(args.giga).is_file():

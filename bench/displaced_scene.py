@@ -34,12 +34,15 @@ sys.path.insert(0, str(REPO))
 
 from common import auto_truth, displaced_placement  # noqa: E402
 
-from vgn.detection import DetectionParams, Detector  # noqa: E402
+from vgn.detect import detect_observation, load_observation  # noqa: E402
+from vgn.detection import Detector  # noqa: E402
 from vgn.formats.folder import write_folder  # noqa: E402
 from vgn.formats.nerfstudio import write_transforms  # noqa: E402
 from vgn.geometry import Transform  # noqa: E402
 from vgn.grasp import Grasp  # noqa: E402
-from vgn.observation import Observation, detect_observation, load_observation  # noqa: E402
+from vgn.observation import Observation  # noqa: E402
+from vgn.params import DetectionParams  # noqa: E402
+from vgn.planners.vgn import VGNPlanner  # noqa: E402
 from vgn.replay import execute_recorded  # noqa: E402
 from vgn.sim.noise import apply_depth_noise, noise_generator  # noqa: E402
 from vgn.sim.scene import TABLE_HEIGHT, ClutterSim  # noqa: E402
@@ -75,7 +78,7 @@ def run(
 ) -> dict:
     from vgn.network import load_network
 
-    detector = Detector(load_network(checkpoint), DetectionParams(strategy="quality"))
+    detector = Detector(VGNPlanner(load_network(checkpoint)), DetectionParams(strategy="quality"))
     rows = []
     for kind, objects in scenes:
         sim = ClutterSim(kind, objects)  # type: ignore[arg-type]

@@ -25,7 +25,7 @@ Rows (5 objects, epsilon 0.9, strategy random, 6 views, ``--rounds`` rounds each
   own and no verdict: they say what the planner and the network do on such depth.
 
 Columns: ``ours`` and ``reference`` with the detection defaults (``new``) and with the
-original post-processing (``orig``: :data:`vgn.detection.ORIGINAL`), ``antipodal``
+original post-processing (``orig``: :data:`vgn.params.ORIGINAL`), ``antipodal``
 (:mod:`vgn.antipodal`), and GIGA (since 2026-12-22, issue 31; where its released checkpoints
 are, ``--giga DIR``) on its pile checkpoint for pile rows and its packed one for packed rows,
 with the detection defaults (``giga_new``) and with its release's post-processing
@@ -72,9 +72,9 @@ sys.path.insert(0, str(REPO))
 
 from vgn.benchmark import BenchmarkConfig, run_benchmark  # noqa: E402
 from vgn.camera import ViewProtocol  # noqa: E402
-from vgn.detection import ORIGINAL, DetectionParams  # noqa: E402
 from vgn.errors import ConfigError  # noqa: E402
 from vgn.network import file_sha256  # noqa: E402
+from vgn.params import ORIGINAL, DetectionParams  # noqa: E402
 from vgn.planners.builtin import GIGA_ORIGINAL  # noqa: E402
 from vgn.sim.noise import DepthNoise  # noqa: E402
 from vgn.sim.scene import SceneKind  # noqa: E402

@@ -23,11 +23,13 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import table  # noqa: E402
 
-from vgn.detection import DetectionParams, predict, process, select, surface_mask  # noqa: E402
+from vgn.detection import process, select, surface_mask  # noqa: E402
 from vgn.network import load_network  # noqa: E402
+from vgn.params import DetectionParams  # noqa: E402
 from vgn.sim.execution import execute_grasp  # noqa: E402
 from vgn.sim.scene import ClutterSim  # noqa: E402
 from vgn.tsdf import fuse_grid  # noqa: E402
+from vgn.volumes import predict  # noqa: E402
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "vgn-data" / "urdfs" / "pile" / "train"
 

@@ -11,7 +11,8 @@ import pytest
 from app.session import AppError, Session
 from app.texts import rounds_text, run_text, status_text
 from vgn.cli import main as vgn_main
-from vgn.observation import Observation, ObservationError, load_observation, save_observation
+from vgn.detect import load_observation
+from vgn.observation import Observation, ObservationError, save_observation
 from vgn.paths import SCENES_DIR
 from vgn.sim.scene import ClutterSim
 

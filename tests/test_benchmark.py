@@ -258,14 +258,16 @@ def test_a_round_detects_with_the_settings_its_configuration_holds(tmp_path, goo
     every executed grasp has a quality of at least 0.97, and the attempts' detections were made
     with the configuration's NMS and top-k."""
     from vgn.benchmark import run_round
-    from vgn.detection import DetectionParams, Detector
+    from vgn.detection import Detector
     from vgn.network import load_network
+    from vgn.params import DetectionParams
+    from vgn.planners.vgn import VGNPlanner
     from vgn.sim.scene import ClutterSim
 
     c = cfg(tmp_path / "r", good_ckpt, threshold=0.97, floor=None, nms_size=2, top_k=3, strategy="quality")
     sim = ClutterSim("pile", "blocks")
     try:
-        detector = Detector(load_network(good_ckpt, device="cpu"), DetectionParams(threshold=0.5))
+        detector = Detector(VGNPlanner(load_network(good_ckpt, device="cpu")), DetectionParams(threshold=0.5))
         rd = run_round(sim, detector, c, 0)
     finally:
         sim.close()

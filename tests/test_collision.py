@@ -7,10 +7,12 @@ import pytest
 from conftest import unchecked
 
 from vgn.collision import APPROACH_DISTANCE, check_grasps, occupied_points
-from vgn.detection import DetectionParams, Detector
+from vgn.detection import Detector
 from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
 from vgn.grasp import detections_from_dict, detections_to_dict
+from vgn.params import DetectionParams
+from vgn.planners.vgn import VGNPlanner
 
 VS = 0.3 / 40
 DOWN = Rotation.from_rotvec([np.pi, 0.0, 0.0])  # approach (z) straight down, closing along -y
@@ -103,7 +105,7 @@ def table_detector(params: DetectionParams) -> tuple[Detector, np.ndarray]:
     q[20, 20, 15], q[10, 30, 9] = 0.95, 0.97
     rot = np.zeros((4, 40, 40, 40), np.float32)
     rot[:, ...] = np.asarray(DOWN.as_quat(), np.float32)[:, None, None, None]
-    det = Detector(FixedNet(q, rot), params)
+    det = Detector(VGNPlanner(FixedNet(q, rot)), params)
     grid = plane_grid(0.05)
     grid[0, :, :, 8:] = np.maximum(grid[0, :, :, 8:], 0.75)  # free space above: grasps may be there
     return det, grid
@@ -142,7 +144,7 @@ def test_border_drops_grasps_at_the_grid_sides():
     assert len(det.detect(grid, VS)) == 2
     q = det.net.q
     q[1, 20, 15] = 0.99  # at the side: where the network sees zero padding
-    det = Detector(det.net, off)
+    det = Detector(det.planner, off)
     assert (1, 20, 15) in [g.voxel_index for g in det.detect(grid, VS)]
     assert (1, 20, 15) not in [g.voxel_index for g in det.redetect(replace(off, border=3))]
     assert DetectionParams().border == 3  # on by default

@@ -2,9 +2,12 @@ import numpy as np
 import pytest
 from conftest import unchecked
 
-from vgn.detection import DetectionParams, Detector, NetworkVolumes, process, select, surface_mask
+from vgn.detection import Detector, process, select, surface_mask
 from vgn.errors import ConfigError
 from vgn.grasp import Grasp
+from vgn.params import DetectionParams
+from vgn.planners.vgn import VGNPlanner
+from vgn.volumes import NetworkVolumes
 
 VS = 0.3 / 40
 
@@ -133,7 +136,7 @@ def test_redetect_does_not_run_the_network():
     q = np.zeros((40, 40, 40), np.float32)
     q[10, 10, 10], q[30, 30, 30] = 0.97, 0.92
     net = CountingNet(q)
-    det = Detector(net, DetectionParams(sigma=0.0))
+    det = Detector(VGNPlanner(net), DetectionParams(sigma=0.0))
     d1 = det.detect(np.full((1, 40, 40, 40), 0.75, np.float32), VS)
     assert len(d1) == 2 and net.calls == 1
     d2 = det.redetect(DetectionParams(threshold=0.95, sigma=0.0))
@@ -164,7 +167,7 @@ class GridNet:
 
 
 def test_test_time_augmentation_turns_the_outputs_back_and_averages():
-    from vgn.detection import predict
+    from vgn.volumes import predict
 
     grid = np.random.default_rng(0).uniform(0, 1, (1, 12, 12, 12)).astype(np.float32)
     plain = predict(GridNet(), grid, VS)
@@ -178,7 +181,7 @@ def test_test_time_augmentation_turns_the_outputs_back_and_averages():
     np.testing.assert_allclose(biased.quality - plain.quality, 0.5 * 11 / 12, atol=1e-5)
     # the detector runs the network again only when tta changes
     net = GridNet()
-    det = Detector(net, DetectionParams(sigma=0.0))
+    det = Detector(VGNPlanner(net), DetectionParams(sigma=0.0))
     det.detect(grid, VS)
     det.redetect(DetectionParams(sigma=0.0, threshold=0.5))
     assert net.calls == 1
@@ -192,7 +195,9 @@ def test_grasp_view_reports_the_networks_numbers():
     q = np.zeros((40, 40, 40), np.float32)
     q[8:13, 8:13, 8:13] = 0.9
     q[10, 10, 10] = 0.97  # a peak the smoothing lowers
-    det = Detector(CountingNet(q), DetectionParams(sigma=1.0, threshold=0.5, collision="off", border=0))
+    det = Detector(
+        VGNPlanner(CountingNet(q)), DetectionParams(sigma=1.0, threshold=0.5, collision="off", border=0)
+    )
     d = det.detect(np.full((1, 40, 40, 40), 0.75, np.float32), VS)
     best = max(d, key=lambda g: g.quality)
     v = det.grasp_view(best, d)

@@ -14,13 +14,14 @@ import pytest
 from PIL import Image
 
 from vgn.cli import main
+from vgn.detect import load_observation
 from vgn.errors import WorkspaceError
 from vgn.formats import ReadOptions, read_recording, recording_format
 from vgn.formats.folder import write_folder
 from vgn.formats.nerfstudio import write_transforms
 from vgn.geometry import Rotation, Transform
 from vgn.grasp import load_grasps
-from vgn.observation import Observation, ObservationError, load_observation
+from vgn.observation import Observation, ObservationError
 from vgn.sim.noise import apply_depth_noise
 from vgn.sim.scene import TABLE_HEIGHT, ClutterSim
 from vgn.workspace import auto_workspace, base_points, parse_workspace, place_on_table

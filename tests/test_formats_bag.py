@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from vgn.camera import CameraIntrinsic
+from vgn.detect import load_observation
 from vgn.formats import ReadOptions, read_recording, recording_format
 from vgn.formats.bag import (
     CAMERA_INFO,
@@ -26,7 +27,7 @@ from vgn.formats.bag import (
     write_messages,
 )
 from vgn.geometry import Rotation, Transform
-from vgn.observation import Observation, ObservationError, load_observation
+from vgn.observation import Observation, ObservationError
 
 NS = 10**9
 T0 = 1_700_000_000 * NS

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from vgn.cli import main
+from vgn.detect import load_observation
 from vgn.grasp import load_grasps
-from vgn.observation import Observation, ObservationError, load_observation, save_observation
+from vgn.observation import Observation, ObservationError, save_observation
 
 
 @pytest.fixture(scope="module")
@@ -188,7 +189,7 @@ def test_record_then_detect_in_two_commands(tmp_path, good_ckpt, capsys):
 
 def test_cli_takes_the_detection_settings():
     from vgn.cli import _config, build_parser
-    from vgn.observation import DetectConfig
+    from vgn.detect import DetectConfig
 
     p = build_parser("detect")
     base = ["detect", "--observation", "o.npz", "--checkpoint", "c.pt", "--out", "g.json"]

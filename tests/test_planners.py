@@ -14,12 +14,13 @@ import numpy as np
 import pytest
 from conftest import REPO, SHARED, SHIPPED, install_example_plugin
 
-from vgn.detection import Detector, NetworkVolumes
+from vgn.detection import Detector
 from vgn.errors import ConfigError
 from vgn.grasp import SCHEMA_PATH, Detections, detections_from_dict, detections_to_dict
 from vgn.planners import GraspPlanner, Prediction, Scan, make_planner, planner_names, reload_plugins
 from vgn.planners import registry as registry_module
 from vgn.tsdf import fuse_grid
+from vgn.volumes import NetworkVolumes
 
 GIGA = SHARED / "reference" / "giga"
 

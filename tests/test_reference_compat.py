@@ -2,9 +2,11 @@
 
 import numpy as np
 
-from vgn.detection import DetectionParams, Detector
+from vgn.detection import Detector
 from vgn.geometry import Rotation, Transform
 from vgn.network import load_network
+from vgn.params import DetectionParams
+from vgn.planners.vgn import VGNPlanner
 from vgn.sim.objects import get_object_set
 from vgn.sim.scene import TABLE_HEIGHT
 from vgn.tsdf import fuse_grid
@@ -21,7 +23,7 @@ def test_reference_grasps_close_across_the_narrow_side_of_boxes(reference_ckpt, 
     depth, views = sim.scan(6)
     fused = fuse_grid(depth, sim.intrinsic, views, size=sim.size)
     det = Detector(
-        load_network(reference_ckpt), DetectionParams(threshold=0.9, strategy="quality")
+        VGNPlanner(load_network(reference_ckpt)), DetectionParams(threshold=0.9, strategy="quality")
     ).detect_fused(fused)
     assert len(det) >= 3
     for uid in sim.objects:

@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from vgn.cli import main
+from vgn.detect import load_observation
 from vgn.errors import WorkspaceError
 from vgn.geometry import Rotation, Transform
 from vgn.grasp import SCHEMA_PATH, load_grasps
-from vgn.observation import load_observation, save_observation
+from vgn.observation import save_observation
 from vgn.workspace import parse_workspace
 
 SPEC = "0.4,-0.2,0.7,30"

@@ -39,9 +39,10 @@ import numpy as np
 
 from vgn.attempts import Attempt, AttemptPayload, attempt_file
 from vgn.camera import ViewProtocol, scan_view_count
-from vgn.detection import DetectionParams, Detector
+from vgn.detection import Detector
 from vgn.errors import ConfigError
 from vgn.files import write_atomic
+from vgn.params import DetectionParams
 from vgn.planners import Scan, identity_of
 from vgn.planners.registry import PlannerChoice
 from vgn.replay import execute_recorded
@@ -76,7 +77,7 @@ __all__ = [
 @dataclass(frozen=True, kw_only=True)
 class BenchmarkConfig(PlannerChoice, DetectionParams):
     """Configuration of ``vgn benchmark`` (with the detection settings of
-    :class:`~vgn.detection.DetectionParams` and the planner of
+    :class:`~vgn.params.DetectionParams` and the planner of
     :class:`~vgn.planners.registry.PlannerChoice`).
 
     Attributes:

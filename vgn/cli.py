@@ -188,7 +188,7 @@ def _cmd_generate(args: argparse.Namespace, line: str) -> int:
 
 
 def _cmd_detect(args: argparse.Namespace, line: str) -> int:
-    from vgn.observation import DetectConfig, detect_file
+    from vgn.detect import DetectConfig, detect_file
 
     detect_file(_config(DetectConfig, args))
     return 0
@@ -240,7 +240,7 @@ def _cmd_export_view(args: argparse.Namespace, line: str) -> int:
 
 #: the commands made from configuration dataclasses: (module, class, handler, summary)
 _CONFIG_COMMANDS = {
-    "detect": ("vgn.observation", "DetectConfig", _cmd_detect, "detect grasps in a recorded observation"),
+    "detect": ("vgn.detect", "DetectConfig", _cmd_detect, "detect grasps in a recorded observation"),
     "record": ("vgn.record", "RecordConfig", _cmd_record, "record an observation of a simulated scene"),
     "generate": ("vgn.data.generate", "GenerateConfig", _cmd_generate, "generate a labelled dataset"),
     "train": ("vgn.train", "TrainConfig", _cmd_train, "train a network on datasets"),

@@ -1,11 +1,11 @@
-"""Grasp detection: predict -> process -> select.
+"""Grasp detection: a planner's prediction -> process -> select.
 
-- :func:`predict` runs the network once on a TSDF grid and keeps its volumes
-  (:class:`NetworkVolumes`);
+- a planner (:mod:`vgn.planners`) predicts on a scan: volumes (:class:`vgn.volumes.NetworkVolumes`,
+  a network's, :func:`vgn.volumes.predict`) or candidate grasps;
 - :func:`process` smooths the quality volume (Gaussian, sigma in voxels, mode "nearest"),
   keeps only voxels near the observed surface and drops widths outside the limits;
 - :func:`select` thresholds at epsilon, applies non-maximum suppression (maximum filter)
-  and orders the grasps by a strategy.
+  and orders the grasps by a strategy; the settings are :class:`vgn.params.DetectionParams`.
 
 Changing epsilon or sigma re-runs only :func:`process` and :func:`select` on the kept
 volumes (see :meth:`Detector.redetect`): the app's sliders rely on that.
@@ -14,8 +14,8 @@ volumes (see :meth:`Detector.redetect`): the app's sliders rely on that.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, fields, replace
-from typing import TYPE_CHECKING, Any, Literal, get_args
+from dataclasses import replace
+from typing import Any
 
 import numpy as np
 from scipy import ndimage
@@ -24,199 +24,13 @@ from vgn.collision import check_grasps, held_depths, occupied_points
 from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
 from vgn.grasp import Detections, Grasp, point3
+from vgn.hands import MAX_OPENING_WIDTH
+from vgn.params import DetectionParams
 from vgn.planners.base import GraspPlanner, Prediction, Scan, identity_of
+from vgn.tsdf import FusedGrid
+from vgn.volumes import NetworkVolumes
 
-if TYPE_CHECKING:
-    from vgn.tsdf import FusedGrid
-
-__all__ = [
-    "DetectionParams",
-    "ORIGINAL",
-    "NetworkVolumes",
-    "Detector",
-    "predict",
-    "process",
-    "select",
-    "surface_mask",
-    "STRATEGIES",
-    "Strategy",
-    "CollisionMode",
-    "COLLISION_MODES",
-    "DEFAULT_BORDER",
-    "TTA_CHOICES",
-    "order_grasps",
-]
-
-#: the order of the grasps: at random (the paper's benchmark), by quality, or by height
-Strategy = Literal["random", "quality", "highest"]
-STRATEGIES: tuple[str, ...] = get_args(Strategy)
-#: what the collision check (:mod:`vgn.collision`) does with a grasp whose hand would hit the
-#: observed surface: nothing (``off``, the original), order it after every clear grasp
-#: (``rank``), or leave it out (``reject``)
-CollisionMode = Literal["off", "rank", "reject"]
-COLLISION_MODES: tuple[str, ...] = get_args(CollisionMode)
-
-
-#: test-time augmentations: the grid turned about z by these quarter turns, mirrored (in x)
-#: or not, for ``tta`` = 1, 2, 4, 8
-_AUGMENTATIONS = {
-    1: [(0, False)],
-    2: [(0, False), (2, False)],
-    4: [(0, False), (1, False), (2, False), (3, False)],
-    8: [(k, m) for m in (False, True) for k in range(4)],
-}
-TTA_CHOICES = tuple(_AUGMENTATIONS)
-#: the side border this project's planner drops (voxels; README "Planner")
-DEFAULT_BORDER = 3
-
-
-@dataclass(frozen=True)
-class DetectionParams:
-    """Post-processing and selection settings. The defaults are the original's for epsilon,
-    sigma, the widths and NMS, and this project's planner for the rest (the collision check
-    rejecting, the side border, the adaptive floor at 0.5: chosen on the benchmark's held-out
-    rows, README "Planner"); :data:`ORIGINAL` is the original's post-processing.
-
-    Voxel-valued settings (sigma, the widths, NMS, the border) are in the scan grid's voxels
-    (7.5 mm for 40³ over 0.3 m), also where a planner predicts on a finer grid: they mean the
-    same metres at every resolution.
-
-    Attributes:
-        threshold: quality threshold epsilon in [0, 1].
-        sigma: Gaussian smoothing of the quality volume, in voxels (0 = none).
-        min_width, max_width: allowed predicted widths, in voxels.
-        nms_size: size of the maximum filter of non-maximum suppression, in voxels.
-        strategy: order of the grasps: ``random`` (the paper's benchmark), ``quality``
-            (descending), ``highest`` (by height, descending, as in its robot experiments).
-        top_k: keep at most this many grasps (None = all).
-        collision: the collision check's use (:data:`CollisionMode`); ``off`` is the
-            original's.
-        collision_margin: how much the hand's boxes grow for the check, in metres.
-        border: grasps in the outermost ``border`` voxels of the grid's sides are dropped
-            (0 = none, the original). The network sees zero padding beyond the grid, and
-            there it scores the bare table (README, "Planner").
-        floor: the adaptive threshold: when no grasp reaches ``threshold`` (after the
-            collision check's rejections), the grasps at or above ``floor`` are returned,
-            best first, and with the collision check on only those it finds clear (None =
-            off, the original's protocol: nothing above epsilon, no grasp; a floor at or
-            above epsilon changes nothing).
-        tta: test-time augmentation (:func:`predict`): 1 (off), 2, 4 or 8 network passes.
-            Used when the network runs: :meth:`Detector.redetect` with another ``tta``
-            runs it again.
-        finger_clearance: the collision check's open fingers moved this much (m) inward: an
-            observed surface closer than this inside a finger's inner face counts as hit (the
-            finger would land on the object it should close around; 0 = the fingers as they are).
-        min_depth: the depth check, with the collision check on: a grasp whose fingers would
-            hold less than this depth (m) of the observed surface between them
-            (:func:`vgn.collision.held_depths`: finger tips on an edge, or nothing seen between
-            the fingers) is treated as one that would collide (None = off).
-        surface_threshold: the surface mask's level (:func:`surface_mask`): grasps lie in
-            voxels whose TSDF is above it, and within two voxels of them (0.5 in VGN's
-            release, 0.1 in GIGA's).
-        min_height: grasps in the voxels below ``int(min_height / voxel)`` are dropped, as
-            GIGA's release counts them (0 = none; GIGA's 0.055 m drops z < 0.0525 m on the 40³
-            grid, the table top being at 0.05).
-    """
-
-    threshold: float = 0.9
-    sigma: float = 1.0
-    min_width: float = 1.33
-    max_width: float = 9.33
-    nms_size: int = 4
-    strategy: Strategy = "random"
-    top_k: int | None = None
-    collision: CollisionMode = "reject"
-    collision_margin: float = 0.0
-    border: int = DEFAULT_BORDER
-    floor: float | None = 0.5
-    tta: int = 1
-    min_depth: float | None = None
-    finger_clearance: float = 0.0
-    surface_threshold: float = 0.5
-    min_height: float = 0.0
-
-    def __post_init__(self) -> None:
-        if not 0.0 <= self.threshold <= 1.0:
-            raise ConfigError(f"threshold must be in [0, 1], got {self.threshold}")
-        if self.sigma < 0:
-            raise ConfigError(f"sigma must be >= 0, got {self.sigma}")
-        if self.min_width > self.max_width:
-            raise ConfigError(f"min_width {self.min_width} > max_width {self.max_width}")
-        if self.nms_size < 1:
-            raise ConfigError(f"nms_size must be >= 1, got {self.nms_size}")
-        if self.strategy not in STRATEGIES:
-            raise ConfigError(f"unknown strategy {self.strategy!r}: expected one of {STRATEGIES}")
-        if self.top_k is not None and self.top_k < 1:
-            raise ConfigError(f"top_k must be >= 1 or None, got {self.top_k}")
-        if self.collision not in COLLISION_MODES:
-            raise ConfigError(f"unknown collision mode {self.collision!r}: expected one of {COLLISION_MODES}")
-        if self.tta not in TTA_CHOICES:
-            raise ConfigError(f"tta must be one of {TTA_CHOICES}, got {self.tta}")
-        if not 0 <= self.border <= 8:
-            raise ConfigError(f"border must be in [0, 8] voxels, got {self.border}")
-        if self.floor is not None and not 0.0 <= self.floor <= 1.0:
-            raise ConfigError(f"floor must be in [0, 1] or unset, got {self.floor}")
-        if not 0.0 <= self.finger_clearance <= 0.02:
-            raise ConfigError(f"finger_clearance must be in [0, 0.02] m, got {self.finger_clearance}")
-        if self.min_depth is not None and not 0.0 <= self.min_depth <= 0.05:
-            raise ConfigError(f"min_depth must be in [0, 0.05] m or unset, got {self.min_depth}")
-        if not 0.0 < self.surface_threshold < 1.0:
-            raise ConfigError(f"surface_threshold must be in (0, 1), got {self.surface_threshold}")
-        if not 0.0 <= self.min_height <= 0.3:
-            raise ConfigError(f"min_height must be in [0, 0.3] m, got {self.min_height}")
-        if not -0.01 <= self.collision_margin <= 0.02:
-            raise ConfigError(f"collision_margin must be in [-0.01, 0.02] m, got {self.collision_margin}")
-
-    def to_dict(self) -> dict[str, Any]:
-        """The settings by field name (what a grasp file's ``params`` holds)."""
-        return {f.name: getattr(self, f.name) for f in fields(DetectionParams)}
-
-    def detection_params(self) -> DetectionParams:
-        """These settings alone: a command's configuration (a subclass, such as
-        :class:`vgn.benchmark.BenchmarkConfig`) without its other fields."""
-        return DetectionParams(**self.to_dict())
-
-
-#: the original release's post-processing and protocol: no collision check, grasps at the
-#: grid's sides kept, no adaptive threshold, one network pass (the baseline of bench/gate.py)
-ORIGINAL = DetectionParams(collision="off", border=0, floor=None, tta=1)
-
-
-@dataclass
-class NetworkVolumes:
-    """What a network said about one scan, on the grid of its predictions: quality (M, M, M),
-    rotation (4, M, M, M) quaternions xyzw, width (M, M, M) in that grid's voxels, plus the
-    scan's input grid (1, N, N, N), the predictions' voxel size (m), the network's time (ms),
-    the test-time augmentation it was run with and its arithmetic (``fp32`` or ``bf16``,
-    :mod:`vgn.precision`). M = N for VGN; a planner querying a finer grid (GIGA's 60³) has
-    M > N, and ``mask_grid`` is then the scan fused at M³ for the surface mask (None: the
-    input grid, resampled). ``extra`` holds other volumes on the M³ grid (GIGA's occupancy)."""
-
-    grid: np.ndarray
-    quality: np.ndarray
-    rotation: np.ndarray
-    width: np.ndarray
-    voxel_size: float
-    network_ms: float = 0.0
-    tta: int = 1
-    precision: str = "fp32"
-    mask_grid: np.ndarray | None = None
-    extra: dict[str, np.ndarray] = field(default_factory=dict)
-
-    @property
-    def scan_voxel_size(self) -> float:
-        """The input grid's voxel size (m): the unit of the voxel-valued settings."""
-        return self.voxel_size * self.quality.shape[0] / self.grid.shape[-1]
-
-    @property
-    def scale(self) -> float:
-        """Prediction voxels per scan voxel (1 for VGN, 1.5 for GIGA's 60³)."""
-        return self.quality.shape[0] / self.grid.shape[-1]
-
-    def scan_index(self, voxel: tuple[int, int, int]) -> tuple[int, int, int]:
-        """The scan grid's voxel nearest to prediction voxel ``voxel``."""
-        n = self.grid.shape[-1] - 1
-        return tuple(int(min(max(round(v / self.scale), 0), n)) for v in voxel)  # type: ignore[return-value]
+__all__ = ["Detector", "process", "select", "surface_mask", "order_grasps"]
 
 
 def surface_mask(
@@ -234,37 +48,6 @@ def surface_mask(
                for a, m in enumerate(shape)]  # fmt: skip
         mask = mask[np.ix_(*idx)]
     return mask
-
-
-def predict(
-    net, grid: np.ndarray, voxel_size: float, *, fast: bool | None = None, tta: int = 1
-) -> NetworkVolumes:
-    """Run a grid network on ``grid`` (1, N, N, N) with voxel size ``voxel_size`` (m). ``net``
-    has ``predict(grid, fast=) -> (quality, rotation, width)`` on an M³ grid (widths in its
-    voxels) and ``precision_for(fast)``, as :class:`vgn.network.ConvNet` does. With ``tta`` > 1
-    (test-time augmentation) it also runs on the grid turned by quarter turns about z (and
-    mirrored in x, for 8), turns each output back, and averages the quality and width volumes;
-    the orientations are the unturned pass's (an average of orientations is not one of them)."""
-    if tta not in _AUGMENTATIONS:
-        raise ConfigError(f"tta must be one of {TTA_CHOICES}, got {tta}")
-    t = time.perf_counter()
-    g = np.asarray(grid, dtype=np.float32)
-    q, r, w = net.predict(g, fast=fast)
-    if tta > 1:
-        q, w = q.astype(np.float32, copy=True), w.astype(np.float32, copy=True)
-        for k, mirror in _AUGMENTATIONS[tta][1:]:
-            a = g[0, ::-1] if mirror else g[0]
-            qa, _, wa = net.predict(np.ascontiguousarray(np.rot90(a, k, axes=(0, 1)))[None], fast=fast)
-            qa, wa = np.rot90(qa, -k, axes=(0, 1)), np.rot90(wa, -k, axes=(0, 1))
-            if mirror:
-                qa, wa = qa[::-1], wa[::-1]
-            q += qa
-            w += wa
-        q /= tta
-        w /= tta
-    ms = (time.perf_counter() - t) * 1000
-    query_vs = voxel_size * g.shape[-1] / q.shape[0]
-    return NetworkVolumes(g.reshape((1,) + g.shape[-3:]), q, r, w, query_vs, ms, tta, net.precision_for(fast))
 
 
 def _in_voxels(vol: NetworkVolumes, n: float) -> int:
@@ -343,8 +126,6 @@ def order_grasps(
 def _check_candidates(grasps: list[Grasp], name: str) -> None:
     """A planner's candidate grasps as the records need them: finite poses, qualities in
     [0, 1], widths within the hand's opening; a :class:`ConfigError` names the planner."""
-    from vgn.hands import MAX_OPENING_WIDTH
-
     for i, g in enumerate(grasps):
         ok = np.all(np.isfinite(g.pose.translation)) and np.all(np.isfinite(g.pose.rotation.as_quat()))
         if not ok or not 0.0 <= g.quality <= 1.0 or not 0.0 < g.width <= MAX_OPENING_WIDTH + 1e-9:
@@ -354,32 +135,24 @@ def _check_candidates(grasps: list[Grasp], name: str) -> None:
             )
 
 
-def _as_planner(planner: Any, fast: bool | None) -> GraspPlanner:
-    """A :class:`GraspPlanner`; a bare :class:`vgn.network.ConvNet` is taken as VGN on it."""
-    if isinstance(planner, GraspPlanner):
-        return planner
-    from vgn.planners.vgn import VGNPlanner
-
-    return VGNPlanner(planner, fast=fast)
-
-
 class Detector:
     """The shared post-processing of every planner (:mod:`vgn.planners.base`): runs a
     planner on a scan, keeps its prediction, and turns it into :class:`Detections`, so that
     parameter changes only redo the post-processing.
 
     Args:
-        planner: a :class:`vgn.planners.GraspPlanner` (or a :class:`vgn.network.ConvNet`,
-            taken as the VGN planner on it).
+        planner: a :class:`vgn.planners.GraspPlanner` (a bare network goes in as
+            :class:`vgn.planners.vgn.VGNPlanner` on it, which also takes its arithmetic).
         params: initial parameters.
-        fast: for a bare ConvNet: bf16 + channels_last_3d inference on CPU; None (default):
-            where that is this CPU's faster path (:func:`vgn.precision.cpu_precision`).
     """
 
-    def __init__(
-        self, planner: Any, params: DetectionParams | None = None, *, fast: bool | None = None
-    ) -> None:
-        self.planner: GraspPlanner = _as_planner(planner, fast)
+    def __init__(self, planner: GraspPlanner, params: DetectionParams | None = None) -> None:
+        if not isinstance(planner, GraspPlanner):
+            raise TypeError(
+                f"a Detector runs a GraspPlanner, got a {type(planner).__name__} (a network goes in as "
+                "vgn.planners.vgn.VGNPlanner(net))"
+            )
+        self.planner: GraspPlanner = planner
         self.params = params or DetectionParams()
         self.prediction: Prediction | None = None
         self._scan: Scan | None = None
@@ -427,8 +200,6 @@ class Detector:
         params: DetectionParams | None = None,
     ) -> Detections:
         """:meth:`detect_scan` on a bare grid (1, N, N, N) of ``voxel_size`` m voxels."""
-        from vgn.tsdf import FusedGrid
-
         grid = np.asarray(grid, dtype=np.float32)
         if grid.ndim != 4 or grid.shape[0] != 1 or len(set(grid.shape[1:])) != 1:
             raise ValueError(f"expected a grid of shape (1, N, N, N), got {grid.shape}")

@@ -1,7 +1,8 @@
-"""Recorded observations: depth images with their cameras, and detection from them.
+"""Recorded observations: depth images with their cameras (:class:`Observation`), and the
+``.npz`` codec. The other layouts are read by :mod:`vgn.formats` (above this module), and a
+recording is read, placed, fused and planned on by :mod:`vgn.detect`.
 
-Any layout of :mod:`vgn.formats` is read by :func:`load_observation`; this module reads the
-two ``.npz`` layouts itself:
+The two ``.npz`` layouts:
 
 1. an ``.npz`` observation: ``depth_imgs`` (n, H, W) float32 metres, ``intrinsic``
    [width, height, fx, fy, cx, cy], ``extrinsics`` (n, 4, 4) T_cam_workspace (OpenCV axes),
@@ -19,32 +20,15 @@ import json
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
 from vgn.camera import CameraIntrinsic
-from vgn.detection import DetectionParams, Detector
 from vgn.errors import VGNError, WorkspaceError
 from vgn.files import write_atomic
 from vgn.geometry import Transform, rigid
-from vgn.grasp import Detections
-from vgn.planners.base import Scan
-from vgn.planners.registry import PlannerChoice
-from vgn.tsdf import fuse_grid
 
-if TYPE_CHECKING:
-    from vgn.formats import ReadOptions
-
-__all__ = [
-    "Observation",
-    "ObservationError",
-    "DetectConfig",
-    "load_observation",
-    "save_observation",
-    "detect_observation",
-    "detect_file",
-]
+__all__ = ["Observation", "ObservationError", "SIZE_RANGE", "read_npz", "save_observation"]
 
 
 class ObservationError(VGNError):
@@ -208,43 +192,6 @@ def read_npz(path: Path) -> Observation:
     return Observation(depth.astype(np.float32), intrinsic, _extrinsics(ex, src), size, src, T_base_workspace)
 
 
-def load_observation(
-    path: str | Path,
-    T_base_workspace: Transform | Literal["auto"] | None = None,
-    *,
-    options: ReadOptions | None = None,
-) -> Observation:
-    """Read a recording of any layout :mod:`vgn.formats` knows, and place the workspace:
-
-    - ``T_base_workspace`` left out: the recording's world frame is the workspace frame
-      (or, for an observation file that saved one, its workspace as saved);
-    - a transform: the recording's cameras are in the robot's base frame, and the cube is
-      placed there (:func:`vgn.workspace.observation_in_workspace`);
-    - ``"auto"``: the cube is placed on the table the depth sees
-      (:func:`vgn.workspace.auto_workspace`).
-
-    Raises :class:`ObservationError` when no valid depth pixel sees a point inside the cube."""
-    from vgn.formats import read_recording
-    from vgn.workspace import auto_workspace, observation_in_workspace
-
-    obs = read_recording(path, options)
-    src = obs.source or str(path)
-    if isinstance(T_base_workspace, str):
-        if T_base_workspace != "auto":
-            raise ObservationError(f"workspace {T_base_workspace!r}: expected a transform or 'auto'")
-        T_base_workspace = auto_workspace(obs)
-    if T_base_workspace is not None:
-        obs = observation_in_workspace(obs, T_base_workspace)
-    if obs.points_in_workspace() == 0:
-        placed = "" if T_base_workspace is None else " placed there"
-        raise ObservationError(
-            f"{src}: no valid depth pixel sees a point inside the {obs.size} m workspace cube{placed} (place "
-            "the cube with --workspace auto or X,Y,Z,YAW_DEG; check the depth units and the cameras' "
-            "poses' convention for the layout, docs/cli.md)"
-        )
-    return obs
-
-
 def save_observation(path: str | Path, obs: Observation) -> None:
     """Write an observation as an ``.npz`` (layout 1; atomically)."""
     buf = io.BytesIO()
@@ -257,109 +204,3 @@ def save_observation(path: str | Path, obs: Observation) -> None:
         T_base_workspace=obs.T_base_workspace.as_matrix(),
     )
     write_atomic(path, buf.getvalue())
-
-
-def detect_observation(
-    obs: Observation, detector: Detector, *, rng: np.random.Generator | None = None
-) -> tuple[Detections, np.ndarray]:
-    """Fuse an observation at the grid resolution and detect; returns (Detections, grid)."""
-    fused = fuse_grid(obs.depth_imgs, obs.intrinsic, obs.extrinsics, size=obs.size)
-    scan = Scan(fused, np.asarray(obs.depth_imgs), obs.intrinsic, tuple(obs.extrinsics))
-    return detector.detect_scan(scan, rng=rng), fused.grid
-
-
-@dataclass(frozen=True, kw_only=True)
-class DetectConfig(PlannerChoice, DetectionParams):
-    """Configuration of ``vgn detect`` (with the detection settings of
-    :class:`~vgn.detection.DetectionParams` and the planner of
-    :class:`~vgn.planners.registry.PlannerChoice`).
-
-    Attributes:
-        observation: a recording, its layout told from the file (vgn.formats): an .npz
-            observation, an original VGN raw scene ROOT/scenes/<id>.npz, a nerfstudio
-            transforms.json (or its folder), a folder of depth images with an intrinsics
-            JSON, a ROS 1 .bag, a ROS 2 bag folder, or an .mcap / .db3 file.
-        out: grasp JSON file to write.
-        seed: seed of the random strategy.
-        workspace: where the workspace cube lies in the recording's world (the robot's base)
-            frame: auto (on the table the depth sees, vgn.workspace.auto_workspace),
-            X,Y,Z,YAW_DEG (the cube's corner, m, and a rotation about the base's z axis
-            through it, degrees) or a JSON file of a 4x4 rigid transform; left out, the
-            recording's world frame is the workspace frame (or, for an .npz that saved one,
-            the workspace saved).
-        tcp_offset: how far behind the TCP, along the approach, the hand's flange lies (m):
-            each grasp's flange pose in the base frame is written beside its TCP pose.
-        hand: a named hand whose flange pose is written instead (panda, robotiq-2f85;
-            vgn.hands states their offsets).
-        frames: use this many frames, spread evenly over the recording (all, up to 200, when
-            left out).
-        depth_topic: a bag's depth image topic (left out: its only one).
-        base_frame: the tf frame a bag's camera poses are given in (left out: the tf tree's root).
-        start: seconds after a bag's first message where reading starts.
-        end: seconds after a bag's first message where reading ends.
-    """
-
-    observation: str
-    out: str
-    seed: int = 0
-    workspace: str | None = None
-    tcp_offset: float = 0.0
-    hand: str | None = None
-    frames: int | None = None
-    depth_topic: str | None = None
-    base_frame: str | None = None
-    start: float | None = None
-    end: float | None = None
-
-    def read_options(self) -> ReadOptions:
-        from vgn.formats import ReadOptions
-
-        return ReadOptions(
-            frames=self.frames,
-            depth_topic=self.depth_topic,
-            base_frame=self.base_frame,
-            start=self.start,
-            end=self.end,
-        )
-
-
-def detect_file(cfg: DetectConfig, *, log=print) -> Detections:
-    """``vgn detect``: recording -> grasp JSON. Returns the detections written."""
-    from vgn.grasp import export_grasps
-    from vgn.hands import hand
-    from vgn.workspace import parse_workspace
-
-    placement: Transform | Literal["auto"] | None = None
-    if cfg.workspace is not None:
-        placement = "auto" if cfg.workspace.strip().lower() == "auto" else parse_workspace(cfg.workspace)
-    if not np.isfinite(cfg.tcp_offset) or abs(cfg.tcp_offset) > 1.0:
-        raise ObservationError(f"tcp_offset: expected metres within 1 m, got {cfg.tcp_offset}")
-    if cfg.hand is not None:
-        hand(cfg.hand)  # an unknown name fails before the work
-        if cfg.tcp_offset:
-            raise ObservationError(f"give --hand ({cfg.hand}) or --tcp-offset ({cfg.tcp_offset}), not both")
-    obs = load_observation(cfg.observation, placement, options=cfg.read_options())
-    if placement == "auto":
-        log(
-            f"{cfg.observation}: workspace placed on the table: T_base_workspace =\n{np.round(obs.T_base_workspace.as_matrix(), 4)}"
-        )
-    det, _ = detect_observation(
-        obs, Detector(cfg.make_planner(), cfg.detection_params()), rng=np.random.default_rng(cfg.seed)
-    )
-    export_grasps(
-        cfg.out,
-        det,
-        scene={
-            "observation": str(Path(cfg.observation).resolve()),
-            "workspace": cfg.workspace or "recording",
-        },
-        T_base_workspace=obs.T_base_workspace,
-        tcp_offset=cfg.tcp_offset,
-        hand=cfg.hand,
-    )
-    log(
-        f"{cfg.out}: {len(det)} grasps (network {det.timings_ms['network']:.1f} ms, "
-        f"post-processing {det.timings_ms['postprocess']:.1f} ms, collision check "
-        f"{det.timings_ms.get('collision', 0.0):.1f} ms; {len(det.rejected)} rejected by it)"
-    )
-    return det

@@ -17,19 +17,19 @@ from __future__ import annotations
 import json
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Literal
 
 import numpy as np
 
 from vgn.errors import WorkspaceError
 from vgn.geometry import Rotation, Transform, rigid
-
-if TYPE_CHECKING:
-    from vgn.observation import Observation
+from vgn.observation import Observation, ObservationError
 
 __all__ = [
     "TABLE_HEIGHT",
+    "Placement",
     "parse_workspace",
+    "place",
     "observation_in_workspace",
     "base_points",
     "auto_workspace",
@@ -65,6 +65,38 @@ def parse_workspace(spec: str) -> Transform:
     except (OSError, UnicodeDecodeError, ValueError, TypeError) as exc:
         raise WorkspaceError(f"{path}: not a JSON 4x4 matrix ({exc})") from None
     return rigid(m, str(path))
+
+
+#: where a recording's workspace cube goes: a ``T_base_workspace``, ``"auto"`` (on the table
+#: the depth sees) or None (the recording's world frame, or the workspace an .npz saved)
+Placement = Transform | Literal["auto"] | None
+
+
+def place(obs: Observation, where: Placement, *, hint: str = "") -> Observation:
+    """``obs`` with its workspace cube placed (the one placement of every recording: ``vgn
+    detect``, the app and the tests):
+
+    - None: as it is (the recording's world frame is the workspace frame, or the workspace an
+      observation file saved);
+    - a transform: the recording's cameras are in the robot's base frame, and the cube is
+      placed there (:func:`observation_in_workspace`);
+    - ``"auto"``: the cube is placed on the table the depth sees (:func:`auto_workspace`; a
+      :class:`WorkspaceError` when it sees none).
+
+    Raises :class:`ObservationError` when no valid depth pixel then sees a point inside the
+    cube (``hint`` tells the user how to place it)."""
+    src = obs.source or "observation"
+    if isinstance(where, str):
+        if where != "auto":
+            raise ObservationError(f"workspace {where!r}: expected a transform or 'auto'")
+        where = auto_workspace(obs)
+    placed = obs if where is None else observation_in_workspace(obs, where)
+    if placed.points_in_workspace() == 0:
+        raise ObservationError(
+            f"{src}: no valid depth pixel sees a point inside the workspace cube"
+            f"{'' if where is None else ' placed there'} (its side {obs.size} m{'; ' + hint if hint else ''})"
+        )
+    return placed
 
 
 def observation_in_workspace(obs: Observation, T_base_workspace: Transform) -> Observation:

@@ -19,8 +19,8 @@ from app.draw.hands import BatchedHands
 from app.draw.panda import PandaHand
 from app.views import COMPARE, HAND_OPACITY, HIGHLIGHT, REJECTED, GraspColoring, grasp_colors
 from vgn.attempts import Attempt
-from vgn.detection import DetectionParams
 from vgn.grasp import Detections, Grasp
+from vgn.params import DetectionParams
 
 __all__ = ["GraspLayers", "GraspScene", "LABELLED"]
 

@@ -12,7 +12,8 @@ import viser
 
 from app.draw.quality import QualityMode
 from app.views import GRASP_COLORINGS, SLICE_AXES, GraspColoring
-from vgn.detection import COLLISION_MODES, DEFAULT_BORDER, STRATEGIES, TTA_CHOICES, DetectionParams
+from vgn.params import COLLISION_MODES, DEFAULT_BORDER, STRATEGIES, DetectionParams
+from vgn.volumes import TTA_CHOICES
 
 __all__ = ["DetectionPanel", "QualityView", "NO_COMPARE", "ITS_DEFAULT", "OCCUPANCY_VIEWS"]
 

@@ -31,7 +31,7 @@ What is read:
   (``frames=1``): frames of a camera without poses are not fused.
 - frames: the depth messages from ``start`` to ``end`` (seconds after the bag's first
   message), spread evenly to ``frames`` of them (all of them up to
-  :data:`~vgn.formats.MAX_FRAMES` when left out).
+  :data:`~vgn.formats.options.MAX_FRAMES` when left out).
 
 The result's cameras are ``T_cam_base``: the base frame is the observation's world frame
 (``T_base_workspace`` identity; the caller places the workspace).
@@ -60,8 +60,8 @@ from typing import TYPE_CHECKING, Any, Literal, NamedTuple
 import numpy as np
 
 from vgn.camera import CameraIntrinsic
-from vgn.formats import BAG_SUFFIXES, MAX_FRAMES, ReadOptions, spread_frames
 from vgn.formats.depth import depth_metres
+from vgn.formats.options import MAX_FRAMES, ReadOptions, spread_frames
 from vgn.geometry import Rotation, Transform
 from vgn.observation import Observation, ObservationError
 
@@ -85,6 +85,8 @@ __all__ = [
     "float32_message",
 ]
 
+#: the files of a bag (ROS 1 ``.bag``; ROS 2's storage files)
+BAG_SUFFIXES = (".bag", ".mcap", ".db3")
 #: a frame farther than this (s) from every tf sample of a dynamic link on its chain is an error
 TF_TOLERANCE = 0.1
 #: ``/tf`` is read only within this many seconds (bag time) of a chosen frame

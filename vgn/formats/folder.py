@@ -22,6 +22,7 @@ import numpy as np
 from vgn.camera import CameraIntrinsic
 from vgn.files import write_atomic
 from vgn.formats.depth import DEPTH_SUFFIXES, intrinsic_from_json, read_depth_image, read_poses
+from vgn.formats.options import check_frame_count, spread_frames
 from vgn.geometry import Transform
 from vgn.observation import Observation, ObservationError
 
@@ -50,8 +51,6 @@ def _classify_json(folder: Path) -> tuple[list[Path], list[Path]]:
 def read_folder(folder: Path, *, frames: int | None = None) -> Observation:
     """A folder of depth images (see the module docstring) as an observation; ``frames``:
     only that many, spread evenly, are decoded."""
-    from vgn.formats import check_frame_count, spread_frames
-
     src = str(folder)
     images = sorted((f for f in folder.iterdir() if f.suffix.lower() in DEPTH_SUFFIXES), key=_natural)
     if not images:

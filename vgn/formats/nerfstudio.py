@@ -20,7 +20,9 @@ from typing import Any
 import numpy as np
 
 from vgn.camera import CameraIntrinsic
-from vgn.formats.depth import camera_to_world, read_depth_image
+from vgn.files import write_atomic
+from vgn.formats.depth import GL_TO_CV, camera_to_world, read_depth_image
+from vgn.formats.options import check_frame_count, spread_frames
 from vgn.observation import Observation, ObservationError
 
 __all__ = ["read_transforms", "write_transforms"]
@@ -70,8 +72,6 @@ def _scaled(k: CameraIntrinsic, w: int, h: int, where: str) -> CameraIntrinsic:
 def read_transforms(path: Path, *, frames: int | None = None) -> Observation:
     """A ``transforms.json`` (or the folder holding one) as an observation (cameras in its
     world frame); ``frames``: only that many, spread evenly, are decoded."""
-    from vgn.formats import check_frame_count, spread_frames
-
     if path.is_dir():
         path = path / "transforms.json"
     src = str(path)
@@ -126,9 +126,6 @@ def write_transforms(folder: str | Path, obs: Observation, *, scale: float = 0.0
     """Write ``obs`` (its cameras in its base frame) as ``folder/transforms.json`` with one
     16-bit PNG a frame under ``folder/depth/``; returns the JSON's path."""
     from PIL import Image
-
-    from vgn.files import write_atomic
-    from vgn.formats.depth import GL_TO_CV
 
     folder = Path(folder)
     (folder / "depth").mkdir(parents=True, exist_ok=True)

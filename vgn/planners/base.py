@@ -4,7 +4,7 @@ user's plugin) is given and what it returns.
 A planner is given a :class:`Scan` (the fused 40³ TSDF grid always; the depth images with
 their camera when there are some) and returns a :class:`Prediction`, one of two kinds:
 
-- **volumes** (:class:`vgn.detection.NetworkVolumes`): quality, orientation and width at the
+- **volumes** (:class:`vgn.volumes.NetworkVolumes`): quality, orientation and width at the
   voxels of a grid (the scan's 40³ or a finer one). The shared post-processing
   (:class:`vgn.detection.Detector`: smoothing, the surface mask, the width limits, the border
   and floor, the threshold, non-maximum suppression, the order, the collision check and the
@@ -33,10 +33,10 @@ from vgn.errors import ConfigError
 
 if TYPE_CHECKING:
     from vgn.camera import CameraIntrinsic
-    from vgn.detection import NetworkVolumes
     from vgn.geometry import Transform
     from vgn.grasp import Grasp
     from vgn.tsdf import FusedGrid
+    from vgn.volumes import NetworkVolumes
 
 __all__ = ["Scan", "Prediction", "GraspPlanner", "identity_of"]
 

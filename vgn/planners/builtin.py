@@ -7,7 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from vgn.detection import ORIGINAL, DetectionParams
+from vgn.params import ORIGINAL, DetectionParams
 from vgn.planners.registry import PlannerSpec, register
 
 __all__ = ["GIGA_ORIGINAL"]

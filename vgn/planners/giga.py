@@ -19,11 +19,11 @@ from typing import Any
 import numpy as np
 import torch
 
-from vgn.detection import predict
 from vgn.errors import ConfigError
 from vgn.planners.base import Prediction, Scan
 from vgn.planners.builtin import GIGA_ORIGINAL
 from vgn.planners.giga_net import GIGANet, load_giga
+from vgn.volumes import predict
 
 __all__ = ["GIGAPlanner", "load_giga_planner", "GIGA_ORIGINAL", "RESOLUTIONS", "query_points"]
 
@@ -39,7 +39,7 @@ def query_points(resolution: int) -> torch.Tensor:
 
 
 class _GridQuery:
-    """GIGA as a grid network for :func:`vgn.detection.predict`: quality, orientation and width
+    """GIGA as a grid network for :func:`vgn.volumes.predict`: quality, orientation and width
     (in the R³ grid's voxels) at every point of the R³ grid."""
 
     def __init__(self, net: GIGANet, resolution: int) -> None:

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 from vgn.errors import ConfigError
 
 if TYPE_CHECKING:
-    from vgn.detection import DetectionParams
+    from vgn.params import DetectionParams
     from vgn.planners.base import GraspPlanner
 
 __all__ = [

@@ -1,5 +1,5 @@
 """VGN behind the planner interface: the network's quality, orientation and width at every
-voxel of the scan's grid (:func:`vgn.detection.predict`), post-processed by the shared
+voxel of the scan's grid (:func:`vgn.volumes.predict`), post-processed by the shared
 :class:`vgn.detection.Detector`."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from vgn.detection import predict
 from vgn.planners.base import Prediction, Scan
+from vgn.volumes import predict
 
 __all__ = ["VGNPlanner", "load_vgn"]
 
