@@ -30,13 +30,13 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import table, timeit  # noqa: E402
 
-from vgn.antipodal import AntipodalPlanner  # noqa: E402
 from vgn.collision import check_grasps, occupied_points  # noqa: E402
 from vgn.detection import Detector  # noqa: E402
 from vgn.network import load_network  # noqa: E402
 from vgn.params import ORIGINAL, DetectionParams  # noqa: E402
 from vgn.paths import DEFAULT_CHECKPOINT  # noqa: E402
 from vgn.planners import Scan  # noqa: E402
+from vgn.planners.antipodal import AntipodalPlanner  # noqa: E402
 from vgn.planners.vgn import VGNPlanner  # noqa: E402
 from vgn.precision import bf16_supported  # noqa: E402
 from vgn.sim.scene import ClutterSim  # noqa: E402

@@ -26,7 +26,7 @@ Rows (5 objects, epsilon 0.9, strategy random, 6 views, ``--rounds`` rounds each
 
 Columns: ``ours`` and ``reference`` with the detection defaults (``new``) and with the
 original post-processing (``orig``: :data:`vgn.params.ORIGINAL`), ``antipodal``
-(:mod:`vgn.antipodal`), and GIGA (since 2026-12-22, issue 31; where its released checkpoints
+(:mod:`vgn.planners.antipodal`), and GIGA (since 2026-12-22, issue 31; where its released checkpoints
 are, ``--giga DIR``) on its pile checkpoint for pile rows and its packed one for packed rows,
 with the detection defaults (``giga_new``) and with its release's post-processing
 (``giga_orig``: :data:`vgn.planners.builtin.GIGA_ORIGINAL`). The table of planning time per

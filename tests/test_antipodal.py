@@ -1,4 +1,4 @@
-"""The antipodal baseline planner (vgn.antipodal), run in the real simulator."""
+"""The antipodal baseline planner (vgn.planners.antipodal), run in the real simulator."""
 
 import json
 
@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from conftest import SHIPPED, unchecked
 
-from vgn.antipodal import AntipodalParams, AntipodalPlanner
 from vgn.benchmark import BenchmarkConfig, run_benchmark
 from vgn.collision import check_grasps, occupied_points
 from vgn.detection import Detector
 from vgn.errors import ConfigError
+from vgn.planners.antipodal import AntipodalParams, AntipodalPlanner
 from vgn.sim.execution import execute_grasp
 from vgn.tsdf import fuse_grid
 

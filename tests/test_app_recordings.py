@@ -128,7 +128,7 @@ def _read(path: Path) -> Observation:
 
 
 def test_a_bag_uploads_and_a_truncated_one_leaves_the_page_as_it_was(make_session, displaced, tmp_path):
-    from vgn.formats.bag import write_bag
+    from vgn.formats.bag_write import write_bag
 
     s = make_session()
     bag = write_bag(tmp_path / "scan.bag", _read(displaced), kind="ros1") or tmp_path / "scan.bag"

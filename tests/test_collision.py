@@ -265,6 +265,6 @@ def test_the_planners_and_the_collision_check_do_not_import_pybullet():
     import subprocess
     import sys
 
-    code = "import sys, vgn.antipodal, vgn.collision, vgn.detection; print(sorted(m for m in sys.modules if 'pybullet' in m))"
+    code = "import sys, vgn.planners.antipodal, vgn.collision, vgn.detection; print(sorted(m for m in sys.modules if 'pybullet' in m))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"

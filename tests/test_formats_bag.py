@@ -13,15 +13,13 @@ import pytest
 from vgn.camera import CameraIntrinsic
 from vgn.detect import load_observation
 from vgn.formats import ReadOptions, read_recording, recording_format
-from vgn.formats.bag import (
-    CAMERA_INFO,
-    IMAGE,
+from vgn.formats.bag import CAMERA_INFO, IMAGE, read_bag
+from vgn.formats.bag_write import (
     BagMessage,
     camera_info_message,
     depth_messages,
     float32_message,
     image_message,
-    read_bag,
     tf_message,
     write_bag,
     write_messages,

@@ -93,7 +93,7 @@ def write_recording(out: str | Path, obs: Observation, layout: str) -> None:
 
         write_folder(out, obs)
     elif layout in ("bag", "ros2", "mcap"):
-        from vgn.formats.bag import write_bag
+        from vgn.formats.bag_write import write_bag
 
         write_bag(Path(out), obs, kind="ros1" if layout == "bag" else layout)  # type: ignore[arg-type]
     else:

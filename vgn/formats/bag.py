@@ -24,7 +24,7 @@ What is read:
   tree into ``base_frame`` (left out: the root of the tf tree; a forest of several roots
   needs ``base_frame``). A dynamic link (one on ``/tf``) is interpolated between the two tf
   samples around the stamp (linear in translation, slerp in rotation), or held from the
-  nearest one at either end; a frame more than :data:`TF_TOLERANCE` from every sample of
+  nearest one at either end; a frame more than :data:`~vgn.formats.bag_tf.TF_TOLERANCE` from every sample of
   one of its links is an error (pick another span with ``start`` / ``end``), as is a camera
   frame with no tf path to the base frame. A bag with neither tf topic is read in the
   camera's frame (the camera is the world), which is only taken for a single frame
@@ -39,7 +39,7 @@ The result's cameras are ``T_cam_base``: the base frame is the observation's wor
 Messages are read lazily: a first pass takes the depth topic's timestamps (from a ROS 1
 bag's index without reading a message; from the storage otherwise, dropping each message
 as it is read), then only the chosen frames are read and deserialized. Of ``/tf`` only the
-messages within :data:`TF_WINDOW` of a chosen frame are read; ``/tf_static`` is read whole.
+messages within :data:`~vgn.formats.bag_tf.TF_WINDOW` of a chosen frame are read; ``/tf_static`` is read whole.
 
 RealSense Viewer's recordings carry no tf: they are read as one frame in the camera's
 frame; their own extrinsics between streams (``.../tf/<n>``, ``geometry_msgs/Transform``),
@@ -49,17 +49,17 @@ stream infos and a T265's pose stream are not read.
 from __future__ import annotations
 
 import re
-import shutil
 import struct
 from bisect import bisect_left
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal, NamedTuple
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from vgn.camera import CameraIntrinsic
+from vgn.formats.bag_tf import NS, TfGapError, TfTree, base_frame, listing, tf_windows
 from vgn.formats.depth import depth_metres
 from vgn.formats.options import MAX_FRAMES, ReadOptions, spread_frames
 from vgn.geometry import Rotation, Transform
@@ -68,29 +68,11 @@ from vgn.observation import Observation, ObservationError
 if TYPE_CHECKING:
     from rosbags.highlevel import AnyReader
     from rosbags.interfaces import Connection, TopicInfo
-    from rosbags.typesys.store import Typestore
 
-__all__ = [
-    "TF_TOLERANCE",
-    "TF_WINDOW",
-    "BagKind",
-    "BagMessage",
-    "read_bag",
-    "write_bag",
-    "depth_messages",
-    "write_messages",
-    "image_message",
-    "camera_info_message",
-    "tf_message",
-    "float32_message",
-]
+__all__ = ["BAG_SUFFIXES", "DEPTH_ENCODINGS", "read_bag"]
 
 #: the files of a bag (ROS 1 ``.bag``; ROS 2's storage files)
 BAG_SUFFIXES = (".bag", ".mcap", ".db3")
-#: a frame farther than this (s) from every tf sample of a dynamic link on its chain is an error
-TF_TOLERANCE = 0.1
-#: ``/tf`` is read only within this many seconds (bag time) of a chosen frame
-TF_WINDOW = 1.0
 
 IMAGE = "sensor_msgs/msg/Image"
 COMPRESSED_IMAGE = "sensor_msgs/msg/CompressedImage"
@@ -102,19 +84,7 @@ TF_TOPICS = ("/tf", "/tf_static")
 #: depth encodings: numpy type (little-endian) and whether it is millimetres (else metres)
 DEPTH_ENCODINGS = {"16uc1": ("u2", True), "mono16": ("u2", True), "32fc1": ("f4", False)}
 
-_NS = 10**9
-
 Topics = dict[str, "TopicInfo"]
-
-
-def _listing(names: Iterable[str], most: int = 12) -> str:
-    """``names`` sorted and comma-separated, the first ``most`` of them when there are more."""
-    out = sorted(names)
-    if not out:
-        return "none"
-    if len(out) > most:
-        return ", ".join(out[:most]) + f", ... ({len(out)} in all)"
-    return ", ".join(out)
 
 
 def _is_depth_encoding(encoding: str) -> bool:
@@ -242,7 +212,7 @@ def _message_at(reader: AnyReader, conns: Sequence[Connection], t: int, nth: int
 
 
 def _stamp(header: Any) -> int:
-    return int(header.stamp.sec) * _NS + int(header.stamp.nanosec)
+    return int(header.stamp.sec) * NS + int(header.stamp.nanosec)
 
 
 def _frame(frame_id: str) -> str:
@@ -262,7 +232,7 @@ def _pick_depth_topic(reader: AnyReader, topics: Topics, src: str) -> str:
             else ""
         )
         raise ObservationError(
-            f"{src}: no sensor_msgs/Image topic with messages (topics: {_listing(topics)}){extra}"
+            f"{src}: no sensor_msgs/Image topic with messages (topics: {listing(topics)}){extra}"
         )
     encodings = {}
     for name in images:
@@ -343,7 +313,7 @@ def _intrinsic(
         raise ObservationError(
             f"{src}: no sensor_msgs/CameraInfo for the depth topic {depth_topic} (looked for "
             f"{' and '.join(names)}, and for one of frame_id {frame_id!r}; camera_info topics: "
-            f"{_listing(infos)})"
+            f"{listing(infos)})"
         )
     name, info = found
     where = f"{src}: {name} (the camera info of {depth_topic})"
@@ -365,101 +335,13 @@ def _intrinsic(
         raise ObservationError(f"{where}: bad K ({exc})") from None
 
 
-class _TfGapError(ObservationError):
-    """A frame too far in time from every sample of a dynamic link (internal: turned into an
-    ObservationError naming the message and the link)."""
-
-
-class _Tf:
-    """The tf tree of a bag: each child frame's parent, with its static transform or its
-    timed samples."""
-
-    def __init__(self, src: str) -> None:
-        self.src = src
-        self.parent: dict[str, str] = {}
-        self.conflict: dict[str, set[str]] = {}
-        self.static: dict[str, Transform] = {}
-        self.samples: dict[str, list[tuple[int, Transform]]] = {}
-        self._arrays: dict[str, tuple[np.ndarray, list[Transform]]] = {}
-
-    def add(self, parent: str, child: str, stamp: int, T: Transform, static: bool) -> None:
-        old = self.parent.setdefault(child, parent)
-        if old != parent:
-            self.conflict.setdefault(child, {old}).add(parent)
-            return
-        if static:
-            self.static[child] = T
-        else:
-            self.samples.setdefault(child, []).append((stamp, T))
-
-    @property
-    def frames(self) -> set[str]:
-        return set(self.parent) | set(self.parent.values())
-
-    @property
-    def roots(self) -> list[str]:
-        return sorted(set(self.parent.values()) - set(self.parent))
-
-    def chain(self, frame: str) -> list[str]:
-        """``frame`` and its ancestors up to its root."""
-        out = [frame]
-        while out[-1] in self.parent:
-            out.append(self.parent[out[-1]])
-            if len(out) > len(self.parent) + 1:
-                raise ObservationError(f"{self.src}: tf holds a loop through {out[-1]}")
-        return out
-
-    def link(self, child: str, t: int) -> Transform:
-        """T_parent_child at stamp ``t`` (ns)."""
-        if child in self.conflict:
-            raise ObservationError(
-                f"{self.src}: tf gives frame {child} several parents "
-                f"({', '.join(sorted(self.conflict[child]))}; tf is a tree)"
-            )
-        if child not in self.samples:
-            return self.static[child]
-        if child not in self._arrays:
-            pairs = sorted(self.samples[child], key=lambda p: p[0])
-            self._arrays[child] = (np.array([p[0] for p in pairs], dtype=np.int64), [p[1] for p in pairs])
-        stamps, Ts = self._arrays[child]
-        i = int(np.searchsorted(stamps, t))
-        near = min(abs(int(stamps[j]) - t) for j in (i - 1, i) if 0 <= j < len(stamps))
-        if near > TF_TOLERANCE * _NS:
-            raise _TfGapError(
-                f"the nearest tf of {self.parent[child]} -> {child} is {near / _NS:.3f} s away "
-                f"(more than {TF_TOLERANCE} s)"
-            )
-        if i == 0:
-            return Ts[0]
-        if i == len(stamps):
-            return Ts[-1]
-        t0, t1 = int(stamps[i - 1]), int(stamps[i])
-        a = 0.0 if t1 == t0 else (t - t0) / (t1 - t0)
-        A, B = Ts[i - 1], Ts[i]
-        rotation = A.rotation * Rotation.from_rotvec(a * (A.rotation.inv() * B.rotation).as_rotvec())
-        return Transform(rotation, (1 - a) * A.translation + a * B.translation)
-
-    def pose(self, base: str, frame: str, t: int) -> Transform:
-        """T_base_frame at stamp ``t``, composed through their lowest common ancestor."""
-        up_frame, up_base = self.chain(frame), self.chain(base)
-        common = next(f for f in up_frame if f in set(up_base))
-
-        def to_common(chain: list[str]) -> Transform:
-            T = Transform.identity()
-            for f in chain[: chain.index(common)]:
-                T = self.link(f, t) * T
-            return T
-
-        return to_common(up_base).inverse() * to_common(up_frame)
-
-
-def _read_tf(reader: AnyReader, topics: Topics, src: str, windows: list[tuple[int, int]]) -> _Tf | None:
+def _read_tf(reader: AnyReader, topics: Topics, src: str, windows: list[tuple[int, int]]) -> TfTree | None:
     """/tf_static whole and /tf within ``windows`` (bag time); None when the bag has neither."""
     static = _conns(topics, "/tf_static", TF_MESSAGE)
     dynamic = _conns(topics, "/tf", TF_MESSAGE)
     if not static and not dynamic:
         return None
-    tf = _Tf(src)
+    tf = TfTree(src)
 
     def take(conns: list[Connection], start: int | None, stop: int | None, is_static: bool) -> None:
         for conn, _, raw in reader.messages(connections=conns, start=start, stop=stop):
@@ -487,48 +369,6 @@ def _read_tf(reader: AnyReader, topics: Topics, src: str, windows: list[tuple[in
     return tf
 
 
-def _windows(times: Sequence[int]) -> list[tuple[int, int]]:
-    """Disjoint [start, stop) spans of bag time within :data:`TF_WINDOW` of ``times``."""
-    out: list[tuple[int, int]] = []
-    pad = int(TF_WINDOW * _NS)
-    for t in sorted(times):
-        lo, hi = max(t - pad, 0), t + pad + 1
-        if out and lo <= out[-1][1]:
-            out[-1] = (out[-1][0], max(out[-1][1], hi))
-        else:
-            out.append((lo, hi))
-    return out
-
-
-def _base_frame(tf: _Tf, src: str, camera: str, base: str | None) -> str:
-    frames = tf.frames
-    if camera not in frames:
-        raise ObservationError(
-            f"{src}: the camera frame {camera!r} (the depth images' frame_id) is not in tf "
-            f"(frames: {_listing(frames)})"
-        )
-    cam_root = tf.chain(camera)[-1]
-    if base is None:
-        roots = tf.roots
-        if len(roots) != 1:
-            raise ObservationError(
-                f"{src}: tf has {len(roots)} roots ({', '.join(roots) or 'none: a loop'}); pick the base frame "
-                f"with base_frame (the camera frame {camera} hangs under {cam_root})"
-            )
-        return roots[0]
-    if base not in frames:
-        raise ObservationError(
-            f"{src}: no tf path from the camera frame {camera} to the base frame {base!r}: {base!r} is not in "
-            f"tf (frames: {_listing(frames)})"
-        )
-    if tf.chain(base)[-1] != cam_root:
-        raise ObservationError(
-            f"{src}: no tf path from the camera frame {camera} to the base frame {base} (the camera hangs "
-            f"under {cam_root}, the base under {tf.chain(base)[-1]}: two separate tf trees)"
-        )
-    return base
-
-
 def read_bag(path: Path, options: ReadOptions | None = None) -> Observation:
     """A ROS bag (see the module docstring) as an observation, its cameras ``T_cam_base``."""
     options = options or ReadOptions()
@@ -542,14 +382,14 @@ def read_bag(path: Path, options: ReadOptions | None = None) -> Observation:
             info = topics.get(topic)
             if info is None:
                 images = sorted(n for n in topics if _conns(topics, n, IMAGE))
-                raise ObservationError(f"{src}: no topic {topic} (image topics: {_listing(images)})")
+                raise ObservationError(f"{src}: no topic {topic} (image topics: {listing(images)})")
             raise ObservationError(f"{src}: {topic} is {info.msgtype}, not sensor_msgs/Image")
         t_first = reader.start_time
-        start = None if options.start is None else t_first + int(round(options.start * _NS))
-        stop = None if options.end is None else t_first + int(round(options.end * _NS))
+        start = None if options.start is None else t_first + int(round(options.start * NS))
+        stop = None if options.end is None else t_first + int(round(options.end * NS))
         times = _timestamps(reader, conns, start, stop)
         if not times:
-            span = reader.duration / _NS if reader.message_count else 0.0
+            span = reader.duration / NS if reader.message_count else 0.0
             within = (
                 ""
                 if start is None and stop is None
@@ -570,7 +410,7 @@ def read_bag(path: Path, options: ReadOptions | None = None) -> Observation:
             t = times[i]
             nth = i - bisect_left(times, t)  # messages sharing one bag time are taken in order
             msg = _message_at(reader, conns, t, nth)
-            where = f"{src}: {topic}: message {i} (at {(t - t_first) / _NS:.3f} s)"
+            where = f"{src}: {topic}: message {i} (at {(t - t_first) / NS:.3f} s)"
             units = float(getattr(msg, "depth_units", 0.0) or 0.0)  # RealSense's own Image field
             depth = _depth_image(msg, where, units if 0 < units <= 0.1 else scale)
             if depths and depth.shape != depths[0].shape:
@@ -583,7 +423,7 @@ def read_bag(path: Path, options: ReadOptions | None = None) -> Observation:
             stamps.append(_stamp(msg.header) or t)
         h, w = depths[0].shape
         intrinsic = _intrinsic(reader, topics, src, topic, frame_ids[0], (w, h))
-        tf = _read_tf(reader, topics, src, _windows([times[i] for i in keep]))
+        tf = _read_tf(reader, topics, src, tf_windows([times[i] for i in keep]))
         extrinsics = _extrinsics(
             tf, src, topic, options, keep, frame_ids, stamps, [times[i] - t_first for i in keep]
         )
@@ -591,7 +431,7 @@ def read_bag(path: Path, options: ReadOptions | None = None) -> Observation:
 
 
 def _extrinsics(
-    tf: _Tf | None,
+    tf: TfTree | None,
     src: str,
     topic: str,
     options: ReadOptions,
@@ -610,230 +450,17 @@ def _extrinsics(
     base_opt = None if options.base_frame is None else _frame(options.base_frame)
     extrinsics, base = [], None
     for i, frame_id, stamp, offset in zip(keep, frame_ids, stamps, offsets):
-        where = f"{src}: {topic}: message {i} (at {offset / _NS:.3f} s)"
+        where = f"{src}: {topic}: message {i} (at {offset / NS:.3f} s)"
         if not frame_id:
             raise ObservationError(
                 f"{where}: the image has no header.frame_id, so tf cannot place its camera"
             )
-        base = _base_frame(tf, src, frame_id, base_opt if base is None else base)
+        base = base_frame(tf, src, frame_id, base_opt if base is None else base)
         try:
             T_base_cam = tf.pose(base, frame_id, stamp)
-        except _TfGapError as exc:
+        except TfGapError as exc:
             raise ObservationError(
                 f"{where}: no pose of {frame_id} in {base} at its stamp: {exc} (pick a span with start/end)"
             ) from None
         extrinsics.append(T_base_cam.inverse())
     return extrinsics
-
-
-# writing (test fixtures) -------------------------------------------------------------------------
-
-BagKind = Literal["ros1", "ros2", "mcap"]
-
-
-class BagMessage(NamedTuple):
-    """One message to write, independent of the ROS version: its topic, type, bag time (ns)
-    and fields (see the ``*_message`` builders)."""
-
-    topic: str
-    msgtype: str
-    stamp: int
-    fields: dict[str, Any]
-
-
-def image_message(topic: str, stamp: int, frame_id: str, img: np.ndarray, encoding: str) -> BagMessage:
-    """A sensor_msgs/Image of ``img`` ((H, W) or (H, W, C)), stamped ``stamp``."""
-    return BagMessage(
-        topic, IMAGE, stamp, {"frame_id": frame_id, "img": np.asarray(img), "encoding": encoding}
-    )
-
-
-def camera_info_message(
-    topic: str, stamp: int, frame_id: str, K: np.ndarray | Sequence[float], width: int, height: int
-) -> BagMessage:
-    """A sensor_msgs/CameraInfo with ``K`` (3x3 or 9 values), no distortion."""
-    k = np.asarray(K, dtype=np.float64).reshape(9)
-    return BagMessage(
-        topic, CAMERA_INFO, stamp, {"frame_id": frame_id, "K": k, "width": width, "height": height}
-    )
-
-
-def tf_message(topic: str, stamp: int, transforms: Sequence[tuple[str, str, Transform]]) -> BagMessage:
-    """A tf2_msgs/TFMessage of (parent, child, T_parent_child), each stamped ``stamp``."""
-    return BagMessage(topic, TF_MESSAGE, stamp, {"transforms": list(transforms)})
-
-
-def float32_message(topic: str, stamp: int, value: float) -> BagMessage:
-    """A std_msgs/Float32 (RealSense Viewer's option values)."""
-    return BagMessage(topic, FLOAT32, stamp, {"data": float(value)})
-
-
-def _typestore(ros1: bool) -> Typestore:
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-
-    if not ros1:
-        return get_typestore(Stores.ROS2_HUMBLE)
-    store = get_typestore(Stores.ROS1_NOETIC)
-    # Noetic's store lacks tf2_msgs; its ROS 1 definition is this one line
-    store.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms", TF_MESSAGE))
-    return store
-
-
-def _build(store: Typestore, ros1: bool, m: BagMessage) -> Any:
-    T = store.types
-    f = m.fields
-
-    def header(stamp: int, frame_id: str) -> Any:
-        time = T["builtin_interfaces/msg/Time"](sec=stamp // _NS, nanosec=stamp % _NS)
-        if ros1:
-            return T["std_msgs/msg/Header"](seq=0, stamp=time, frame_id=frame_id)
-        return T["std_msgs/msg/Header"](stamp=time, frame_id=frame_id)
-
-    if m.msgtype == IMAGE:
-        img = np.asarray(f["img"])
-        img = np.ascontiguousarray(img.astype(img.dtype.newbyteorder("<")))
-        h, w = img.shape[:2]
-        return T[IMAGE](
-            header=header(m.stamp, f["frame_id"]),
-            height=h,
-            width=w,
-            encoding=f["encoding"],
-            is_bigendian=0,
-            step=img.strides[0],
-            data=np.frombuffer(img.tobytes(), dtype=np.uint8),
-        )
-    if m.msgtype == CAMERA_INFO:
-        k = np.asarray(f["K"], dtype=np.float64)
-        p = np.zeros((3, 4))
-        p[:, :3] = k.reshape(3, 3)
-        values = {
-            "d": np.zeros(5),
-            "k": k,
-            "r": np.eye(3).reshape(9),
-            "p": p.reshape(12),
-        }
-        if ros1:
-            values = {key.upper(): v for key, v in values.items()}
-        roi = T["sensor_msgs/msg/RegionOfInterest"](
-            x_offset=0, y_offset=0, height=0, width=0, do_rectify=False
-        )
-        return T[CAMERA_INFO](
-            header=header(m.stamp, f["frame_id"]),
-            height=int(f["height"]),
-            width=int(f["width"]),
-            distortion_model="plumb_bob",
-            binning_x=0,
-            binning_y=0,
-            roi=roi,
-            **values,
-        )
-    if m.msgtype == TF_MESSAGE:
-        out = []
-        for parent, child, Tpc in f["transforms"]:
-            q, p = Tpc.rotation.as_quat(), Tpc.translation
-            out.append(
-                T["geometry_msgs/msg/TransformStamped"](
-                    header=header(m.stamp, parent),
-                    child_frame_id=child,
-                    transform=T["geometry_msgs/msg/Transform"](
-                        translation=T["geometry_msgs/msg/Vector3"](x=p[0], y=p[1], z=p[2]),
-                        rotation=T["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2], w=q[3]),
-                    ),
-                )
-            )
-        return T[TF_MESSAGE](transforms=out)
-    if m.msgtype == FLOAT32:
-        return T[FLOAT32](data=f["data"])
-    raise ValueError(f"cannot write a {m.msgtype}")
-
-
-def write_messages(path: str | Path, kind: BagKind, messages: Sequence[BagMessage]) -> Path:
-    """Write ``messages`` (in time order) as a ROS 1 bag (``kind`` ros1, ``path`` ending in
-    .bag), a ROS 2 bag folder with sqlite3 storage (ros2) or a bare MCAP file (mcap, ``path``
-    ending in .mcap); returns ``path``."""
-    path = Path(path)
-    ros1 = kind == "ros1"
-    store = _typestore(ros1)
-    ordered = sorted(messages, key=lambda m: m.stamp)
-    if kind == "ros1":
-        from rosbags.rosbag1 import Writer as Writer1
-
-        with Writer1(path) as w1:
-            conns1: dict[tuple[str, str], Any] = {}
-            for m in ordered:
-                key = (m.topic, m.msgtype)
-                if key not in conns1:
-                    conns1[key] = w1.add_connection(m.topic, m.msgtype, typestore=store)
-                w1.write(conns1[key], m.stamp, store.serialize_ros1(_build(store, True, m), m.msgtype))
-        return path
-    from rosbags.rosbag2 import StoragePlugin
-    from rosbags.rosbag2 import Writer as Writer2
-
-    folder = path if kind == "ros2" else path.with_name(path.name + ".folder")
-    plugin = StoragePlugin.SQLITE3 if kind == "ros2" else StoragePlugin.MCAP
-    with Writer2(folder, version=8, storage_plugin=plugin) as w2:
-        conns2: dict[tuple[str, str], Any] = {}
-        for m in ordered:
-            key = (m.topic, m.msgtype)
-            if key not in conns2:
-                conns2[key] = w2.add_connection(m.topic, m.msgtype, typestore=store)
-            w2.write(conns2[key], m.stamp, store.serialize_cdr(_build(store, False, m), m.msgtype))
-    if kind == "mcap":
-        (inner,) = folder.glob("*.mcap")
-        inner.replace(path)
-        shutil.rmtree(folder)
-    return path
-
-
-#: the fixed displacement of the camera's mount in the base frame that :func:`write_bag` writes by default
-DEFAULT_MOUNT = Transform(Rotation.from_euler("xyz", [0.1, -0.2, 0.6]), [0.5, -0.2, 0.8])
-
-
-def depth_messages(
-    obs: Observation,
-    *,
-    encoding: Literal["16UC1", "32FC1"] = "16UC1",
-    mount: Transform | None = None,
-    interval: float = 0.5,
-    t0: int = 1_700_000_000 * _NS,
-    depth_topic: str = "/camera/depth/image_rect_raw",
-    info_topic: str = "/camera/depth/camera_info",
-    frame_id: str = "camera_depth_optical_frame",
-    base_frame: str = "base_link",
-    mount_frame: str = "camera_mount",
-) -> list[BagMessage]:
-    """The messages :func:`write_bag` writes: per frame (``interval`` s apart from ``t0`` ns)
-    a depth image, a camera info and the tf ``mount_frame -> frame_id``, and once the static
-    tf ``base_frame -> mount_frame`` (``mount``), so that the composed pose of each camera in
-    ``base_frame`` is the observation's (``T_base_cam = T_base_workspace T_cam_ws^-1``)."""
-    T_base_mount = DEFAULT_MOUNT if mount is None else mount
-    k = obs.intrinsic
-    out = [tf_message("/tf_static", t0, [(base_frame, mount_frame, T_base_mount)])]
-    for i, (depth, T_cam_ws) in enumerate(zip(obs.depth_imgs, obs.extrinsics)):
-        stamp = t0 + int(round(i * interval * _NS))
-        valid = np.isfinite(depth) & (depth > 0)
-        if encoding == "16UC1":
-            img = np.clip(np.where(valid, np.round(depth * 1000.0), 0), 0, 65535).astype(np.uint16)
-        else:
-            img = np.where(valid, depth, np.nan).astype(np.float32)
-        T_base_cam = obs.T_base_workspace * T_cam_ws.inverse()
-        out += [
-            image_message(depth_topic, stamp, frame_id, img, encoding),
-            camera_info_message(info_topic, stamp, frame_id, k.K, k.width, k.height),
-            tf_message("/tf", stamp, [(mount_frame, frame_id, T_base_mount.inverse() * T_base_cam)]),
-        ]
-    return out
-
-
-def write_bag(
-    path: str | Path,
-    obs: Observation,
-    *,
-    kind: BagKind,
-    encoding: Literal["16UC1", "32FC1"] = "16UC1",
-    mount: Transform | None = None,
-    interval: float = 0.5,
-) -> Path:
-    """Write ``obs`` (its cameras in its base frame) as a bag of ``kind`` (see
-    :func:`depth_messages` and :func:`write_messages`); returns ``path``."""
-    return write_messages(path, kind, depth_messages(obs, encoding=encoding, mount=mount, interval=interval))

@@ -5,7 +5,6 @@ installed package adds through the entry point group ``vgn_inspect.planners``.""
 from vgn.planners.base import GraspPlanner, Prediction, Scan, identity_of
 from vgn.planners.registry import (
     ENTRY_POINT_GROUP,
-    PlannerSpec,
     make_planner,
     planner_names,
     planner_spec,
@@ -13,6 +12,7 @@ from vgn.planners.registry import (
     register,
     reload_plugins,
 )
+from vgn.planners.spec import PlannerSpec
 
 __all__ = [
     "GraspPlanner",

@@ -1,4 +1,4 @@
-"""The planners this project ships, registered by name (:mod:`vgn.planners.registry`):
+"""The planners this project ships (:data:`BUILT_IN`, which :mod:`vgn.planners.registry` lists by name):
 ``vgn`` (the network, on the shipped checkpoint by default), ``giga`` (GIGA, on a released
 checkpoint given by path) and ``antipodal`` (the geometric baseline, no network)."""
 
@@ -8,9 +8,12 @@ from pathlib import Path
 from typing import Any
 
 from vgn.params import ORIGINAL, DetectionParams
-from vgn.planners.registry import PlannerSpec, register
+from vgn.paths import DEFAULT_CHECKPOINT
+from vgn.planners.antipodal import AntipodalParams, AntipodalPlanner
+from vgn.planners.spec import PlannerSpec
+from vgn.planners.vgn import load_vgn
 
-__all__ = ["GIGA_ORIGINAL"]
+__all__ = ["GIGA_ORIGINAL", "BUILT_IN"]
 
 #: GIGA's release's post-processing on its 40³ query grid (its detection_implicit.py, as its
 #: clutter benchmark calls it: out_th 0.1, best, force_detection; on 60³ its release keeps sigma,
@@ -26,31 +29,26 @@ GIGA_ORIGINAL = DetectionParams(
 
 
 def _default_vgn() -> Path:
-    from vgn.paths import DEFAULT_CHECKPOINT
-
     return DEFAULT_CHECKPOINT
 
 
 def _vgn(checkpoint: Path | None, **options: Any):
-    from vgn.planners.vgn import load_vgn
-
     return load_vgn(checkpoint, **options)
 
 
 def _giga(checkpoint: Path | None, **options: Any):
-    from vgn.planners.giga import load_giga_planner
+    from vgn.planners.giga import load_giga_planner  # torch only where GIGA is made
 
     assert checkpoint is not None
     return load_giga_planner(checkpoint, **options)
 
 
 def _antipodal(checkpoint: Path | None, **options: Any):
-    from vgn.antipodal import AntipodalParams, AntipodalPlanner
-
     return AntipodalPlanner(AntipodalParams(**options))
 
 
-register(
+#: the built-in planners, in the order they are listed
+BUILT_IN: tuple[PlannerSpec, ...] = (
     PlannerSpec(
         "vgn",
         "VGN (Breyer et al. 2020): grasp quality, orientation and width at every voxel of the 40³ scan",
@@ -58,9 +56,7 @@ register(
         needs_checkpoint=True,
         default_checkpoint=_default_vgn,
         original_params=ORIGINAL,
-    )
-)
-register(
+    ),
     PlannerSpec(
         "giga",
         "GIGA (Jiang et al. 2021): grasps at query points and the scene's occupancy, from the 40³ scan "
@@ -68,12 +64,10 @@ register(
         _giga,
         needs_checkpoint=True,
         original_params=GIGA_ORIGINAL,
-    )
-)
-register(
+    ),
     PlannerSpec(
         "antipodal",
         "antipodal grasps on the fused surface (no network, no checkpoint)",
         _antipodal,
-    )
+    ),
 )

@@ -21,11 +21,10 @@ import torch
 
 from vgn.errors import ConfigError
 from vgn.planners.base import Prediction, Scan
-from vgn.planners.builtin import GIGA_ORIGINAL
 from vgn.planners.giga_net import GIGANet, load_giga
 from vgn.volumes import predict
 
-__all__ = ["GIGAPlanner", "load_giga_planner", "GIGA_ORIGINAL", "RESOLUTIONS", "query_points"]
+__all__ = ["GIGAPlanner", "load_giga_planner", "RESOLUTIONS", "query_points"]
 
 #: the query grids offered: the scan's voxels, and the finer one of GIGA's paper
 RESOLUTIONS = (40, 60)

@@ -17,18 +17,17 @@ from __future__ import annotations
 
 import inspect
 import json
-import re
 import warnings
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib.metadata import entry_points
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from vgn.errors import ConfigError
+from vgn.planners.builtin import BUILT_IN
+from vgn.planners.spec import PlannerSpec
 
 if TYPE_CHECKING:
-    from vgn.params import DetectionParams
     from vgn.planners.base import GraspPlanner
 
 __all__ = [
@@ -47,62 +46,13 @@ __all__ = [
 ENTRY_POINT_GROUP = "vgn_inspect.planners"
 
 
-@dataclass(frozen=True)
-class PlannerSpec:
-    """One registered planner.
-
-    Attributes:
-        name: its name (``--planner NAME``): lower case letters, digits, ``-`` and ``_``.
-        description: one line for the help and the app.
-        factory: ``factory(checkpoint, **options) -> GraspPlanner``; ``checkpoint`` is a path
-            or None (then the default, or none for a planner without one).
-        needs_checkpoint: whether it runs a network from a checkpoint file.
-        default_checkpoint: the file it uses when none is given (None: it must be given, or
-            it needs none).
-        original_params: its authors' post-processing (None: it has no other than the
-            defaults).
-        source: where it came from: ``built-in`` or the entry point's ``module:object``.
-    """
-
-    name: str
-    description: str
-    factory: Callable[..., GraspPlanner]
-    needs_checkpoint: bool = False
-    default_checkpoint: Callable[[], Path | None] | None = None
-    original_params: DetectionParams | None = None
-    source: str = "built-in"
-
-    def __post_init__(self) -> None:
-        if not re.fullmatch(r"[a-z0-9][a-z0-9_-]*", self.name or ""):
-            raise ConfigError(
-                f"a planner's name must be lower case letters, digits, - or _: got {self.name!r}"
-            )
-
-    def checkpoint_for(self, checkpoint: str | Path | None = None) -> Path | None:
-        """The file it runs on: ``checkpoint``, else its default (None: it takes none); a
-        :class:`ConfigError` where it needs one and has none, or takes none and is given one."""
-        if checkpoint is None and self.default_checkpoint is not None:
-            checkpoint = self.default_checkpoint()
-        if self.needs_checkpoint and checkpoint is None:
-            raise ConfigError(f"planner {self.name!r} needs a checkpoint: give --checkpoint FILE")
-        if not self.needs_checkpoint and checkpoint is not None:
-            raise ConfigError(
-                f"planner {self.name!r} takes no checkpoint: leave out --checkpoint ({checkpoint})"
-            )
-        return None if checkpoint is None else Path(checkpoint)
-
-    def make(self, checkpoint: str | Path | None = None, **options: Any) -> GraspPlanner:
-        """The planner, on ``checkpoint`` (or its default: :meth:`checkpoint_for`)."""
-        return self.factory(self.checkpoint_for(checkpoint), **options)
-
-
-_BUILT_IN: dict[str, PlannerSpec] = {}
+_BUILT_IN: dict[str, PlannerSpec] = {spec.name: spec for spec in BUILT_IN}
 _PLUGINS: dict[str, PlannerSpec] | None = None
 _PROBLEMS: list[str] = []
 
 
 def register(spec: PlannerSpec) -> PlannerSpec:
-    """Add a built-in planner (the project's own; packages use entry points)."""
+    """Add a planner beside the built-in ones (packages use entry points)."""
     _BUILT_IN[spec.name] = spec
     return spec
 
@@ -111,7 +61,6 @@ def _load_plugins() -> dict[str, PlannerSpec]:
     global _PLUGINS
     if _PLUGINS is not None:
         return _PLUGINS
-    _builtins()
     found: dict[str, PlannerSpec] = {}
     try:
         eps = list(entry_points(group=ENTRY_POINT_GROUP))
@@ -137,13 +86,7 @@ def _load_plugins() -> dict[str, PlannerSpec]:
     return found
 
 
-def _builtins() -> None:
-    if not _BUILT_IN:
-        import vgn.planners.builtin  # noqa: F401  (registers vgn, giga, antipodal)
-
-
 def _all() -> dict[str, PlannerSpec]:
-    _builtins()
     return {**_BUILT_IN, **_load_plugins()}
 
 
