@@ -112,8 +112,7 @@ def auto_truth(obs, T_base_workspace):
     origin) carried to ``T_base_workspace``: the simulator's table plane, the noise-free points."""
     from dataclasses import replace
 
-    from vgn.sim.scene import TABLE_HEIGHT
-    from vgn.workspace import base_points, place_on_table
+    from vgn.workspace import TABLE_HEIGHT, base_points, place_on_table
 
     normal = T_base_workspace.rotation.as_matrix()[:, 2]
     d = -float(normal @ T_base_workspace.apply(np.array([[0.0, 0.0, TABLE_HEIGHT]]))[0])

@@ -45,7 +45,8 @@ from vgn.params import DetectionParams  # noqa: E402
 from vgn.planners.vgn import VGNPlanner  # noqa: E402
 from vgn.replay import execute_recorded  # noqa: E402
 from vgn.sim.noise import apply_depth_noise, noise_generator  # noqa: E402
-from vgn.sim.scene import TABLE_HEIGHT, ClutterSim  # noqa: E402
+from vgn.sim.scene import ClutterSim  # noqa: E402
+from vgn.workspace import TABLE_HEIGHT  # noqa: E402
 
 T_TRUE = displaced_placement()
 

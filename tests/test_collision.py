@@ -69,8 +69,8 @@ def test_the_check_agrees_with_the_simulator_on_the_table(make_sim):
     """A grasp whose finger tips end 1.5 cm into the table hits it after 3.5 cm of the
     approach in the check, and in PyBullet; one that ends 1.5 cm above it is clear in both."""
     from vgn.sim.execution import Outcome, execute_grasp
-    from vgn.sim.scene import TABLE_HEIGHT
     from vgn.tsdf import fuse_grid
+    from vgn.workspace import TABLE_HEIGHT
 
     sim = make_sim("pile", "blocks")  # a new simulator holds the bare table
     depth, views = sim.scan(6)

@@ -263,7 +263,7 @@ def two_blocks(trials: GraspTrials, gap_y: float):
     along y (block faces apart), both at rest; and a top-down grasp across the bar's 3 cm
     width."""
     from vgn.sim.objects import get_object_set
-    from vgn.sim.scene import TABLE_HEIGHT
+    from vgn.workspace import TABLE_HEIGHT
 
     blocks = get_object_set("blocks")
     path = {u.stem: u for u in blocks.urdfs}

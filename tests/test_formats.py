@@ -23,8 +23,8 @@ from vgn.geometry import Rotation, Transform
 from vgn.grasp import load_grasps
 from vgn.observation import Observation, ObservationError
 from vgn.sim.noise import apply_depth_noise
-from vgn.sim.scene import TABLE_HEIGHT, ClutterSim
-from vgn.workspace import auto_workspace, base_points, parse_workspace, place_on_table
+from vgn.sim.scene import ClutterSim
+from vgn.workspace import TABLE_HEIGHT, auto_workspace, base_points, parse_workspace, place_on_table
 
 #: where the simulated workspace lies in the fixtures' base frame: raised 0.73 m, 0.6 m out,
 #: turned 37 deg and tilted a few degrees (a camera's "base" is rarely level with the table)

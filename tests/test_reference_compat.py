@@ -8,8 +8,8 @@ from vgn.network import load_network
 from vgn.params import DetectionParams
 from vgn.planners.vgn import VGNPlanner
 from vgn.sim.objects import get_object_set
-from vgn.sim.scene import TABLE_HEIGHT
 from vgn.tsdf import fuse_grid
+from vgn.workspace import TABLE_HEIGHT
 
 
 def test_reference_grasps_close_across_the_narrow_side_of_boxes(reference_ckpt, make_sim):

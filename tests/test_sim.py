@@ -8,9 +8,9 @@ from vgn.geometry import Rotation, Transform
 from vgn.sim.execution import Outcome, execute_grasp
 from vgn.sim.gripper import GRIPPER, Gripper
 from vgn.sim.objects import REGISTRY, ObjectSetError, get_object_set
-from vgn.sim.scene import TABLE_HEIGHT
 from vgn.sim.scene_file import SceneError
 from vgn.sim.world import Camera, World
+from vgn.workspace import TABLE_HEIGHT
 
 TOP_DOWN = Rotation.from_euler("x", np.pi)  # grasp z (approach) pointing down
 

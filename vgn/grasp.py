@@ -20,6 +20,8 @@ import numpy as np
 from vgn.errors import VGNError
 from vgn.files import write_atomic
 from vgn.geometry import Rotation, Transform
+from vgn.hands import T_tcp_flange
+from vgn.hands import hand as named_hand
 from vgn.paths import SCHEMAS_DIR
 from vgn.workspace import grasp_in_base, pose_dict
 
@@ -188,9 +190,6 @@ def detections_to_dict(
     (``flange``: ``tcp_offset`` m back along the approach, or a named ``hand``'s flange,
     :mod:`vgn.hands`), with ``T_base_workspace`` (None: the identity, the workspace is the base
     frame; :mod:`vgn.workspace`)."""
-    from vgn.hands import T_tcp_flange
-    from vgn.hands import hand as named_hand
-
     T = T_base_workspace or Transform()
     if hand is not None:
         h = named_hand(hand)

@@ -12,10 +12,14 @@ import numpy as np
 
 from vgn.camera import ViewProtocol, scan_view_count
 from vgn.errors import ConfigError
+from vgn.formats.bag_write import write_bag
+from vgn.formats.folder import write_folder
+from vgn.formats.nerfstudio import write_transforms
 from vgn.observation import Observation, save_observation
 from vgn.sim.noise import DEPTH_NOISES, DepthNoise, apply_depth_noise, noise_generator
-from vgn.sim.scene import SceneKind
+from vgn.sim.scene import ClutterSim, SceneKind
 from vgn.words import plural
+from vgn.workspace import parse_workspace
 
 __all__ = ["RecordConfig", "record_observation"]
 
@@ -85,16 +89,10 @@ def write_recording(out: str | Path, obs: Observation, layout: str) -> None:
     if layout == "npz":
         save_observation(out, obs)
     elif layout == "transforms":
-        from vgn.formats.nerfstudio import write_transforms
-
         write_transforms(out, obs)
     elif layout == "folder":
-        from vgn.formats.folder import write_folder
-
         write_folder(out, obs)
     elif layout in ("bag", "ros2", "mcap"):
-        from vgn.formats.bag_write import write_bag
-
         write_bag(Path(out), obs, kind="ros1" if layout == "bag" else layout)  # type: ignore[arg-type]
     else:
         raise ConfigError(f"unknown layout {layout!r}: expected npz, transforms, folder, bag, ros2 or mcap")
@@ -103,8 +101,6 @@ def write_recording(out: str | Path, obs: Observation, layout: str) -> None:
 def record_observation(cfg: RecordConfig, *, log=print) -> Observation:
     """``vgn record``: simulate a scene and write its depth images, whole, as a camera
     records them (an observation file), with the scene file beside it."""
-    from vgn.sim.scene import ClutterSim
-
     sim = ClutterSim(cfg.scene, cfg.objects)
     try:
         sim.reset(cfg.n_objects, np.random.default_rng(cfg.seed), seed=cfg.seed)
@@ -119,8 +115,6 @@ def record_observation(cfg: RecordConfig, *, log=print) -> Observation:
             depth, sim.intrinsic, views, sim.size, f"simulated {cfg.scene} / {cfg.objects}{how}"
         )
         if cfg.base is not None:
-            from vgn.workspace import parse_workspace
-
             obs = replace(obs, T_base_workspace=parse_workspace(cfg.base))
         write_recording(cfg.out, obs, cfg.layout)
         # beside the recording: OBS.scene.json for an .npz, NAME.scene.json in a recording's

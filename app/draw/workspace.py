@@ -15,7 +15,7 @@ import numpy as np
 import viser
 
 from vgn.geometry import Rotation, Transform
-from vgn.sim.scene import TABLE_HEIGHT
+from vgn.workspace import TABLE_HEIGHT
 
 __all__ = ["WorkspaceLayer", "GIZMO_NAME"]
 

@@ -6,7 +6,7 @@ camera infos and tf through a camera mount (:func:`write_bag`), or any messages
 from __future__ import annotations
 
 import shutil
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, NamedTuple
 
@@ -152,6 +152,18 @@ def _build(store: Typestore, ros1: bool, m: BagMessage) -> Any:
     raise ValueError(f"cannot write a {m.msgtype}")
 
 
+def _write_in_order(
+    writer: Any, store: Typestore, ordered: Sequence[BagMessage], serialize: Callable[[BagMessage], Any]
+) -> None:
+    """Write ``ordered`` with a rosbags writer (ROS 1's or ROS 2's), one connection a topic and type."""
+    conns: dict[tuple[str, str], Any] = {}
+    for m in ordered:
+        key = (m.topic, m.msgtype)
+        if key not in conns:
+            conns[key] = writer.add_connection(m.topic, m.msgtype, typestore=store)
+        writer.write(conns[key], m.stamp, serialize(m))
+
+
 def write_messages(path: str | Path, kind: BagKind, messages: Sequence[BagMessage]) -> Path:
     """Write ``messages`` (in time order) as a ROS 1 bag (``kind`` ros1, ``path`` ending in
     .bag), a ROS 2 bag folder with sqlite3 storage (ros2) or a bare MCAP file (mcap, ``path``
@@ -164,12 +176,9 @@ def write_messages(path: str | Path, kind: BagKind, messages: Sequence[BagMessag
         from rosbags.rosbag1 import Writer as Writer1
 
         with Writer1(path) as w1:
-            conns1: dict[tuple[str, str], Any] = {}
-            for m in ordered:
-                key = (m.topic, m.msgtype)
-                if key not in conns1:
-                    conns1[key] = w1.add_connection(m.topic, m.msgtype, typestore=store)
-                w1.write(conns1[key], m.stamp, store.serialize_ros1(_build(store, True, m), m.msgtype))
+            _write_in_order(
+                w1, store, ordered, lambda m: store.serialize_ros1(_build(store, True, m), m.msgtype)
+            )
         return path
     from rosbags.rosbag2 import StoragePlugin
     from rosbags.rosbag2 import Writer as Writer2
@@ -177,12 +186,7 @@ def write_messages(path: str | Path, kind: BagKind, messages: Sequence[BagMessag
     folder = path if kind == "ros2" else path.with_name(path.name + ".folder")
     plugin = StoragePlugin.SQLITE3 if kind == "ros2" else StoragePlugin.MCAP
     with Writer2(folder, version=8, storage_plugin=plugin) as w2:
-        conns2: dict[tuple[str, str], Any] = {}
-        for m in ordered:
-            key = (m.topic, m.msgtype)
-            if key not in conns2:
-                conns2[key] = w2.add_connection(m.topic, m.msgtype, typestore=store)
-            w2.write(conns2[key], m.stamp, store.serialize_cdr(_build(store, False, m), m.msgtype))
+        _write_in_order(w2, store, ordered, lambda m: store.serialize_cdr(_build(store, False, m), m.msgtype))
     if kind == "mcap":
         (inner,) = folder.glob("*.mcap")
         inner.replace(path)

@@ -28,7 +28,6 @@ __all__ = [
     "depth_metres",
     "read_depth_image",
     "intrinsic_from_json",
-    "read_intrinsic_file",
     "read_poses",
     "camera_to_world",
 ]
@@ -149,15 +148,6 @@ def intrinsic_from_json(d: Any, src: str) -> tuple[CameraIntrinsic, float | None
         if isinstance(exc, ObservationError):
             raise
         raise ObservationError(f"{src}: bad intrinsics ({exc})") from None
-
-
-def read_intrinsic_file(path: Path) -> tuple[CameraIntrinsic, float | None]:
-    """:func:`intrinsic_from_json` of a file."""
-    try:
-        d = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ObservationError(f"{path}: not a JSON intrinsics file ({exc})") from None
-    return intrinsic_from_json(d, str(path))
 
 
 def camera_to_world(m: Any, src: str, *, opengl: bool = False) -> Transform:

@@ -66,10 +66,6 @@ class Scan:
                     f"depth {d.shape}, {len(self.extrinsics)} extrinsics"
                 )
 
-    @property
-    def has_depth(self) -> bool:
-        return self.depth is not None
-
 
 @dataclass
 class Prediction:

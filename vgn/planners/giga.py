@@ -20,8 +20,10 @@ import numpy as np
 import torch
 
 from vgn.errors import ConfigError
+from vgn.network import file_sha256
 from vgn.planners.base import Prediction, Scan
 from vgn.planners.giga_net import GIGANet, load_giga
+from vgn.tsdf import fuse
 from vgn.volumes import predict
 
 __all__ = ["GIGAPlanner", "load_giga_planner", "RESOLUTIONS", "query_points"]
@@ -113,8 +115,6 @@ class GIGAPlanner:
         vol = predict(self._query, fused.grid, fused.voxel_size, tta=tta)
         timings = {"network": vol.network_ms}
         if self.resolution != fused.grid.shape[-1] and scan.depth is not None:
-            from vgn.tsdf import fuse
-
             assert scan.intrinsic is not None
             t = time.perf_counter()
             vol.mask_grid = fuse(
@@ -131,8 +131,6 @@ class GIGAPlanner:
 def load_giga_planner(checkpoint: Path, *, resolution: int = 40, occupancy: bool = False) -> GIGAPlanner:
     """GIGA on a released checkpoint (``giga_pile.pt``, ``giga_packed.pt``; a bad file gets an
     error naming it)."""
-    from vgn.network import file_sha256
-
     net = load_giga(checkpoint)
     return GIGAPlanner(
         net, checkpoint=checkpoint, sha256=file_sha256(checkpoint), resolution=resolution, occupancy=occupancy

@@ -42,7 +42,7 @@ class VGNPlanner:
 
 def load_vgn(checkpoint: Path | None, *, fast: bool | None = None, device: str = "auto") -> VGNPlanner:
     """The VGN planner on ``checkpoint`` (a :class:`vgn.network.CheckpointError` names a bad file)."""
-    from vgn.network import load_network
+    from vgn.network import load_network  # torch only where a network is loaded
 
     assert checkpoint is not None  # the registry gives the default
     return VGNPlanner(load_network(checkpoint, device=device), fast=fast)

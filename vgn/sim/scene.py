@@ -34,7 +34,7 @@ from vgn.sim.scene_file import (
 from vgn.sim.world import Camera, Renderer, World, renderer_choice
 from vgn.workspace import TABLE_HEIGHT
 
-__all__ = ["ClutterSim", "SceneObject", "SceneKind", "SCENE_KINDS", "TABLE_HEIGHT"]
+__all__ = ["ClutterSim", "SceneObject", "SceneKind", "SCENE_KINDS"]
 
 #: the scene kinds: objects dropped in a pile, or stood upright side by side
 SceneKind = Literal["pile", "packed"]
