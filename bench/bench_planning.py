@@ -52,6 +52,25 @@ def loop_grid(vol: TSDFVolume) -> np.ndarray:
     return g
 
 
+class PlainLayers:
+    """The network as it ran before the folded path: its plain layers (``ConvNet.forward``, the
+    heads as three convolutions), fp32: the baseline each fast path is measured against."""
+
+    def __init__(self, net) -> None:
+        self.net = net
+
+    def __getattr__(self, name):
+        return getattr(self.net, name)
+
+    def precision_for(self, fast):
+        return "fp32"
+
+    @torch.no_grad()
+    def predict(self, grid, *, fast=None):
+        q, r, w = self.net(torch.from_numpy(np.asarray(grid, np.float32).reshape(1, 1, *grid.shape[-3:])))
+        return q[0, 0].numpy(), r[0].numpy(), w[0, 0].numpy()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--checkpoint", default=str(DEFAULT_CHECKPOINT))
@@ -74,6 +93,7 @@ def main() -> None:
     bf16 = Detector(net, DetectionParams(), fast=True)
     fp32 = Detector(net, DetectionParams(), fast=False)
     slow = Detector(net, ORIGINAL, fast=False)
+    plain = Detector(PlainLayers(net), DetectionParams())
     antipodal = Detector(AntipodalPlanner())
     gigas = {}
     if Path(args.giga).is_file():
@@ -82,6 +102,7 @@ def main() -> None:
         gigas = {r: Detector(make_planner("giga", args.giga, resolution=r)) for r in (40, 60)}
     plan_giga: dict[int, list[float]] = {r: [] for r in gigas}
     plan_fast, plan_bf16, plan_fp32, plan_slow, plan_anti, post, fus, fus_loop, qdiff = ([] for _ in range(9))
+    plan_plain, net_fast, net_plain, qdiff_plain = [], [], [], []
     coll, coll100, n_cand = [], [], []
     for s in range(args.scenes):
         sim.reset(5, np.random.default_rng(100 + s))
@@ -92,6 +113,12 @@ def main() -> None:
         plan_bf16.append(np.median(timeit(lambda: bf16.detect(grid, 0.3 / 40), bf16_repeats)))
         plan_fp32.append(np.median(timeit(lambda: fp32.detect(grid, 0.3 / 40), args.repeats)))
         plan_slow.append(np.median(timeit(lambda: slow.detect(grid, 0.3 / 40), args.repeats)))
+        plan_plain.append(np.median(timeit(lambda: plain.detect(grid, 0.3 / 40), args.repeats)))
+        net_fast.append(np.median(timeit(lambda: net.predict(grid, fast=False), args.repeats)))
+        net_plain.append(np.median(timeit(lambda: PlainLayers(net).predict(grid), args.repeats)))
+        qdiff_plain.append(
+            float(np.abs(net.predict(grid, fast=False)[0] - PlainLayers(net).predict(grid)[0]).max())
+        )
         scan = Scan(fused, depth, sim.intrinsic, tuple(views))
         for r, d in gigas.items():
             plan_giga[r].append(
@@ -137,6 +164,14 @@ def main() -> None:
             ("ours, bf16 + channels_last_3d forced", f"{p16:7.1f} ms"),
             ("ours, fp32 forced", f"{p32:7.1f} ms"),
             ("the pick against fp32 (below 1: slower)", f"{p32 / pf:7.2f} x"),
+            (
+                "ours, the plain fp32 layers (three heads, no folding: the path replaced)",
+                f"{np.median(plan_plain):7.1f} ms",
+            ),
+            ("the pick against the plain layers", f"{np.median(plan_plain) / pf:7.2f} x"),
+            ("network alone: folded fp32 (ConvNet.predict)", f"{np.median(net_fast):7.1f} ms"),
+            ("network alone: the plain fp32 layers", f"{np.median(net_plain):7.1f} ms"),
+            ("max |quality folded - plain|, the whole grid", f"{max(qdiff_plain):.1e}"),
             *[
                 (f"GIGA, {r}³ queries (fp32), the defaults", f"{np.median(t):7.1f} ms")
                 for r, t in plan_giga.items()

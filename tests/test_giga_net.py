@@ -235,3 +235,46 @@ def test_a_state_dict_with_a_key_missing_or_a_wrong_shape(tmp_path):
     _raises_naming(path, "not finite floats: decoder_qual.fc_p.bias")
     torch.save({"weights": [1, 2]}, path)
     _raises_naming(path, "expected a state_dict of tensors")
+
+
+@pytest.mark.parametrize("name", ["pile", "packed"])
+@pytest.mark.parametrize("resolution", [40, 60])
+def test_the_grid_decoder_gives_the_point_decoders_values(name, resolution, reference):
+    """decode_grid / occupancy_logits_grid (the planner's path: the first layers applied to the
+    planes, sampled at R² places) against decode / occupancy_logits at the R³ grid's points, on
+    the released weights and the fixture's grids; in two chunk sizes."""
+    from vgn.planners.giga_net import query_points
+
+    net = load_giga(giga_checkpoint(f"giga_{name}"))
+    tsdf = torch.from_numpy(reference["grids"][0])
+    points = query_points(resolution)
+    with torch.no_grad():
+        planes = net.encode(tsdf)
+        want = (*net.decode(points, planes), net.occupancy_logits(points, planes))
+        for chunk in (32768, 3000):
+            got = (
+                *net.decode_grid(resolution, planes, chunk=chunk),
+                net.occupancy_logits_grid(resolution, planes, chunk=chunk),
+            )
+            # float rounding of logits that reach ~500 (rotation) and ~30 (occupancy): the quaternions
+            # differ by up to 6e-5 on all voxels, 1.3e-5 on the surface mask (the fixture, 2026-12-22)
+            for a, b, tol in zip(got, want, (1e-6, 1e-4, 1e-6, 1e-4)):
+                assert a.shape == b.shape
+                assert torch.allclose(a, b, atol=tol, rtol=0), float((a - b).abs().max())
+
+
+def test_the_planes_of_a_40_grid_equal_the_scatters():
+    """On VGN's 40³ grid each line of voxels meets a cell of its own: the encoder's plane means
+    equal scatter_mean's bit for bit."""
+    from vgn.planners.giga_net import _normalize
+
+    torch.manual_seed(4)
+    f = torch.rand(2, 3, 40, 40, 40)
+    enc = GIGANet().encoder
+    planes = enc.scatter(f)
+    p = enc.voxel_points(40)[None]
+    for plane in PLANES:
+        cell = (_normalize(p, plane) * PLANE_RESOLUTION).long()
+        index = (cell[..., 0] + PLANE_RESOLUTION * cell[..., 1]).expand(2, -1)
+        want = scatter_mean(f.reshape(2, 3, -1), index, PLANE_RESOLUTION**2).reshape(2, 3, 40, 40)
+        assert torch.equal(planes[plane], want)

@@ -115,3 +115,39 @@ def test_bad_checkpoints_name_the_file(tmp_path, kind):
     with pytest.raises(CheckpointError) as e:
         load_network(p)
     assert str(p) in str(e.value)
+
+
+@pytest.mark.parametrize("k", [3, 5])
+def test_a_convolution_after_upsampling_folds_onto_the_coarse_grid(k):
+    """fold_upsampled: the same numbers as the convolution of the upsampled volume."""
+    from vgn.network import _unfold_parity, fold_upsampled
+
+    g = torch.Generator().manual_seed(k)
+    x = torch.randn(2, 3, 6, 6, 6, generator=g, dtype=torch.float64)
+    w = torch.randn(5, 3, k, k, k, generator=g, dtype=torch.float64)
+    b = torch.randn(5, generator=g, dtype=torch.float64)
+    fine = F.conv3d(F.interpolate(x, 12), w, b, padding=k // 2)
+    coarse = _unfold_parity(F.conv3d(x, fold_upsampled(w), b.repeat(8), padding=1))
+    assert coarse.shape == fine.shape
+    assert torch.allclose(coarse, fine, atol=1e-10)  # in float64: the same sums, in another order
+    with pytest.raises(ValueError, match="odd cubic"):
+        fold_upsampled(torch.zeros(1, 1, 4, 4, 4))
+
+
+@pytest.mark.parametrize("n", [40, 36])
+def test_predict_gives_the_dense_networks_volumes(reference_ckpt, blocks_scene, n):
+    """The fast path (folded, fused heads, channels_last_3d; fp32) against the plain layers: on
+    the original checkpoint and a real scan, and on a grid of 36 voxels (no folding there)."""
+    *_, grid = blocks_scene
+    grid = np.ascontiguousarray(grid[:, :n, :n, :n])
+    net = load_network(reference_ckpt)
+    sd = torch.load(reference_ckpt, map_location="cpu", weights_only=True)
+    q, r, w = net.predict(grid, fast=False)
+    with torch.no_grad():
+        qd, rd, wd = net(torch.from_numpy(grid[None]))
+    np.testing.assert_allclose(q, qd[0, 0].numpy(), atol=1e-5, rtol=0)
+    np.testing.assert_allclose(r, rd[0].numpy(), atol=1e-5, rtol=0)
+    np.testing.assert_allclose(w, wd[0, 0].numpy(), atol=1e-4, rtol=1e-5)  # widths in voxels, up to ~80
+    if n == 40:
+        qr, *_ = reference_forward(sd, torch.from_numpy(grid[None]))
+        np.testing.assert_allclose(q, qr[0, 0].numpy(), atol=1e-5, rtol=0)

@@ -10,9 +10,11 @@ Two faster paths compute the same numbers:
 - :meth:`ConvNet.heads_at` evaluates the three 5x5x5 heads only at chosen voxels, by
   gathering 5x5x5 patches of the 16-channel features (training: one forward pass per
   scene, heads only at its labelled voxels);
-- :meth:`ConvNet.predict` runs everything in bf16 autocast with channels_last_3d on CPU.
-  (Inference keeps the dense heads: masking them to the surface voxels with the patch
-  gather was slower; ``bench/bench_planning.py`` times inference.)
+- :meth:`ConvNet.predict` folds each convolution that follows a nearest 2x upsampling into
+  one on the coarse grid (:func:`fold_upsampled`) and runs the three heads as one
+  convolution, in channels_last_3d; fp32, or bf16 autocast where that is this CPU's faster
+  path. The same sums in another order: its outputs equal the dense path's within float
+  rounding (``bench/bench_planning.py`` times both, ``tests/test_network.py`` compares them).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from vgn.precision import Precision, cpu_precision
 
 __all__ = [
     "ConvNet",
+    "fold_upsampled",
     "CheckpointError",
     "load_network",
     "save_checkpoint",
@@ -54,6 +57,52 @@ class CheckpointError(VGNError):
 
 def _conv(cin: int, cout: int, k: int, stride: int = 1) -> nn.Conv3d:
     return nn.Conv3d(cin, cout, k, stride=stride, padding=k // 2)
+
+
+def _fold_taps(k: int, parity: int) -> torch.Tensor:
+    """(3, k): which of a coarse grid's taps -1, 0, +1 each fine tap -k//2..k//2 reads, for an
+    output voxel of ``parity`` (0 or 1) along one axis after nearest 2x upsampling."""
+    m = torch.zeros(3, k)
+    for t, d in enumerate(range(-(k // 2), k // 2 + 1)):
+        m[(parity + d) // 2 + 1, t] = 1.0
+    return m
+
+
+def fold_upsampled(weight: torch.Tensor) -> torch.Tensor:
+    """The kernels (O, C, k, k, k) of a stride-1, zero-padded 'same' convolution applied to a
+    volume upsampled 2x by nearest neighbour, as kernels (8 O, C, 3, 3, 3) of a padding-1
+    convolution on the coarse volume. Output channel ``((ax * 2 + ay) * 2 + az) * O + o`` holds
+    channel ``o`` at the fine voxels of parity (ax, ay, az); :func:`_unfold_parity` puts them
+    back. Exact for odd k <= 5: every fine tap reads coarse offset -1, 0 or +1, and the fine
+    grid's zero padding is the coarse grid's."""
+    k = weight.shape[-1]
+    if weight.shape[-3:] != (k, k, k) or k % 2 == 0 or k > 5:
+        raise ValueError(f"expected odd cubic kernels of size <= 5, got {tuple(weight.shape)}")
+    taps = [_fold_taps(k, a).double() for a in (0, 1)]
+    w64 = weight.double()  # (the sums of taps rounded once)
+    folded = torch.cat(
+        [
+            torch.einsum("ix,jy,lz,ocxyz->ocijl", taps[ax], taps[ay], taps[az], w64)
+            for ax in (0, 1)
+            for ay in (0, 1)
+            for az in (0, 1)
+        ],
+        0,
+    )
+    return folded.to(weight.dtype)
+
+
+def _unfold_parity(x: torch.Tensor) -> torch.Tensor:
+    """(B, 8 O, n, n, n) parity channels of :func:`fold_upsampled` -> (B, O, 2n, 2n, 2n)."""
+    b, c, n = x.shape[0], x.shape[1] // 8, x.shape[-1]
+    x = x.reshape(b, 2, 2, 2, c, n, n, n).permute(0, 4, 5, 1, 6, 2, 7, 3)
+    return x.reshape(b, c, 2 * n, 2 * n, 2 * n)
+
+
+def _conv_upsampled(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
+    """``conv3d(interpolate(x, 2n), weight, bias, padding=k//2)`` computed on the coarse grid."""
+    w = fold_upsampled(weight).contiguous(memory_format=torch.channels_last_3d)
+    return _unfold_parity(F.conv3d(x, w, bias.repeat(8), padding=1))
 
 
 class Encoder(nn.Module):
@@ -155,6 +204,27 @@ class ConvNet(nn.Module):
         return res
 
     # fast inference ---------------------------------------------------------------------
+    def head_logits(self, x: torch.Tensor) -> torch.Tensor:
+        """The three heads' raw outputs as one (B, 6, N, N, N) volume (channel 0 quality
+        logits, 1-4 the unnormalised quaternion, 5 width), the same sums as :meth:`forward`'s
+        in another order: the decoder's and the heads' convolutions after an upsampling run
+        on the coarse grid (:func:`fold_upsampled`), the heads as one convolution, in
+        channels_last_3d. Falls back to the dense layers where N is not a multiple of 8."""
+        n = x.shape[-1]
+        x = x.contiguous(memory_format=torch.channels_last_3d)
+        e = self.encoder(x)
+        heads = (self.conv_qual, self.conv_rot, self.conv_width)
+        w = torch.cat([h.weight for h in heads], 0)
+        b = torch.cat([cast(torch.Tensor, h.bias) for h in heads], 0)
+        if n % 8 or e.shape[-1] * 8 != n:
+            f = self.decoder(e, n)
+            return F.conv3d(f, w.contiguous(memory_format=torch.channels_last_3d), b, padding=2)
+        d = self.decoder
+        y = F.relu(d.conv1(e))
+        y = F.relu(_conv_upsampled(y, d.conv2.weight, cast(torch.Tensor, d.conv2.bias)))
+        y = F.relu(_conv_upsampled(y, d.conv3.weight, cast(torch.Tensor, d.conv3.bias)))
+        return _conv_upsampled(y, w, b)
+
     def precision_for(self, fast: bool | None) -> Precision:
         """The arithmetic :meth:`predict` uses with ``fast``: bf16 only on a CPU device, where
         asked (``True``) or, for None, where it is this CPU's faster path."""
@@ -170,9 +240,10 @@ class ConvNet(nn.Module):
         quality (N, N, N), rotation (4, N, N, N) unit quaternions xyzw, width (N, N, N)
         in voxels.
 
-        ``fast`` runs the convolutions in bf16 autocast with channels_last_3d on CPU; None (the
-        default) does where that is the faster path on this CPU (:func:`vgn.precision.cpu_precision`;
-        ``bench/bench_planning.py`` measures the speed and the difference in quality).
+        The layers run as :meth:`head_logits` does. ``fast`` runs them in bf16 autocast on CPU;
+        None (the default) does where that is the faster path on this CPU
+        (:func:`vgn.precision.cpu_precision`; ``bench/bench_planning.py`` measures the speed and
+        the difference in quality).
         """
         grid = np.asarray(grid, dtype=np.float32)
         if grid.ndim == 3:
@@ -184,19 +255,14 @@ class ConvNet(nn.Module):
         device = next(self.parameters()).device
         x = torch.from_numpy(grid[None]).to(device)
         use_bf16 = self.precision_for(fast) == "bf16"
-        if use_bf16:
-            x = x.contiguous(memory_format=torch.channels_last_3d)
         with torch.autocast(device.type, dtype=torch.bfloat16, enabled=use_bf16):
-            f = self.features(x)
-            qual = self.conv_qual(f)
-            rot = self.conv_rot(f)
-            width = self.conv_width(f)
-        qual = torch.sigmoid(qual.float())[0, 0]
-        rot = rot.float()[0]
+            out = self.head_logits(x).float()
+        qual = torch.sigmoid(out[0, 0])
+        rot = out[0, 1:5]
         # (faster here than F.normalize over the channel dim)
         rot = rot / torch.sqrt((rot * rot).sum(0, keepdim=True)).clamp_min(1e-12)
-        width = width.float()[0, 0]
-        return qual.cpu().numpy(), rot.cpu().numpy(), width.cpu().numpy()
+        width = out[0, 5]
+        return tuple(v.contiguous().cpu().numpy() for v in (qual, rot, width))  # type: ignore[return-value]
 
 
 # checkpoints ------------------------------------------------------------------------------

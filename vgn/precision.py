@@ -34,17 +34,15 @@ def bf16_supported() -> bool:
 
 
 def _measure(bf16: bool, repeats: int = 3) -> float:
-    from vgn.network import ConvNet
-
-    net = ConvNet().eval()
-    x = torch.rand(1, 1, 24, 24, 24)
-    if bf16:
-        x = x.contiguous(memory_format=torch.channels_last_3d)
+    """Seconds for the convolution that costs the network most (its three heads folded onto
+    the 20³ grid: 16 -> 48 channels, 3³, channels_last_3d), in fp32 or bf16 autocast."""
+    conv = torch.nn.Conv3d(16, 48, 3, padding=1).eval()
+    x = torch.rand(1, 16, 20, 20, 20).contiguous(memory_format=torch.channels_last_3d)
     times = []
     with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
         for _ in range(repeats + 1):  # the first pass warms up
             t = time.perf_counter()
-            net.features(x)
+            conv(x)
             times.append(time.perf_counter() - t)
     return min(times[1:])
 

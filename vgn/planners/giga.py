@@ -25,27 +25,19 @@ from vgn.planners.base import Prediction, Scan
 from vgn.planners.builtin import GIGA_ORIGINAL
 from vgn.planners.giga_net import GIGANet, load_giga
 
-__all__ = ["GIGAPlanner", "load_giga_planner", "GIGA_ORIGINAL", "RESOLUTIONS", "query_points"]
+__all__ = ["GIGAPlanner", "load_giga_planner", "GIGA_ORIGINAL", "RESOLUTIONS"]
 
 #: the query grids offered: the scan's voxels, and the finer one of GIGA's paper
 RESOLUTIONS = (40, 60)
 
 
-def query_points(resolution: int) -> torch.Tensor:
-    """The R³ grid's points in GIGA's normalised cube, (1, R³, 3), ordered [x, y, z] (C order)."""
-    a = torch.arange(resolution, dtype=torch.float32) / resolution - 0.5
-    x, y, z = torch.meshgrid(a, a, a, indexing="ij")
-    return torch.stack((x, y, z), dim=-1).reshape(1, -1, 3)
-
-
 class _GridQuery:
     """GIGA as a grid network for :func:`vgn.detection.predict`: quality, orientation and width
-    (in the R³ grid's voxels) at every point of the R³ grid."""
+    (in the R³ grid's voxels) at every point of the R³ grid (:meth:`GIGANet.decode_grid`)."""
 
     def __init__(self, net: GIGANet, resolution: int) -> None:
         self.net = net
         self.resolution = resolution
-        self.points = query_points(resolution)
 
     def precision_for(self, fast: bool | None) -> str:
         return "fp32"
@@ -59,7 +51,7 @@ class _GridQuery:
             raise ValueError("the grid contains NaN or inf values")
         r = self.resolution
         planes = self.net.encode(torch.from_numpy(np.ascontiguousarray(g)))
-        q, rot, w = self.net.decode(self.points, planes)
+        q, rot, w = self.net.decode_grid(r, planes)
         quality = q.reshape(r, r, r).numpy()
         rotation = rot.reshape(r, r, r, 4).permute(3, 0, 1, 2).contiguous().numpy()
         width = (w.reshape(r, r, r) * r).numpy()  # cube sides -> the query grid's voxels
@@ -71,7 +63,7 @@ class _GridQuery:
         g = np.asarray(grid, dtype=np.float32).reshape((1,) + np.shape(grid)[-3:])
         planes = self.net.encode(torch.from_numpy(np.ascontiguousarray(g)))
         r = self.resolution
-        return torch.sigmoid(self.net.occupancy_logits(self.points, planes)).reshape(r, r, r).numpy()
+        return torch.sigmoid(self.net.occupancy_logits_grid(r, planes)).reshape(r, r, r).numpy()
 
 
 class GIGAPlanner:

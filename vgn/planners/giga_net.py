@@ -52,7 +52,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import torch
 import torch.nn.functional as F
@@ -70,6 +70,7 @@ __all__ = [
     "FEATURE_DIM",
     "HIDDEN_SIZE",
     "DEFAULT_CHUNK",
+    "query_points",
 ]
 
 #: the feature planes, in the order the decoders concatenate them
@@ -105,6 +106,21 @@ def _normalize(points: torch.Tensor, plane: str) -> torch.Tensor:
     return u.clamp_min(0.0)
 
 
+def query_points(resolution: int) -> torch.Tensor:
+    """The R³ query grid's points in the normalised cube, (1, R³, 3), ordered [x, y, z] (C
+    order): point ``i`` at ``i / R - 1/2`` on each axis (where VGN's voxel ``i`` lies)."""
+    a = torch.arange(resolution, dtype=torch.float32) / resolution - 0.5
+    x, y, z = torch.meshgrid(a, a, a, indexing="ij")
+    return torch.stack((x, y, z), dim=-1).reshape(1, -1, 3)
+
+
+def _sample_plane(plane: torch.Tensor, points: torch.Tensor, name: str) -> torch.Tensor:
+    """The features (B, C, M) of one plane (B, C, H, W) at ``points`` (B, M, 3), bilinear at
+    the points' projections onto it."""
+    grid = 2.0 * _normalize(points, name)[:, :, None] - 1.0  # (B, M, 1, 2) in [-1, 1]
+    return F.grid_sample(plane, grid, mode="bilinear", padding_mode="border", align_corners=True)[..., 0]
+
+
 def scatter_mean(src: torch.Tensor, index: torch.Tensor, num_cells: int) -> torch.Tensor:
     """The mean of ``src`` (B, C, L) over the entries that ``index`` (B, L) sends to each of
     ``num_cells`` cells: (B, C, num_cells), 0 where a cell receives nothing (as
@@ -113,6 +129,15 @@ def scatter_mean(src: torch.Tensor, index: torch.Tensor, num_cells: int) -> torc
     out = src.new_zeros(b, c, num_cells)
     idx = index[:, None, :].expand(b, c, index.shape[-1])
     return out.scatter_reduce(2, idx, src, reduce="mean", include_self=False)
+
+
+def _line_mean(features: torch.Tensor, axis: int) -> torch.Tensor:
+    """The mean of ``features`` along ``axis``, summed one slice after the other in index order
+    (as a serial scatter adds them, which :func:`scatter_mean` is on one thread)."""
+    total = features.select(axis, 0).clone()
+    for i in range(1, features.shape[axis]):
+        total += features.select(axis, i)
+    return total / features.shape[axis]
 
 
 class _ResnetBlockFC(nn.Module):
@@ -209,8 +234,17 @@ class _VoxelEncoder(nn.Module):
         return torch.stack(torch.meshgrid(c, c, c, indexing="ij"), -1).reshape(-1, 3)
 
     def scatter(self, features: torch.Tensor) -> Planes:
-        """Voxel features (B, C, N, N, N) averaged onto the planes (before the U-Net)."""
+        """Voxel features (B, C, N, N, N) averaged onto the planes (before the U-Net).
+
+        Where each line of voxels meets a cell of its own (N equal to the planes' resolution:
+        VGN's 40³ grid), a plane is the mean along the axis it drops, summed in the order the
+        scatter adds, so the two give the same numbers; the mean costs a fraction of it."""
         b, c, n = features.shape[0], features.shape[1], features.shape[-1]
+        line = torch.linspace(-0.5, 0.5, n, device=features.device)[None, :, None].expand(1, n, 3)
+        cells = (_normalize(line, "xy")[0, :, 0] * PLANE_RESOLUTION).long()
+        if n == PLANE_RESOLUTION and torch.equal(cells, torch.arange(n, device=features.device)):
+            dropped = {"xz": 3, "xy": 4, "yz": 2}  # the axis of (B, C, X, Y, Z) each plane drops
+            return {name: _line_mean(features, dropped[name]).transpose(-1, -2) for name in PLANES}
         p = self.voxel_points(n, device=features.device)[None]
         flat = features.reshape(b, c, -1)
         planes = {}
@@ -269,12 +303,7 @@ class GIGANet(nn.Module):
     def plane_features(points: torch.Tensor, planes: Mapping[str, torch.Tensor]) -> torch.Tensor:
         """The features (B, M, 96) at ``points`` (B, M, 3): the planes xz, xy, yz sampled
         bilinearly at the points' projections, concatenated."""
-        feats = []
-        for name in PLANES:
-            grid = 2.0 * _normalize(points, name)[:, :, None] - 1.0  # (B, M, 1, 2) in [-1, 1]
-            f = F.grid_sample(planes[name], grid, mode="bilinear", padding_mode="border", align_corners=True)
-            feats.append(f[..., 0])  # (B, C, M)
-        return torch.cat(feats, 1).transpose(1, 2)
+        return torch.cat([_sample_plane(planes[name], points, name) for name in PLANES], 1).transpose(1, 2)
 
     def _check_points(self, points: torch.Tensor, planes: Mapping[str, torch.Tensor]) -> torch.Tensor:
         if points.dim() != 3 or points.shape[-1] != 3:
@@ -293,18 +322,73 @@ class GIGANet(nn.Module):
         """The raw outputs (B, M, out_dim) of the decoders ``heads``, ``chunk`` points at a time."""
         if chunk < 1:
             raise ValueError(f"chunk must be at least 1, got {chunk}")
-        decoders = {
-            "qual": self.decoder_qual,
-            "rot": self.decoder_rot,
-            "width": self.decoder_width,
-            "tsdf": self.decoder_tsdf,
-        }
+        decoders = self._decoders()
         parts: dict[str, list[torch.Tensor]] = {h: [] for h in heads}
         for s in range(0, max(points.shape[1], 1), chunk):
             p = points[:, s : s + chunk]
             f = self.plane_features(p, planes)
             for h in heads:
                 parts[h].append(decoders[h](p, f))
+        return {h: torch.cat(v, 1) for h, v in parts.items()}
+
+    def _decoders(self) -> dict[str, _LocalDecoder]:
+        return {
+            "qual": self.decoder_qual,
+            "rot": self.decoder_rot,
+            "width": self.decoder_width,
+            "tsdf": self.decoder_tsdf,
+        }
+
+    def run_grid(
+        self,
+        resolution: int,
+        planes: Mapping[str, torch.Tensor],
+        heads: tuple[str, ...],
+        *,
+        chunk: int = DEFAULT_CHUNK,
+    ) -> dict[str, torch.Tensor]:
+        """The raw outputs (B, R³, out_dim) of the decoders ``heads`` at every point of the R³
+        query grid (:func:`query_points`), as :meth:`_run` gives them there, computed faster.
+
+        The first layer each residual block applies to the sampled features (``fc_c``) is
+        linear, and bilinear sampling is linear too, so it is applied to each plane first and
+        sampled after. A grid's points project onto only R² places of each plane: the
+        layer's outputs are sampled there once and added across the planes by broadcasting
+        (the same sums in another order), instead of sampling and multiplying at all R³ points.
+        """
+        if chunk < 1:
+            raise ValueError(f"chunk must be at least 1, got {chunk}")
+        r, b = resolution, planes[PLANES[0]].shape[0]
+        decoders = [self._decoders()[h] for h in heads]
+        width = FEATURE_DIM
+        a = torch.arange(r, dtype=torch.float32) / r - 0.5
+        uu, vv = torch.meshgrid(a, a, indexing="ij")
+        shape = {"xz": (b, r, 1, r, -1), "xy": (b, r, r, 1, -1), "yz": (b, 1, r, r, -1)}
+        per_plane = []
+        for k, name in enumerate(PLANES):
+            u, v = _PLANE_AXES[name]
+            pts = torch.zeros(1, r * r, 3)
+            pts[0, :, u], pts[0, :, v] = uu.reshape(-1), vv.reshape(-1)
+            f = _sample_plane(planes[name], pts.expand(b, -1, -1), name).transpose(1, 2)  # (B, R², C)
+            fcs: list[nn.Linear] = [fc for d in decoders for fc in d.fc_c]  # type: ignore[misc]
+            w = torch.cat([fc.weight[:, k * width : (k + 1) * width] for fc in fcs])
+            per_plane.append((f @ w.t()).reshape(shape[name]))
+        bias = torch.cat([cast(torch.Tensor, fc.bias) for d in decoders for fc in d.fc_c])
+        points = query_points(r).reshape(1, r, r, r, 3).expand(b, -1, -1, -1, -1)
+        slabs = max(1, chunk // (r * r))
+        parts: dict[str, list[torch.Tensor]] = {h: [] for h in heads}
+        n_blocks, hidden = len(decoders[0].blocks), HIDDEN_SIZE
+        for x0 in range(0, r, slabs):
+            sl = slice(x0, x0 + slabs)
+            xz, xy, yz = per_plane[0][:, sl], per_plane[1][:, sl], per_plane[2]  # yz spans every x
+            p = points[:, sl].reshape(b, -1, 3)
+            for j, (h, d) in enumerate(zip(heads, decoders)):
+                net = d.fc_p(p)
+                for i, block in enumerate(d.blocks):
+                    c = slice((j * n_blocks + i) * hidden, (j * n_blocks + i + 1) * hidden)
+                    first = ((xz[..., c] + xy[..., c]) + yz[..., c]) + bias[c]  # (B, s, R, R, hidden)
+                    net = block(net + first.reshape(net.shape))
+                parts[h].append(d.fc_out(F.relu(net)))
         return {h: torch.cat(v, 1) for h, v in parts.items()}
 
     def decode(
@@ -315,10 +399,14 @@ class GIGANet(nn.Module):
         units of the cube's side. ``chunk``: points per decoder pass (the result does not
         depend on it)."""
         points = self._check_points(points, planes)
-        out = self._run(points, planes, ("qual", "rot", "width"), chunk)
-        qual = torch.sigmoid(out["qual"][..., 0])
-        rot = F.normalize(out["rot"], dim=2)
-        return qual, rot, out["width"][..., 0]
+        return _grasps(self._run(points, planes, ("qual", "rot", "width"), chunk))
+
+    def decode_grid(
+        self, resolution: int, planes: Mapping[str, torch.Tensor], *, chunk: int = DEFAULT_CHUNK
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """:meth:`decode` at every point of the R³ query grid (:func:`query_points`), through
+        :meth:`run_grid`: the same values within float rounding, several times faster."""
+        return _grasps(self.run_grid(resolution, planes, ("qual", "rot", "width"), chunk=chunk))
 
     def occupancy_logits(
         self, points: torch.Tensor, planes: Mapping[str, torch.Tensor], *, chunk: int = DEFAULT_CHUNK
@@ -327,6 +415,12 @@ class GIGANet(nn.Module):
         the point lies inside an object)."""
         points = self._check_points(points, planes)
         return self._run(points, planes, ("tsdf",), chunk)["tsdf"][..., 0]
+
+    def occupancy_logits_grid(
+        self, resolution: int, planes: Mapping[str, torch.Tensor], *, chunk: int = DEFAULT_CHUNK
+    ) -> torch.Tensor:
+        """:meth:`occupancy_logits` at every point of the R³ query grid, through :meth:`run_grid`."""
+        return self.run_grid(resolution, planes, ("tsdf",), chunk=chunk)["tsdf"][..., 0]
 
     def forward(
         self,
@@ -343,6 +437,11 @@ class GIGANet(nn.Module):
         if occupancy_points is None:
             return qual, rot, width
         return qual, rot, width, self.occupancy_logits(occupancy_points, planes, chunk=chunk)
+
+
+def _grasps(out: Mapping[str, torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """The decoders' raw outputs -> quality in [0, 1], unit quaternions, widths (cube sides)."""
+    return torch.sigmoid(out["qual"][..., 0]), F.normalize(out["rot"], dim=2), out["width"][..., 0]
 
 
 # checkpoints ---------------------------------------------------------------------------------
