@@ -9,8 +9,10 @@ unless said: the network in the arithmetic the product picks on this CPU (vgn.pr
 + channels_last_3d only where oneDNN runs bf16 natively and it measures faster), then each
 path forced (bf16 + channels_last_3d; fp32); GIGA (vgn.planners.giga, fp32) on the 40³ and 60³
 query grids, where its released checkpoint is (``--giga``); the antipodal baseline planner; and the baseline
-measured in the same run, fp32 dense with the original's settings (vgn.detection.ORIGINAL: no
-collision check), as the original ran, and the original's Python loop for grid extraction.
+measured in the same run, the plain fp32 layers (ConvNet.forward: the heads as three
+convolutions, nothing folded) with the detection defaults and with the original's settings
+(vgn.detection.ORIGINAL: no collision check), as the original ran, and the original's Python
+loop for grid extraction.
 The chosen path must never be slower than plain fp32 (issue 31). Where bf16 is emulated (a CPU
 without AVX512_BF16 or AMX) one bf16 pass takes tens of seconds: ``--bf16-repeats`` (default:
 the repeats, or 2 there) bounds it. The collision check is also timed alone, on the scene's
@@ -92,7 +94,7 @@ def main() -> None:
     fast = Detector(net, DetectionParams())  # the product's choice
     bf16 = Detector(net, DetectionParams(), fast=True)
     fp32 = Detector(net, DetectionParams(), fast=False)
-    slow = Detector(net, ORIGINAL, fast=False)
+    slow = Detector(PlainLayers(net), ORIGINAL)
     plain = Detector(PlainLayers(net), DetectionParams())
     antipodal = Detector(AntipodalPlanner())
     gigas = {}
@@ -177,7 +179,7 @@ def main() -> None:
                 for r, t in plan_giga.items()
             ],
             ("antipodal baseline planner (no network)", f"{np.median(plan_anti):7.1f} ms"),
-            ("baseline (fp32 dense, scipy post, the original's settings)", f"{ps:7.1f} ms"),
+            ("baseline (the plain fp32 layers, scipy post, the original's settings)", f"{ps:7.1f} ms"),
             ("speed-up of ours over the baseline", f"{ps / pf:7.2f} x"),
             ("max |quality bf16 - fp32| on the surface mask", f"{max(qdiff):.4f}"),
             ("post-processing alone (slider path)", f"{np.median(post):7.2f} ms"),
