@@ -21,7 +21,7 @@ from __future__ import annotations
 import csv
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -30,6 +30,7 @@ import torch
 import torch.nn.functional as F
 
 from vgn.data.generate import DatasetError
+from vgn.data.render import ViewMix, render_variants
 from vgn.errors import ConfigError
 from vgn.heldout import SPLIT_FILE
 from vgn.network import ConvNet, file_sha256, read_checkpoint, save_checkpoint
@@ -122,6 +123,16 @@ class TrainConfig:
         exclude_heldout: drop the scenes that hold an object of the committed held-out split
             (``scenes/splits/original_family.json``, :mod:`vgn.heldout`); off only to retrain a
             checkpoint made before the split (``--no-exclude-heldout``).
+        views: the cameras the samples are seen from: ``stored`` (the shards' grids, no
+            rendering), or a mix such as ``vgn=0.4,side=0.3,sphere=0.3`` of the protocols of
+            :mod:`vgn.data.render` (``vgn``: the generator's 1-6 views; ``side``: GIGA's one
+            side view; ``sphere``: one view anywhere on the upper hemisphere; ``stored``: the
+            recorded cameras), each scene rendered again from its recorded objects.
+        noise_share: the share of those renders that get the Dex-Net depth noise (the
+            benchmark's ``--depth-noise dexnet``), in [0, 1].
+        render_variants: renders of each scene made before training (seeded by ``seed`` and the
+            scene); each epoch draws one of them per training sample, validation sees the first.
+        render_workers: processes that render them (one PyBullet world each).
     """
 
     data: list[str]
@@ -142,6 +153,10 @@ class TrainConfig:
     threads: int = 0
     max_scenes: int = 0
     exclude_heldout: bool = True
+    views: str = "stored"
+    noise_share: float = 0.0
+    render_variants: int = 4
+    render_workers: int = 1
 
     def __post_init__(self) -> None:
         if not self.data:
@@ -159,6 +174,62 @@ class TrainConfig:
         parse_positive_scale(self.positive_scale)
         if self.device not in ("auto", "cpu", "cuda"):
             raise ConfigError(f"device must be auto, cpu or cuda, got {self.device!r}")
+        self.view_mix()  # names the bad protocol or share
+        if self.render_variants < 1 or self.render_workers < 1:
+            raise ConfigError("render_variants and render_workers must be at least 1")
+
+    def view_mix(self) -> ViewMix | None:
+        """The cameras of :mod:`vgn.data.render` the samples are rendered from, or None for
+        the stored grids as they are."""
+        if self.views.strip() == "stored" and self.noise_share == 0:
+            return None
+        return ViewMix.parse(self.views, noise=self.noise_share, seed=self.seed)
+
+
+def render_scenes(
+    scenes: list[Scene], mix: ViewMix, variants: int, *, workers: int, log=print
+) -> tuple[list[Scene], dict[str, Any]]:
+    """The scenes with ``variants`` renders each under ``mix`` (:func:`vgn.data.render.render_variants`),
+    and what it cost (seconds, per render, the protocols drawn)."""
+    missing = [sc.key for sc in scenes if sc.record is None]
+    if missing:
+        raise DatasetError(f"scene {missing[0]} has no recorded objects and cameras to render it from")
+    t = time.perf_counter()
+    step = max(1, len(scenes) * variants // 10)
+
+    def progress(done: int, total: int) -> None:
+        if done % step == 0 or done == total:
+            log(f"train: rendered {done}/{total} ({time.perf_counter() - t:.0f} s)")
+
+    rendered = render_variants(
+        [(sc.key, sc.record) for sc in scenes if sc.record is not None],
+        mix,
+        variants,
+        workers=workers,
+        progress=progress,
+    )
+    seconds = time.perf_counter() - t
+    kinds: dict[str, int] = {}
+    for per in rendered:
+        for _, kind in per:
+            kinds[kind] = kinds.get(kind, 0) + 1
+    out = [replace(sc, renders=tuple(g for g, _ in per)) for sc, per in zip(scenes, rendered)]
+    n = len(scenes) * variants
+    cost = {
+        "views": mix.describe(),
+        "variants": variants,
+        "workers": workers,
+        "renders": n,
+        "seconds": round(seconds, 1),
+        "ms_per_render": round(1000 * seconds * workers / max(n, 1), 1),
+        "drawn": kinds,
+    }
+    log(
+        f"train: {n} renders ({mix.describe()}) in {seconds:.0f} s on {workers} worker(s), "
+        f"{cost['ms_per_render']:.0f} ms a render a worker; drawn: "
+        + ", ".join(f"{k} {v}" for k, v in sorted(kinds.items()))
+    )
+    return out, cost
 
 
 def collate(samples, device) -> dict[str, torch.Tensor]:
@@ -282,6 +353,11 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict[str, Any]:
     if len(scenes) < 2:
         raise DatasetError(f"need at least 2 scenes to train, found {len(scenes)} in {cfg.data}")
     tr, val = split_scenes(scenes, cfg.val_fraction, cfg.seed)
+    mix, render_cost = cfg.view_mix(), None
+    if mix is not None:
+        tr, render_cost = render_scenes(tr, mix, cfg.render_variants, workers=cfg.render_workers, log=log)
+        val, _ = render_scenes(val, mix, 1, workers=cfg.render_workers, log=log)
+        val = [replace(sc, grid=sc.renders[0], renders=()) for sc in val]  # validation: the first draw
     n_all, n_pos, pos_weight = class_balance(tr)
     groups = dataset_groups(sc.source for sc in tr) if cfg.balance == "objects" else None
     scales = parse_positive_scale(cfg.positive_scale)
@@ -328,10 +404,11 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict[str, Any]:
             samples: list[tuple] = []
             for i in order[s : s + cfg.batch_size]:
                 sc = tr[i]
+                grid = sc.renders[int(rng.integers(len(sc.renders)))] if sc.renders else sc.grid
                 x = (
-                    augment_scene(sc, rng)
+                    augment_scene(sc, rng, grid=grid)
                     if cfg.augment
-                    else (sc.grid.astype(np.float32), sc.index, sc.quat, sc.width, sc.label)
+                    else (grid.astype(np.float32), sc.index, sc.quat, sc.width, sc.label)
                 )
                 samples.append((*x, weights[sc.source]))  # every training scene's dataset has a weight
             samples = [x for x in samples if len(x[1])]
@@ -393,6 +470,8 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict[str, Any]:
                 "heldout_scenes_dropped": dropped,
                 "precision": "bf16" if bf16_channels_last else "fp32",
                 "heldout_split": SPLIT_FILE.name if cfg.exclude_heldout else None,
+                "views": mix.describe() if mix else "stored",
+                "rendering": render_cost,
             },
             "metrics": {k: v for k, v in row.items() if k.startswith("val_")},
         }

@@ -67,6 +67,10 @@ class Scene:
     label: np.ndarray  # (L,) float32
     key: str
     source: str = ""  # the dataset directory it came from
+    #: the shard's record of the scene: ``scene`` (its document), ``extrinsics``, ``intrinsic``
+    record: dict[str, Any] | None = None
+    #: grids rendered from other cameras (:mod:`vgn.data.render`): training draws one a sample
+    renders: tuple[np.ndarray, ...] = ()
 
 
 def check_dataset_dir(d: Path) -> dict[str, Any]:
@@ -136,6 +140,7 @@ def load_scenes_counted(
                         s["labels"][m].astype(np.float32),
                         f"{d.name}/{f.stem}/{i}",
                         str(d.resolve()),
+                        scene_docs[i] if i < len(scene_docs) else None,
                     )
                 )
                 if max_scenes and len(scenes) >= max_scenes:
@@ -159,15 +164,16 @@ def mirror_grasps(rot: Rotation) -> Rotation:
 
 
 def augment_scene(
-    sc: Scene, rng: np.random.Generator, *, mirror: bool = True
+    sc: Scene, rng: np.random.Generator, *, mirror: bool = True, grid: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Rotate (k x 90 deg about z through the centre), mirror in x (half the time) and
-    z-shift a scene and its grasps.
+    z-shift a scene and its grasps; ``grid`` stands for the scene's stored one (a render of
+    it from other cameras).
 
     Returns grid (40, 40, 40) float32, voxel indices (L', 3), quats (L', 4), widths, labels.
     """
     k = int(rng.integers(4))
-    grid = np.rot90(sc.grid.astype(np.float32), k, axes=(0, 1))
+    grid = np.rot90((sc.grid if grid is None else grid).astype(np.float32), k, axes=(0, 1))
     idx = sc.index.copy()
     for _ in range(k):  # np.rot90 with axes (0, 1): new[i, j] = old[j, N-1-i]
         idx = np.stack([N - 1 - idx[:, 1], idx[:, 0], idx[:, 2]], axis=1)
