@@ -266,3 +266,33 @@ def test_the_planners_and_the_collision_check_do_not_import_pybullet():
     code = "import sys, vgn.antipodal, vgn.collision, vgn.detection; print(sorted(m for m in sys.modules if 'pybullet' in m))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_unseen_points_are_the_voxels_no_camera_saw():
+    """One side view of a pile: the space behind the blocks has TSDF weight 0 (unseen), the
+    six views on the circle see almost all of it; ``near`` keeps only the shadow next to the
+    observed surface."""
+    from vgn.collision import unseen_points
+    from vgn.sim.scene import ClutterSim
+    from vgn.tsdf import fuse_grid
+
+    sim = ClutterSim("pile", "blocks")
+    try:
+        sim.reset(4, np.random.default_rng(3), seed=3)
+        counts = {}
+        for protocol, n in (("circle", 6), ("side", 1)):
+            depth, views = sim.scan(n, protocol=protocol)
+            fused = fuse_grid(depth, sim.intrinsic, views, size=sim.size)
+            assert fused.observed is not None
+            above = fused.observed[:, :, 8:]  # above the table top (z = 0.05 m, voxel 6.7)
+            counts[protocol] = int((~above).sum())
+            pts = unseen_points(fused.observed, fused.grid, fused.voxel_size)
+            assert len(pts) == int((~fused.observed).sum())
+            # each point is a voxel centre of an unseen voxel
+            idx = np.floor(pts / fused.voxel_size).astype(int)
+            assert not fused.observed[idx[:, 0], idx[:, 1], idx[:, 2]].any()
+            near = unseen_points(fused.observed, fused.grid, fused.voxel_size, near=2)
+            assert 0 < len(near) < len(pts)
+        assert counts["side"] > 5 * max(counts["circle"], 1)
+    finally:
+        sim.close()

@@ -16,10 +16,13 @@ pre-grasp pose) and moves in along its z axis to the grasp (:mod:`vgn.sim.execut
   the surface where the TSDF crosses zero between two observed voxels (interpolated along
   the grid's axes, to a millimetre or so) and the observed voxels within one voxel behind
   it. That includes the table top.
-- **Unobserved space counts as free**: occluded gaps between objects and the far sides of
-  objects are not known to be occupied, and calling them occupied would reject most grasps
-  between objects, where the network is often right. So the check removes only grasps that
-  would hit something the cameras saw.
+- **Unobserved space counts as free** by default: occluded gaps between objects and the far
+  sides of objects are not known to be occupied, and calling them occupied would reject most
+  grasps between objects, where the network is often right. So the check removes only grasps
+  that would hit something the cameras saw. :func:`unseen_points` gives the space no camera
+  saw (TSDF weight 0) as points, all of it or only what lies near the observed surface, for a
+  check that counts it occupied (the detection setting ``unseen``): one side view leaves
+  the far half of every object unseen.
 
 Positions are metres in the grid's frame (the world frame of the scan: voxel ``i`` of the
 grid describes the point ``(i + 0.5) * voxel_size``; a grasp's position is its own).
@@ -38,6 +41,7 @@ __all__ = [
     "HandBoxes",
     "CollisionReport",
     "occupied_points",
+    "unseen_points",
     "check_grasps",
     "check_poses",
     "hand_boxes",
@@ -82,6 +86,24 @@ def occupied_points(grid: np.ndarray, voxel_size: float) -> np.ndarray:
     return (mean * voxel_size).astype(np.float32)
 
 
+def unseen_points(
+    observed: np.ndarray, grid: np.ndarray, voxel_size: float, *, near: int | None = None
+) -> np.ndarray:
+    """The centres (P, 3) float32, metres, of the voxels no camera saw (``observed`` False:
+    :func:`vgn.tsdf.observed_from_tsdf_weight`), for a collision check that counts them
+    occupied. ``near``: only those within that many voxels (26-connected steps) of an observed
+    voxel near a surface (grid > 0), the shadow right behind what was seen; None: all of them."""
+    obs = np.asarray(observed, dtype=bool)
+    n = obs.shape[-1]
+    unseen = ~obs.reshape(n, n, n)
+    if near is not None:
+        from scipy.ndimage import binary_dilation
+
+        surface = np.asarray(grid).reshape(n, n, n) > 1e-3
+        unseen &= binary_dilation(surface, np.ones((3, 3, 3), bool), iterations=max(int(near), 1))
+    return ((np.argwhere(unseen) + 0.5) * voxel_size).astype(np.float32)
+
+
 @dataclass(frozen=True)
 class CollisionReport:
     """Per grasp (K,): whether the hand's motion hits the observed geometry (``hit``), the
@@ -95,8 +117,8 @@ class CollisionReport:
     travel: np.ndarray
     point: np.ndarray
 
-    def reason(self, k: int) -> str | None:
-        """A sentence for grasp ``k``'s rejection, or None when it is clear."""
+    def reason(self, k: int, what: str = "the observed surface") -> str | None:
+        """A sentence for grasp ``k``'s rejection (``what`` it hit), or None when it is clear."""
         if not self.hit[k]:
             return None
         t = float(self.travel[k])
@@ -105,7 +127,7 @@ class CollisionReport:
             if t <= 1e-9
             else f"after {t * 100:.1f} of {APPROACH_DISTANCE * 100:.0f} cm of the approach"
         )
-        return f"the {self.part[k]} would hit the observed surface {where}"
+        return f"the {self.part[k]} would hit {what} {where}"
 
 
 def check_grasps(

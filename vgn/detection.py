@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any, Literal, get_args
 import numpy as np
 from scipy import ndimage
 
-from vgn.collision import check_grasps, held_depths, occupied_points
+from vgn.collision import check_grasps, held_depths, occupied_points, unseen_points
 from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
 from vgn.grasp import Detections, Grasp, point3
@@ -42,6 +42,8 @@ __all__ = [
     "Strategy",
     "CollisionMode",
     "COLLISION_MODES",
+    "UnseenMode",
+    "UNSEEN_MODES",
     "DEFAULT_BORDER",
     "TTA_CHOICES",
     "order_grasps",
@@ -55,6 +57,10 @@ STRATEGIES: tuple[str, ...] = get_args(Strategy)
 #: (``rank``), or leave it out (``reject``)
 CollisionMode = Literal["off", "rank", "reject"]
 COLLISION_MODES: tuple[str, ...] = get_args(CollisionMode)
+#: what the collision check counts the space no camera saw as (:func:`vgn.collision.unseen_points`):
+#: free (the default), occupied, or occupied within ``unseen_near`` voxels of the observed surface
+UnseenMode = Literal["free", "occupied", "near"]
+UNSEEN_MODES: tuple[str, ...] = get_args(UnseenMode)
 
 
 #: test-time augmentations: the grid turned about z by these quarter turns, mirrored (in x)
@@ -116,6 +122,11 @@ class DetectionParams:
         min_height: grasps in the voxels below ``int(min_height / voxel)`` are dropped, as
             GIGA's release counts them (0 = none; GIGA's 0.055 m drops z < 0.0525 m on the 40³
             grid, the table top being at 0.05).
+        unseen: what the collision check counts the space no camera saw (TSDF weight 0) as
+            (:data:`UnseenMode`): ``free``, ``occupied``, or ``near``: occupied within
+            ``unseen_near`` voxels of the observed surface. Needs a scan that knows what was
+            seen (a fusion; a bare grid does not, and then it counts as free).
+        unseen_near: the reach of ``near``, in voxels.
     """
 
     threshold: float = 0.9
@@ -134,6 +145,8 @@ class DetectionParams:
     finger_clearance: float = 0.0
     surface_threshold: float = 0.5
     min_height: float = 0.0
+    unseen: UnseenMode = "free"
+    unseen_near: int = 2
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.threshold <= 1.0:
@@ -166,6 +179,10 @@ class DetectionParams:
             raise ConfigError(f"min_height must be in [0, 0.3] m, got {self.min_height}")
         if not -0.01 <= self.collision_margin <= 0.02:
             raise ConfigError(f"collision_margin must be in [-0.01, 0.02] m, got {self.collision_margin}")
+        if self.unseen not in UNSEEN_MODES:
+            raise ConfigError(f"unknown unseen mode {self.unseen!r}: expected one of {UNSEEN_MODES}")
+        if not 1 <= self.unseen_near <= 8:
+            raise ConfigError(f"unseen_near must be in [1, 8] voxels, got {self.unseen_near}")
 
     def to_dict(self) -> dict[str, Any]:
         """The settings by field name (what a grasp file's ``params`` holds)."""
@@ -385,7 +402,7 @@ class Detector:
         self._scan: Scan | None = None
         self._mask: tuple | None = None  # (volumes, surface threshold, mask)
         self._processed: tuple | None = None  # (volumes, (sigma, widths, ...), processed quality)
-        self._surface: tuple | None = None  # (grid, occupied points) for the collision check
+        self._surface: tuple | None = None  # (grid, unseen setting, observed points, all points)
         self.integration_ms = 0.0
 
     @property
@@ -594,19 +611,33 @@ class Detector:
         its hand would hit (None when clear)."""
         if self.params.collision == "off" or not grasps:
             return grasps, []
-        if self._surface is None or self._surface[0] is not grid:
-            self._surface = (grid, occupied_points(grid, voxel_size))
+        observed = None if self._scan is None else self._scan.fused.observed
+        if grid is not self._scan_grid() or self.params.unseen == "free":
+            observed = None  # (what was seen is known on the scan's own grid)
+        unseen = (self.params.unseen, self.params.unseen_near) if observed is not None else None
+        if self._surface is None or self._surface[0] is not grid or self._surface[1] != unseen:
+            seen = occupied_points(grid, voxel_size)
+            points = seen
+            if observed is not None:
+                near = self.params.unseen_near if self.params.unseen == "near" else None
+                points = np.concatenate([seen, unseen_points(observed, grid, voxel_size, near=near)])
+            self._surface = (grid, unseen, seen, points)
         report = check_grasps(
             [g.pose for g in grasps],
-            self._surface[1],
+            self._surface[3],
             self.params.collision_margin,
             clearance=self.params.finger_clearance,
         )
         for n, g in enumerate(grasps):
-            g.collision = report.reason(n)
+            what = "the observed surface"
+            if report.hit[n] and observed is not None:
+                cell = np.clip(np.floor(report.point[n] / voxel_size).astype(int), 0, observed.shape[0] - 1)
+                if not observed[cell[0], cell[1], cell[2]]:
+                    what = "space no camera saw"
+            g.collision = report.reason(n, what)
             g.collision_point = point3(report.point[n]) if report.hit[n] else None
         if self.params.min_depth is not None:
-            depths = held_depths([g.pose for g in grasps], [g.width for g in grasps], self._surface[1])
+            depths = held_depths([g.pose for g in grasps], [g.width for g in grasps], self._surface[2])
             for g, d in zip(grasps, depths):
                 if g.collision is None and d < self.params.min_depth:
                     g.collision = f"the fingers would hold only {1000 * d:.0f} mm of the observed surface"

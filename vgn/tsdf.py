@@ -25,6 +25,7 @@ __all__ = [
     "fuse_surface",
     "FusedGrid",
     "grid_from_tsdf_weight",
+    "observed_from_tsdf_weight",
     "sanitize_depth",
     "GRID_RESOLUTION",
     "SURFACE_RESOLUTION",
@@ -65,6 +66,16 @@ def grid_from_tsdf_weight(tsdf_weight: np.ndarray, resolution: int) -> np.ndarra
     keep = (weight != 0.0) & (tsdf < 0.98) & (tsdf >= -0.98)
     grid = np.where(keep, (tsdf + 1.0) * 0.5, 0.0).astype(np.float32)
     return grid[None]
+
+
+def observed_from_tsdf_weight(tsdf_weight: np.ndarray, resolution: int) -> np.ndarray:
+    """Which voxels some camera saw, (N, N, N) bool, from ``extract_volume_tsdf()``'s array: those
+    with weight > 0. Open3D integrates a voxel only where it lies in a camera's frustum in front
+    of the depth or less than the truncation behind it, so a voxel of weight 0 is one no camera
+    saw: behind an observed surface, or outside every view (free space the cameras saw far
+    from any surface has weight > 0 and a grid value of 0)."""
+    tw = np.asarray(tsdf_weight).reshape(resolution, resolution, resolution, 2)
+    return tw[..., 1] != 0.0
 
 
 class TSDFVolume:
@@ -111,6 +122,12 @@ class TSDFVolume:
         """The (1, N, N, N) float32 network input (see :func:`grid_from_tsdf_weight`)."""
         return grid_from_tsdf_weight(np.asarray(self._volume.extract_volume_tsdf()), self.resolution)
 
+    def grid_and_observed(self) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`grid` and which voxels were seen (:func:`observed_from_tsdf_weight`), from one
+        extraction."""
+        tw = np.asarray(self._volume.extract_volume_tsdf())
+        return grid_from_tsdf_weight(tw, self.resolution), observed_from_tsdf_weight(tw, self.resolution)
+
     def point_cloud(self) -> o3d.geometry.PointCloud:
         """Surface points with normals (zero crossings of the TSDF), world frame."""
         return self._volume.extract_point_cloud()
@@ -141,12 +158,14 @@ def fuse(
 @dataclass(frozen=True)
 class FusedGrid:
     """The network's input from a scan: ``grid`` (1, N, N, N) float32 (see
-    :func:`grid_from_tsdf_weight`) of a cube of side ``size`` metres, and how long the
-    fusion took (ms)."""
+    :func:`grid_from_tsdf_weight`) of a cube of side ``size`` metres, how long the fusion took
+    (ms), and which voxels a camera saw (``observed``, (N, N, N) bool; None where unknown, as
+    for a grid read from a file: :func:`observed_from_tsdf_weight`)."""
 
     grid: np.ndarray
     size: float
     integration_ms: float
+    observed: np.ndarray | None = None
 
     @property
     def voxel_size(self) -> float:
@@ -169,8 +188,10 @@ def fuse_grid(
     """Fuse depth images (extrinsics T_cam_world) at :data:`GRID_RESOLUTION`: the network's
     input, as the benchmark, data generation, observations and the app all make it."""
     t = time.perf_counter()
-    grid = fuse(depth_imgs, intrinsic, extrinsics, size=size, resolution=GRID_RESOLUTION).grid()
-    return FusedGrid(grid, float(size), (time.perf_counter() - t) * 1000)
+    grid, observed = fuse(
+        depth_imgs, intrinsic, extrinsics, size=size, resolution=GRID_RESOLUTION
+    ).grid_and_observed()
+    return FusedGrid(grid, float(size), (time.perf_counter() - t) * 1000, observed)
 
 
 def fuse_surface(
