@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from scipy import ndimage
 
-from vgn.collision import check_grasps, held_depths, occupied_points
+from vgn.collision import check_grasps, held_depths, occupied_points, unseen_points
 from vgn.errors import ConfigError
 from vgn.geometry import Rotation, Transform
 from vgn.grasp import Detections, Grasp, point3
@@ -158,7 +158,7 @@ class Detector:
         self._scan: Scan | None = None
         self._mask: tuple | None = None  # (volumes, surface threshold, mask)
         self._processed: tuple | None = None  # (volumes, (sigma, widths, ...), processed quality)
-        self._surface: tuple | None = None  # (grid, occupied points) for the collision check
+        self._surface: tuple | None = None  # (grid, unseen setting, observed points, all points)
         self.integration_ms = 0.0
 
     @property
@@ -365,19 +365,33 @@ class Detector:
         its hand would hit (None when clear)."""
         if self.params.collision == "off" or not grasps:
             return grasps, []
-        if self._surface is None or self._surface[0] is not grid:
-            self._surface = (grid, occupied_points(grid, voxel_size))
+        observed = None if self._scan is None else self._scan.fused.observed
+        if grid is not self._scan_grid() or self.params.unseen == "free":
+            observed = None  # (what was seen is known on the scan's own grid)
+        unseen = (self.params.unseen, self.params.unseen_near) if observed is not None else None
+        if self._surface is None or self._surface[0] is not grid or self._surface[1] != unseen:
+            seen = occupied_points(grid, voxel_size)
+            points = seen
+            if observed is not None:
+                near = self.params.unseen_near if self.params.unseen == "near" else None
+                points = np.concatenate([seen, unseen_points(observed, grid, voxel_size, near=near)])
+            self._surface = (grid, unseen, seen, points)
         report = check_grasps(
             [g.pose for g in grasps],
-            self._surface[1],
+            self._surface[3],
             self.params.collision_margin,
             clearance=self.params.finger_clearance,
         )
         for n, g in enumerate(grasps):
-            g.collision = report.reason(n)
+            what = "the observed surface"
+            if report.hit[n] and observed is not None:
+                cell = np.clip(np.floor(report.point[n] / voxel_size).astype(int), 0, observed.shape[0] - 1)
+                if not observed[cell[0], cell[1], cell[2]]:
+                    what = "space no camera saw"
+            g.collision = report.reason(n, what)
             g.collision_point = point3(report.point[n]) if report.hit[n] else None
         if self.params.min_depth is not None:
-            depths = held_depths([g.pose for g in grasps], [g.width for g in grasps], self._surface[1])
+            depths = held_depths([g.pose for g in grasps], [g.width for g in grasps], self._surface[2])
             for g, d in zip(grasps, depths):
                 if g.collision is None and d < self.params.min_depth:
                     g.collision = f"the fingers would hold only {1000 * d:.0f} mm of the observed surface"

@@ -17,6 +17,8 @@ __all__ = [
     "Strategy",
     "CollisionMode",
     "COLLISION_MODES",
+    "UnseenMode",
+    "UNSEEN_MODES",
     "DEFAULT_BORDER",
 ]
 
@@ -28,6 +30,10 @@ STRATEGIES: tuple[str, ...] = get_args(Strategy)
 #: (``rank``), or leave it out (``reject``)
 CollisionMode = Literal["off", "rank", "reject"]
 COLLISION_MODES: tuple[str, ...] = get_args(CollisionMode)
+#: what the collision check counts the space no camera saw as (:func:`vgn.collision.unseen_points`):
+#: free (the default), occupied, or occupied within ``unseen_near`` voxels of the observed surface
+UnseenMode = Literal["free", "occupied", "near"]
+UNSEEN_MODES: tuple[str, ...] = get_args(UnseenMode)
 #: the side border this project's planner drops (voxels; README "Planner")
 DEFAULT_BORDER = 3
 
@@ -78,6 +84,11 @@ class DetectionParams:
         min_height: grasps in the voxels below ``int(min_height / voxel)`` are dropped, as
             GIGA's release counts them (0 = none; GIGA's 0.055 m drops z < 0.0525 m on the 40³
             grid, the table top being at 0.05).
+        unseen: what the collision check counts the space no camera saw (TSDF weight 0) as
+            (:data:`UnseenMode`): ``free``, ``occupied``, or ``near``: occupied within
+            ``unseen_near`` voxels of the observed surface. Needs a scan that knows what was
+            seen (a fusion; a bare grid does not, and then it counts as free).
+        unseen_near: the reach of ``near``, in voxels.
     """
 
     threshold: float = 0.9
@@ -96,6 +107,8 @@ class DetectionParams:
     finger_clearance: float = 0.0
     surface_threshold: float = 0.5
     min_height: float = 0.0
+    unseen: UnseenMode = "free"
+    unseen_near: int = 2
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.threshold <= 1.0:
@@ -128,6 +141,10 @@ class DetectionParams:
             raise ConfigError(f"min_height must be in [0, 0.3] m, got {self.min_height}")
         if not -0.01 <= self.collision_margin <= 0.02:
             raise ConfigError(f"collision_margin must be in [-0.01, 0.02] m, got {self.collision_margin}")
+        if self.unseen not in UNSEEN_MODES:
+            raise ConfigError(f"unknown unseen mode {self.unseen!r}: expected one of {UNSEEN_MODES}")
+        if not 1 <= self.unseen_near <= 8:
+            raise ConfigError(f"unseen_near must be in [1, 8] voxels, got {self.unseen_near}")
 
     def to_dict(self) -> dict[str, Any]:
         """The settings by field name (what a grasp file's ``params`` holds)."""
