@@ -375,3 +375,46 @@ def test_the_readme_two_lines_work_with_a_transforms_json_and_a_bag(tmp_path, go
     assert np.degrees(np.arccos(T.rotation.as_matrix()[2, 2])) < 1.0
     middle = np.array([[0.15, 0.15, 0.05]])
     assert np.linalg.norm(T.apply(middle) - T_base.apply(middle)) < 0.06
+
+
+def _png_header(width: int, height: int) -> bytes:
+    """A PNG of a 16-bit grey image that declares ``width`` x ``height`` and holds no pixels."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 16, 0, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IEND", b"")
+
+
+@pytest.mark.parametrize("size", [(64000, 48000), (8000, 6000)])
+def test_a_depth_png_that_declares_too_many_pixels_is_refused_unread(tmp_path, scene, size, capsys):
+    """A header of 64000x48000 (PIL's decompression-bomb limit) or 8000x6000 (above ours, under
+    PIL's): one line naming the file and the size, before any pixel is decoded (the file holds
+    none), on the command line too, and no grasp file written."""
+    f = folder_with(tmp_path, scene)
+    (f / "depth_0.png").write_bytes(_png_header(*size))
+    with pytest.raises(ObservationError, match=r"depth_0\.png: its header declares .*not read") as err:
+        read_recording(f)
+    assert len(str(err.value).splitlines()) == 1
+    if size == (8000, 6000):
+        assert "8000x6000 pixels" in str(err.value)
+    out = tmp_path / "g.json"
+    assert main(["detect", "--observation", str(f), "--out", str(out)]) != 0
+    printed = capsys.readouterr().err.strip().splitlines()
+    assert len(printed) == 1 and "depth_0.png: its header declares" in printed[0], printed
+    assert not out.exists()
+
+
+def test_a_pose_with_nan_says_where_it_is_not_finite(tmp_path, scene):
+    f = folder_with(tmp_path, scene)
+    poses = json.loads((f / "poses.json").read_text())
+    poses[1][2][3] = float("nan")
+    (f / "poses.json").write_text(json.dumps(poses))
+    with pytest.raises(
+        ObservationError,
+        match=r"pose 1: the 4x4 matrix holds 1 value\(s\) that are not finite numbers \(row 2, column 3 is nan\)",
+    ):
+        read_recording(f)

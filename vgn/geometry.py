@@ -143,8 +143,15 @@ class Transform:
 def rigid(m: np.ndarray, where: str, tolerance: float = RIGID_TOLERANCE) -> Transform:
     """The transform of a 4x4 matrix that is rigid to ``tolerance`` (else :class:`WorkspaceError`
     naming ``where``); the rotation is made exactly orthonormal (the nearest rotation)."""
-    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
-        raise WorkspaceError(f"{where}: expected a 4x4 matrix of finite numbers, got shape {m.shape}")
+    if m.shape != (4, 4):
+        raise WorkspaceError(f"{where}: expected a 4x4 matrix, got shape {m.shape}")
+    bad = np.argwhere(~np.isfinite(m))
+    if len(bad):
+        i, j = bad[0]
+        raise WorkspaceError(
+            f"{where}: the 4x4 matrix holds {len(bad)} value(s) that are not finite numbers "
+            f"(row {i}, column {j} is {m[i, j]})"
+        )
     R = m[:3, :3]
     if (
         np.abs(R @ R.T - np.eye(3)).max() > tolerance

@@ -79,8 +79,14 @@ def depth_metres(img: np.ndarray, src: str, *, scale: float = 0.001) -> np.ndarr
     return d
 
 
+#: the most pixels a depth image file may declare (a 4K depth camera gives 8.3 M; a header that
+#: declares more is refused before any pixel is decoded)
+MAX_DEPTH_PIXELS = 40_000_000
+
+
 def read_depth_image(path: Path, *, scale: float = 0.001) -> np.ndarray:
-    """One depth image file (16-bit PNG, ``.npy``, ``.tif``/``.tiff``) as float32 metres."""
+    """One depth image file (16-bit PNG, ``.npy``, ``.tif``/``.tiff``) as float32 metres; a
+    header that declares more than :data:`MAX_DEPTH_PIXELS` is refused unread."""
     from PIL import Image, UnidentifiedImageError
 
     suffix = path.suffix.lower()
@@ -91,6 +97,11 @@ def read_depth_image(path: Path, *, scale: float = 0.001) -> np.ndarray:
             img = np.load(path, allow_pickle=False)
         else:
             with Image.open(path) as im:
+                if im.width * im.height > MAX_DEPTH_PIXELS:
+                    raise ObservationError(
+                        f"{path}: its header declares {im.width}x{im.height} pixels, more than a depth "
+                        f"image holds (at most {MAX_DEPTH_PIXELS:,}): not read"
+                    )
                 if im.mode in ("1", "L", "P", "LA", "RGB", "RGBA", "CMYK", "YCbCr"):
                     raise ObservationError(
                         f"{path}: a {im.mode} image (8 bits a channel) is not depth (expected a "
@@ -101,6 +112,10 @@ def read_depth_image(path: Path, *, scale: float = 0.001) -> np.ndarray:
         raise
     except FileNotFoundError:
         raise ObservationError(f"{path}: file not found") from None
+    except Image.DecompressionBombError as exc:  # PIL's own limit, checked on the header
+        raise ObservationError(
+            f"{path}: its header declares more pixels than a depth image holds ({exc}): not read"
+        ) from None
     except (OSError, ValueError, UnidentifiedImageError, EOFError) as exc:
         raise ObservationError(f"{path}: not a readable depth image ({exc})") from None
     return depth_metres(img, str(path), scale=scale)
