@@ -30,7 +30,7 @@ import torch
 import torch.nn.functional as F
 
 from vgn.data.generate import DatasetError
-from vgn.data.render import ViewMix, render_variants
+from vgn.data.render import ViewMix
 from vgn.errors import ConfigError
 from vgn.heldout import SPLIT_FILE
 from vgn.network import ConvNet, file_sha256, read_checkpoint, save_checkpoint
@@ -49,6 +49,7 @@ from vgn.train_data import (
     load_scenes_counted,
     mirror_grasps,
     parse_positive_scale,
+    render_scenes,
     scale_weights,
     split_scenes,
     weight_of,
@@ -184,52 +185,6 @@ class TrainConfig:
         if self.views.strip() == "stored" and self.noise_share == 0:
             return None
         return ViewMix.parse(self.views, noise=self.noise_share, seed=self.seed)
-
-
-def render_scenes(
-    scenes: list[Scene], mix: ViewMix, variants: int, *, workers: int, log=print
-) -> tuple[list[Scene], dict[str, Any]]:
-    """The scenes with ``variants`` renders each under ``mix`` (:func:`vgn.data.render.render_variants`),
-    and what it cost (seconds, per render, the protocols drawn)."""
-    missing = [sc.key for sc in scenes if sc.record is None]
-    if missing:
-        raise DatasetError(f"scene {missing[0]} has no recorded objects and cameras to render it from")
-    t = time.perf_counter()
-    step = max(1, len(scenes) * variants // 10)
-
-    def progress(done: int, total: int) -> None:
-        if done % step == 0 or done == total:
-            log(f"train: rendered {done}/{total} ({time.perf_counter() - t:.0f} s)")
-
-    rendered = render_variants(
-        [(sc.key, sc.record) for sc in scenes if sc.record is not None],
-        mix,
-        variants,
-        workers=workers,
-        progress=progress,
-    )
-    seconds = time.perf_counter() - t
-    kinds: dict[str, int] = {}
-    for per in rendered:
-        for _, kind in per:
-            kinds[kind] = kinds.get(kind, 0) + 1
-    out = [replace(sc, renders=tuple(g for g, _ in per)) for sc, per in zip(scenes, rendered)]
-    n = len(scenes) * variants
-    cost = {
-        "views": mix.describe(),
-        "variants": variants,
-        "workers": workers,
-        "renders": n,
-        "seconds": round(seconds, 1),
-        "ms_per_render": round(1000 * seconds * workers / max(n, 1), 1),
-        "drawn": kinds,
-    }
-    log(
-        f"train: {n} renders ({mix.describe()}) in {seconds:.0f} s on {workers} worker(s), "
-        f"{cost['ms_per_render']:.0f} ms a render a worker; drawn: "
-        + ", ".join(f"{k} {v}" for k, v in sorted(kinds.items()))
-    )
-    return out, cost
 
 
 def collate(samples, device) -> dict[str, torch.Tensor]:

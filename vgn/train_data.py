@@ -16,14 +16,16 @@ sample.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Literal, get_args
 
 import numpy as np
 
 from vgn.data.generate import DatasetError, read_manifest, read_shard
+from vgn.data.render import ViewMix, render_variants
 from vgn.errors import ConfigError
 from vgn.geometry import Rotation
 from vgn.heldout import scene_heldout_objects
@@ -42,6 +44,7 @@ __all__ = [
     "parse_positive_scale",
     "scale_weights",
     "split_scenes",
+    "render_scenes",
     "weight_of",
     "Balance",
     "BALANCE_MODES",
@@ -302,3 +305,49 @@ def split_scenes(scenes: list[Scene], fraction: float, seed: int) -> tuple[list[
     val = [scenes[i] for i in order[:n_val]]
     tr = [scenes[i] for i in order[n_val:]]
     return tr, val
+
+
+def render_scenes(
+    scenes: list[Scene], mix: ViewMix, variants: int, *, workers: int, log=print
+) -> tuple[list[Scene], dict[str, Any]]:
+    """The scenes with ``variants`` renders each under ``mix`` (:func:`vgn.data.render.render_variants`),
+    and what it cost (seconds, per render, the protocols drawn)."""
+    missing = [sc.key for sc in scenes if sc.record is None]
+    if missing:
+        raise DatasetError(f"scene {missing[0]} has no recorded objects and cameras to render it from")
+    t = time.perf_counter()
+    step = max(1, len(scenes) * variants // 10)
+
+    def progress(done: int, total: int) -> None:
+        if done % step == 0 or done == total:
+            log(f"train: rendered {done}/{total} ({time.perf_counter() - t:.0f} s)")
+
+    rendered = render_variants(
+        [(sc.key, sc.record) for sc in scenes if sc.record is not None],
+        mix,
+        variants,
+        workers=workers,
+        progress=progress,
+    )
+    seconds = time.perf_counter() - t
+    kinds: dict[str, int] = {}
+    for per in rendered:
+        for _, kind in per:
+            kinds[kind] = kinds.get(kind, 0) + 1
+    out = [replace(sc, renders=tuple(g for g, _ in per)) for sc, per in zip(scenes, rendered)]
+    n = len(scenes) * variants
+    cost = {
+        "views": mix.describe(),
+        "variants": variants,
+        "workers": workers,
+        "renders": n,
+        "seconds": round(seconds, 1),
+        "ms_per_render": round(1000 * seconds * workers / max(n, 1), 1),
+        "drawn": kinds,
+    }
+    log(
+        f"train: {n} renders ({mix.describe()}) in {seconds:.0f} s on {workers} worker(s), "
+        f"{cost['ms_per_render']:.0f} ms a render a worker; drawn: "
+        + ", ".join(f"{k} {v}" for k, v in sorted(kinds.items()))
+    )
+    return out, cost
