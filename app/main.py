@@ -1,7 +1,8 @@
-"""``vgn-app``: the grasp inspection web app.
+"""``vgn-app``: the grasp inspection web app, and its one other command.
 
 vgn-app [--host 127.0.0.1] [--port 8080] [--planner NAME] [--checkpoint CKPT ...] [--scene pile|packed]
         [--objects SET_OR_DIR] [--run BENCHMARK_DIR] [--data-root DIR]
+vgn-app export-view --run DIR --attempt K --out FOLDER   (or --observation FILE)
 """
 
 from __future__ import annotations
@@ -11,11 +12,23 @@ import sys
 import time
 from pathlib import Path
 
-__all__ = ["main", "start"]
+from app.export_view import export_view
+from app.serve import AppOptions, launch
+from vgn.errors import VGNError
+from vgn.paths import DEFAULT_CHECKPOINT
+from vgn.planners import planner_spec
+
+__all__ = ["main", "start", "options"]
+
+EXPORT_VIEW = "export-view"
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="vgn-app", description="Inspect VGN grasps in the browser")
+    p = argparse.ArgumentParser(
+        prog="vgn-app",
+        description="Inspect VGN grasps in the browser",
+        epilog=f"vgn-app {EXPORT_VIEW} --help: save an attempt's or an observation's 3D view as a page",
+    )
     p.add_argument(
         "--host", default="127.0.0.1", help="address to bind (default: 127.0.0.1, this machine only)"
     )
@@ -46,53 +59,77 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def start(argv: list[str] | None = None):
-    """Start the server; returns (server, session, app) without blocking."""
-    import viser
+def _export_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog=f"vgn-app {EXPORT_VIEW}",
+        description="Draw a benchmark run's attempt (its scene, detections and replayed motion) or the "
+        "detections on a recorded observation as the app does, and write FOLDER/index.html (viser's "
+        "client with the recording inside; a static file server or a browser opens it), "
+        "FOLDER/recording.viser and FOLDER/caption.txt.",
+    )
+    p.add_argument("--run", help="a benchmark run directory (vgn benchmark --out)")
+    p.add_argument("--attempt", type=int, default=0, help="the attempt's index in the run (default: 0)")
+    p.add_argument("--observation", help="a recording (any layout vgn detect reads) instead of a run")
+    p.add_argument("--checkpoint", help="default: the run's checkpoint, else the shipped one")
+    p.add_argument("--threshold", type=float, help="the quality threshold for the drawn detections")
+    p.add_argument("--out", required=True, help="the folder to write")
+    return p
 
-    from app.gui import GraspApp
-    from app.session import AppError, Session
-    from vgn.paths import DEFAULT_CHECKPOINT
 
+def options(argv: list[str] | None = None) -> AppOptions:
+    """The server's options from ``vgn-app``'s command line; an unknown planner exits."""
     args = _parser().parse_args(argv)
-    ckpts = [Path(c) for c in args.checkpoint] if args.checkpoint else [DEFAULT_CHECKPOINT]
-    roots = [r for r in (args.run, args.data_root) if r]
-    from vgn.errors import VGNError
-    from vgn.planners import planner_spec
-
     try:
         planner_spec(args.planner)
     except VGNError as exc:
         raise SystemExit(f"vgn-app: {exc}") from None
-    session = Session(
-        checkpoints=ckpts,
+    return AppOptions(
+        host=args.host,
+        port=args.port,
         planner=args.planner,
+        checkpoints=tuple(Path(c) for c in args.checkpoint) if args.checkpoint else (DEFAULT_CHECKPOINT,),
         scene=args.scene,
         objects=args.objects,
         n_objects=args.n_objects,
         seed=args.seed,
-        roots=roots,
+        run=args.run,
+        data_root=args.data_root,
     )
-    if session.detection.detector is None:  # the status says so too, in the page
-        print(f"vgn-app: {session.checkpoint_error}; detection is off", file=sys.stderr)
+
+
+def start(argv: list[str] | None = None):
+    """Start the server from ``vgn-app``'s command line; returns (server, session, app)
+    without blocking."""
+    return launch(options(argv))
+
+
+def _export(argv: list[str]) -> int:
+    """``vgn-app export-view``; a problem with the user's input prints one line and exits 2."""
+    args = _export_parser().parse_args(argv)
     try:
-        session.new_scene(seed=args.seed)
-    except AppError as exc:
-        session.problems.append(f"the first scene could not be made: {exc}")
-    if args.run:
-        try:
-            session.load_run(args.run)
-        except AppError as exc:
-            session.problems.append(f"--run not loaded: {exc}")
-    for problem in session.problems:
-        print(f"vgn-app: {problem}", file=sys.stderr)
-    server = viser.ViserServer(host=args.host, port=args.port, label="VGN grasp inspection", verbose=False)
-    app = GraspApp(server, session)
-    print(f"vgn-app: open http://{args.host}:{server.get_port()}/", flush=True)
-    return server, session, app
+        out = export_view(
+            args.out,
+            run=args.run,
+            attempt=args.attempt,
+            observation=args.observation,
+            checkpoint=args.checkpoint,
+            threshold=args.threshold,
+        )
+    except (VGNError, OSError) as exc:
+        print(f"vgn-app {EXPORT_VIEW}: error: {exc}", file=sys.stderr)
+        return 2
+    size = sum(f.stat().st_size for f in out.iterdir())
+    print(
+        f"{out}: index.html, recording.viser ({(out / 'recording.viser').stat().st_size / 1e3:.0f} kB), "
+        f"caption.txt; {size / 1e6:.2f} MB in all"
+    )
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == [EXPORT_VIEW]:
+        return _export(argv[1:])
     server, _, _ = start(argv)
     try:
         while True:

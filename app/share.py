@@ -14,17 +14,20 @@ from __future__ import annotations
 
 import base64
 import html
+import io
 import json
+import tempfile
+import zipfile
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import viser
 
+from app.draw.motion import MotionPlayer
+from app.draw.workspace import WorkspaceLayer
+from app.session import Session
 from app.texts import planner_text
 from vgn.files import write_atomic
-
-if TYPE_CHECKING:
-    from app.gui import GraspApp
 
 __all__ = [
     "caption_text",
@@ -32,7 +35,7 @@ __all__ = [
     "page_html",
     "write_shared_folder",
     "shared_zip",
-    "export_view",
+    "Shown",
     "MAX_FPS",
 ]
 
@@ -41,7 +44,17 @@ MAX_FPS = 30.0
 CAPTION_NODE = "/caption"
 
 
-def caption_text(app: GraspApp) -> str:
+class Shown(Protocol):
+    """What is on the page (:class:`app.gui.GraspApp`): the session, the server, the motion
+    player and the workspace layer (its gizmo)."""
+
+    session: Session
+    server: viser.ViserServer
+    motion: MotionPlayer
+    workspace: WorkspaceLayer
+
+
+def caption_text(app: Shown) -> str:
     """The checkpoint, the planner, the detection settings, and the attempt shown with its outcome."""
     s = app.session
     with s.lock:
@@ -61,7 +74,7 @@ def caption_text(app: GraspApp) -> str:
         return f"{scene}; {who}; {settings}{outcome}"
 
 
-def record_view(app: GraspApp, *, caption: str | None = None, label: bool = True) -> bytes:
+def record_view(app: Shown, *, caption: str | None = None, label: bool = True) -> bytes:
     """A ``.viser`` recording of the 3D view as it is now (the cube's gizmo, which does nothing
     in a recording, left out); with a motion on screen, the motion from its first frame to its
     last at real speed (at most :data:`MAX_FPS` frames a second), left at its last frame.
@@ -123,12 +136,8 @@ def write_shared_folder(out: str | Path, recording: bytes, caption: str, page: b
     return out
 
 
-def shared_zip(app: GraspApp) -> bytes:
+def shared_zip(app: Shown) -> bytes:
     """The folder of :func:`write_shared_folder` for the view now, zipped (folder ``vgn-view/``)."""
-    import io
-    import tempfile
-    import zipfile
-
     caption = caption_text(app)
     recording = record_view(app, caption=caption)
     page = record_view(app, caption=caption, label=False)
@@ -139,70 +148,3 @@ def shared_zip(app: GraspApp) -> bytes:
             for f in sorted(folder.iterdir()):
                 z.write(f, f"vgn-view/{f.name}")
     return buf.getvalue()
-
-
-def export_view(
-    out: str | Path,
-    *,
-    run: str | Path | None = None,
-    attempt: int = 0,
-    observation: str | Path | None = None,
-    checkpoint: str | Path | None = None,
-    threshold: float | None = None,
-) -> Path:
-    """``vgn export-view``: the folder of :func:`write_shared_folder` for a benchmark run's
-    attempt (its scene, detections and motion, replayed from its record) or for the
-    detections on a recorded observation, drawn by a server of its own on 127.0.0.1 that no
-    page visits. ``checkpoint`` and the detection settings default to the run's (its
-    summary's), else the shipped checkpoint and the defaults; ``threshold`` overrides ε."""
-    from app.errors import AppError
-    from app.main import start
-
-    if (run is None) == (observation is None):
-        raise AppError("export-view: give a run directory (with an attempt) or an observation")
-    import dataclasses
-
-    from vgn.detection import DetectionParams
-
-    argv = ["--port", "0", "--n-objects", "1"]
-    run_params: dict = {}
-    if run is not None:
-        try:
-            config = json.loads((Path(run) / "summary.json").read_text())["config"]
-        except (OSError, ValueError, KeyError, TypeError):
-            config = {}
-        names = {f.name for f in dataclasses.fields(DetectionParams)}
-        run_params = {k: v for k, v in (config or {}).items() if k in names}  # the run's detection settings
-        if (config or {}).get("planner"):
-            argv += ["--planner", str(config["planner"])]
-        if checkpoint is None:
-            checkpoint = (config or {}).get("checkpoint")
-        if checkpoint is not None and not Path(checkpoint).is_file():
-            checkpoint = None
-    if checkpoint is not None:
-        argv += ["--checkpoint", str(checkpoint)]
-    if run is not None:
-        argv += ["--run", str(run)]
-    else:
-        argv += ["--data-root", str(Path(observation).resolve().parent)]  # type: ignore[arg-type]
-    server, session, app = start(argv)
-    try:
-        if session.problems and run is not None and any("--run" in p for p in session.problems):
-            raise AppError("; ".join(session.problems))
-        if run_params:
-            session.set_params(**run_params)
-        if threshold is not None:
-            session.set_params(threshold=threshold)
-        if run is not None:
-            rep = session.replay_attempt(int(attempt))
-            app.redraw()
-            app.replay(rep.result, play=False)
-        else:
-            session.load_observation(Path(observation).resolve())  # type: ignore[arg-type]
-            app.redraw()
-        caption = caption_text(app)
-        recording = record_view(app, caption=caption)
-        return write_shared_folder(out, recording, caption, record_view(app, caption=caption, label=False))
-    finally:
-        server.stop()
-        session.close()

@@ -1,5 +1,5 @@
 """The 3D view shared without the server (app/share.py): an attempt of a benchmark run and
-the detections on a recorded observation, exported by ``vgn export-view``, served by a plain
+the detections on a recorded observation, exported by ``vgn-app export-view``, served by a plain
 static file server on 127.0.0.1 and opened in headless Chromium: the page draws the objects,
 the grippers or the hand, carries the caption, and the motion plays."""
 
@@ -15,6 +15,7 @@ import time
 import pytest
 
 from app.headless import CHROMIUM
+from app.main import main as app_main
 from vgn.cli import main
 
 
@@ -61,12 +62,15 @@ def test_an_attempt_and_an_observation_open_and_play_from_a_static_server(
     bench = ["benchmark", "--checkpoint", str(good_ckpt), "--scene", "pile", "--objects", "blocks", "--rounds", "1",
              "--objects-per-round", "3", "--seed", "2", "--threshold", "0.5", "--no-progress", "--out", str(run)]  # fmt: skip
     assert main(bench) == 0
-    assert main(["export-view", "--run", str(run), "--attempt", "0", "--out", str(tmp_path / "attempt")]) == 0
+    assert (
+        app_main(["export-view", "--run", str(run), "--attempt", "0", "--out", str(tmp_path / "attempt")])
+        == 0
+    )
     said = capsys.readouterr().out
     assert "recording.viser" in said and "MB in all" in said
     assert main(["record", "--out", str(tmp_path / "obs.npz"), "--n-objects", "3", "--seed", "4"]) == 0
     argv = ["export-view", "--observation", str(tmp_path / "obs.npz"), "--checkpoint", str(good_ckpt)]
-    assert main([*argv, "--threshold", "0.5", "--out", str(tmp_path / "observation")]) == 0
+    assert app_main([*argv, "--threshold", "0.5", "--out", str(tmp_path / "observation")]) == 0
     caption = (tmp_path / "attempt" / "caption.txt").read_text()
     # the run's own detection settings (its threshold 0.5) draw it
     assert "round 0, attempt 0" in caption and "checkpoint" in caption and "ε 0.50" in caption
@@ -95,5 +99,5 @@ def test_an_attempt_and_an_observation_open_and_play_from_a_static_server(
 
 
 def test_export_view_needs_a_run_or_an_observation(tmp_path, capsys):
-    assert main(["export-view", "--out", str(tmp_path / "x")]) == 2
+    assert app_main(["export-view", "--out", str(tmp_path / "x")]) == 2
     assert "give a run directory" in capsys.readouterr().err

@@ -6,7 +6,6 @@ vgn train     --data DIR [DIR ...] --out CKPT
 vgn benchmark --checkpoint CKPT --scene pile --objects blocks --rounds N --seed S --out DIR
 vgn objects
 vgn planners
-vgn export-view --run DIR --attempt K --out FOLDER   (or --observation FILE)
 """
 
 from __future__ import annotations
@@ -217,27 +216,6 @@ def _cmd_benchmark(args: argparse.Namespace, line: str) -> int:
     return 0
 
 
-def _cmd_export_view(args: argparse.Namespace, line: str) -> int:
-    # the drawing is the app's (app/share.py): this command is the one place the library's
-    # command line reaches into the app, and only when it is run
-    from app.share import export_view
-
-    out = export_view(
-        args.out,
-        run=args.run,
-        attempt=args.attempt,
-        observation=args.observation,
-        checkpoint=args.checkpoint,
-        threshold=args.threshold,
-    )
-    size = sum(f.stat().st_size for f in out.iterdir())
-    print(
-        f"{out}: index.html, recording.viser ({(out / 'recording.viser').stat().st_size / 1e3:.0f} kB), "
-        f"caption.txt; {size / 1e6:.2f} MB in all"
-    )
-    return 0
-
-
 #: the commands made from configuration dataclasses: (module, class, handler, summary)
 _CONFIG_COMMANDS = {
     "detect": ("vgn.observation", "DetectConfig", _cmd_detect, "detect grasps in a recorded observation"),
@@ -266,22 +244,6 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
     p = sub.add_parser("planners", help="list the planners (built-in and installed plugins)")
     p.set_defaults(func=_cmd_planners)
-
-    p = sub.add_parser(
-        "export-view",
-        help="save an attempt's or an observation's 3D view as a page that opens without the server",
-        description="Draw a benchmark run's attempt (its scene, detections and replayed motion) or the "
-        "detections on a recorded observation as the app does, and write FOLDER/index.html (viser's "
-        "client with the recording inside; a static file server or a browser opens it), "
-        "FOLDER/recording.viser and FOLDER/caption.txt.",
-    )
-    p.add_argument("--run", help="a benchmark run directory (vgn benchmark --out)")
-    p.add_argument("--attempt", type=int, default=0, help="the attempt's index in the run (default: 0)")
-    p.add_argument("--observation", help="a recording (any layout vgn detect reads) instead of a run")
-    p.add_argument("--checkpoint", help="default: the run's checkpoint, else the shipped one")
-    p.add_argument("--threshold", type=float, help="the quality threshold for the drawn detections")
-    p.add_argument("--out", required=True, help="the folder to write")
-    p.set_defaults(func=_cmd_export_view)
     return parser
 
 
