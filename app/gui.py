@@ -94,9 +94,7 @@ class GraspApp:
         self.quality, self.contacts = QualityLayer(sc), ContactsLayer(sc)
         self.occupancy = OccupancyLayer(sc)
         self.objects, self.scan_layer = ObjectsLayer(sc), SensingLayer(sc)
-        self.workspace = WorkspaceLayer(
-            sc, lambda T: self.run_long("move the cube", session.move_workspace, T)
-        )
+        self.workspace = WorkspaceLayer(sc, self._move_cube)
         self.motion, self.cameras = MotionPlayer(sc, server), Cameras(server)
         self._framed_serial: int | None = None  # the scene the camera was last framed on
         self.panels = self._build()
@@ -313,9 +311,8 @@ class GraspApp:
 
         def move() -> None:
             self.session.move_workspace(T_workspace_cube)
-            self.cameras.carry(
-                T_workspace_cube.inverse()
-            )  # the world stays where it was seen; the cube moved
+            # the workspace frame moved by T: the pages see the world where they saw it
+            self.cameras.carry(T_workspace_cube.inverse())
 
         self.run_long("move the cube", move)
 

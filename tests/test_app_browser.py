@@ -684,6 +684,9 @@ def test_a_recording_is_uploaded_placed_and_its_cube_dragged(page, restored_serv
         camera = next(iter(server.get_clients().values())).camera
         a = screen_point(page, camera, [0.15 + 0.15, 0.15, 0.05])  # on the x arrow (scale 0.2)
         b = screen_point(page, camera, [0.15 + 0.2, 0.15, 0.05])
+        seen_from = np.array(camera.position), np.array(camera.look_at)
+        reported: list[tuple[np.ndarray, np.ndarray]] = []  # the page's camera, as the page reports it
+        camera.on_update(lambda c: reported.append((np.array(c.position), np.array(c.look_at))))
         page.mouse.move(*a)
         page.mouse.down()
         for k in range(1, 11):
@@ -693,11 +696,18 @@ def test_a_recording_is_uploaded_placed_and_its_cube_dragged(page, restored_serv
             lambda: session.view.T_base_workspace is not T0 and session.busy is None, what="the cube moved"
         )
         D = T0.inverse() * session.view.T_base_workspace
-        assert (
-            0.01 < D.translation[0] < 0.15 and abs(D.translation[1]) < 1e-6 and abs(D.translation[2]) < 1e-6
-        )
+        # a 5 cm drag along the arrow moves the cube 5 cm along its x axis
+        assert abs(D.translation[0] - 0.05) < 0.01
+        assert abs(D.translation[1]) < 1e-6 and abs(D.translation[2]) < 1e-6
         assert D.rotation.magnitude() < 1e-9
         assert session.view.grid is not None
+        # the page's camera carried with the workspace frame: it sees the world where it saw it
+        want = [D.inverse().apply(p[None])[0] for p in seen_from]
+        wait_for(
+            lambda: any(all(np.allclose(g, w, atol=1e-4) for g, w in zip(r, want)) for r in reported),
+            what="the page's camera carried by the move",
+        )
+        assert np.linalg.norm(want[0] - seen_from[0]) > 0.04  # (the camera did move)
     finally:
         app.panels.scene.move_cube.value = False
     # a simulated scene again (the fixture loads it): the table is back
