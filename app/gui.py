@@ -17,19 +17,16 @@ from typing import Any
 
 import viser
 
-from app.detecting import planner_label
+from app.detection_view import DetectionLayers
 from app.draw.cache import LayerCache
 from app.draw.camera import Cameras
 from app.draw.contacts import ContactsLayer
-from app.draw.grasps import GraspLayers, GraspScene
 from app.draw.motion import MotionPlayer
-from app.draw.occupancy import OccupancyLayer
 from app.draw.plot import outcomes_plot
-from app.draw.quality import QualityLayer
 from app.draw.scene import ObjectsLayer, SensingLayer, draw_static
 from app.draw.workspace import WorkspaceLayer
 from app.errors import AppError
-from app.panels import set_content, set_value
+from app.panels import set_content
 from app.panels.detection import DetectionPanel
 from app.panels.execute import ExecutePanel
 from app.panels.export import ExportPanel
@@ -42,10 +39,8 @@ from app.session import Session
 from app.share import record_view, shared_zip
 from app.texts import (
     attempt_text,
-    checkpoints_text,
     compare_text,
     grasp_labels,
-    grasp_legend,
     grasp_text,
     other_grasp_text,
     outcome_text,
@@ -57,10 +52,10 @@ from app.texts import (
     timings_text,
     workspace_text,
 )  # fmt: skip
-from app.views import colorbar_html, depth_picture
+from app.views import depth_picture
 from app.worker import Worker
 from vgn.benchmark import ROUND_ENDS
-from vgn.planners import identity_of, planner_names
+from vgn.planners import planner_names
 from vgn.sim.execution import ExecutionResult
 from vgn.sim.objects import REGISTRY
 
@@ -90,9 +85,8 @@ class GraspApp:
         self.stop_rounds = threading.Event()
         self.cache = LayerCache()
         sc = server.scene
-        self.grasps = GraspLayers(sc, on_pick=self._grasp_clicked, on_other=self._other_clicked)
-        self.quality, self.contacts = QualityLayer(sc), ContactsLayer(sc)
-        self.occupancy = OccupancyLayer(sc)
+        self.detected = DetectionLayers(sc, on_pick=self._grasp_clicked, on_other=self._other_clicked)
+        self.grasps, self.contacts = self.detected.grasps, ContactsLayer(sc)
         self.objects, self.scan_layer = ObjectsLayer(sc), SensingLayer(sc)
         self.workspace = WorkspaceLayer(sc, self._move_cube)
         self.motion, self.cameras = MotionPlayer(sc, server), Cameras(server)
@@ -182,9 +176,7 @@ class GraspApp:
             return
         d = s.detection.detector
         vol = None if d is None else d.volumes
-        self.panels.detection.show_slice(
-            vi if vol is None else vol.scan_index(vi)
-        )  # (the slider: scan voxels)
+        self.panels.detection.volume.show_slice(vi if vol is None else vol.scan_index(vi))  # (scan voxels)
         self.redraw()
 
     def _grasp_clicked(self, i: int | None) -> None:
@@ -209,7 +201,7 @@ class GraspApp:
         if res is None:
             why = ROUND_ENDS.get(self.session.round_end() or "", "no scene")
             self.notify("Round over", f"{why}: start a new scene")
-        elif self.panels.rounds.replay_steps.value:
+        elif self.panels.rounds.replay_each_step:
             self.replay(res)
 
     def _start_rounds(self, n: int, seed: int) -> None:
@@ -227,18 +219,18 @@ class GraspApp:
             m = s.run_rounds(
                 n, seed=seed, progress=progress, stop=self.stop_rounds, on_attempt=lambda _: self.redraw()
             )
-            set_value(panel.rounds_seed, s.rounds_seed)
+            panel.show_seed(s.rounds_seed)
             self.notify("Rounds done", rounds_done_text(m))
 
         self.run_long("rounds", job)
 
     def open_attempt(self) -> None:
         a = self.session.open_attempt(self.panels.failures.chosen())
-        self.panels.failures.attempt_info.content = attempt_text(a)
+        self.panels.failures.show_attempt(attempt_text(a))
 
     def replay_attempt(self) -> None:
         rep = self.session.replay_attempt(self.panels.failures.chosen())
-        self.panels.failures.attempt_info.content = attempt_text(rep.attempt, rep)
+        self.panels.failures.show_attempt(attempt_text(rep.attempt, rep))
         self.replay(rep.result)
 
     def _download(self, ev: Any, name: str, fn: Any) -> None:
@@ -276,8 +268,7 @@ class GraspApp:
                         )
                     self._draw_sensing()
                     self._draw_workspace()
-                    self._draw_quality()
-                    self._draw_grasps()
+                    self.detected.draw(s, self.panels.detection, self.panels.grasps.opacity, self.cache)
                 self._fill_panels()
         except Exception as exc:  # a bug: never silent, and the next redraw sends everything again
             log.exception("redraw failed")
@@ -297,12 +288,10 @@ class GraspApp:
             n = 0 if v.depth is None else len(v.depth)
             picture = None if v.depth is None or choice is None else depth_picture(v.depth[choice])
             panel.show_depth(picture, f"view {(choice or 0) + 1} of {n}")
-        show_cloud = bool(panel.show_cloud.value) or s.mode == "observation"
-        if self.cache.changed("sensing", (v,), (show_cloud, panel.show_cams.value)):
+        show_cloud, show_cams = panel.cloud_shown or s.mode == "observation", panel.cameras_shown
+        if self.cache.changed("sensing", (v,), (show_cloud, show_cams)):
             K = s.sim.intrinsic if s.sim is not None else None
-            self.scan_layer.draw(
-                v.cloud, v.extrinsics, K, show_surface=show_cloud, show_cameras=bool(panel.show_cams.value)
-            )
+            self.scan_layer.draw(v.cloud, v.extrinsics, K, show_surface=show_cloud, show_cameras=show_cams)
 
     def _move_cube(self, T_workspace_cube: Any) -> None:
         """The gizmo released: the cube placed there; the gizmo is drawn again after, at the cube
@@ -317,49 +306,9 @@ class GraspApp:
         self.run_long("move the cube", move)
 
     def _draw_workspace(self) -> None:
-        v, gizmo = self.session.view, bool(self.panels.scene.move_cube.value)
+        v, gizmo = self.session.view, self.panels.scene.moving_cube
         if self.cache.changed("workspace", (v,), (gizmo,)):
             self.workspace.draw(v.surroundings, v.T_base_workspace, v.size, gizmo=gizmo)
-
-    def _draw_quality(self) -> None:
-        s, panel = self.session, self.panels.detection
-        d = s.detection.detector
-        q = None if d is None or d.volumes is None or s.view.grid is None else d.processed_quality
-        qv = panel.quality(occupancy_slice=panel.occupancy() == "slice")
-        panel.btn_slice_here.disabled = s.selected is None
-        set_content(
-            panel.volume_bar,
-            ""
-            if qv.mode == "off"
-            else f"Quality volume, {qv.lo:.2f} to 1" + colorbar_html("volume", qv.lo, 1.0),
-        )
-        if self.cache.changed("quality", (d, q), (qv,)):
-            vs = 0.0 if d is None or d.volumes is None else d.volumes.voxel_size
-            index = qv.index if d is None or d.volumes is None else int(round(qv.index * d.volumes.scale))
-            self.quality.draw(q, vs, mode=qv.mode, lo=qv.lo, axis=qv.axis, index=index)
-        occ = None if d is None or s.view.grid is None else d.extra_volumes.get("occupancy")
-        view = panel.occupancy()
-        if self.cache.changed("occupancy", (d, occ), (view, qv.axis, qv.index)):
-            vs = 0.0 if d is None else d.extra_voxel_size
-            scale = 1.0 if d is None or d.volumes is None else d.volumes.scale
-            self.occupancy.draw(occ, vs, mode=view, axis=qv.axis, index=int(round(qv.index * scale)))
-
-    def _draw_grasps(self) -> None:
-        s, panel = self.session, self.panels.detection
-        set_content(panel.grasp_bar, grasp_legend(panel.coloring(), s.detections))
-        cdet = s.detection.compare_detector
-        if cdet is None:
-            set_content(panel.compare_info, "")
-        else:
-            name_a = planner_label(s.detection.identity)
-            name_b = planner_label(identity_of(cdet.planner))
-            set_content(panel.compare_info, checkpoints_text(name_a, name_b, s.detection.comparison()))
-        scene = GraspScene(
-            s.detections, s.explained, s.selected, None if cdet is None else s.detection.compare_detections,
-            panel.coloring(), bool(panel.show_first.value), bool(panel.show_rejected.value),
-            bool(panel.show_second.value), bool(panel.show_frames.value), self.panels.grasps.opacity, s.params,
-        )  # fmt: skip
-        self.grasps.draw(scene, self.cache)
 
     def _fill_panels(self) -> None:
         s, p = self.session, self.panels
@@ -367,9 +316,9 @@ class GraspApp:
         p.scene.show_workspace(
             workspace_text(s.view.T_base_workspace, s.view.placement), s.mode == "observation"
         )
-        p.export.btn_scene.disabled = s.mode != "sim"  # a recording has no scene document
-        p.detection.show_checkpoints(s.checkpoints, s.checkpoint)
-        p.detection.show_planner(s.planner, volumes=s.detection.detector is None or s.detection.has_volumes)
+        p.export.show(has_scene=s.mode == "sim")  # a recording has no scene document
+        volumes = s.detection.detector is None or s.detection.has_volumes
+        p.detection.show_planner(s.planner, s.checkpoints, s.checkpoint, volumes=volumes)
         det, busy = s.detections, bool(s.busy)
         d = s.detection.detector
         view = None if d is None or s.selected is None else d.grasp_view(det[s.selected], det)
@@ -417,9 +366,7 @@ class GraspApp:
         self.close_motion(redraw=False)
         self.objects.remove()
         # only the motion on screen: the detections belong to the scene before the grasp
-        self.grasps.take_down()
-        self.quality.clear()
-        self.occupancy.clear()
+        self.detected.take_down()
         self.server.scene.remove_by_name("/tsdf")
         self.cache.clear()  # the next redraw sends those layers again
         a = self.session.explained
@@ -430,7 +377,7 @@ class GraspApp:
 
     def _play(self, start: int | None = None) -> None:
         e = self.panels.execute
-        f = int(e.timeline.value) if start is None else start
+        f = e.frame if start is None else start
         self.motion.play(f, speed=e.speed, on_frame=e.at_frame, on_hand=e.if_following(self.cameras.follow))
 
     def close_motion(self, *, redraw: bool = True) -> None:

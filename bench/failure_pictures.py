@@ -68,8 +68,8 @@ def main() -> None:
 
         # the executed grasp red, the others grey; the hand light and the quality volume off, so
         # that the objects and the contacts show
-        app.panels.detection.grasp_colour.value = "outcome"
-        app.panels.detection.quality_view.value = "off"
+        app.panels.detection.comparison.grasp_colour.value = "outcome"
+        app.panels.detection.volume.quality_view.value = "off"
         app.panels.grasps.hand_opacity.value = 0.35
         for name, (run, want) in KINDS.items():
             session.load_run(runs[run])  # (the app browses a run's last MAX_ATTEMPTS attempts)
@@ -89,7 +89,7 @@ def main() -> None:
             if session.detections.rejected:
                 break
         if session.detections.rejected:
-            app.panels.detection.grasp_colour.value = "quality"
+            app.panels.detection.comparison.grasp_colour.value = "quality"
             app._other_clicked("rejected", 0)
             g = session.detections.rejected[0]
             app.cameras.frame_attempt(g, [] if g.collision_point is None else [{"point": g.collision_point}])

@@ -48,7 +48,7 @@ def main() -> None:
         ckpts += [args.compare]
     server, session, app = start(["--port", "0", "--seed", str(args.seed), "--objects", args.objects, *ckpts])
     session.set_params(threshold=args.threshold)
-    app.panels.detection.eps.value = args.threshold
+    app.panels.detection.settings.eps.value = args.threshold
     app.redraw()
     with sync_playwright() as p:
         ctx, page = open_picture_page(p, server.get_port())
@@ -64,31 +64,31 @@ def main() -> None:
             page.screenshot(path=str(out / name))
 
         shot("Detection", "screenshot.png")
-        app.panels.detection.quality_view.value = "slice"
-        app.panels.detection.slice_axis.value = "z"
+        app.panels.detection.volume.quality_view.value = "slice"
+        app.panels.detection.volume.slice_axis.value = "z"
         best = max(session.detections, key=lambda g: g.quality, default=None)
-        app.panels.detection.slice_index.value = (
+        app.panels.detection.volume.slice_index.value = (
             best.voxel_index[2] if best is not None and best.voxel_index else 12
         )
-        app.panels.detection.quality_min.value = 0.3
+        app.panels.detection.volume.quality_min.value = 0.3
         app.redraw()
         shot("Detection", "screenshot_slice.png")
-        app.panels.detection.quality_view.value = "points"
-        app.panels.detection.quality_min.value = 0.7
-        app.panels.detection.grasp_colour.value = "rank"
+        app.panels.detection.volume.quality_view.value = "points"
+        app.panels.detection.volume.quality_min.value = 0.7
+        app.panels.detection.comparison.grasp_colour.value = "rank"
         app.panels.sensing.depth_view.value = app.panels.sensing.depth_view.options[1]
         app.redraw()
         shot("Sensing", "screenshot_depth.png")
         app.panels.sensing.depth_view.value = "(none)"
-        app.panels.detection.grasp_colour.value = "quality"
+        app.panels.detection.comparison.grasp_colour.value = "quality"
         if args.compare:
             session.set_compare_checkpoint(args.compare)
-            app.panels.detection.compare_ckpt.value = args.compare
-            app.panels.detection.compare.value = "vgn"
+            app.panels.detection.comparison.compare_ckpt.value = args.compare
+            app.panels.detection.comparison.compare.value = "vgn"
             app.redraw()
             shot("Detection", "screenshot_compare.png", scroll_to="at the same spot")
             session.set_compare_checkpoint(None)
-            app.panels.detection.compare.value = "(none)"
+            app.panels.detection.comparison.compare.value = "(none)"
         failed = None
         session.new_scene(kind="pile", objects="everyday/test", seed=args.seed)  # where failures are
         for k in range(30):
@@ -106,7 +106,7 @@ def main() -> None:
                 o for o in app.panels.failures.attempt.options if o.startswith(f"#{failed} ")
             )
             app.open_attempt()
-            app.panels.detection.grasp_colour.value = "outcome"
+            app.panels.detection.comparison.grasp_colour.value = "outcome"
             app.redraw()
             shot("Failures", "screenshot_failure.png", scroll_to="finger gap at the close")
         else:
@@ -130,11 +130,11 @@ def giga_picture(args) -> None:
          "--checkpoint", args.giga, shipped]
     )  # fmt: skip
     session.set_params(threshold=args.threshold)
-    app.panels.detection.eps.value = args.threshold
+    app.panels.detection.settings.eps.value = args.threshold
     session.scan(protocol="side")  # GIGA's own setting: one side view (its networks were trained on such)
     app.panels.sensing.cameras.value = "side"
     session.set_compare("vgn")
-    app.panels.detection.compare.value = "vgn"
+    app.panels.detection.comparison.compare.value = "vgn"
     app.redraw()
     with sync_playwright() as p:
         ctx, page = open_picture_page(p, server.get_port())

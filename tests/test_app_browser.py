@@ -28,7 +28,7 @@ def app_server(good_ckpt):
         ["--port", "0", "--checkpoint", str(good_ckpt), "--n-objects", "4", "--seed", "10"]
     )
     session.set_params(threshold=0.5)
-    app.panels.detection.eps.value = 0.5
+    app.panels.detection.settings.eps.value = 0.5
     app.redraw()
     yield server, session, app
     server.stop()
@@ -57,13 +57,13 @@ def found_state(session, app) -> dict:
         "controls": [
             c.value
             for c in (
-                app.panels.detection.eps,
-                app.panels.detection.floor,
-                app.panels.detection.collision,
-                app.panels.detection.compare,
-                app.panels.detection.compare_ckpt,
-                app.panels.detection.show_first,
-                app.panels.detection.quality_view,
+                app.panels.detection.settings.eps,
+                app.panels.detection.settings.floor,
+                app.panels.detection.settings.collision,
+                app.panels.detection.comparison.compare,
+                app.panels.detection.comparison.compare_ckpt,
+                app.panels.detection.comparison.show_first,
+                app.panels.detection.volume.quality_view,
                 app.panels.sensing.depth_view,
             )
         ],
@@ -183,7 +183,7 @@ def test_epsilon_slider_changes_the_grippers_drawn(page, unchanged_server):
 def test_collision_check_draws_the_rejected_grasps_faded(page, unchanged_server):
     _, session, app = unchanged_server
     page.get_by_role("tab", name="Detection").click()
-    choose(page, app.panels.detection.collision, "reject")
+    choose(page, app.panels.detection.settings.collision, "reject")
     wait_for(lambda: session.params.collision == "reject", what="the collision mode to reach the server")
     assert session.detections.rejected, "this scene at epsilon 0.5 has grasps the check rejects"
     wait_for(lambda: has_node(page, "/rejected/finger_l"), what="the rejected grasps in the page")
@@ -202,10 +202,10 @@ def test_collision_check_draws_the_rejected_grasps_faded(page, unchanged_server)
     app._grasp_clicked(0)  # a clear grasp selected: nothing of the check is drawn
     wait_for(lambda: not has_node(page, "/collision/hit"), what="the hit point gone")
     app._grasp_clicked(None)
-    choose(page, app.panels.detection.collision, "off")
+    choose(page, app.panels.detection.settings.collision, "off")
     wait_for(lambda: not has_node(page, "/rejected/finger_l"), what="the rejected grasps to go")
     assert not session.detections.rejected
-    choose(page, app.panels.detection.collision, "reject")  # the default again, for the other tests
+    choose(page, app.panels.detection.settings.collision, "reject")  # the default again, for the other tests
     wait_for(lambda: session.params.collision == "reject", what="the collision check back on")
     wait_for(lambda: has_node(page, "/rejected/finger_l"), what="the rejected grasps back")
 
@@ -213,7 +213,7 @@ def test_collision_check_draws_the_rejected_grasps_faded(page, unchanged_server)
 def test_slice_view_depth_image_and_reset_view(page, unchanged_server):
     server, session, app = unchanged_server
     page.get_by_role("tab", name="Detection").click()
-    choose(page, app.panels.detection.quality_view, "slice")
+    choose(page, app.panels.detection.volume.quality_view, "slice")
     wait_for(lambda: has_node(page, "/quality_slice"), what="the quality slice in the page")
     assert not has_node(page, "/quality")
     page.wait_for_function(
@@ -223,7 +223,7 @@ def test_slice_view_depth_image_and_reset_view(page, unchanged_server):
     box.fill("20")
     box.press("Enter")
     wait_for(
-        lambda: int(app.panels.detection.slice_index.value) == 20,
+        lambda: int(app.panels.detection.volume.slice_index.value) == 20,
         what="the slice position to reach the server",
     )
     # the quality volume around a grasp: the slice through its voxel
@@ -232,9 +232,10 @@ def test_slice_view_depth_image_and_reset_view(page, unchanged_server):
     page.get_by_role("button", name="Slice through the selected grasp").click()
     z = session.detections[0].voxel_index[2]
     wait_for(
-        lambda: int(app.panels.detection.slice_index.value) == z, what="the slice through the selected grasp"
+        lambda: int(app.panels.detection.volume.slice_index.value) == z,
+        what="the slice through the selected grasp",
     )
-    choose(page, app.panels.detection.quality_view, "points")
+    choose(page, app.panels.detection.volume.quality_view, "points")
     wait_for(
         lambda: has_node(page, "/quality") and not has_node(page, "/quality_slice"), what="the points back"
     )
@@ -267,8 +268,8 @@ def test_slice_view_depth_image_and_reset_view(page, unchanged_server):
 def test_compare_draws_the_second_checkpoints_grasps(page, unchanged_server, good_ckpt):
     _, session, app = unchanged_server
     page.get_by_role("tab", name="Detection").click()
-    choose(page, app.panels.detection.compare_ckpt, str(good_ckpt))  # (nothing compared yet)
-    choose(page, app.panels.detection.compare, "vgn")  # the same network, on that checkpoint
+    choose(page, app.panels.detection.comparison.compare_ckpt, str(good_ckpt))  # (nothing compared yet)
+    choose(page, app.panels.detection.comparison.compare, "vgn")  # the same network, on that checkpoint
     wait_for(
         lambda: session.detection.compare_detector is not None and session.busy is None,
         what="the second checkpoint",
@@ -280,7 +281,9 @@ def test_compare_draws_the_second_checkpoints_grasps(page, unchanged_server, goo
         "(n) => document.body.innerText.includes(`at the same spot (1.5 cm): ${n}`)", arg=n, timeout=30000
     )
     page.get_by_label("Show the first planner's grasps").uncheck()
-    wait_for(lambda: not app.panels.detection.show_first.value, what="the toggle to reach the server")
+    wait_for(
+        lambda: not app.panels.detection.comparison.show_first.value, what="the toggle to reach the server"
+    )
     wait_for(
         lambda: all(not h.visible for h in app.grasps.grippers.handles),
         what="the first checkpoint's grasps hidden",
@@ -300,9 +303,9 @@ def test_compare_draws_the_second_checkpoints_grasps(page, unchanged_server, goo
         '() => document.body.innerText.includes("Second planner\'s grasp #1")', timeout=30000
     )
     page.get_by_role("tab", name="Detection").click()
-    choose(page, app.panels.detection.compare, "(none)")
+    choose(page, app.panels.detection.comparison.compare, "(none)")
     wait_for(lambda: not has_node(page, "/compare/finger_l"), what="the comparison to go")
-    choose(page, app.panels.detection.compare_ckpt, "(its own)")
+    choose(page, app.panels.detection.comparison.compare_ckpt, "(its own)")
 
 
 def test_execute_shows_an_outcome(page, restored_server):
@@ -480,16 +483,16 @@ def test_test_time_augmentation_runs_on_the_worker(page, unchanged_server):
     _, session, app = unchanged_server
     page.get_by_role("tab", name="Detection").click()
     before = session.params.tta
-    choose(page, app.panels.detection.tta, "4")
+    choose(page, app.panels.detection.settings.tta, "4")
     wait_for(lambda: session.params.tta == 4 and session.busy is None, timeout=60, what="four passes")
     assert app.worker.done[-1] == "test-time augmentation" and session.detections.params["tta"] == 4
     # the job's redraw follows it: the grippers drawn become the new detections'
     wait_for(lambda: app.grasps.grippers.count == len(session.detections), what="the new grasps drawn")
     n = len(app.worker.done)
-    app.panels.detection.eps.value = 0.55  # another setting: at once, not a long job
+    app.panels.detection.settings.eps.value = 0.55  # another setting: at once, not a long job
     assert len(app.worker.done) == n and session.params.threshold == 0.55
-    app.panels.detection.eps.value = 0.5
-    choose(page, app.panels.detection.tta, str(before))
+    app.panels.detection.settings.eps.value = 0.5
+    choose(page, app.panels.detection.settings.tta, str(before))
     wait_for(lambda: session.params.tta == before and session.busy is None, timeout=60, what="as it was")
 
 
@@ -588,9 +591,9 @@ def test_a_checkpoint_file_is_loaded_from_the_page(pw, good_ckpt, tmp_path):
         # (the list, the value shown and the comparison's list are set by one redraw after the job)
         wait_for(
             lambda: (
-                str(mine.resolve()) in app.panels.detection.ckpt.options
-                and app.panels.detection.ckpt.value == str(mine.resolve())
-                and str(mine.resolve()) in app.panels.detection.compare_ckpt.options
+                str(mine.resolve()) in app.panels.detection.picker.ckpt.options
+                and app.panels.detection.picker.ckpt.value == str(mine.resolve())
+                and str(mine.resolve()) in app.panels.detection.comparison.compare_ckpt.options
             ),
             what="the file in the lists, shown",
         )
@@ -604,7 +607,7 @@ def test_an_epsilon_change_sends_only_the_grippers(unchanged_server):
     """A slider redoes the post-processing: the page gets the grippers' new instances, not
     the TSDF surface, the quality volume (ε leaves it as it is) or new gripper meshes."""
     _, session, app = unchanged_server
-    app.panels.detection.eps.value = 0.5
+    app.panels.detection.settings.eps.value = 0.5
     sent = []
     scene = app.server.scene
     real = {
@@ -623,12 +626,12 @@ def test_an_epsilon_change_sends_only_the_grippers(unchanged_server):
         setattr(scene, name, recorded(name, fn))
     try:
         for eps in (0.8, 0.5, 0.7):
-            app.panels.detection.eps.value = eps  # the callback a browser's change fires
+            app.panels.detection.settings.eps.value = eps  # the callback a browser's change fires
             assert app.grasps.grippers.count == len(session.detections)
     finally:
         for name, fn in real.items():
             setattr(scene, name, fn)
-        app.panels.detection.eps.value = 0.5  # as the other tests find it
+        app.panels.detection.settings.eps.value = 0.5  # as the other tests find it
     assert sent == []
 
 

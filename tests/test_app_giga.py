@@ -35,7 +35,7 @@ def giga_app(tmp_path_factory):
          "--seed", "10"]
     )  # fmt: skip
     session.set_params(threshold=0.6)  # both planners find grasps on the blocks left after an execution
-    app.panels.detection.eps.value = 0.6
+    app.panels.detection.settings.eps.value = 0.6
     app.redraw()
     try:
         with sync_api.sync_playwright() as p:
@@ -59,13 +59,13 @@ def test_giga_grasps_and_occupancy_in_the_page(giga_app):
     wait_for(lambda: has_node(page, "/occupancy"), what="GIGA's occupancy surface in the page")
     # the occupancy's outline in the slice, beside the quality's slice
     page.get_by_role("tab", name="Detection").click()
-    choose(page, app.panels.detection.quality_view, "slice")
-    choose(page, app.panels.detection.occupancy_view, "slice")
+    choose(page, app.panels.detection.volume.quality_view, "slice")
+    choose(page, app.panels.detection.volume.occupancy_view, "slice")
     wait_for(lambda: has_node(page, "/occupancy_outline") and not has_node(page, "/occupancy"),
              what="the occupancy's outline in the slice")  # fmt: skip
     wait_for(lambda: has_node(page, "/quality_slice"), what="the quality's slice")
-    choose(page, app.panels.detection.quality_view, "points")
-    choose(page, app.panels.detection.occupancy_view, "surface")
+    choose(page, app.panels.detection.volume.quality_view, "points")
+    choose(page, app.panels.detection.volume.occupancy_view, "surface")
     wait_for(lambda: has_node(page, "/occupancy"), what="the surface back")
     # executed as VGN's are, and the attempt names its planner
     session.select(0)
@@ -78,28 +78,28 @@ def test_giga_grasps_and_occupancy_in_the_page(giga_app):
 def test_planner_dropdown_and_comparison_of_two_planners(giga_app):
     server, session, app, page = giga_app
     panel = app.panels.detection
-    assert {"vgn", "giga", "antipodal", "top-down"} <= set(panel.planner.options)  # the plugin too
-    assert "top-down" in panel.compare.options
+    assert {"vgn", "giga", "antipodal", "top-down"} <= set(panel.picker.planner.options)  # the plugin too
+    assert "top-down" in panel.comparison.compare.options
     page.get_by_role("tab", name="Detection").click()
-    choose(page, panel.compare, "vgn")  # VGN on its shipped checkpoint beside GIGA
+    choose(page, panel.comparison.compare, "vgn")  # VGN on its shipped checkpoint beside GIGA
     wait_for(lambda: session.detection.compare_detector is not None and session.busy is None, 60, "VGN")
     assert len(session.detection.compare_detections) > 0
     wait_for(lambda: has_node(page, "/compare/finger_l"), what="VGN's grasps in orange")
     page.wait_for_function("() => document.body.innerText.includes('giga · giga_pile.pt')", timeout=30000)
-    choose(page, panel.compare, "top-down")  # the plugin, beside GIGA
+    choose(page, panel.comparison.compare, "top-down")  # the plugin, beside GIGA
     wait_for(
         lambda: (
             session.detection.compare_detections.planner.get("planner") == "top-down" and session.busy is None
         ),
         what="the plugin's grasps",
     )
-    choose(page, panel.compare, "(none)")
+    choose(page, panel.comparison.compare, "(none)")
     wait_for(lambda: not has_node(page, "/compare/finger_l"), what="the comparison gone")
     # the planner itself, from the page: VGN, then GIGA again (its checkpoint kept)
-    choose(page, panel.planner, "vgn")
+    choose(page, panel.picker.planner, "vgn")
     wait_for(lambda: session.planner == "vgn" and session.busy is None, what="the planner switched")
     wait_for(lambda: not has_node(page, "/occupancy"), what="no occupancy for VGN")
-    choose(page, panel.planner, "giga")
+    choose(page, panel.picker.planner, "giga")
     wait_for(lambda: session.planner == "giga" and session.busy is None, what="GIGA again")
     assert session.checkpoint == GIGA
     wait_for(lambda: has_node(page, "/occupancy"), what="GIGA's occupancy again")

@@ -332,8 +332,9 @@ def test_sliders_while_rounds_run_never_fail_a_redraw(good_ckpt):
         worker.start()
         k = 0
         while worker.is_alive():
-            app.panels.detection.eps.value = (0.6, 0.7, 0.8)[k % 3]  # the callback a browser's change fires
-            app.panels.detection.sigma.value = (1.0, 1.5)[k % 2]
+            # the callback a browser's change fires
+            app.panels.detection.settings.eps.value = (0.6, 0.7, 0.8)[k % 3]
+            app.panels.detection.settings.sigma.value = (1.0, 1.5)[k % 2]
             k += 1
         worker.join()
         assert k > 20  # the sliders moved all along the rounds
@@ -378,7 +379,7 @@ def test_a_slider_does_not_read_the_simulator_while_the_worker_holds_it(good_ckp
         held.wait(30)
         try:
             for eps in (0.6, 0.8, 0.7):
-                app.panels.detection.eps.value = eps
+                app.panels.detection.settings.eps.value = eps
                 assert app.grasps.grippers.count == len(s.detections)  # the rest of the page follows
         finally:
             done.set()

@@ -57,6 +57,11 @@ class ExecutePanel:
         self._frames, self._phases = 0, dict[str, int]()
 
     @property
+    def frame(self) -> int:
+        """The timeline's frame."""
+        return int(self.timeline.value)
+
+    @property
     def speed(self) -> float:
         return float(self.replay_speed.value)
 

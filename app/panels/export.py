@@ -58,6 +58,10 @@ class ExportPanel:
         self.btn_view.on_click(on_view)
         self.btn_page.on_click(on_page)
 
+    def show(self, *, has_scene: bool) -> None:
+        """The scene's download offered only for a scene with a document (not a recording)."""
+        self.btn_scene.disabled = not has_scene
+
     def chosen_hand(self) -> str | None:
         """The named hand chosen, or None (the TCP)."""
         v = str(self.hand.value)

@@ -61,6 +61,10 @@ class FailuresPanel:
         self.btn_compare.on_click(lambda _: on_compare(self.other_run.value))
         self.long_buttons = [self.btn_compare, self.btn_open, self.btn_replay]
 
+    def show_attempt(self, text: str) -> None:
+        """The attempt opened or replayed, in words."""
+        set_content(self.attempt_info, text)
+
     def filters(self) -> dict[str, Any]:
         """The filters as :meth:`app.runs.RunBrowser.filter` takes them."""
         return {"outcome": str(self.outcome.value), "reason": str(self.reason.value),

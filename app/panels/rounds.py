@@ -48,6 +48,15 @@ class RoundsPanel:
         self.long_buttons = [self.btn_step, self.btn_rounds]
         self._plot_key: tuple | None = None
 
+    @property
+    def replay_each_step(self) -> bool:
+        """Whether a step's motion is replayed."""
+        return bool(self.replay_steps.value)
+
+    def show_seed(self, seed: int) -> None:
+        """The seed of the next run."""
+        set_value(self.rounds_seed, seed)
+
     def show(self, text: str, *, can_step: bool, running: bool) -> None:
         set_content(self.metrics, text)
         self.btn_step.disabled = not can_step

@@ -90,6 +90,11 @@ class ScenePanel:
         self.btn_auto.disabled = not recording
         self.move_cube.disabled = not recording
 
+    @property
+    def moving_cube(self) -> bool:
+        """Whether the cube's gizmo is asked for."""
+        return bool(self.move_cube.value)
+
     def request(self) -> SceneRequest:
         return SceneRequest(
             str(self.kind.value), str(self.objects.value), int(self.n_objects.value), int(self.seed.value)

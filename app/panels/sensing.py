@@ -49,6 +49,15 @@ class SensingPanel:
             h.on_update(lambda _: on_change())
         self.long_buttons = [self.btn_scan]
 
+    @property
+    def cloud_shown(self) -> bool:
+        """Whether the TSDF surface is asked for."""
+        return bool(self.show_cloud.value)
+
+    @property
+    def cameras_shown(self) -> bool:
+        return bool(self.show_cams.value)
+
     def depth_choice(self, n_images: int) -> int | None:
         """Which of the scan's ``n_images`` depth images is asked for (None: none); the
         dropdown lists them."""
