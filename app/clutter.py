@@ -1,31 +1,62 @@
 """Clutter-removal rounds played in the app: the benchmark's rounds (:func:`vgn.benchmark.run_round`)
 with the session's planner and detection settings, the page following each attempt.
 
-The session (:class:`app.session.Session`) holds the state and its locks; this module plays
-rounds on it through them, as the session's own methods would.
+The rounds are the simulated source's (:class:`app.simulated.SimulatedSource`: its simulator,
+scene kind, object set and cameras); the session (:class:`app.session.Session`, seen here as
+:class:`RoundsHost`) holds the shared state and its locks, which this module goes through
+its public members.
 """
 
 from __future__ import annotations
 
 import threading
 from collections.abc import Callable
+from contextlib import AbstractContextManager
 from dataclasses import replace
-from typing import TYPE_CHECKING, Any
+from pathlib import Path
+from typing import Any, Protocol
 
+from app.detecting import DetectionState
 from app.errors import AppError
+from app.rounds import RoundCounts
+from app.runs import RunBrowser
 from app.scenes import View
+from app.simulated import SimulatedSource
 from vgn.attempts import Attempt
 from vgn.benchmark import BenchmarkConfig, RoundRecord, run_round, summarize
 from vgn.detection import Detector
+from vgn.sim.execution import ExecutionResult
 
-if TYPE_CHECKING:
-    from app.session import Session
+__all__ = ["play_rounds", "RoundsHost"]
 
-__all__ = ["play_rounds"]
+
+class RoundsHost(Protocol):
+    """What the rounds change of the session's shared state (:class:`app.session.Session`)."""
+
+    lock: Any
+    sim_lock: Any
+    detection: DetectionState
+    runs: RunBrowser
+    rounds: RoundCounts
+    view: View
+    explained: Attempt | None
+    last_result: ExecutionResult | None
+    rounds_seed: int
+    rounds_summary: dict | None
+
+    @property
+    def checkpoint(self) -> Path | None: ...
+
+    def both(self) -> AbstractContextManager[None]: ...
+
+    def forget_execution(self) -> None: ...
+
+    def scan(self, n_views: int | None = None, protocol: str | None = None) -> None: ...
 
 
 def play_rounds(
-    s: Session,
+    s: RoundsHost,
+    source: SimulatedSource,
     n: int,
     *,
     seed: int | None = None,
@@ -41,27 +72,29 @@ def play_rounds(
     afterwards :attr:`rounds_seed` is the next one."""
     if not 1 <= n <= 1000:
         raise AppError(f"rounds must be between 1 and 1000, got {n}")
-    with s._both():
-        if s.detection.detector is None:
-            raise AppError(f"planner {s.planner}: detection is off ({s.checkpoint_error})")
-        sim = s._install(s._sim_for(s.kind, s.objects_name), s.objects_name)
+    with s.both():
+        d = s.detection
+        if d.detector is None:
+            raise AppError(f"planner {d.planner}: detection is off ({d.problem})")
+        sim = source.ready()
         cfg = BenchmarkConfig(
-            **s.params.to_dict(),
+            **d.params.to_dict(),
             checkpoint=None if s.checkpoint is None else str(s.checkpoint),
-            planner=s.planner,
+            planner=d.planner,
             out="",
             scene=sim.kind,
-            objects=s.objects_name,
+            objects=source.objects_name,
             rounds=n,
             seed=s.rounds_seed if seed is None else int(seed),
-            objects_per_round=s.n_objects,
-            views=None if s.view_protocol == "side" else s.n_views,
-            view_protocol=s.view_protocol,
+            objects_per_round=source.n_objects,
+            views=None if source.view_protocol == "side" else source.n_views,
+            view_protocol=source.view_protocol,
             progress=False,
         )
-        planner = Detector(s.detection.detector.planner, s.params)  # the loaded planner, as it is
+        planner = Detector(d.detector.planner, d.params)  # the loaded planner, as it is
         s.rounds_seed = cfg.seed + 1
-        s.explained, s.last_result, s._undo, s.replayed = None, None, None, None
+        s.forget_execution()
+        s.explained = None
 
     def attempted(a: Attempt) -> None:
         # the scene has moved on unscanned: nothing shown may belong to an earlier scan
@@ -82,11 +115,11 @@ def play_rounds(
             for a in rd.attempts:
                 s.runs.add(a)
             s.rounds.played(rd)
-            s.last_result, s._undo = None, None
+            s.forget_execution()  # (the last attempt stays explained)
             records.append(replace(rd, attempts=[a.written(None) for a in rd.attempts]))  # no payloads
         if progress is not None:
             progress(r + 1, n, summarize(records))
-    with s._both():
+    with s.both():
         s.rounds_summary = summarize(records) | {"seed": cfg.seed}
         s.explained = None
         s.scan()

@@ -18,9 +18,8 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal, cast
+from typing import Any, Literal
 
 import numpy as np
 import pybullet_data
@@ -28,24 +27,14 @@ import pybullet_data
 from app.clutter import play_rounds
 from app.detecting import DetectionState
 from app.errors import AppError
+from app.recorded import RecordedSource
 from app.rounds import RoundCounts
 from app.runs import MAX_ATTEMPTS, BrowsedComparison, RunBrowser
-from app.scenes import (
-    RECORDING_UPLOADS,
-    View,
-    is_transforms_json,
-    needs_placing,
-    objects_of,
-    observation_view,
-    parse_scene,
-    place_recording,
-    read_observation,
-    scan_view,
-    seed_text,
-    sim_for,
-)
+from app.scenes import RECORDING_UPLOADS, View, is_transforms_json, objects_of, parse_scene
+from app.simulated import SimulatedSource, Undo
+from app.source import Mode, SceneSource
 from vgn.attempts import Attempt, AttemptError, AttemptPayload
-from vgn.camera import VIEW_PROTOCOLS, ViewProtocol
+from vgn.camera import ViewProtocol
 from vgn.detection import DetectionParams
 from vgn.errors import VGNError
 from vgn.geometry import Transform
@@ -60,19 +49,6 @@ from vgn.sim.scene import SCENE_KINDS, ClutterSim
 from vgn.sim.scene_file import SceneError, validate_scene
 
 __all__ = ["Session", "AppError", "MAX_ATTEMPTS", "View", "Mode"]
-
-#: what is on screen: a simulated scene, or a recorded observation (nothing to execute)
-Mode = Literal["sim", "observation"]
-
-
-@dataclass
-class _Undo:
-    """What undoing the last execution puts back."""
-
-    scene: dict
-    rounds: RoundCounts
-    detect_seed: int  # the random strategy's seed of the scan before the execution
-    attempt: Attempt | None = None
 
 
 class Session:
@@ -110,14 +86,6 @@ class Session:
         #: the last replay of a recorded attempt, while its result is the one shown
         self.replayed: Replay | None = None
         self.view = View()
-        #: the recording shown (its cameras in its own world frame), when mode is observation
-        self.recording: Observation | None = None
-        self.sim: ClutterSim | None = None
-        self.kind, self.objects_name, self.n_objects, self.seed = scene, str(objects), n_objects, seed
-        self.n_views = n_views
-        #: where the scan looks from: the benchmark's circle, or GIGA's one side view
-        self.view_protocol: ViewProtocol = "circle"
-        self.mode: Mode = "sim"
         self.last_result: ExecutionResult | None = None
         self.state_before_execute: dict | None = None
         #: the attempts the failure browser shows (this session's, or a loaded run's)
@@ -129,7 +97,6 @@ class Session:
         #: the seed the next Run rounds uses (round r: SeedSequence([seed, r]), as vgn
         #: benchmark --seed); each run advances it by one, so runs do not repeat
         self.rounds_seed = int(seed)
-        self._undo: _Undo | None = None
         #: counts the scenes shown (a new, loaded or opened one; not a rescan or an undo):
         #: the page frames its camera on each new one
         self.scene_serial = 0
@@ -147,6 +114,13 @@ class Session:
             self.object_dirs.append(Path(str(objects)).expanduser().resolve())
         #: the round on the current scene, and all outcomes
         self.rounds = RoundCounts()
+        #: the simulated scenes (kept while a recording is shown: the next new scene reuses it)
+        self.simulated = SimulatedSource(kind=scene, objects=str(objects), n_objects=n_objects, seed=seed,
+                                         n_views=n_views, object_dirs=self.object_dirs)  # fmt: skip
+        #: the recording shown, while one is
+        self.recorded: RecordedSource | None = None
+        #: what is on screen: the simulated scene or the recording
+        self.source: SceneSource = self.simulated
         self._start_planner(planner)
 
     def _start_planner(self, name: str) -> None:
@@ -170,10 +144,51 @@ class Session:
 
     def close(self) -> None:
         """Close the simulator (the session cannot simulate afterwards)."""
-        with self._both():
-            if self.sim is not None:
-                self.sim.close()
-                self.sim = None
+        with self.both():
+            self.simulated.close()
+
+    # what is on screen -----------------------------------------------------------------------
+    @property
+    def mode(self) -> Mode:
+        return self.source.mode
+
+    @property
+    def sim(self) -> ClutterSim | None:
+        """The simulator (kept while a recording is shown)."""
+        return self.simulated.sim
+
+    @property
+    def recording(self) -> Observation | None:
+        """The recording shown (its cameras in its own world frame), when mode is observation."""
+        return None if self.recorded is None or self.source is not self.recorded else self.recorded.recording
+
+    @property
+    def kind(self) -> str:
+        return self.simulated.kind
+
+    @property
+    def objects_name(self) -> str:
+        return self.simulated.objects_name
+
+    @property
+    def n_objects(self) -> int:
+        return self.simulated.n_objects
+
+    @property
+    def seed(self) -> int:
+        return self.simulated.seed
+
+    @property
+    def n_views(self) -> int:
+        return self.simulated.n_views
+
+    @property
+    def view_protocol(self) -> ViewProtocol:
+        return self.simulated.view_protocol
+
+    def describe(self) -> str:
+        """What is on screen, in words."""
+        return self.source.describe()
 
     @property
     def attempts(self) -> deque[Attempt]:
@@ -216,7 +231,8 @@ class Session:
 
     # helpers ------------------------------------------------------------------------------
     @contextlib.contextmanager
-    def _both(self) -> Iterator[None]:
+    def both(self) -> Iterator[None]:
+        """The simulator's lock and the state's, in that order."""
         with self.sim_lock, self.lock:
             yield
 
@@ -252,44 +268,23 @@ class Session:
         return self.detection.identity.get("sha256")
 
     # scenes -------------------------------------------------------------------------------
-    def _sim_for(self, kind: str, objects: str) -> ClutterSim:
-        """A simulator for ``kind`` and ``objects`` (:func:`app.scenes.sim_for`), not yet installed
-        (:meth:`_install`), so that a scene that fails to load in it leaves the session as it was."""
-        return sim_for(self.sim, kind, objects)
-
-    def _install(self, sim: ClutterSim, objects: str) -> ClutterSim:
-        if sim is not self.sim:
-            if self.sim is not None:
-                self.sim.close()
-            self.sim = sim
-        self.kind, self.objects_name = sim.kind, objects
-        return sim
-
-    def _set_scene(self, kind: str, objects: str, state: dict, *, name: str) -> ClutterSim:
-        """Rebuild the scene document ``state`` (validated, object files only from
-        :attr:`object_dirs`) and install its simulator; on any problem an :class:`AppError`
-        naming it, and the session as it was."""
-        sim = self._sim_for(kind, objects)
-        try:
-            sim.set_state(state, allowed_dirs=self.object_dirs)
-        except SceneError as exc:
-            if sim is not self.sim:
-                sim.close()
-            raise AppError(f"{name}: {exc}") from None
-        return self._install(sim, objects)
-
     def _require_sim(self, what: str) -> ClutterSim:
-        if self.sim is None or self.mode != "sim":
+        if self.source is not self.simulated:
             raise AppError(f"{what} needs a simulated scene")
-        return self.sim
+        return self.simulated.require(what)
 
-    def _begin_scene(self, mode: Mode) -> None:
+    def _begin_scene(self, source: SceneSource) -> None:
         """A new scene is shown (made, loaded, an observation, an opened attempt): the page
         frames it, nothing on it is explained or can be undone, and its round begins."""
         self.scene_serial += 1
-        self.mode = mode
-        self.explained, self.last_result, self._undo, self.replayed = None, None, None, None
-        self.rounds.start(self.sim.num_objects if mode == "sim" and self.sim else 0)
+        self.source = source
+        self.forget_execution()
+        self.explained = None
+        self.rounds.start(self.simulated.num_objects if source is self.simulated else 0)
+
+    def forget_execution(self) -> None:
+        """No execution on the scene to show, replay or undo (it moved on, or is another)."""
+        self.last_result, self.replayed, self.simulated.undo = None, None, None
 
     def new_scene(
         self,
@@ -300,18 +295,9 @@ class Session:
         seed: int | None = None,
     ) -> None:
         """Simulate a new scene, scan it and detect grasps."""
-        with self._both():
-            kind = kind or self.kind
-            objects = str(objects or self.objects_name)
-            n = int(n_objects or self.n_objects)
-            if n < 1 or n > 20:
-                raise AppError(f"object count must be between 1 and 20, got {n}")
-            sim = self._install(self._sim_for(kind, objects), objects)
-            self.n_objects = n
-            self.seed = int(self.seed + 1 if seed is None else seed)
-            sim.reset(n, np.random.default_rng(self.seed), seed=self.seed)
-            sim.settle_rebuilt()  # as the benchmark does: the executions start from this document
-            self._begin_scene("sim")
+        with self.both():
+            self.simulated.make(kind, objects, n_objects, seed)
+            self._begin_scene(self.simulated)
             self.scan()
 
     def _read(self, path: str | Path) -> tuple[bytes, str]:
@@ -323,7 +309,7 @@ class Session:
 
     def load_scene(self, data: bytes | str | Path, *, name: str = "upload") -> None:
         """Load a saved scene (JSON bytes from an upload, or a path under the roots)."""
-        with self._both():
+        with self.both():
             if isinstance(data, (str, Path)):
                 data, name = self._read(data)
             state = parse_scene(data, name, self.object_dirs)
@@ -333,8 +319,8 @@ class Session:
                 get_object_set(objects)
             except ObjectSetError:
                 objects = self.objects_name  # the scene lists its own URDF files; the set only names it
-            self._set_scene(kind, objects, state, name=name)
-            self._begin_scene("sim")
+            self.simulated.set_scene(kind, objects, state, name=name)
+            self._begin_scene(self.simulated)
             self.scan()
 
     def open_path(self, path: str | Path) -> str:
@@ -357,9 +343,7 @@ class Session:
 
     def export_scene(self) -> bytes:
         with self.lock:
-            if self.sim is None or self.mode != "sim":
-                raise AppError("no simulated scene to export")
-            return json.dumps(self.sim.get_state(), indent=2).encode()
+            return self.source.export_scene()
 
     # observations -----------------------------------------------------------------------------
     def load_observation(self, data: bytes | str | Path, *, name: str = "upload.npz") -> str:
@@ -370,23 +354,21 @@ class Session:
         with self.lock:
             if isinstance(data, (str, Path)):
                 name, data = str(data), self.check_path(data)
-            obs = read_observation(data, name)
-            how = "as recorded"
-            placed = obs
-            if needs_placing(obs):
-                placed, how = place_recording(obs, "auto"), "placed on the table it sees (auto)"
-            self.recording = obs
-            self._show_recording(placed, how, new=True)
-            return f"{obs.source}: the workspace {how}"
+            recorded = RecordedSource(data, name)
+            self.view = recorded.view()
+            self.recorded = recorded
+            self._begin_scene(recorded)
+            self.detection.detect(self.view.scan())  # (the selection is cleared)
+            return f"{recorded.recording.source}: the workspace {recorded.how}"
 
     def place_workspace(self, where: Transform | Literal["auto"]) -> None:
         """Place the recording's workspace cube at ``where`` (``T_base_workspace``) or on the
         table (``"auto"``), fuse again and detect. The state stays as it was on an error."""
         with self.lock:
-            if self.recording is None or self.mode != "observation":
+            if self.recorded is None or self.source is not self.recorded:
                 raise AppError("placing the workspace needs a recording (load one first)")
-            how = "placed on the table it sees (auto)" if where == "auto" else "placed by hand (moved)"
-            self._show_recording(place_recording(self.recording, where), how, new=False)
+            self.view = self.recorded.place(where)  # (not a new scene: the page keeps its camera)
+            self.detection.detect(self.view.scan())
 
     def move_workspace(self, T_workspace_cube: Transform) -> None:
         """The cube moved by the user (the gizmo): its new pose in the current workspace frame."""
@@ -395,35 +377,12 @@ class Session:
                 raise AppError("moving the workspace needs a recording (load one first)")
             self.place_workspace(self.view.T_base_workspace * T_workspace_cube)
 
-    def _show_recording(self, placed: Observation, how: str, *, new: bool) -> None:
-        """Fuse ``placed`` (its cube placed ``how``, in words) and detect; a ``new`` recording
-        begins a scene (the page frames it), a re-placed one only changes what it shows."""
-        view = observation_view(placed, placed.source, how)
-        self.view = view
-        if new:
-            self._begin_scene("observation")
-        self.detection.detect(self.view.scan())  # (the selection is cleared)
-
     # sensing --------------------------------------------------------------------------------
     def scan(self, n_views: int | None = None, protocol: str | None = None) -> None:
         """Render the views on the benchmark circle (or, ``protocol`` side, GIGA's one side
         view), fuse them, and detect."""
-        with self._both():
-            sim = self._require_sim("scanning")
-            if n_views is not None:
-                if not 1 <= int(n_views) <= 12:
-                    raise AppError(f"views must be between 1 and 12, got {n_views}")
-                self.n_views = int(n_views)
-            if protocol is not None:
-                if protocol not in VIEW_PROTOCOLS:
-                    raise AppError(f"cameras must be one of {VIEW_PROTOCOLS}, got {protocol!r}")
-                self.view_protocol = cast(ViewProtocol, protocol)
-            n = 1 if self.view_protocol == "side" else self.n_views
-            where = "one side view" if self.view_protocol == "side" else f"{n} views"
-            self.view = scan_view(
-                sim, n, f"simulated {self.kind} / {self.objects_name}, {seed_text(sim.seed)}, {where}",
-                self.view_protocol,
-            )  # fmt: skip
+        with self.both():
+            self.view = self.source.scan(n_views, protocol)
             self.detection.rng_seed += 1
             self.detection.detect(self.view.scan())
 
@@ -497,12 +456,12 @@ class Session:
     @property
     def can_execute(self) -> bool:
         """Whether grasps can be executed now: a simulated scene and a planner that detects."""
-        return self.mode == "sim" and self.detection.detector is not None
+        return self.source.can_execute and self.detection.detector is not None
 
     def execute(self, index: int | None = None, *, record: bool = True) -> ExecutionResult:
         """Execute a grasp (default: the selected one) in the current scene; the scene goes
         on (the grasped object is gone) and is scanned again."""
-        with self._both():
+        with self.both():
             self._require_sim("executing a grasp")
             index = self.selected if index is None else index
             if index is None:
@@ -517,7 +476,7 @@ class Session:
         t = time.perf_counter()
         res = execute_recorded(sim, before, self.detections[index], record=record)
         exec_ms = (time.perf_counter() - t) * 1000
-        self._undo = _Undo(before, self.rounds.copy(), self.detection.rng_seed)
+        undo = self.simulated.undo = Undo(before, self.rounds.copy(), self.detection.rng_seed)
         self.last_result, self.replayed = res, None
         self.rounds.record(res.success, res.reason)
         assert self.view.grid is not None  # a simulated scene is scanned when it is made
@@ -532,7 +491,7 @@ class Session:
             scene=before,
             payload=AttemptPayload(self.view.grid.astype(np.float16), cams, self.detections, executed=index),
         )
-        self._undo.attempt = attempt
+        undo.attempt = attempt
         self.runs.add(attempt)
         self.explained = attempt
         sim.settle_rebuilt()
@@ -542,21 +501,21 @@ class Session:
     @property
     def can_undo(self) -> bool:
         """Whether :meth:`reset_scene` has an execution to undo."""
-        return self._undo is not None and self.sim is not None and self.mode == "sim"
+        return self.simulated.undo is not None and self.sim is not None and self.source is self.simulated
 
     def reset_scene(self) -> None:
         """Undo the last execution: the scene as it was before it, and the counters and the
         attempt list as if it had not run."""
-        with self._both():
-            undo = self._undo
-            if undo is None or self.sim is None or self.mode != "sim":
+        with self.both():
+            undo = self.simulated.undo
+            if undo is None or self.sim is None or self.source is not self.simulated:
                 raise AppError("nothing to undo: no grasp was executed on this scene yet")
             self.sim.set_state(undo.scene)
             self.rounds = undo.rounds
             if undo.attempt is not None:
                 self.runs.drop_last(undo.attempt)
-            self._undo = None
-            self.last_result, self.explained, self.replayed = None, None, None
+            self.forget_execution()
+            self.explained = None
             self.detection.rng_seed = undo.detect_seed - 1  # the scan counts it up again: the same grasps
             self.scan()
 
@@ -565,7 +524,7 @@ class Session:
         """One clutter-removal step: execute the first grasp of the current detections (the
         strategy's choice). Returns None when the round is over (no object, no grasp, or
         two failures in a row)."""
-        with self._both():
+        with self.both():
             self._require_sim("clutter removal")
             if self.round_over():
                 return None
@@ -589,7 +548,9 @@ class Session:
         on_attempt: Callable[[Attempt], None] | None = None,
     ) -> dict[str, Any]:
         """Play ``n`` full rounds of the benchmark on new scenes (:func:`app.clutter.play_rounds`)."""
-        return play_rounds(self, n, seed=seed, progress=progress, stop=stop, on_attempt=on_attempt)
+        return play_rounds(
+            self, self.simulated, n, seed=seed, progress=progress, stop=stop, on_attempt=on_attempt
+        )
 
     # attempts / failure inspection --------------------------------------------------------------------
     def load_run(self, run_dir: str | Path) -> int:
@@ -604,7 +565,7 @@ class Session:
 
     def open_attempt(self, i: int) -> Attempt:
         """Show attempt ``i``: its scene, TSDF, detections and executed grasp (selected)."""
-        with self._both():
+        with self.both():
             if not 0 <= i < len(self.attempts):
                 raise AppError(f"no attempt {i}")
             a = self.attempts[i]
@@ -613,13 +574,9 @@ class Session:
                 payload = a.load_payload()
             except (SceneError, AttemptError) as exc:
                 raise AppError(f"attempt {i}: {exc}") from None
-            self._set_scene(
-                a.scene.get("kind", self.kind),
-                objects_of(a.scene, self.objects_name),
-                a.scene,
-                name=f"attempt {i}",
-            )
-            self._begin_scene("sim")
+            objects = objects_of(a.scene, self.objects_name)
+            self.simulated.set_scene(a.scene.get("kind", self.kind), objects, a.scene, name=f"attempt {i}")
+            self._begin_scene(self.simulated)
             self.scan()  # TSDF and volumes of the restored scene
             self.detection.show(payload.detections if payload is not None else self.detections, a.grasp)
             self.state_before_execute = a.scene
@@ -631,11 +588,11 @@ class Session:
         and grasp as recorded. The replay is not a new attempt (the attempts and the counts
         stay as they were); :attr:`replayed` says whether it reproduced the record. The scene
         goes on as the replay left it; undo returns to the attempt's scene."""
-        with self._both():
+        with self.both():
             a = self.open_attempt(i)
             sim = self._require_sim("replaying an attempt")
             rep = Replay(a, execute_recorded(sim, a.scene, a.grasp, record=True))
-            self._undo = _Undo(a.scene, self.rounds.copy(), self.detection.rng_seed)
+            self.simulated.undo = Undo(a.scene, self.rounds.copy(), self.detection.rng_seed)
             self.last_result, self.replayed, self.explained = rep.result, rep, rep.as_attempt()
             self.scan()
             return rep
@@ -645,13 +602,12 @@ class Session:
         """The grasps JSON of the detections shown, their flange poses a named ``hand``'s
         (:mod:`vgn.hands`; None: the TCP itself)."""
         with self.lock:
-            # the scene the detections were made on: its document, which rebuilds it
-            scene = self.view.scene if self.mode == "sim" else {"observation": self.view.source}
+            scene, T_base_workspace = self.source.document(self.view)
             doc = detections_to_dict(
                 self.detections,
                 checkpoint_sha256=self.checkpoint_sha256,
                 scene=scene,
-                T_base_workspace=self.view.T_base_workspace if self.mode == "observation" else None,
+                T_base_workspace=T_base_workspace,
                 hand=hand,
             )
             return json.dumps(doc, indent=2).encode()

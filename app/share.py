@@ -61,12 +61,7 @@ def caption_text(app: Shown) -> str:
         who = planner_text(s.detection.identity) if s.detection.detector is not None else "no planner running"
         p = s.params
         settings = f"ε {p.threshold:.2f}, σ {p.sigma:g}, strategy {p.strategy}, collision check {p.collision}"
-        scene = (
-            f"{s.kind} / {s.objects_name}"
-            + ("" if s.sim is None or s.sim.seed is None else f", seed {s.sim.seed}")
-            if s.mode == "sim"
-            else f"recording {s.view.source}"
-        )
+        scene = s.describe()
         a = s.explained
         outcome = ""
         if a is not None:

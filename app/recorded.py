@@ -1,0 +1,57 @@
+"""A recording as a scene source: an observation of any layout :mod:`vgn.formats` reads, its
+workspace cube placed (as the file gives it, on the table it sees, or by hand); nothing to
+execute or simulate."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+from app.errors import AppError
+from app.scenes import View, needs_placing, observation_view, place_recording, read_observation
+from vgn.geometry import Transform
+from vgn.observation import Observation
+
+__all__ = ["RecordedSource", "AUTO_PLACED"]
+
+AUTO_PLACED = "placed on the table it sees (auto)"
+
+
+class RecordedSource:
+    """The recording ``data`` (a path, or an upload's bytes named ``name``) as read; a cube
+    that holds no depth point placed on the table it sees."""
+
+    mode: Literal["observation"] = "observation"
+    can_execute = False
+
+    def __init__(self, data: bytes | Path, name: str) -> None:
+        #: the recording as read (its cameras in its own world frame)
+        self.recording: Observation = read_observation(data, name)
+        self.placed, self.how = self.recording, "as recorded"
+        if needs_placing(self.recording):
+            self.placed, self.how = place_recording(self.recording, "auto"), AUTO_PLACED
+
+    def place(self, where: Transform | Literal["auto"]) -> View:
+        """The cube at ``where`` (``T_base_workspace``) or on the table (``"auto"``), and its
+        view; an :class:`AppError` leaves it where it was."""
+        placed = place_recording(self.recording, where)
+        how = AUTO_PLACED if where == "auto" else "placed by hand (moved)"
+        view = observation_view(placed, placed.source, how)
+        self.placed, self.how = placed, how
+        return view
+
+    def view(self) -> View:
+        """The placed recording's depth fused."""
+        return observation_view(self.placed, self.placed.source, self.how)
+
+    def describe(self) -> str:
+        return f"recording {self.placed.source}"
+
+    def scan(self, n_views: int | None = None, protocol: str | None = None) -> View:
+        raise AppError("scanning needs a simulated scene")
+
+    def document(self, view: View) -> tuple[dict | None, Transform | None]:
+        return {"observation": view.source}, view.T_base_workspace
+
+    def export_scene(self) -> bytes:
+        raise AppError("no simulated scene to export")
