@@ -9,6 +9,7 @@ planning and the post-processing are the library's (:class:`vgn.detection.Detect
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -19,7 +20,7 @@ from app.errors import AppError
 from vgn.detection import DetectionParams, Detector
 from vgn.errors import VGNError
 from vgn.grasp import Detections, Grasp, match_grasps
-from vgn.planners import GraspPlanner, Scan, identity_of, planner_spec
+from vgn.planners import GraspPlanner, Scan, identity_of, planner_names, planner_spec
 
 __all__ = ["DetectionState", "APP_OPTIONS", "planner_label"]
 
@@ -108,6 +109,46 @@ class DetectionState:
         self.detections, self.selected = detections, None
         self._detect_compare()
 
+    def start(self, name: str, files: Sequence[Path]) -> None:
+        """Plan with ``name`` on the first of ``files`` that it loads (or on none, for a
+        planner without one); if none loads, detection is off and :attr:`problem` says why."""
+        try:
+            spec = planner_spec(name)
+        except VGNError as exc:
+            raise AppError(str(exc)) from None
+        if not spec.needs_checkpoint:
+            self.use(name)
+            return
+        problem = f"planner {name!r} needs a checkpoint: start with --checkpoint FILE"
+        for c in files:
+            try:
+                self.use(name, c)
+                return
+            except AppError as exc:
+                problem = str(exc)
+        self.set_unavailable(name, problem)
+
+    def choose(self, name: str, files: Sequence[Path]) -> None:
+        """Plan with the registered planner ``name`` on the checkpoint it last ran on, else its
+        default, else the first of ``files`` it loads. A planner that needs a checkpoint none
+        of those is is chosen with detection off, :attr:`problem` saying so; any other error
+        changes nothing."""
+        if name not in planner_names():
+            raise AppError(f"unknown planner {name!r}: expected one of {planner_names()}")
+        known = name in self.checkpoints or planner_spec(name).default_checkpoint is not None
+        if known or not planner_spec(name).needs_checkpoint:
+            self.use(name)  # (an error names the file and changes nothing)
+            return
+        for c in files:
+            try:
+                self.use(name, c)
+                return
+            except AppError:
+                pass
+        self.set_unavailable(
+            name, f"planner {name!r} needs a checkpoint: load its file (Detection tab, Checkpoint file)"
+        )
+
     def set_unavailable(self, name: str, problem: str) -> None:
         """Planner ``name`` chosen but unable to run (``problem`` says why): no grasps."""
         self.planner, self.detector, self.problem = name, None, problem
@@ -163,6 +204,24 @@ class DetectionState:
         detector = Detector(self._load(name, path), self.params)
         detections = self._run(detector, self._scan)  # an error leaves the comparison as it was
         self.compare_checkpoint, self.compare_detector, self.compare_detections = path, detector, detections
+
+    def compare_on(self, name: str | None, checkpoint: str | Path | None, files: Sequence[Path]) -> None:
+        """:meth:`set_compare`; ``checkpoint`` None and the planner's own failing, on the first
+        of ``files`` it loads. An error leaves the comparison as it was."""
+        try:
+            self.set_compare(name, checkpoint)
+            return
+        except AppError as exc:
+            problem = exc
+        if name is None or checkpoint is not None or name not in planner_names():
+            raise problem
+        for c in files:
+            try:
+                self.set_compare(name, c)
+                return
+            except AppError:
+                pass
+        raise problem
 
     def _detect_compare(self) -> None:
         self.compare_detections = Detections()

@@ -111,6 +111,7 @@ class GraspApp:
     # the panels, wired -------------------------------------------------------------------------
     def _build(self) -> Panels:
         s, gui, run = self.session, self.server.gui, self.run_long
+        sim = s.simulated
         gui.configure_theme(control_width="large", titlebar_content=None)
         self.status = gui.add_markdown(status_text(s))
         tabs = gui.add_tab_group()
@@ -128,14 +129,14 @@ class GraspApp:
             run("planner", s.set_planner, name)  # (a network loads: the worker, busy)
 
         p = Panels(
-            ScenePanel(gui, tabs, request=SceneRequest(s.kind, s.objects_name, s.n_objects, s.seed),
+            ScenePanel(gui, tabs, request=SceneRequest(sim.kind, sim.objects_name, sim.n_objects, sim.seed),
                        object_sets=list(REGISTRY), on_new=new,
                        on_upload_scene=lambda name, data: run("load scene", s.load_scene, data, name=name),
                        on_upload_observation=lambda name, data: run("load observation", s.load_observation, data, name=name),
                        on_open_path=lambda path: run("open path", lambda: self.notify("Opened", s.open_path(path))),
                        on_reset_view=self.frame_view,
                        on_auto_place=lambda: run("auto-place", s.place_workspace, "auto"), on_gizmo=self.redraw),
-            SensingPanel(gui, tabs, n_views=s.n_views, on_scan=lambda n, cams: run("scan", s.scan, n, cams), on_change=self.redraw),
+            SensingPanel(gui, tabs, n_views=sim.n_views, on_scan=lambda n, cams: run("scan", s.scan, n, cams), on_change=self.redraw),
             DetectionPanel(gui, tabs, params=s.params, planner=s.planner, planners=planner_names(),
                            checkpoints=[str(c) for c in s.checkpoints],
                            checkpoint=None if s.checkpoint is None else str(s.checkpoint),

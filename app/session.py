@@ -6,8 +6,11 @@ see and drive the same scene). Every public method takes ``self.lock``; long ope
 that would clash, while the sliders (which only redo post-processing) stay responsive.
 
 Everything here calls the library (vgn.*); nothing is computed that the library cannot
-compute headless. The attempts browsed are :class:`app.runs.RunBrowser`'s; the page's texts
-are :mod:`app.texts`'.
+compute headless. What is on screen comes from one scene source (:mod:`app.source`): the
+simulated scene (:class:`app.simulated.SimulatedSource`) or a recording
+(:class:`app.recorded.RecordedSource`); the session holds the current one and the state they
+share. The attempts browsed are :class:`app.runs.RunBrowser`'s; the page's texts are
+:mod:`app.texts`'.
 """
 
 from __future__ import annotations
@@ -21,31 +24,23 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any, Literal
 
-import numpy as np
-import pybullet_data
-
 from app.clutter import play_rounds
 from app.detecting import DetectionState
 from app.errors import AppError
 from app.recorded import RecordedSource
 from app.rounds import RoundCounts
 from app.runs import MAX_ATTEMPTS, BrowsedComparison, RunBrowser
-from app.scenes import RECORDING_UPLOADS, View, is_transforms_json, objects_of, parse_scene
+from app.scenes import RECORDING_UPLOADS, View, is_transforms_json, objects_of
 from app.simulated import SimulatedSource, Undo
 from app.source import Mode, SceneSource
-from vgn.attempts import Attempt, AttemptError, AttemptPayload
-from vgn.camera import ViewProtocol
+from vgn.attempts import Attempt, AttemptError
 from vgn.detection import DetectionParams
-from vgn.errors import VGNError
 from vgn.geometry import Transform
 from vgn.grasp import Detections, Grasp, detections_to_dict
-from vgn.observation import Observation
-from vgn.paths import SCENES_DIR
-from vgn.planners import planner_names, planner_spec
+from vgn.planners import planner_spec
 from vgn.replay import Replay, execute_recorded
 from vgn.sim.execution import ExecutionResult
-from vgn.sim.objects import ObjectSetError, get_object_set, original_urdfs_dir
-from vgn.sim.scene import SCENE_KINDS, ClutterSim
+from vgn.sim.scene import ClutterSim
 from vgn.sim.scene_file import SceneError, validate_scene
 
 __all__ = ["Session", "AppError", "MAX_ATTEMPTS", "View", "Mode"]
@@ -100,47 +95,16 @@ class Session:
         #: counts the scenes shown (a new, loaded or opened one; not a rescan or an undo):
         #: the page frames its camera on each new one
         self.scene_serial = 0
-        #: the folders object files may come from: our object sets (the original release's
-        #: original/* where they are here), pybullet_data's, the folders the server may read,
-        #: and the --objects folder when it is one
-        original = [original_urdfs_dir() / k / "train" for k in ("pile", "packed")]
-        self.object_dirs = [
-            SCENES_DIR,
-            Path(pybullet_data.getDataPath()),
-            *filter(Path.is_dir, original),
-            *self.roots,
-        ]
-        if Path(str(objects)).expanduser().is_dir():
-            self.object_dirs.append(Path(str(objects)).expanduser().resolve())
         #: the round on the current scene, and all outcomes
         self.rounds = RoundCounts()
         #: the simulated scenes (kept while a recording is shown: the next new scene reuses it)
         self.simulated = SimulatedSource(kind=scene, objects=str(objects), n_objects=n_objects, seed=seed,
-                                         n_views=n_views, object_dirs=self.object_dirs)  # fmt: skip
+                                         n_views=n_views, roots=self.roots)  # fmt: skip
         #: the recording shown, while one is
         self.recorded: RecordedSource | None = None
         #: what is on screen: the simulated scene or the recording
         self.source: SceneSource = self.simulated
-        self._start_planner(planner)
-
-    def _start_planner(self, name: str) -> None:
-        """Plan with ``name`` on the first of :attr:`checkpoints` that it loads (or on none,
-        for a planner without one); if none loads, detection is off and the status says why."""
-        try:
-            spec = planner_spec(name)
-        except VGNError as exc:
-            raise AppError(str(exc)) from None
-        if not spec.needs_checkpoint:
-            self.detection.use(name)
-            return
-        problem = f"planner {name!r} needs a checkpoint: start with --checkpoint FILE"
-        for c in self.checkpoints:
-            try:
-                self.detection.use(name, c)
-                return
-            except AppError as exc:
-                problem = str(exc)
-        self.detection.set_unavailable(name, problem)
+        self.detection.start(planner, self.checkpoints)
 
     def close(self) -> None:
         """Close the simulator (the session cannot simulate afterwards)."""
@@ -156,35 +120,6 @@ class Session:
     def sim(self) -> ClutterSim | None:
         """The simulator (kept while a recording is shown)."""
         return self.simulated.sim
-
-    @property
-    def recording(self) -> Observation | None:
-        """The recording shown (its cameras in its own world frame), when mode is observation."""
-        return None if self.recorded is None or self.source is not self.recorded else self.recorded.recording
-
-    @property
-    def kind(self) -> str:
-        return self.simulated.kind
-
-    @property
-    def objects_name(self) -> str:
-        return self.simulated.objects_name
-
-    @property
-    def n_objects(self) -> int:
-        return self.simulated.n_objects
-
-    @property
-    def seed(self) -> int:
-        return self.simulated.seed
-
-    @property
-    def n_views(self) -> int:
-        return self.simulated.n_views
-
-    @property
-    def view_protocol(self) -> ViewProtocol:
-        return self.simulated.view_protocol
 
     def describe(self) -> str:
         """What is on screen, in words."""
@@ -312,14 +247,7 @@ class Session:
         with self.both():
             if isinstance(data, (str, Path)):
                 data, name = self._read(data)
-            state = parse_scene(data, name, self.object_dirs)
-            kind = state.get("kind", self.kind) if state.get("kind") in SCENE_KINDS else self.kind
-            objects = state.get("object_set") or self.objects_name
-            try:
-                get_object_set(objects)
-            except ObjectSetError:
-                objects = self.objects_name  # the scene lists its own URDF files; the set only names it
-            self.simulated.set_scene(kind, objects, state, name=name)
+            self.simulated.load(data, name)
             self._begin_scene(self.simulated)
             self.scan()
 
@@ -388,25 +316,10 @@ class Session:
 
     # detection ----------------------------------------------------------------------------------
     def set_compare(self, planner: str | None, checkpoint: str | Path | None = None) -> None:
-        """Detect on every scan with a second planner too, on ``checkpoint`` (None: the one it
-        last ran on, or its default, else the first of :attr:`checkpoints` it loads;
-        ``planner`` None: stop comparing); its grasps are ``detection.compare_detections``,
-        made with the same settings and seed. An error leaves the comparison as it was."""
+        """Detect on every scan with a second planner too (None: stop comparing), on
+        ``checkpoint`` (:meth:`DetectionState.compare_on`, falling back on :attr:`checkpoints`)."""
         with self.lock:
-            try:
-                self.detection.set_compare(planner, checkpoint)
-                return
-            except AppError as exc:
-                problem = exc
-            if planner is None or checkpoint is not None or planner not in planner_names():
-                raise problem
-            for c in self.checkpoints:
-                try:
-                    self.detection.set_compare(planner, c)
-                    return
-                except AppError:
-                    pass
-            raise problem
+            self.detection.compare_on(planner, checkpoint, self.checkpoints)
 
     def set_compare_checkpoint(self, path: str | Path | None) -> None:
         """Compare with the current planner on a second checkpoint (None: stop comparing)."""
@@ -418,27 +331,10 @@ class Session:
             return self.detection.comparison()
 
     def set_planner(self, name: str) -> None:
-        """Plan with the registered planner ``name`` (:mod:`vgn.planners`) on the checkpoint it
-        last ran on, else its default, else the first of :attr:`checkpoints` it loads. A
-        planner that needs a checkpoint none of those is is chosen with detection off, the
-        status saying so, and the next checkpoint file loaded goes to it; any other error
-        changes nothing."""
+        """Plan with the registered planner ``name`` (:meth:`DetectionState.choose`, falling
+        back on :attr:`checkpoints`); without a checkpoint, the next file loaded goes to it."""
         with self.lock:
-            if name not in planner_names():
-                raise AppError(f"unknown planner {name!r}: expected one of {planner_names()}")
-            known = name in self.detection.checkpoints or planner_spec(name).default_checkpoint is not None
-            if known or not planner_spec(name).needs_checkpoint:
-                self.detection.use(name)  # (an error names the file and changes nothing)
-                return
-            for c in self.checkpoints:
-                try:
-                    self.detection.use(name, c)
-                    return
-                except AppError:
-                    pass
-            self.detection.set_unavailable(
-                name, f"planner {name!r} needs a checkpoint: load its file (Detection tab, Checkpoint file)"
-            )
+            self.detection.choose(name, self.checkpoints)
 
     def set_params(self, **changes: Any) -> float:
         """Change the detection parameters (:meth:`DetectionState.set_params`); returns the
@@ -471,30 +367,16 @@ class Session:
             return self._execute(index, record=record)
 
     def _execute(self, index: int, *, record: bool) -> ExecutionResult:
-        sim = self._require_sim("executing a grasp")
-        before = self.state_before_execute = sim.get_state()
-        t = time.perf_counter()
-        res = execute_recorded(sim, before, self.detections[index], record=record)
-        exec_ms = (time.perf_counter() - t) * 1000
-        undo = self.simulated.undo = Undo(before, self.rounds.copy(), self.detection.rng_seed)
+        rounds, rng_seed = self.rounds.copy(), self.detection.rng_seed  # (before the execution)
+        res, attempt = self.simulated.execute(
+            self.view, self.detections, index, attempt=len(self.attempts), record=record
+        )
+        self.state_before_execute = attempt.scene
+        self.simulated.undo = Undo(attempt.scene, rounds, rng_seed, attempt)
         self.last_result, self.replayed = res, None
         self.rounds.record(res.success, res.reason)
-        assert self.view.grid is not None  # a simulated scene is scanned when it is made
-        cams = np.stack([e.as_matrix() for e in self.view.extrinsics])
-        attempt = Attempt.from_execution(
-            res,
-            round=None,
-            attempt=len(self.attempts),
-            detections=self.detections,
-            executed=index,
-            timings_ms=dict(self.detections.timings_ms, execution=exec_ms),
-            scene=before,
-            payload=AttemptPayload(self.view.grid.astype(np.float16), cams, self.detections, executed=index),
-        )
-        undo.attempt = attempt
         self.runs.add(attempt)
         self.explained = attempt
-        sim.settle_rebuilt()
         self.scan()
         return res
 
@@ -574,8 +456,10 @@ class Session:
                 payload = a.load_payload()
             except (SceneError, AttemptError) as exc:
                 raise AppError(f"attempt {i}: {exc}") from None
-            objects = objects_of(a.scene, self.objects_name)
-            self.simulated.set_scene(a.scene.get("kind", self.kind), objects, a.scene, name=f"attempt {i}")
+            objects = objects_of(a.scene, self.simulated.objects_name)
+            self.simulated.set_scene(
+                a.scene.get("kind", self.simulated.kind), objects, a.scene, name=f"attempt {i}"
+            )
             self._begin_scene(self.simulated)
             self.scan()  # TSDF and volumes of the restored scene
             self.detection.show(payload.detections if payload is not None else self.detections, a.grasp)

@@ -4,19 +4,27 @@ the scene's parameters, the scan's cameras, and what undoing an execution puts b
 from __future__ import annotations
 
 import json
+import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal, cast
 
 import numpy as np
+import pybullet_data
 
 from app.errors import AppError
 from app.rounds import RoundCounts
-from app.scenes import View, scan_view, seed_text, sim_for
-from vgn.attempts import Attempt
+from app.scenes import View, parse_scene, scan_view, seed_text, sim_for
+from vgn.attempts import Attempt, AttemptPayload
 from vgn.camera import VIEW_PROTOCOLS, ViewProtocol
 from vgn.geometry import Transform
-from vgn.sim.scene import ClutterSim
+from vgn.grasp import Detections
+from vgn.paths import SCENES_DIR
+from vgn.replay import execute_recorded
+from vgn.sim.execution import ExecutionResult
+from vgn.sim.objects import ObjectSetError, get_object_set, original_urdfs_dir
+from vgn.sim.scene import SCENE_KINDS, ClutterSim
 from vgn.sim.scene_file import SceneError
 
 __all__ = ["SimulatedSource", "Undo"]
@@ -40,14 +48,25 @@ class SimulatedSource:
     can_execute = True
 
     def __init__(
-        self, *, kind: str, objects: str, n_objects: int, seed: int, n_views: int, object_dirs: list[Path]
+        self, *, kind: str, objects: str, n_objects: int, seed: int, n_views: int, roots: Sequence[Path]
     ) -> None:
         self.sim: ClutterSim | None = None
         self.kind, self.objects_name, self.n_objects, self.seed = kind, str(objects), n_objects, seed
         self.n_views = n_views
         #: where the scan looks from: the benchmark's circle, or GIGA's one side view
         self.view_protocol: ViewProtocol = "circle"
-        self.object_dirs = object_dirs
+        #: the folders object files may come from: our object sets (the original release's
+        #: original/* where they are here), pybullet_data's, the folders the server may read
+        #: (``roots``), and the ``objects`` folder when it is one
+        original = [original_urdfs_dir() / k / "train" for k in ("pile", "packed")]
+        self.object_dirs = [
+            SCENES_DIR,
+            Path(pybullet_data.getDataPath()),
+            *filter(Path.is_dir, original),
+            *roots,
+        ]
+        if Path(str(objects)).expanduser().is_dir():
+            self.object_dirs.append(Path(str(objects)).expanduser().resolve())
         #: what undoing the last execution on the scene puts back (None: nothing to undo)
         self.undo: Undo | None = None
 
@@ -91,6 +110,18 @@ class SimulatedSource:
             raise AppError(f"{name}: {exc}") from None
         return self._install(sim, objects)
 
+    def load(self, data: bytes, name: str) -> None:
+        """The saved scene ``data`` (JSON) rebuilt, of the kind and object set it names (else
+        the current ones)."""
+        state = parse_scene(data, name, self.object_dirs)
+        kind = state["kind"] if state.get("kind") in SCENE_KINDS else self.kind
+        objects = state.get("object_set") or self.objects_name
+        try:
+            get_object_set(objects)
+        except ObjectSetError:
+            objects = self.objects_name  # the scene lists its own URDF files; the set only names it
+        self.set_scene(kind, objects, state, name=name)
+
     def make(self, kind: str | None, objects: str | None, n_objects: int | None, seed: int | None) -> None:
         """A new scene (None: as the last one; ``seed`` None: the next)."""
         n = int(n_objects or self.n_objects)
@@ -106,6 +137,31 @@ class SimulatedSource:
         if self.sim is None:
             raise AppError(f"{what} needs a simulated scene")
         return self.sim
+
+    def execute(
+        self, view: View, detections: Detections, index: int, *, attempt: int, record: bool
+    ) -> tuple[ExecutionResult, Attempt]:
+        """Execute grasp ``index`` of ``detections`` (made on ``view``): its result, and the
+        attempt (number ``attempt``) as the benchmark records it; the scene goes on, settled."""
+        sim = self.require("executing a grasp")
+        before = sim.get_state()
+        t = time.perf_counter()
+        res = execute_recorded(sim, before, detections[index], record=record)
+        exec_ms = (time.perf_counter() - t) * 1000
+        assert view.grid is not None  # a simulated scene is scanned when it is made
+        cams = np.stack([e.as_matrix() for e in view.extrinsics])
+        a = Attempt.from_execution(
+            res,
+            round=None,
+            attempt=attempt,
+            detections=detections,
+            executed=index,
+            timings_ms=dict(detections.timings_ms, execution=exec_ms),
+            scene=before,
+            payload=AttemptPayload(view.grid.astype(np.float16), cams, detections, executed=index),
+        )
+        sim.settle_rebuilt()
+        return res, a
 
     # scanning, exporting ------------------------------------------------------------------------
     def scan(self, n_views: int | None = None, protocol: str | None = None) -> View:

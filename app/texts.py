@@ -59,7 +59,9 @@ def status_text(s: Session) -> str:
             lines.append(planner_text(s.detection.identity))
         if s.mode == "sim" and s.sim is not None:
             seed = "seed unknown (a loaded scene)" if s.sim.seed is None else f"seed {s.sim.seed}"
-            lines.append(f"Scene: {s.kind} / {s.objects_name}, {seed}, {plural(s.sim.num_objects, 'object')}")
+            lines.append(
+                f"Scene: {s.simulated.kind} / {s.simulated.objects_name}, {seed}, {plural(s.sim.num_objects, 'object')}"
+            )
         else:
             lines.append(f"Observation: {s.view.source}")
         det = s.detections
