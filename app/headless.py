@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+import time
 
 __all__ = ["CHROMIUM", "CHROMIUM_ARGS", "open_page"]
 
@@ -39,8 +40,6 @@ def open_page(pw, port: int, **kw):
 def open_picture_page(pw, port: int):
     """:func:`open_page` at 1280 x 800 for the README's pictures, drawn (3 s) and without
     viser's "Software WebGL" notice (headless Chromium draws without a GPU)."""
-    import time
-
     ctx, page = open_page(pw, port, viewport={"width": 1280, "height": 800})
     time.sleep(3)
     note = page.locator(".mantine-Notification-root", has_text="Software WebGL")
