@@ -53,6 +53,7 @@ from vgn.grasp import Detections, Grasp, detections_to_dict
 from vgn.observation import Observation
 from vgn.paths import SCENES_DIR
 from vgn.planners import planner_names, planner_spec
+from vgn.planners.registry import DEFAULT_PLANNER
 from vgn.replay import Replay, execute_recorded
 from vgn.sim.execution import ExecutionResult
 from vgn.sim.objects import ObjectSetError, get_object_set, original_urdfs_dir
@@ -232,10 +233,10 @@ class Session:
 
     # checkpoint ---------------------------------------------------------------------------
     def set_checkpoint(self, path: str | Path) -> None:
-        """Run the planner on checkpoint ``path`` (the vgn planner, when the planner has no
-        checkpoint); an error names the file and changes nothing."""
+        """Run the planner on checkpoint ``path`` (the default planner, vgn, when the planner
+        has no checkpoint); an error names the file and changes nothing."""
         with self.lock:
-            name = self.planner if planner_spec(self.planner).needs_checkpoint else "vgn"
+            name = self.planner if planner_spec(self.planner).needs_checkpoint else DEFAULT_PLANNER
             self.detection.use(name, path)
 
     def add_checkpoint(self, path: str | Path) -> None:

@@ -109,17 +109,31 @@ def table_detector(params: DetectionParams) -> tuple[Detector, np.ndarray]:
     return det, grid
 
 
-def test_detection_ranks_or_rejects_what_would_collide():
+def test_detection_ranks_or_rejects_what_would_collide(monkeypatch):
+    import time
+
+    import vgn.detection
+
+    def slow_check(*args, **kw):  # the check made to take 50 ms more: its timing must hold them
+        time.sleep(0.05)
+        return check_grasps(*args, **kw)
+
     base = DetectionParams(sigma=0.0, strategy="quality", collision="off", floor=None)
     det, grid = table_detector(base)
     off = det.detect(grid, VS)
     assert [g.voxel_index for g in off] == [(10, 30, 9), (20, 20, 15)] and off.rejected == []
     assert all(g.collision is None for g in off)
+    monkeypatch.setattr(vgn.detection, "check_grasps", slow_check)
+    t = time.perf_counter()
     ranked = det.redetect(replace(base, collision="rank"))
+    wall_ms = (time.perf_counter() - t) * 1000
+    monkeypatch.undo()
     assert [g.voxel_index for g in ranked] == [(20, 20, 15), (10, 30, 9)]
     hit = ranked[1].collision
     assert ranked[0].collision is None and hit is not None and "finger" in hit
-    assert ranked.timings_ms["collision"] > 0
+    # the collision timing is the check's: its 50 ms and more, within the call's wall time
+    assert 50.0 <= ranked.timings_ms["collision"] <= wall_ms
+    assert off.timings_ms["collision"] < 50.0  # with the check off it does not run
     rejected = det.redetect(replace(base, collision="reject"))
     assert [g.voxel_index for g in rejected] == [(20, 20, 15)]
     assert [g.voxel_index for g in rejected.rejected] == [(10, 30, 9)]

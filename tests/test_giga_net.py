@@ -129,7 +129,14 @@ def test_a_whole_40_cube_query_does_not_depend_on_the_chunk(random_net):
     assert qual.shape == width.shape == occ.shape == (1, 64000) and rot.shape == (1, 64000, 4)
     for a, b in zip((qual, rot, width, occ), (*again, occ_again)):
         assert torch.allclose(a, b, atol=1e-6, rtol=0)
-    assert float(qual.min()) >= 0.0 and float(qual.max()) <= 1.0
+    # the quality is the sigmoid of the quality decoder's logits, here at a sample of the points
+    pick = torch.from_numpy(np.random.default_rng(0).choice(64000, 2000, replace=False))
+    with torch.no_grad():
+        p = points[:, pick]
+        logit = random_net.decoder_qual(p, random_net.plane_features(p, planes))[0, :, 0].numpy()
+    np.testing.assert_allclose(
+        qual[0, pick].numpy(), 1.0 / (1.0 + np.exp(-logit.astype(np.float64))), atol=1e-6
+    )
     assert torch.allclose(rot.norm(dim=-1), torch.ones(1, 64000), atol=1e-5)
 
 

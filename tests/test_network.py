@@ -7,8 +7,9 @@ from vgn.detection import surface_mask
 from vgn.network import CheckpointError, ConvNet, load_network, read_checkpoint, save_checkpoint
 
 
-def reference_forward(sd: dict, x: torch.Tensor):
-    """The architecture as FACTS.md writes it, with plain functional ops."""
+def reference_forward(sd: dict, x: torch.Tensor, *, logits: bool = False):
+    """The architecture as FACTS.md writes it, with plain functional ops (``logits``: the
+    quality head before its sigmoid)."""
 
     def conv(name, x, stride=1):
         w = sd[name + ".weight"]
@@ -20,16 +21,26 @@ def reference_forward(sd: dict, x: torch.Tensor):
     x = F.interpolate(F.relu(conv("decoder.conv1", x)), 10)
     x = F.interpolate(F.relu(conv("decoder.conv2", x)), 20)
     x = F.interpolate(F.relu(conv("decoder.conv3", x)), 40)
-    return torch.sigmoid(conv("conv_qual", x)), F.normalize(conv("conv_rot", x), dim=1), conv("conv_width", x)
+    qual = conv("conv_qual", x)
+    return (
+        qual if logits else torch.sigmoid(qual),
+        F.normalize(conv("conv_rot", x), dim=1),
+        conv("conv_width", x),
+    )
 
 
 def test_parameter_count_and_shapes():
     net = ConvNet()
     assert sum(p.numel() for p in net.parameters()) == 313_238
-    q, r, w = net(torch.rand(2, 1, 40, 40, 40))
+    x = torch.rand(2, 1, 40, 40, 40)
+    with torch.no_grad():
+        q, r, w = net(x)
     assert q.shape == (2, 1, 40, 40, 40) and r.shape == (2, 4, 40, 40, 40) and w.shape == (2, 1, 40, 40, 40)
     assert torch.allclose(r.norm(dim=1), torch.ones(2, 40, 40, 40), atol=1e-5)
-    assert float(q.min()) >= 0 and float(q.max()) <= 1
+    # the quality is the sigmoid of the quality head's logits, as the functional forward gives them
+    with torch.no_grad():
+        logit = reference_forward(net.state_dict(), x, logits=True)[0]
+    np.testing.assert_allclose(q.numpy(), 1.0 / (1.0 + np.exp(-logit.numpy().astype(np.float64))), atol=1e-6)
 
 
 def test_reference_checkpoint_loads_strictly_and_matches(reference_ckpt):

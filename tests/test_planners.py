@@ -3,6 +3,7 @@ same tests, the registry finds plugins by entry point, and every record names it
 
 from __future__ import annotations
 
+import ast
 import json
 import os
 import subprocess
@@ -17,6 +18,7 @@ from conftest import REPO, SHARED, SHIPPED, install_example_plugin
 from vgn.detection import Detector, NetworkVolumes
 from vgn.errors import ConfigError
 from vgn.grasp import SCHEMA_PATH, Detections, detections_from_dict, detections_to_dict
+from vgn.network import CheckpointError
 from vgn.planners import GraspPlanner, Prediction, Scan, make_planner, planner_names, reload_plugins
 from vgn.planners import registry as registry_module
 from vgn.tsdf import fuse_grid
@@ -59,6 +61,63 @@ def _planner(name: str) -> GraspPlanner:
     return make_planner(name)
 
 
+def _sigmoid(z: np.ndarray) -> np.ndarray:
+    return 1.0 / (1.0 + np.exp(-z.astype(np.float64)))
+
+
+def _atol(pred: Prediction) -> float:
+    return 1e-5 if pred.precision in (None, "fp32") else 3e-2  # bf16 autocast rounds the logits
+
+
+def _expected_quality(planner: GraspPlanner, scan: Scan, shape: tuple[int, ...]) -> np.ndarray:
+    """The quality volume as the network defines it, computed here on its own: the sigmoid of
+    the quality head's logits (VGN: the functional forward of FACTS.md's architecture; GIGA:
+    its quality decoder at the query grid's points, a sample of 2000 of them elsewhere NaN)."""
+    import torch
+
+    grid = torch.from_numpy(
+        np.asarray(scan.fused.grid, np.float32).reshape(1, 1, *scan.fused.grid.shape[-3:])
+    )
+    net = getattr(planner, "net")  # noqa: B009 (both built-in volume planners keep theirs here)
+    with torch.no_grad():
+        if planner.name == "vgn":
+            from test_network import reference_forward
+
+            sd = {k: v.float() for k, v in net.state_dict().items()}
+            logit = reference_forward(sd, grid, logits=True)[0]
+            return _sigmoid(logit[0, 0].numpy())
+        assert planner.name == "giga", planner.name
+        n = shape[0]
+        c = torch.arange(n, dtype=torch.float32) / n - 0.5  # GIGA's query points: voxel i at i / n - 0.5
+        points = torch.stack(torch.meshgrid(c, c, c, indexing="ij"), -1).reshape(1, -1, 3)
+        pick = torch.from_numpy(np.random.default_rng(0).choice(n**3, 2000, replace=False))
+        planes = net.encode(grid[:, 0])
+        p = points[:, pick]
+        logit = net.decoder_qual(p, net.plane_features(p, planes))[0, :, 0].numpy()
+        out = np.full(n**3, np.nan)
+        out[pick.numpy()] = _sigmoid(logit)
+        return out.reshape(shape)
+
+
+def _check_grasp_qualities(det: Detections, pred: Prediction, params) -> None:
+    """Each detected grasp's quality is what the planner predicted for it: with volumes, the
+    post-processed quality (vgn.detection.process) at its voxel; with candidates, the
+    candidate's own quality."""
+    if pred.volumes is not None:
+        from vgn.detection import process
+
+        q = process(pred.volumes, params)
+        for g in det:
+            assert g.voxel_index is not None
+            assert g.quality == pytest.approx(float(q[tuple(g.voxel_index)]), abs=1e-6)
+            assert g.quality >= params.threshold or params.floor is not None
+    else:
+        assert pred.candidates is not None
+        by_pose = {tuple(np.round(c.pose.translation, 9)): c.quality for c in pred.candidates}
+        for g in det:
+            assert g.quality == by_pose[tuple(np.round(g.pose.translation, 9))]
+
+
 def _check_interface(planner: GraspPlanner, scan: Scan) -> None:
     """What every planner must do (vgn.planners.base)."""
     assert isinstance(planner, GraspPlanner)
@@ -74,7 +133,10 @@ def _check_interface(planner: GraspPlanner, scan: Scan) -> None:
         assert isinstance(v, NetworkVolumes) and w is not None
         m = v.quality.shape[0]
         assert v.quality.shape == v.width.shape == (m, m, m) and v.rotation.shape == (4, m, m, m)
-        assert np.all((v.quality >= 0) & (v.quality <= 1))
+        want = _expected_quality(planner, scan, v.quality.shape)
+        known = ~np.isnan(want)
+        assert known.sum() >= 2000
+        np.testing.assert_allclose(v.quality[known], want[known], atol=_atol(a))
         assert np.allclose(np.linalg.norm(v.rotation, axis=0), 1.0, atol=1e-4)
         assert np.isclose(v.scan_voxel_size, scan.fused.voxel_size)
         assert np.array_equal(v.quality, w.quality)  # the same scan gives the same prediction
@@ -88,7 +150,8 @@ def _check_interface(planner: GraspPlanner, scan: Scan) -> None:
     assert det.planner == ident
     for g in det:
         assert np.all((g.pose.translation >= 0) & (g.pose.translation <= scan.fused.size))
-        assert 0.0 <= g.quality <= 1.0 and 0.0 < g.width <= 0.09
+        assert 0.0 < g.width <= 0.09
+    _check_grasp_qualities(det, a, Detector(planner).params)
     # the grasp file names the planner, validates, and reads back with it
     doc = json.loads(json.dumps(detections_to_dict(det)))
     jsonschema.validate(doc, json.loads(SCHEMA_PATH.read_text()))
@@ -174,8 +237,10 @@ def test_registry_errors_name_the_problem(tmp_path):
     if (GIGA / "giga_pile.pt").is_file():
         with pytest.raises(ConfigError, match="one of"):
             make_planner("giga", GIGA / "giga_pile.pt", resolution=50)
-    with pytest.raises(Exception, match=str(SHIPPED.name)):  # VGN's checkpoint is not GIGA's
+    # VGN's checkpoint is not GIGA's: the loader says which file and what it holds
+    with pytest.raises(CheckpointError) as err:
         make_planner("giga", SHIPPED)
+    assert str(err.value) == f"{SHIPPED}: this is a VGN checkpoint of this project, not GIGA's weights"
 
 
 def test_giga_finer_grid_fuses_its_own_mask_and_keeps_the_settings_in_metres(scan):
@@ -194,12 +259,76 @@ def test_giga_finer_grid_fuses_its_own_mask_and_keeps_the_settings_in_metres(sca
     assert all(0.01 <= g.width <= 0.07 for g in det)
 
 
+def _names_a_planner(node: ast.AST, names: set[str]) -> bool:
+    """Whether ``node`` is a planner's name as a literal (or a tuple, list or set of them)."""
+    if isinstance(node, ast.Constant):
+        return isinstance(node.value, str) and node.value in names
+    if isinstance(node, ast.Tuple | ast.List | ast.Set):
+        return any(_names_a_planner(e, names) for e in node.elts)
+    return False
+
+
+def _name_branches(tree: ast.AST, names: set[str]) -> list[ast.AST]:
+    """The places in ``tree`` that decide by a planner's name: a comparison with a planner's
+    name (``== "giga"``, ``in ("vgn", ...)``), a comparison of anything called planner with
+    any text, a conditional expression choosing a planner by name (``... else
+    "vgn"``), and a match case on a planner's name."""
+    hits: list[ast.AST] = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Compare):
+            sides = [node.left, *node.comparators]
+            texts = [ast.unparse(x) for x in sides]
+            about_planner = any("planner" in t for t in texts)
+            with_text = any(isinstance(x, ast.Constant) and isinstance(x.value, str) for x in sides)
+            if any(_names_a_planner(x, names) for x in sides) or (about_planner and with_text):
+                hits.append(node)
+        elif isinstance(node, ast.IfExp) and (
+            _names_a_planner(node.body, names) or _names_a_planner(node.orelse, names)
+        ):
+            hits.append(node)
+        elif isinstance(node, ast.match_case) and any(
+            isinstance(x, ast.MatchValue) and _names_a_planner(x.value, names) for x in ast.walk(node.pattern)
+        ):
+            hits.append(node)
+    return hits
+
+
 def test_planners_do_not_branch_on_names():
-    """The benchmark, the CLI and the app use only the interface (issue 31)."""
+    """The benchmark, the CLI and the app use only the interface (issue 31): no comparison of
+    a planner's name anywhere in vgn/ or app/, and outside the planners' own modules
+    (vgn/planners/, vgn/antipodal.py) no decision by a planner's name in any other form."""
     hits = subprocess.run(
-        ["grep", "-rn", "planner ==", "vgn", "app"], cwd=REPO, capture_output=True, text=True
-    )
+        ["grep", "-rnE", "planner(_name)? *(==|!=)|(==|!=) *[a-z_.]*planner", "vgn", "app"],
+        cwd=REPO, capture_output=True, text=True,
+    )  # fmt: skip
     assert hits.stdout == "", hits.stdout
+    names = set(planner_names())
+    assert {"vgn", "giga", "antipodal"} <= names
+    found = []
+    for path in sorted([*(REPO / "vgn").rglob("*.py"), *(REPO / "app").rglob("*.py")]):
+        rel = path.relative_to(REPO).as_posix()
+        if rel.startswith("vgn/planners/") or rel == "vgn/antipodal.py":
+            continue
+        for node in _name_branches(ast.parse(path.read_text(), rel), names):
+            found.append(f"{rel}:{getattr(node, 'lineno', '?')}: {ast.unparse(node)[:100]}")
+    assert found == [], "\n".join(found)
+
+
+def test_the_name_check_finds_each_way_of_branching():
+    """The check above on the forms it looks for, and on what it leaves alone."""
+    names = {"vgn", "giga", "antipodal"}
+    branching = [
+        "if planner == 'vgn': pass",
+        "x = s.planner != 'giga'",
+        "x = name in ('vgn', 'giga')",
+        "x = self.planner.name == 'other'",
+        "name = self.planner if spec.needs_checkpoint else 'vgn'",
+        "match p:\n    case 'antipodal':\n        pass",
+    ]
+    for code in branching:
+        assert len(_name_branches(ast.parse(code), names)) == 1, code
+    for code in ("planner = 'vgn'", "f(planner='giga')", "x = {'giga': 1}.get(name)", "x = a == b"):
+        assert _name_branches(ast.parse(code), names) == [], code
 
 
 def test_empty_detections_have_no_planner():

@@ -67,7 +67,8 @@ def test_every_registered_set_builds_a_scene(name, make_sim):
     assert len(s) >= 5
     sim = make_sim("pile", name)
     sim.reset(3, np.random.default_rng(0))
-    assert 1 <= sim.num_objects <= 3
+    # seed 0 drops its 3 objects into the workspace for every set: none falls out to be removed
+    assert sim.num_objects == len(sim.objects) == 3
     for uid in sim.objects:
         p = sim.world.get_pose(uid).translation
         assert np.all(p >= 0) and np.all(p <= 0.3)

@@ -45,6 +45,8 @@ __all__ = [
 ]
 
 ENTRY_POINT_GROUP = "vgn_inspect.planners"
+#: the planner used where none is named, and that a checkpoint given without one goes to
+DEFAULT_PLANNER = "vgn"
 
 
 @dataclass(frozen=True)
@@ -210,7 +212,7 @@ class PlannerChoice:
             parse, else as text), e.g. resolution=60 for GIGA's finer query grid.
     """
 
-    planner: str = field(default="vgn", metadata={"choices": planner_names})
+    planner: str = field(default=DEFAULT_PLANNER, metadata={"choices": planner_names})
     checkpoint: str | None = None
     planner_options: tuple[str, ...] = ()
 
