@@ -398,13 +398,13 @@ def _main(argv=None) -> int:
         columns = {k: v for k, v in columns.items() if k in args.columns}
     rows = [r for r in ROWS if args.only is None or r[0] in args.only]
     if args.ray:  # one connection for every cell (a benchmark leaves a cluster it did not start)
-        import ray
+        from vgn.ray_connect import connect_ray
 
-        _RAY_STARTED = not ray.is_initialized()
-        if _RAY_STARTED and args.ray == "auto":
-            ray.init(num_cpus=args.workers, include_dashboard=False, log_to_driver=False)
-        elif _RAY_STARTED:
-            ray.init(address=args.ray, log_to_driver=False)
+        try:
+            _RAY_STARTED = connect_ray(args.ray, args.workers)
+        except ConfigError as exc:
+            print(f"gate: {exc}", file=sys.stderr)
+            return 2
     results: dict[tuple, dict] = {}
     files = {
         f

@@ -4,11 +4,17 @@ attempt, also when a worker is killed during the run (its round is run again fro
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import shutil
 import signal
+import subprocess
+import sys
+import tempfile
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -98,3 +104,91 @@ def test_the_gate_runs_on_ray_and_resumes_without_it(
     for name in ("attempts.jsonl", "rounds.jsonl"):
         a = records(tmp_path / "ours_new_s3_blocks" / name)
         assert a == records(local / "ours_new_s3_blocks" / name) and a
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _stop_cluster(temp_dir: str) -> None:
+    """Stop the processes of the cluster whose temp dir is ``temp_dir`` (``ray stop`` would
+    stop every Ray cluster of this machine, other runs' included)."""
+    import psutil
+
+    mine = []
+    for p in psutil.process_iter(["cmdline"]):
+        try:
+            if any(temp_dir in a for a in p.info["cmdline"] or []):
+                mine.append(p)
+        except (psutil.NoSuchProcess, psutil.AccessDenied):
+            continue
+    for p in mine:
+        with contextlib.suppress(psutil.NoSuchProcess):
+            p.terminate()
+    _, alive = psutil.wait_procs(mine, timeout=10)
+    for p in alive:
+        with contextlib.suppress(psutil.NoSuchProcess):
+            p.kill()
+
+
+def test_the_docs_multi_machine_commands_start_a_head_and_run_the_benchmark_on_it(tmp_path, good_ckpt):
+    """docs/cli.md's commands as written (Ray 2.61 refuses `ray start --head` without a token):
+    the token made on the head with `ray get-auth-token --generate`, the head started with
+    `ray start --head`, and `vgn benchmark --ray ADDRESS` run on it from a "machine" (a home)
+    that has the token only in RAY_AUTH_TOKEN; without it the command says what to do in one
+    line; and `--ray auto` with RAY_ADDRESS set connects to the same cluster."""
+    pytest.importorskip("ray")
+    pytest.importorskip("psutil")
+    bin_dir = Path(sys.executable).parent
+    ray_cli = str(bin_dir / "ray")
+    short = Path(tempfile.mkdtemp(prefix="vgnray-", dir="/tmp"))  # Ray's socket paths must stay short
+    head_home, other_home = short / "head", short / "other"
+    head_home.mkdir()
+    other_home.mkdir()
+    base = {k: v for k, v in os.environ.items() if not k.startswith("RAY_")}
+    head_env = {**base, "HOME": str(head_home)}
+    port = _free_port()
+    address = f"127.0.0.1:{port}"
+    start = [ray_cli, "start", "--head", "--port", str(port), "--num-cpus", "2", "--node-ip-address", "127.0.0.1",
+             "--temp-dir", str(short / "t"), "--disable-usage-stats"]  # fmt: skip
+    try:
+        # without a token the head is refused, with the fix in the message
+        refused = subprocess.run(start, env=head_env, capture_output=True, text=True, timeout=120)
+        assert refused.returncode != 0 and "ray get-auth-token --generate" in refused.stdout + refused.stderr
+        token = subprocess.run(
+            [ray_cli, "get-auth-token", "--generate"], env=head_env, capture_output=True, text=True, timeout=60,
+            check=True,
+        ).stdout.strip()  # fmt: skip
+        assert token and (head_home / ".ray" / "auth_token").read_text().strip() == token
+        subprocess.run(start, env=head_env, capture_output=True, text=True, timeout=180, check=True)
+        vgn = [sys.executable, "-m", "vgn.cli", "benchmark", "--checkpoint", str(good_ckpt), "--scene", "pile",
+               "--objects", "blocks", "--seed", "5", "--objects-per-round", "3", "--threshold", "0.5",
+               "--no-progress"]  # fmt: skip
+        other_env = {**base, "HOME": str(other_home), "RAY_AUTH_TOKEN": token}
+        no_token = {**base, "HOME": str(other_home)}
+        r = subprocess.run([*vgn, "--rounds", "1", "--out", str(tmp_path / "x"), "--ray", address], env=no_token,
+                           capture_output=True, text=True, timeout=300)  # fmt: skip
+        assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr[-2000:]
+        last = r.stderr.strip().splitlines()[-1]  # (after Ray's own "Connecting to ..." log line)
+        assert last.startswith(
+            f"vgn benchmark: error: --ray {address}: the cluster wants its authentication token"
+        )
+        r = subprocess.run([*vgn, "--rounds", "1", "--out", str(tmp_path / "addr"), "--ray", address],
+                           env=other_env, capture_output=True, text=True, timeout=600)  # fmt: skip
+        assert r.returncode == 0, r.stderr[-3000:]
+        s = json.loads((tmp_path / "addr" / "summary.json").read_text())
+        assert s["rounds"] == 1 and s["attempts"] > 0 and s["config"]["ray"] == address
+        r = subprocess.run([*vgn, "--rounds", "1", "--out", str(tmp_path / "auto"), "--ray", "auto"],
+                           env={**other_env, "RAY_ADDRESS": address}, capture_output=True, text=True,
+                           timeout=600)  # fmt: skip
+        assert r.returncode == 0, r.stderr[-3000:]
+        # the same seed's round, attempt for attempt, on the cluster RAY_ADDRESS names
+        for name in ("attempts.jsonl", "rounds.jsonl"):
+            assert records(tmp_path / "auto" / name) == records(tmp_path / "addr" / name)
+    finally:
+        _stop_cluster(str(short))
+        shutil.rmtree(short, ignore_errors=True)

@@ -309,16 +309,12 @@ def _ray_round(cfg_dict: dict, r: int) -> RoundRecord:
 def _run_rounds_on_ray(cfg: BenchmarkConfig, collect: Callable[[RoundRecord], None]) -> None:
     """The rounds as Ray tasks (``cfg.ray``); a cluster this starts is shut down after, one
     that was already connected (the gate's) is left as it is."""
-    try:
-        import ray
-    except ImportError:
-        raise ConfigError("--ray needs the 'cluster' extra: pip install 'vgn-inspect[cluster]'") from None
-    started = not ray.is_initialized()
-    if started:
-        if cfg.ray == "auto":
-            ray.init(num_cpus=cfg.workers, include_dashboard=False, log_to_driver=False)
-        else:
-            ray.init(address=cfg.ray, log_to_driver=False)
+    from vgn.ray_connect import connect_ray
+
+    assert cfg.ray is not None
+    started = connect_ray(cfg.ray, cfg.workers)
+    import ray
+
     try:
         task = ray.remote(num_cpus=1, max_retries=RAY_RETRIES)(_ray_round)
         cfg_dict = asdict(cfg)

@@ -406,17 +406,11 @@ def _star_make_shard(args: tuple[dict[str, Any], int]) -> dict[str, Any]:
 
 
 def _run_ray(cfg, cfg_dict, todo, shards, root, command, progress) -> None:
-    try:
-        import ray
-    except ImportError:
-        raise DatasetError("--ray needs the 'cluster' extra: pip install 'vgn-inspect[cluster]'") from None
-    started = False
-    if not ray.is_initialized():
-        if cfg.ray == "auto":
-            ray.init(num_cpus=cfg.workers or None, include_dashboard=False, log_to_driver=False)
-        else:
-            ray.init(address=cfg.ray, log_to_driver=False)
-        started = True
+    from vgn.ray_connect import connect_ray
+
+    started = connect_ray(cfg.ray, cfg.workers, DatasetError)
+    import ray
+
     try:
         task = ray.remote(num_cpus=1)(_make_shard)
         pending = [task.remote(cfg_dict, i, False) for i in todo]
