@@ -22,6 +22,39 @@ VGN_DATA = SHARED / "vgn-data" / "urdfs"
 SHIPPED = REPO / "checkpoints" / "vgn_ours.pt"
 
 
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config, items):
+    """For pytest-xdist's ``--dist loadgroup`` (pyproject's addopts): a test without a group
+    of its own is grouped with its file, so that one worker runs a file's tests and builds its
+    module-scoped servers, browsers and scenes once; the tests that start a Ray cluster name
+    the group "ray" (one cluster at a time: the kill test kills a round's worker by its name)."""
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
+
+
+def shared_artifact(tmp_path_factory, name: str, build) -> Path:
+    """A folder ``name`` that ``build(folder)`` fills once for the whole test session, every
+    pytest-xdist worker included (a file lock in the session's shared temporary folder; the
+    first worker builds, the others wait and read it). Tests read it, they do not change it:
+    one that must, copies it."""
+    from filelock import FileLock
+
+    base = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        base = base.parent  # the folder above the workers' own (pytest-of-USER/pytest-N)
+    folder, done = base / f"shared-{name}", base / f"shared-{name}.done"
+    with FileLock(str(base / f"shared-{name}.lock")):
+        if not done.exists():
+            import shutil
+
+            shutil.rmtree(folder, ignore_errors=True)
+            folder.mkdir()
+            build(folder)
+            done.touch()
+    return folder
+
+
 @pytest.fixture(scope="session")
 def reference_ckpt() -> Path:
     if not REFERENCE.is_file():
@@ -101,6 +134,12 @@ def load_bench(name: str, monkeypatch):
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+@pytest.fixture(scope="session")
+def example_plugin_site(tmp_path_factory) -> Path:
+    """The example planner plugin installed once for the session (:func:`install_example_plugin`)."""
+    return shared_artifact(tmp_path_factory, "plugin", install_example_plugin) / "site"
 
 
 def install_example_plugin(target: Path) -> Path:

@@ -9,7 +9,7 @@ import shutil
 import sys
 
 import pytest
-from conftest import SHARED, SHIPPED, choose, has_node, install_example_plugin, wait_for
+from conftest import SHARED, SHIPPED, choose, has_node, wait_for
 
 from app.headless import CHROMIUM, open_page
 from vgn.planners import reload_plugins
@@ -19,13 +19,13 @@ GIGA = SHARED / "reference" / "giga" / "giga_pile.pt"
 
 
 @pytest.fixture(scope="module")
-def giga_app(tmp_path_factory):
+def giga_app(example_plugin_site):
     if not GIGA.is_file():
         pytest.skip(f"GIGA's released checkpoint is not at {GIGA}")
     sync_api = pytest.importorskip("playwright.sync_api")
     if not shutil.which("chromium") and not os.path.exists(CHROMIUM):
         pytest.skip("Debian chromium is not installed")
-    site = install_example_plugin(tmp_path_factory.mktemp("plugin"))  # installed as a user would
+    site = example_plugin_site  # installed as a user would (once for the session, conftest)
     sys.path.insert(0, str(site))
     reload_plugins()
     from app.main import start

@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -28,8 +29,16 @@ def cfg(out, ckpt, **kw):
     return BenchmarkConfig(**base)
 
 
-def test_toy_benchmark_output_and_determinism(tmp_path, good_ckpt):
-    s1 = run_benchmark(cfg(tmp_path / "w1", good_ckpt), print_table=False)
+@pytest.fixture(scope="module")
+def toy_run(tmp_path_factory, good_ckpt) -> tuple[Path, dict]:
+    """The toy benchmark (cfg's 2 rounds of 3 blocks, seed 3) run once for the tests that read
+    it: its folder and its summary."""
+    out = tmp_path_factory.mktemp("toy") / "w1"
+    return out, run_benchmark(cfg(out, good_ckpt), print_table=False)
+
+
+def test_toy_benchmark_output_and_determinism(toy_run, tmp_path, good_ckpt):
+    w1, s1 = toy_run
     for key in (
         "success_rate",
         "percent_cleared",
@@ -45,14 +54,14 @@ def test_toy_benchmark_output_and_determinism(tmp_path, good_ckpt):
     assert s1["rounds"] == 2 and s1["config"]["seed"] == 3
     assert s1["renderer"] == "raycast"  # what rendered (the test session's renderer)
     assert sum(s1["outcomes"].values()) == s1["attempts"]
-    recs = load_attempts(tmp_path / "w1")
+    recs = load_attempts(w1)
     assert len(recs) == s1["attempts"] > 0  # at ε 0.5 the shipped checkpoint finds grasps in piles of blocks
-    with np.load(tmp_path / "w1" / recs[0].file) as z:
+    with np.load(w1 / recs[0].file) as z:
         assert z["grid"].shape == (1, 40, 40, 40) and z["positions"].shape[1] == 3
     payload = recs[0].load_payload()
     assert payload is not None and len(payload.detections) == recs[0].n_detections
     assert recs[0].scene["format"] == "vgn-scene"
-    rounds = [json.loads(x) for x in (tmp_path / "w1" / "rounds.jsonl").read_text().splitlines()]
+    rounds = [json.loads(x) for x in (w1 / "rounds.jsonl").read_text().splitlines()]
     assert [r["round"] for r in rounds] == [0, 1]
     # the rates are the records': the attempts' successes, the rounds' objects removed
     assert s1["success_rate"] == 100 * sum(a.success for a in recs) / len(recs)
@@ -141,18 +150,64 @@ def test_gate_candidate_keeps_every_train_row_in_both_measures(monkeypatch):
     assert not gate.held_out_not_worse(shipped["pile"], cand["pile"])[0]
 
 
+GATE_ROWS = ["blocks", "random_pile", "random_packed"]
+FAMILY_ROWS = ["family_pile", "family_packed"]
+
+
+def gate_argv(good_ckpt, reference_ckpt, out, rows) -> list[str]:
+    """The toy gate: seed 3, one round a cell, one worker, the rows ``rows``, into ``out``."""
+    return ["--checkpoint", str(good_ckpt), "--reference", str(reference_ckpt), "--seeds", "3", "--rounds", "1",
+            "--workers", "1", "--only", *rows, "--out", str(out)]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def gate_matrix(tmp_path_factory, vgn_data, reference_ckpt, good_ckpt) -> dict[str, Any]:
+    """One gate matrix for the three gate tests, run once: every column on the toy rows, and
+    ours_new and reference_new on the original family's rows, in one folder (``dir``), with
+    what each call printed (``toy``, ``family``). Each test copies the cells it reads into its
+    own folder, where the gate reuses them."""
+    import contextlib
+    import io
+
+    out = tmp_path_factory.mktemp("gate_matrix")
+    printed = {}
+    with pytest.MonkeyPatch.context() as mp:
+        gate = load_bench("gate", mp)
+        for name, argv in (
+            ("toy", gate_argv(good_ckpt, reference_ckpt, out, GATE_ROWS)),
+            ("family", [*gate_argv(good_ckpt, reference_ckpt, out, FAMILY_ROWS), "--columns", "ours_new",
+                        "reference_new"]),
+        ):  # fmt: skip
+            buf = io.StringIO()
+            with contextlib.redirect_stdout(buf):
+                assert gate.main(argv) == 0
+            printed[name] = buf.getvalue()
+    return {"dir": out, **printed}
+
+
+def copy_cells(matrix: Path, to: Path, columns, rows) -> None:
+    """The matrix's cells of ``columns`` x ``rows`` copied into ``to``."""
+    import shutil
+
+    for column in columns:
+        for row in rows:
+            shutil.copytree(matrix / f"{column}_s3_{row}", to / f"{column}_s3_{row}")
+
+
 def test_gate_candidate_column_and_its_verdicts(
-    tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys, monkeypatch
+    gate_matrix, tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys, monkeypatch
 ):
     gate = load_bench("gate", monkeypatch)
-    argv = ["--checkpoint", str(good_ckpt), "--reference", str(reference_ckpt), "--seeds", "3"]
-    argv += ["--rounds", "1", "--workers", "1", "--only", "blocks", "random_pile", "random_packed"]
-    argv += ["--out", str(tmp_path), "--candidate", str(good_ckpt)]
+    argv = [*gate_argv(good_ckpt, reference_ckpt, tmp_path, GATE_ROWS), "--candidate", str(good_ckpt)]
     assert gate.main([*argv, "--columns", "candidate_new", "nonsense"]) == 2
     assert "nonsense: not a column" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())  # refused before anything ran
+    # the shipped checkpoint's and the reference's cells as the matrix ran them; the candidate's run here
+    copy_cells(gate_matrix["dir"], tmp_path, ["ours_new", "reference_orig"], GATE_ROWS)
     assert gate.main([*argv, "--columns", "candidate_new", "ours_new", "reference_orig"]) == 0
     out = capsys.readouterr().out
+    reused = [x.split()[0] for x in out.splitlines() if x.endswith("(reused)")]
+    assert sorted(reused) == sorted(["ours_new", "reference_orig"] * 3)  # and candidate_new's 3 ran
     assert sorted(d.name.split("_s3_")[0] for d in tmp_path.iterdir()) == sorted(
         ["candidate_new", "ours_new", "reference_orig"] * 3
     )
@@ -168,28 +223,17 @@ def test_gate_candidate_column_and_its_verdicts(
     assert "train rows" not in out and "replace the shipped" not in out
 
 
-def test_gate_toy_run_reports_and_resumes(tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys, monkeypatch):
+def test_gate_toy_run_reports_and_resumes(
+    gate_matrix, tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys, monkeypatch
+):
     gate = load_bench("gate", monkeypatch)
-    argv = [
-        "--checkpoint",
-        str(good_ckpt),
-        "--reference",
-        str(reference_ckpt),
-        "--seeds",
-        "3",
-        "--rounds",
-        "1",
-        "--workers",
-        "1",
-        "--only",
-        "blocks",
-        "random_pile",
-        "random_packed",
-        "--out",
-        str(tmp_path),
-    ]
-    assert gate.main(argv) == 0
-    first = capsys.readouterr().out
+    argv = gate_argv(good_ckpt, reference_ckpt, tmp_path, GATE_ROWS)
+    # the first call is the matrix's (the same arguments, its own folder), its cells copied here
+    first = gate_matrix["toy"]
+    cells = sorted(
+        {d.name.split("_s3_")[0] for d in gate_matrix["dir"].iterdir() if d.name.endswith(tuple(GATE_ROWS))}
+    )
+    copy_cells(gate_matrix["dir"], tmp_path, cells, GATE_ROWS)
     assert "(reused)" not in first and "gate " in first and "| random_pile (held out) |" in first
     columns = ("ours_new", "ours_orig", "reference_new", "reference_orig", "antipodal")
     for column in columns:
@@ -222,17 +266,17 @@ def test_gate_toy_run_reports_and_resumes(tmp_path, vgn_data, reference_ckpt, go
     assert "(reused)" not in capsys.readouterr().out
 
 
-def test_attempt_records_keep_the_deciding_contacts(tmp_path, good_ckpt):
+def test_attempt_records_keep_the_deciding_contacts(toy_run):
     """Since record version 2 each attempt keeps the hand's contacts at the moments that decided it
     and the finger gap at the close; a version 1 line (no contacts) still reads."""
     from vgn.attempts import Attempt
 
-    run_benchmark(cfg(tmp_path / "run", good_ckpt), print_table=False)
-    lines = [json.loads(x) for x in (tmp_path / "run" / "attempts.jsonl").read_text().splitlines()]
+    run, _ = toy_run
+    lines = [json.loads(x) for x in (run / "attempts.jsonl").read_text().splitlines()]
     assert lines and all(
         x["record_version"] == RECORD_VERSION == 3 and isinstance(x["contacts"], list) for x in lines
     )
-    attempts = load_attempts(tmp_path / "run")
+    attempts = load_attempts(run)
     for a in attempts:
         assert a.close_width is not None and 0.0 <= a.close_width <= 0.081
         assert a.contacts is not None  # a record of version 2 or later has its contacts
@@ -303,36 +347,32 @@ def test_gate_family_rule_needs_success_cleared_and_fewer_failures(monkeypatch):
 
 
 def test_gate_runs_the_original_familys_held_out_rows(
-    tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys, monkeypatch
+    gate_matrix, tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys, monkeypatch
 ):
     gate = load_bench("gate", monkeypatch)
-    argv = [
-        "--checkpoint",
-        str(good_ckpt),
-        "--reference",
-        str(reference_ckpt),
-        "--seeds",
-        "3",
-        "--rounds",
-        "1",
-    ]
-    argv += ["--workers", "1", "--only", "family_pile", "family_packed", "--out", str(tmp_path)]
+    argv = gate_argv(good_ckpt, reference_ckpt, tmp_path, FAMILY_ROWS)
+    # the matrix ran these cells with these arguments (what it printed: ``out``); read back
+    # here, the table is the same
+    out = gate_matrix["family"]
+    assert "(reused)" not in out
+    copy_cells(gate_matrix["dir"], tmp_path, ["ours_new", "reference_new"], FAMILY_ROWS)
     assert gate.main([*argv, "--columns", "ours_new", "reference_new"]) == 0
-    out = capsys.readouterr().out
+    again = capsys.readouterr().out
+    assert again.count("(reused)") == 4 and again.split("\n\n", 1)[1] == out.split("\n\n", 1)[1]
     assert "| family_pile (held out, original family) |" in out
     assert "family rule " in out and "(ours_new against reference_new, the same planner)" in out
     cfg = json.loads((tmp_path / "ours_new_s3_family_packed" / "summary.json").read_text())["config"]
     assert cfg["objects"] == "original/packed/heldout" and cfg["scene"] == "packed"
 
 
-def test_explanations_agree_with_the_outcome(tmp_path, good_ckpt):
+def test_explanations_agree_with_the_outcome(toy_run):
     """The explanation ends with the rule that decided the outcome, so contacts after the lift
     beside a failure, or objects left in a cleared round, do not read as a contradiction."""
     from vgn.attempts import Attempt
     from vgn.benchmark import format_round_end
 
-    run_benchmark(cfg(tmp_path / "run", good_ckpt), print_table=False)
-    line = json.loads((tmp_path / "run" / "attempts.jsonl").read_text().splitlines()[0])
+    run, _ = toy_run
+    line = json.loads((run / "attempts.jsonl").read_text().splitlines()[0])
     a = Attempt.from_json(line)
     assert a.success and a.explain()[-1].startswith(
         f"held: after the lift the fingers still hold `{a.removed}`"

@@ -13,7 +13,7 @@ from pathlib import Path
 import jsonschema
 import numpy as np
 import pytest
-from conftest import REPO, SHARED, SHIPPED, install_example_plugin
+from conftest import REPO, SHARED, SHIPPED
 
 from vgn.detection import Detector, NetworkVolumes
 from vgn.errors import ConfigError
@@ -27,10 +27,10 @@ GIGA = SHARED / "reference" / "giga"
 
 
 @pytest.fixture(scope="module")
-def plugin_site(tmp_path_factory) -> Path:
+def plugin_site(example_plugin_site) -> Path:
     """The example plugin installed with pip into a folder of its own (its entry point in
-    its dist-info), as a user's ``pip install`` would."""
-    return install_example_plugin(tmp_path_factory.mktemp("plugin"))
+    its dist-info), as a user's ``pip install`` would (once for the session, conftest)."""
+    return example_plugin_site
 
 
 @pytest.fixture
