@@ -21,6 +21,9 @@ import pytest
 
 from vgn.benchmark import BenchmarkConfig, run_benchmark
 
+# one Ray cluster at a time, in one worker (tests/conftest.py)
+pytestmark = pytest.mark.xdist_group("ray")
+
 
 def records(path) -> list[dict]:
     out = []
@@ -82,6 +85,10 @@ def test_the_benchmark_on_a_local_ray_cluster_equals_the_local_run_with_a_worker
         assert all(np.array_equal(a[k], b[k]) for k in a.files)
 
 
+# slow (pytest -m slow): its toy-sized twins in the default run are the gate's local run and
+# resume (test_benchmark.py::test_gate_toy_run_reports_and_resumes), the rounds on Ray attempt
+# for attempt as the local run's (the test above) and --ray ADDRESS on a cluster (the one below)
+@pytest.mark.slow
 def test_the_gate_runs_on_ray_and_resumes_without_it(
     tmp_path, vgn_data, reference_ckpt, good_ckpt, capsys, monkeypatch
 ):

@@ -166,6 +166,7 @@ def test_a_dataset_keeps_one_renderer(tmp_path):
     assert json.loads((tmp_path / "a" / "manifest.json").read_text())["labels"] == 8  # untouched
 
 
+@pytest.mark.xdist_group("ray")  # one Ray cluster at a time (tests/conftest.py)
 def test_ray_local_cluster_makes_the_same_shards(tmp_path):
     pytest.importorskip("ray")
     ref = generate(small_cfg(tmp_path / "local", grasps=8))
