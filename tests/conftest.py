@@ -164,6 +164,47 @@ def install_example_plugin(target: Path) -> Path:
 # the browser tests' helpers ------------------------------------------------------------------
 
 
+@pytest.fixture(scope="session")
+def pw():
+    """One Playwright for the session (a second one in the same thread is refused)."""
+    import shutil
+
+    from app.headless import CHROMIUM
+
+    sync_api = pytest.importorskip("playwright.sync_api")
+    if not shutil.which("chromium") and not os.path.exists(CHROMIUM):
+        pytest.skip("Debian chromium is not installed")
+    with sync_api.sync_playwright() as p:
+        yield p
+
+
+@pytest.fixture(scope="session")
+def chromium(pw):
+    """One headless Chromium for the session's browser tests (app.headless's flags, and
+    SwiftShader's WebGL for the shared pages); each test opens its pages in a context of its
+    own (:func:`open_app_page`), a fresh profile as :func:`app.headless.open_page` gives."""
+    from app.headless import CHROMIUM, CHROMIUM_ARGS
+
+    b = pw.chromium.launch(
+        executable_path=CHROMIUM,
+        headless=True,
+        args=[*CHROMIUM_ARGS, "--use-gl=swiftshader", "--enable-unsafe-swiftshader"],
+    )
+    yield b
+    b.close()
+
+
+def open_app_page(browser, port: int, **kw):
+    """:func:`app.headless.open_page` in a new context of ``browser`` (``kw`` go to the
+    context): the app at 127.0.0.1:``port``, connected. Returns (context, page); close the
+    context when done."""
+    ctx = browser.new_context(**kw)
+    page = ctx.new_page()
+    page.goto(f"http://127.0.0.1:{port}/")
+    page.wait_for_function("() => !document.body.innerText.includes('Connecting...')", timeout=60000)
+    return ctx, page
+
+
 def wait_for(cond, timeout: float = 30.0, what: str = "condition") -> None:
     """Poll ``cond`` every 0.1 s until it holds; an AssertionError names ``what`` after ``timeout`` s."""
     import time

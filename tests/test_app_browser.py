@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import tempfile
 import time
@@ -11,10 +10,9 @@ import time
 import jsonschema
 import numpy as np
 import pytest
-from conftest import choose, has_node, wait_for
+from conftest import choose, has_node, open_app_page, wait_for
 
 from app.draw.workspace import GIZMO_NAME
-from app.headless import CHROMIUM, open_page
 from vgn.grasp import SCHEMA_PATH
 
 pytestmark = pytest.mark.browser
@@ -101,19 +99,11 @@ def restored_server(app_server):
 
 
 @pytest.fixture(scope="module")
-def pw():
-    """One Playwright for the module (a second one in the same thread is refused)."""
-    sync_api = pytest.importorskip("playwright.sync_api")
-    if not shutil.which("chromium") and not os.path.exists(CHROMIUM):
-        pytest.skip("Debian chromium is not installed")
-    with sync_api.sync_playwright() as p:
-        yield p
-
-
-@pytest.fixture(scope="module")
-def page(app_server, pw):
+def page(app_server, chromium):
     server, session, app = app_server
-    ctx, pg = open_page(pw, server.get_port(), viewport={"width": 1280, "height": 800}, accept_downloads=True)
+    ctx, pg = open_app_page(
+        chromium, server.get_port(), viewport={"width": 1280, "height": 800}, accept_downloads=True
+    )
     wait_for(lambda: len(server.get_clients()) > 0, what="a connected client")
     yield pg
     ctx.close()
@@ -528,7 +518,8 @@ def test_undo_clears_the_outcome_line_and_the_count(page, restored_server):
     assert len(session.attempts) == n - 1 and not session.can_undo and app.panels.execute.btn_reset.disabled
 
 
-def test_start_up_problems_show_in_the_page(pw, good_ckpt, tmp_path):
+@pytest.mark.xdist_group("browser-own-server")  # its own server: may run beside the module's
+def test_start_up_problems_show_in_the_page(chromium, good_ckpt, tmp_path):
     from app.main import start
 
     server, session, app = start(
@@ -546,7 +537,7 @@ def test_start_up_problems_show_in_the_page(pw, good_ckpt, tmp_path):
     try:
         assert any("nonexistent" in p for p in session.problems)
         assert app.panels.scene.seed.value == 3  # not the seed the first New scene would take minus one
-        ctx, pg = open_page(pw, server.get_port())
+        ctx, pg = open_app_page(chromium, server.get_port())
         pg.wait_for_function(
             "() => document.body.innerText.includes('Start-up problem') && "
             "document.body.innerText.includes('nonexistent')",
@@ -558,10 +549,10 @@ def test_start_up_problems_show_in_the_page(pw, good_ckpt, tmp_path):
         session.close()
 
 
-def test_a_checkpoint_file_is_loaded_from_the_page(pw, good_ckpt, tmp_path):
+@pytest.mark.xdist_group("browser-own-server")  # its own server: may run beside the module's
+def test_a_checkpoint_file_is_loaded_from_the_page(chromium, good_ckpt, tmp_path):
     """A checkpoint under --data-root, typed in the Detection tab, is loaded and joins the
     lists; one outside the roots is refused with the reason (issue 29, item 7)."""
-    import shutil
 
     from app.main import start
 
@@ -571,7 +562,7 @@ def test_a_checkpoint_file_is_loaded_from_the_page(pw, good_ckpt, tmp_path):
         ["--port", "0", "--data-root", str(tmp_path), "--n-objects", "3", "--seed", "2"]
     )
     try:
-        ctx, pg = open_page(pw, server.get_port())
+        ctx, pg = open_app_page(chromium, server.get_port())
         pg.get_by_role("tab", name="Detection").click()
         box = slider_input(pg, "Checkpoint file")  # (a text input, found the same way)
         box.fill(str(tmp_path / "elsewhere" / ".." / ".." / "x.pt"))

@@ -4,14 +4,11 @@ two planners (GIGA against VGN, against an installed plugin)."""
 
 from __future__ import annotations
 
-import os
-import shutil
 import sys
 
 import pytest
-from conftest import SHARED, SHIPPED, choose, has_node, wait_for
+from conftest import SHARED, SHIPPED, choose, has_node, open_app_page, wait_for
 
-from app.headless import CHROMIUM, open_page
 from vgn.planners import reload_plugins
 
 pytestmark = pytest.mark.browser
@@ -19,12 +16,10 @@ GIGA = SHARED / "reference" / "giga" / "giga_pile.pt"
 
 
 @pytest.fixture(scope="module")
-def giga_app(example_plugin_site):
+def giga_app(example_plugin_site, request):
     if not GIGA.is_file():
         pytest.skip(f"GIGA's released checkpoint is not at {GIGA}")
-    sync_api = pytest.importorskip("playwright.sync_api")
-    if not shutil.which("chromium") and not os.path.exists(CHROMIUM):
-        pytest.skip("Debian chromium is not installed")
+    chromium = request.getfixturevalue("chromium")  # (after the skip above: no browser for nothing)
     site = example_plugin_site  # installed as a user would (once for the session, conftest)
     sys.path.insert(0, str(site))
     reload_plugins()
@@ -38,11 +33,10 @@ def giga_app(example_plugin_site):
     app.panels.detection.eps.value = 0.6
     app.redraw()
     try:
-        with sync_api.sync_playwright() as p:
-            ctx, page = open_page(p, server.get_port(), viewport={"width": 1280, "height": 800})
-            wait_for(lambda: len(server.get_clients()) > 0, what="a connected client")
-            yield server, session, app, page
-            ctx.close()
+        ctx, page = open_app_page(chromium, server.get_port(), viewport={"width": 1280, "height": 800})
+        wait_for(lambda: len(server.get_clients()) > 0, what="a connected client")
+        yield server, session, app, page
+        ctx.close()
     finally:
         server.stop()
         session.close()

@@ -7,28 +7,18 @@ from __future__ import annotations
 
 import functools
 import http.server
-import os
-import shutil
 import threading
 import time
 
 import pytest
 
-from app.headless import CHROMIUM
 from vgn.cli import main
 
 
 @pytest.fixture(scope="module")
-def browser():
-    sync_api = pytest.importorskip("playwright.sync_api")
-    if not shutil.which("chromium") and not os.path.exists(CHROMIUM):
-        pytest.skip("Debian chromium is not installed")
-    with sync_api.sync_playwright() as p:
-        b = p.chromium.launch(
-            executable_path=CHROMIUM, args=["--use-gl=swiftshader", "--enable-unsafe-swiftshader"]
-        )
-        yield b
-        b.close()
+def browser(chromium):
+    """The session's Chromium (conftest)."""
+    return chromium
 
 
 @pytest.fixture
