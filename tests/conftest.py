@@ -22,6 +22,39 @@ VGN_DATA = SHARED / "vgn-data" / "urdfs"
 SHIPPED = REPO / "checkpoints" / "vgn_ours.pt"
 
 
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config, items):
+    """For pytest-xdist's ``--dist loadgroup`` (pyproject's addopts): a test without a group
+    of its own is grouped with its file, so that one worker runs a file's tests and builds its
+    module-scoped servers, browsers and scenes once; the tests that start a Ray cluster name
+    the group "ray" (one cluster at a time: the kill test kills a round's worker by its name)."""
+    for item in items:
+        if item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
+
+
+def shared_artifact(tmp_path_factory, name: str, build) -> Path:
+    """A folder ``name`` that ``build(folder)`` fills once for the whole test session, every
+    pytest-xdist worker included (a file lock in the session's shared temporary folder; the
+    first worker builds, the others wait and read it). Tests read it, they do not change it:
+    one that must, copies it."""
+    from filelock import FileLock
+
+    base = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        base = base.parent  # the folder above the workers' own (pytest-of-USER/pytest-N)
+    folder, done = base / f"shared-{name}", base / f"shared-{name}.done"
+    with FileLock(str(base / f"shared-{name}.lock")):
+        if not done.exists():
+            import shutil
+
+            shutil.rmtree(folder, ignore_errors=True)
+            folder.mkdir()
+            build(folder)
+            done.touch()
+    return folder
+
+
 @pytest.fixture(scope="session")
 def reference_ckpt() -> Path:
     if not REFERENCE.is_file():
@@ -103,6 +136,12 @@ def load_bench(name: str, monkeypatch):
     return mod
 
 
+@pytest.fixture(scope="session")
+def example_plugin_site(tmp_path_factory) -> Path:
+    """The example planner plugin installed once for the session (:func:`install_example_plugin`)."""
+    return shared_artifact(tmp_path_factory, "plugin", install_example_plugin) / "site"
+
+
 def install_example_plugin(target: Path) -> Path:
     """The example planner plugin (examples/planner_plugin) installed with pip into ``target``,
     as a user's ``pip install`` would (its entry point in its dist-info), built from a copy so
@@ -123,6 +162,47 @@ def install_example_plugin(target: Path) -> Path:
 
 
 # the browser tests' helpers ------------------------------------------------------------------
+
+
+@pytest.fixture(scope="session")
+def pw():
+    """One Playwright for the session (a second one in the same thread is refused)."""
+    import shutil
+
+    from app.headless import CHROMIUM
+
+    sync_api = pytest.importorskip("playwright.sync_api")
+    if not shutil.which("chromium") and not os.path.exists(CHROMIUM):
+        pytest.skip("Debian chromium is not installed")
+    with sync_api.sync_playwright() as p:
+        yield p
+
+
+@pytest.fixture(scope="session")
+def chromium(pw):
+    """One headless Chromium for the session's browser tests (app.headless's flags, and
+    SwiftShader's WebGL for the shared pages); each test opens its pages in a context of its
+    own (:func:`open_app_page`), a fresh profile as :func:`app.headless.open_page` gives."""
+    from app.headless import CHROMIUM, CHROMIUM_ARGS
+
+    b = pw.chromium.launch(
+        executable_path=CHROMIUM,
+        headless=True,
+        args=[*CHROMIUM_ARGS, "--use-gl=swiftshader", "--enable-unsafe-swiftshader"],
+    )
+    yield b
+    b.close()
+
+
+def open_app_page(browser, port: int, **kw):
+    """:func:`app.headless.open_page` in a new context of ``browser`` (``kw`` go to the
+    context): the app at 127.0.0.1:``port``, connected. Returns (context, page); close the
+    context when done."""
+    ctx = browser.new_context(**kw)
+    page = ctx.new_page()
+    page.goto(f"http://127.0.0.1:{port}/")
+    page.wait_for_function("() => !document.body.innerText.includes('Connecting...')", timeout=60000)
+    return ctx, page
 
 
 def wait_for(cond, timeout: float = 30.0, what: str = "condition") -> None:

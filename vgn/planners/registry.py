@@ -44,6 +44,8 @@ __all__ = [
 ]
 
 ENTRY_POINT_GROUP = "vgn_inspect.planners"
+#: the planner used where none is named, and that a checkpoint given without one goes to
+DEFAULT_PLANNER = "vgn"
 
 
 _BUILT_IN: dict[str, PlannerSpec] = {spec.name: spec for spec in BUILT_IN}
@@ -153,7 +155,7 @@ class PlannerChoice:
             parse, else as text), e.g. resolution=60 for GIGA's finer query grid.
     """
 
-    planner: str = field(default="vgn", metadata={"choices": planner_names})
+    planner: str = field(default=DEFAULT_PLANNER, metadata={"choices": planner_names})
     checkpoint: str | None = None
     planner_options: tuple[str, ...] = ()
 
