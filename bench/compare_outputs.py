@@ -86,6 +86,10 @@ def main() -> int:
             f"{sa['percent_cleared']:.1f} / {sb['percent_cleared']:.1f}, summary equal: {same}"
         )
         for npz in sorted((a / bench / "attempts").glob("*.npz")):
+            if not (b / bench / "attempts" / npz.name).is_file():
+                ok = False
+                print(f"{bench}/attempts/{npz.name}: only in {a}")
+                continue
             with np.load(npz) as za, np.load(b / bench / "attempts" / npz.name) as zb:
                 same = za.files == zb.files and all(_arrays_close(za[k], zb[k], atol) for k in za.files)
             if not same:
