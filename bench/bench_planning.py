@@ -75,6 +75,41 @@ class PlainLayers:
         return q[0, 0].numpy(), r[0].numpy(), w[0, 0].numpy()
 
 
+class PlainGIGA:
+    """GIGA's network on an R³ query grid as it ran before (issue 40): the voxel features
+    scattered onto the planes by scatter_mean, every decoder layer at each of the R³ points;
+    ``fast`` the path the planner runs now (GIGANet.encode, GIGANet.decode_grid)."""
+
+    def __init__(self, net, resolution: int) -> None:
+        from vgn.planners.giga_net import query_points
+
+        self.net, self.r, self.points = net, resolution, query_points(resolution)
+
+    @torch.no_grad()
+    def plain(self, grid) -> torch.Tensor:
+        from vgn.planners.giga_net import PLANE_RESOLUTION, PLANES, _normalize, scatter_mean
+
+        enc = self.net.encoder
+        f = torch.relu(
+            enc.conv_in(torch.from_numpy(np.asarray(grid, np.float32).reshape(1, 1, *grid.shape[-3:])))
+        )
+        flat, p = f.reshape(1, f.shape[1], -1), enc.voxel_points(f.shape[-1])[None]
+        planes = {}
+        for name in PLANES:
+            cell = (_normalize(p, name) * PLANE_RESOLUTION).long()
+            index = cell[..., 0] + PLANE_RESOLUTION * cell[..., 1]
+            fea = scatter_mean(flat, index, PLANE_RESOLUTION**2).reshape(
+                1, -1, PLANE_RESOLUTION, PLANE_RESOLUTION
+            )
+            planes[name] = enc.unet(fea)
+        return self.net.decode(self.points, planes)[0]
+
+    @torch.no_grad()
+    def fast(self, grid) -> torch.Tensor:
+        planes = self.net.encode(torch.from_numpy(np.asarray(grid, np.float32).reshape(1, *grid.shape[-3:])))
+        return self.net.decode_grid(self.r, planes)[0]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--checkpoint", default=str(DEFAULT_CHECKPOINT))
@@ -99,12 +134,14 @@ def main() -> None:
     slow = Detector(VGNPlanner(PlainLayers(net)), ORIGINAL)
     plain = Detector(VGNPlanner(PlainLayers(net)), DetectionParams())
     antipodal = Detector(AntipodalPlanner())
-    gigas = {}
+    gigas, giga_nets = {}, []
     if Path(args.giga).is_file():
         from vgn.planners import make_planner
 
         gigas = {r: Detector(make_planner("giga", args.giga, resolution=r)) for r in (40, 60)}
+        giga_nets = [PlainGIGA(gigas[40].planner.net, 40)]  # type: ignore[attr-defined]
     plan_giga: dict[int, list[float]] = {r: [] for r in gigas}
+    giga_fast, giga_plain, giga_diff = [], [], []
     plan_fast, plan_bf16, plan_fp32, plan_slow, plan_anti, post, fus, fus_loop, qdiff = ([] for _ in range(9))
     plan_plain, net_fast, net_plain, qdiff_plain = [], [], [], []
     coll, coll100, n_cand = [], [], []
@@ -133,6 +170,11 @@ def main() -> None:
                     )
                 )
             )
+        for g in giga_nets:
+            n = max(3, args.repeats // 3)
+            giga_fast.append(np.median(timeit(lambda g=g: g.fast(grid), n)))
+            giga_plain.append(np.median(timeit(lambda g=g: g.plain(grid), n)))
+            giga_diff.append(float((g.fast(grid) - g.plain(grid)).abs().max()))
         plan_anti.append(
             np.median(timeit(lambda: antipodal.detect_scan(scan, rng=np.random.default_rng(0)), args.repeats))
         )
@@ -180,6 +222,25 @@ def main() -> None:
                 (f"GIGA, {r}³ queries (fp32), the defaults", f"{np.median(t):7.1f} ms")
                 for r, t in plan_giga.items()
             ],
+            *(
+                [
+                    (
+                        "GIGA's network, 40³: planes' first layers sampled at R² places (now)",
+                        f"{np.median(giga_fast):7.1f} ms",
+                    ),
+                    (
+                        "GIGA's network, 40³: scatter + decoders at every point (the path replaced)",
+                        f"{np.median(giga_plain):7.1f} ms",
+                    ),
+                    (
+                        "GIGA's network: the path replaced against now",
+                        f"{np.median(giga_plain) / np.median(giga_fast):7.2f} x",
+                    ),
+                    ("max |GIGA quality now - replaced|", f"{max(giga_diff):.1e}"),
+                ]
+                if giga_fast
+                else []
+            ),
             ("antipodal baseline planner (no network)", f"{np.median(plan_anti):7.1f} ms"),
             ("baseline (the plain fp32 layers, scipy post, the original's settings)", f"{ps:7.1f} ms"),
             ("speed-up of ours over the baseline", f"{ps / pf:7.2f} x"),
