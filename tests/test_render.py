@@ -106,3 +106,29 @@ def test_train_renders_its_samples_and_records_how(shard, tmp_path):
     assert set(rendering["drawn"]) <= {"side", "side+noise"}
     assert any("renders (side=1" in line for line in logs)
     json.dumps(meta)  # the record stays plain JSON
+
+
+def test_a_render_cache_is_read_back_and_made_again_where_broken(shard, tmp_path):
+    """The first run writes one file a render; the next reads them (a file changed on disk comes
+    back as it is there, so it was read, not rendered); a broken file is rendered again."""
+    records = [(f"s{i}", shard["meta"]["scenes"][i]) for i in range(2)]
+    mix = ViewMix.parse("side", noise=0.5, seed=7)
+    cache = tmp_path / "renders"
+    first = render_variants(records, mix, 2, cache=cache)
+    files = sorted(cache.rglob("*.npz"))
+    assert len(files) == 4
+    with np.load(files[0]) as z:
+        kind = str(z["kind"])
+    np.savez(files[0], grid=np.zeros((40, 40, 40), np.float16), kind=np.str_(kind))
+    files[1].write_bytes(b"not an npz")
+    again = render_variants(records, mix, 2, cache=cache)
+    flat_first = [r for per in first for r in per]
+    flat_again = [r for per in again for r in per]
+    zeroed = [i for i, (g, _) in enumerate(flat_again) if not g.any()]
+    assert len(zeroed) == 1  # the changed file, read back as it is
+    for i, ((ga, ka), (gb, kb)) in enumerate(zip(flat_first, flat_again)):
+        assert ka == kb
+        if i not in zeroed:
+            np.testing.assert_array_equal(ga, gb)  # the broken one rendered again, the same
+    other = render_variants(records, ViewMix.parse("side", noise=0.5, seed=8), 1, cache=cache)
+    assert len(other) == 2 and len(sorted(cache.rglob("*.npz"))) == 6  # another seed: files of its own

@@ -134,6 +134,8 @@ class TrainConfig:
         render_variants: renders of each scene made before training (seeded by ``seed`` and the
             scene); each epoch draws one of them per training sample, validation sees the first.
         render_workers: processes that render them (one PyBullet world each).
+        render_cache: a folder that keeps every render (named by its scene, the mix, the seed
+            and the variant), so that the next run of the same mix reads them instead.
     """
 
     data: list[str]
@@ -158,6 +160,7 @@ class TrainConfig:
     noise_share: float = 0.0
     render_variants: int = 4
     render_workers: int = 1
+    render_cache: str | None = None
 
     def __post_init__(self) -> None:
         if not self.data:
@@ -310,8 +313,9 @@ def train(cfg: TrainConfig, *, command: str = "", log=print) -> dict[str, Any]:
     tr, val = split_scenes(scenes, cfg.val_fraction, cfg.seed)
     mix, render_cost = cfg.view_mix(), None
     if mix is not None:
-        tr, render_cost = render_scenes(tr, mix, cfg.render_variants, workers=cfg.render_workers, log=log)
-        val, _ = render_scenes(val, mix, 1, workers=cfg.render_workers, log=log)
+        kw = {"workers": cfg.render_workers, "log": log, "cache": cfg.render_cache}
+        tr, render_cost = render_scenes(tr, mix, cfg.render_variants, **kw)
+        val, _ = render_scenes(val, mix, 1, **kw)
         val = [replace(sc, grid=sc.renders[0], renders=()) for sc in val]  # validation: the first draw
     n_all, n_pos, pos_weight = class_balance(tr)
     groups = dataset_groups(sc.source for sc in tr) if cfg.balance == "objects" else None

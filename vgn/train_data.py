@@ -308,10 +308,16 @@ def split_scenes(scenes: list[Scene], fraction: float, seed: int) -> tuple[list[
 
 
 def render_scenes(
-    scenes: list[Scene], mix: ViewMix, variants: int, *, workers: int, log=print
+    scenes: list[Scene],
+    mix: ViewMix,
+    variants: int,
+    *,
+    workers: int,
+    log=print,
+    cache: str | Path | None = None,
 ) -> tuple[list[Scene], dict[str, Any]]:
-    """The scenes with ``variants`` renders each under ``mix`` (:func:`vgn.data.render.render_variants`),
-    and what it cost (seconds, per render, the protocols drawn)."""
+    """The scenes with ``variants`` renders each under ``mix`` (:func:`vgn.data.render.render_variants`,
+    kept in ``cache``), and what it cost (seconds, per render, the protocols drawn)."""
     missing = [sc.key for sc in scenes if sc.record is None]
     if missing:
         raise DatasetError(f"scene {missing[0]} has no recorded objects and cameras to render it from")
@@ -328,6 +334,7 @@ def render_scenes(
         variants,
         workers=workers,
         progress=progress,
+        cache=cache,
     )
     seconds = time.perf_counter() - t
     kinds: dict[str, int] = {}
@@ -344,6 +351,7 @@ def render_scenes(
         "seconds": round(seconds, 1),
         "ms_per_render": round(1000 * seconds * workers / max(n, 1), 1),
         "drawn": kinds,
+        "cache": None if cache is None else str(cache),
     }
     log(
         f"train: {n} renders ({mix.describe()}) in {seconds:.0f} s on {workers} worker(s), "

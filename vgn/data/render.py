@@ -22,23 +22,28 @@ Camera protocols (:data:`VIEW_KINDS`), all in the workspace frame (metres):
 (:mod:`vgn.sim.noise`) to a share of the renders. :func:`render_variants` renders several
 draws of each scene ahead of training, in worker processes (one PyBullet world and one
 torch thread each), every draw seeded from the mix's seed and the scene's key, so the same
-command renders the same grids whatever the number of workers.
+command renders the same grids whatever the number of workers; a cache folder keeps them for
+the next run of the same mix.
 """
 
 from __future__ import annotations
 
 import hashlib
+import io
+import json
 import math
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from vgn.camera import CameraIntrinsic, camera_on_sphere, random_views, side_view
 from vgn.errors import ConfigError
+from vgn.files import write_atomic
 from vgn.geometry import Transform
 from vgn.tsdf import GRID_RESOLUTION, fuse_grid
 
@@ -195,6 +200,35 @@ def _render_job(job: tuple[dict[str, Any], ViewMix, str, int]) -> tuple[np.ndarr
     return _WORKER.draw(*job)
 
 
+#: bumped when a render of the same draw would differ (the cache's files name it)
+RENDER_VERSION = 1
+
+
+def _cache_file(cache: Path, key: str, record: dict[str, Any], mix: ViewMix, variant: int) -> Path:
+    """Where one render lives in a cache folder: named by everything that fixes it."""
+    what = json.dumps(
+        [RENDER_VERSION, key, record, [list(s) for s in mix.shares], mix.noise, mix.seed, variant],
+        sort_keys=True,
+    )
+    digest = hashlib.sha256(what.encode()).hexdigest()
+    return cache / digest[:2] / f"{digest}.npz"
+
+
+def _read_cached(path: Path) -> tuple[np.ndarray, str] | None:
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return z["grid"], str(z["kind"])
+    except (OSError, ValueError, KeyError):  # absent, or not whole: rendered again
+        return None
+
+
+def _write_cached(path: Path, grid: np.ndarray, kind: str) -> None:
+    buf = io.BytesIO()
+    np.savez(buf, grid=grid, kind=np.str_(kind))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_atomic(path, buf.getvalue())
+
+
 def render_variants(
     records: Sequence[tuple[str, dict[str, Any]]],
     mix: ViewMix,
@@ -202,27 +236,45 @@ def render_variants(
     *,
     workers: int = 1,
     progress: Callable[[int, int], None] | None = None,
+    cache: str | Path | None = None,
 ) -> list[list[tuple[np.ndarray, str]]]:
     """``variants`` renders of each ``(key, scene record)``, in the records' order: a list per
-    record of ``(grid, protocol)``. ``workers`` processes (1: in this process)."""
+    record of ``(grid, protocol)``. ``workers`` processes (1: in this process). ``cache``: a
+    folder that keeps each render (one file, named by the record, the mix, the seed and the
+    variant): a render found there is read, not made again, and each one made is written."""
     if variants < 1:
         raise ConfigError(f"render variants must be at least 1, got {variants}")
     jobs = [(rec, mix, key, v) for key, rec in records for v in range(variants)]
-    out: list[tuple[np.ndarray, str]] = []
-    if workers <= 1:
-        renderer = SceneRenderer()
+    out: list[tuple[np.ndarray, str] | None] = [None] * len(jobs)
+    files = [_cache_file(Path(cache), job[2], job[0], mix, job[3]) for job in jobs] if cache else []
+    for i, f in enumerate(files):
+        out[i] = _read_cached(f)
+    todo = [i for i, r in enumerate(out) if r is None]
+    done = len(jobs) - len(todo)
+
+    def keep(i: int, r: tuple[np.ndarray, str]) -> None:
+        nonlocal done
+        out[i] = r
+        if files:
+            _write_cached(files[i], *r)
+        done += 1
+        if progress:
+            progress(done, len(jobs))
+
+    if workers <= 1 or len(todo) <= 1:
+        renderer = SceneRenderer() if todo else None
         try:
-            for i, job in enumerate(jobs):
-                out.append(renderer.draw(*job))
-                if progress:
-                    progress(i + 1, len(jobs))
+            for i in todo:
+                assert renderer is not None
+                keep(i, renderer.draw(*jobs[i]))
         finally:
-            renderer.close()
+            if renderer is not None:
+                renderer.close()
     else:
         workers = min(workers, os.cpu_count() or 1)
         with ProcessPoolExecutor(workers, initializer=_init_worker) as pool:
-            for i, r in enumerate(pool.map(_render_job, jobs, chunksize=8)):
-                out.append(r)
-                if progress:
-                    progress(i + 1, len(jobs))
-    return [out[i * variants : (i + 1) * variants] for i in range(len(records))]
+            for i, r in zip(todo, pool.map(_render_job, [jobs[i] for i in todo], chunksize=8)):
+                keep(i, r)
+    whole = [r for r in out if r is not None]
+    assert len(whole) == len(jobs)
+    return [whole[i * variants : (i + 1) * variants] for i in range(len(records))]
