@@ -66,7 +66,7 @@ def test_renders_follow_the_mix_and_the_seed_not_the_workers(shard):
 
 def test_a_bad_mix_is_refused_with_its_part_named():
     with pytest.raises(ConfigError, match="unknown view protocol 'top'"):
-        ViewMix.parse("vgn=0.5,top=0.5")
+        ViewMix.parse("random=0.5,top=0.5")
     with pytest.raises(ConfigError, match="share of 'side' must be a positive number"):
         ViewMix.parse("side=0")
     with pytest.raises(ConfigError, match="'side=x' .* is not NAME=SHARE"):

@@ -125,8 +125,8 @@ class TrainConfig:
             (``scenes/splits/original_family.json``, :mod:`vgn.heldout`); off only to retrain a
             checkpoint made before the split (``--no-exclude-heldout``).
         views: the cameras the samples are seen from: ``stored`` (the shards' grids, no
-            rendering), or a mix such as ``vgn=0.4,side=0.3,sphere=0.3`` of the protocols of
-            :mod:`vgn.data.render` (``vgn``: the generator's 1-6 views; ``side``: GIGA's one
+            rendering), or a mix such as ``random=0.4,side=0.3,sphere=0.3`` of the protocols of
+            :mod:`vgn.data.render` (``random``: the generator's 1-6 views; ``side``: GIGA's one
             side view; ``sphere``: one view anywhere on the upper hemisphere; ``stored``: the
             recorded cameras), each scene rendered again from its recorded objects.
         noise_share: the share of those renders that get the Dex-Net depth noise (the

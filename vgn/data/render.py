@@ -9,7 +9,7 @@ other grid of the project.
 
 Camera protocols (:data:`VIEW_KINDS`), all in the workspace frame (metres):
 
-- ``vgn``: the data generator's own draw (:func:`vgn.camera.random_views`: 1-6 views within
+- ``random``: the data generator's own draw (:func:`vgn.camera.random_views`: 1-6 views within
   45° of the vertical);
 - ``side``: GIGA's one side view (:func:`vgn.camera.side_view`, 60° from the vertical), the
   benchmark's ``--view-protocol side``;
@@ -50,7 +50,7 @@ from vgn.tsdf import GRID_RESOLUTION, fuse_grid
 __all__ = ["VIEW_KINDS", "ViewMix", "SceneRenderer", "draw_views", "render_variants", "sphere_view"]
 
 #: the camera protocols a training sample can be seen under (see the module)
-VIEW_KINDS: tuple[str, ...] = ("vgn", "side", "sphere", "stored")
+VIEW_KINDS: tuple[str, ...] = ("random", "side", "sphere", "stored")
 
 #: the hemisphere protocol's largest polar angle (rad): lower cameras see little of the table
 SPHERE_MAX_THETA = math.radians(75.0)
@@ -68,7 +68,7 @@ def draw_views(
     kind: str, size: float, rng: np.random.Generator, stored: Sequence[Transform]
 ) -> list[Transform]:
     """The cameras of one render under protocol ``kind``; ``stored`` are the scene's own."""
-    if kind == "vgn":
+    if kind == "random":
         return random_views(size, rng)
     if kind == "side":
         return [side_view(size)]
@@ -109,7 +109,7 @@ class ViewMix:
 
     @classmethod
     def parse(cls, spec: str, *, noise: float = 0.0, seed: int = 0) -> ViewMix:
-        """``"side"`` or ``"vgn=0.4,side=0.3,sphere=0.3"`` (a bare name has share 1)."""
+        """``"side"`` or ``"random=0.4,side=0.3,sphere=0.3"`` (a bare name has share 1)."""
         shares = []
         for part in str(spec).split(","):
             name, eq, value = part.strip().partition("=")
