@@ -205,3 +205,41 @@ def test_grasp_view_reports_the_networks_numbers():
     assert v["raw_quality"] == pytest.approx(0.97)  # as the network gave it
     assert v["processed_quality"] == pytest.approx(best.quality) and v["processed_quality"] < 0.97  # smoothed
     assert v["predicted_width"] == pytest.approx(4.0 * VS) and v["rank"] == 1 and v["of"] == len(d)
+
+
+def test_the_unseen_setting_counts_what_no_camera_saw_as_occupied():
+    """One side view of a pile: counting the unseen space occupied (all of it, or near the
+    surface) rejects grasps whose hand would enter it, saying so, where ``free`` keeps them; on
+    six views, or on a bare grid that does not say what was seen, it changes little or nothing."""
+    from vgn.planners import Scan, make_planner
+    from vgn.sim.scene import ClutterSim
+    from vgn.tsdf import fuse_grid
+
+    planner = make_planner("vgn", None)
+    sim = ClutterSim("pile", "blocks")
+    try:
+        sim.reset(5, np.random.default_rng(42))
+        depth, views = sim.scan(1, protocol="side")
+        fused = fuse_grid(depth, sim.intrinsic, views, size=sim.size)
+        scan = Scan(fused, depth, sim.intrinsic, tuple(views))
+        found = {}
+        for mode in ("free", "near", "occupied"):
+            det = Detector(planner, DetectionParams(unseen=mode)).detect_scan(
+                scan, rng=np.random.default_rng(0)
+            )
+            found[mode] = (det, [g.collision or "" for g in det.rejected])
+        assert not any("space no camera saw" in r for r in found["free"][1])
+        for mode in ("near", "occupied"):
+            assert any("space no camera saw" in r for r in found[mode][1]), found[mode][1]
+            assert len(found[mode][0].rejected) > len(found["free"][0].rejected)
+        bare = Detector(planner, DetectionParams(unseen="occupied")).detect(
+            fused.grid, fused.voxel_size, rng=np.random.default_rng(0)
+        )
+        free = Detector(planner, DetectionParams()).detect(
+            fused.grid, fused.voxel_size, rng=np.random.default_rng(0)
+        )
+        assert [g.pose.translation.tolist() for g in bare] == [g.pose.translation.tolist() for g in free]
+        with pytest.raises(ConfigError, match="unknown unseen mode 'behind'"):
+            DetectionParams(unseen="behind")  # type: ignore[arg-type]
+    finally:
+        sim.close()

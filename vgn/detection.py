@@ -366,8 +366,8 @@ class Detector:
         if self.params.collision == "off" or not grasps:
             return grasps, []
         observed = None if self._scan is None else self._scan.fused.observed
-        if grid is not self._scan_grid() or self.params.unseen == "free":
-            observed = None  # (what was seen is known on the scan's own grid)
+        if self.params.unseen == "free" or observed is None or observed.shape != grid.shape[-3:]:
+            observed = None  # (what was seen is known on the scan's grid, the one checked against)
         unseen = (self.params.unseen, self.params.unseen_near) if observed is not None else None
         if self._surface is None or self._surface[0] is not grid or self._surface[1] != unseen:
             seen = occupied_points(grid, voxel_size)
