@@ -118,3 +118,17 @@ def test_match_grasps_pairs_the_same_spots():
     pairs, only_a, only_b = match_grasps(det([[0.1, 0.1, 0.1], [0.101, 0.1, 0.1]]), det([[0.1, 0.1, 0.1]]))
     assert pairs == [(0, 0)] and only_a == [1] and only_b == []
     assert match_grasps(det([]), b) == ([], [], [0, 1, 2])
+
+
+def test_the_file_names_the_software_that_wrote_it():
+    """Issue 42: the grasp JSON says which version of vgn-inspect wrote it (in the schema too)."""
+    from importlib.metadata import version
+
+    doc = detections_to_dict(sample())
+    assert doc["software"] == {"name": "vgn-inspect", "version": version("vgn_inspect")}
+    schema = json.loads(SCHEMA_PATH.read_text())
+    assert "software" in schema["properties"]
+    jsonschema.validate(doc, schema)
+    doc["software"] = {"name": "vgn-inspect"}
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(doc, schema)

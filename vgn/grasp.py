@@ -12,6 +12,8 @@ import json
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _package_version
 from pathlib import Path
 from typing import Any
 
@@ -36,12 +38,25 @@ __all__ = [
     "match_grasps",
     "GRASP_FORMAT",
     "SCHEMA_PATH",
+    "software",
 ]
 
 GRASP_FORMAT = "vgn-grasps"
 GRASP_FORMAT_VERSION = 3
 #: the versions read: 1 has no base-frame poses (T_base_workspace, base, flange)
 GRASP_FORMAT_VERSIONS = (1, 2, 3)
+
+
+def software() -> dict[str, str]:
+    """Which software wrote a file: vgn-inspect and its installed version ("unknown" when
+    the package is not installed, as when run from a bare checkout)."""
+    try:
+        v = _package_version("vgn_inspect")
+    except PackageNotFoundError:
+        v = "unknown"
+    return {"name": "vgn-inspect", "version": v}
+
+
 SCHEMA_PATH = SCHEMAS_DIR / "grasps.schema.json"
 
 
@@ -225,6 +240,7 @@ def detections_to_dict(
         "scene": scene,
         "timestamp": timestamp or _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "timings_ms": timings,
+        "software": software(),
     }
 
 
