@@ -42,6 +42,7 @@ from vgn.replay import Replay, execute_recorded
 from vgn.sim.execution import ExecutionResult
 from vgn.sim.scene import ClutterSim
 from vgn.sim.scene_file import SceneError, validate_scene
+from vgn.words import plural
 
 __all__ = ["Session", "AppError", "MAX_ATTEMPTS", "View", "Mode"]
 
@@ -258,7 +259,7 @@ class Session:
         opened, in words."""
         p = self.check_path(path)
         if p.is_dir() and (p / "attempts.jsonl").is_file():
-            return f"{self.load_run(p)} attempts from {p}"
+            return f"{plural(self.load_run(p), 'attempt')} from {p}"
         if p.suffix == ".json" and not is_transforms_json(p):
             self.load_scene(p)
             return f"the scene {p}"

@@ -116,7 +116,7 @@ def run_text(run_dir: Path | None, summary: dict | None, n_attempts: int) -> str
     """The Failures tab's line: whose attempts it browses, and the run's summary."""
     if run_dir is None:
         return f"Browsing this session's attempts ({n_attempts})."
-    line = f"Browsing the run `{run_dir}` ({n_attempts} attempts"
+    line = f"Browsing the run `{run_dir}` ({plural(n_attempts, 'attempt')}"
     if summary is None:
         return line + "; it has no summary.json)."
     c = summary.get("config") or {}
@@ -308,8 +308,8 @@ def checkpoints_text(name_a: str, name_b: str, c: dict[str, Any]) -> str:
     """Two planners' grasps on one scan (:meth:`app.detecting.DetectionState.comparison`)."""
     only_a = ", ".join(f"#{i}" for i in c["only_a"][:12]) or "none"
     return (
-        f"**First** `{name_a}`: {c['a']} grasps · **second** `{name_b}` (orange): "
-        f"{c['b']} grasps  \nat the same spot (1.5 cm): {c['both']} · only the first: {len(c['only_a'])} "
+        f"**First** `{name_a}`: {plural(c['a'], 'grasp')} · **second** `{name_b}` (orange): "
+        f"{plural(c['b'], 'grasp')}  \nat the same spot (1.5 cm): {c['both']} · only the first: {len(c['only_a'])} "
         f"({only_a}) · only the second: {len(c['only_b'])}"
     )
 

@@ -514,3 +514,11 @@ def test_giga_beside_vgn_in_the_app(good_ckpt):
         assert s.checkpoint == good_ckpt and s.detections.planner["planner"] == "vgn"
     finally:
         s.close()
+
+
+def test_the_comparison_counts_in_words():
+    """Issue 42: "1 grasps" in the comparison."""
+    from app.texts import checkpoints_text
+
+    text = checkpoints_text("a", "b", {"a": 1, "b": 2, "both": 1, "only_a": [], "only_b": [3]})
+    assert "1 grasps" not in text and "1 grasp ·" in text and "2 grasps" in text
