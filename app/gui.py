@@ -55,7 +55,7 @@ from app.texts import (
 from app.views import depth_picture
 from app.worker import Worker
 from vgn.benchmark import ROUND_ENDS
-from vgn.planners import planner_names
+from vgn.planners import planner_names, planner_spec
 from vgn.sim.execution import ExecutionResult
 from vgn.sim.objects import REGISTRY
 
@@ -319,7 +319,8 @@ class GraspApp:
         )
         p.export.show(has_scene=s.mode == "sim")  # a recording has no scene document
         volumes = s.detection.detector is None or s.detection.has_volumes
-        p.detection.show_planner(s.planner, s.checkpoints, s.checkpoint, volumes=volumes)
+        p.detection.show_planner(s.planner, s.checkpoints, s.checkpoint, volumes=volumes,
+                                 needs_checkpoint=planner_spec(s.planner).needs_checkpoint)  # fmt: skip
         det, busy = s.detections, bool(s.busy)
         d = s.detection.detector
         view = None if d is None or s.selected is None else d.grasp_view(det[s.selected], det)

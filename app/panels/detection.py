@@ -32,6 +32,8 @@ __all__ = [
 ]
 
 NO_COMPARE = "(none)"
+#: the checkpoint box for a planner without one (or none loaded)
+NO_CHECKPOINT = "(none)"
 #: the compared planner's checkpoint: the one it last ran on, or its default
 ITS_DEFAULT = "(its own)"
 #: how a network's occupancy is drawn: its 0.5 surface, its outline in the quality's slice, or not
@@ -82,26 +84,40 @@ class PlannerPicker:
             hint="who plans the grasps (vgn planners lists them): vgn and giga are networks with the "
             "settings below; antipodal is the geometric baseline; installed plugins add more",
         )  # fmt: skip
-        opts = tuple(checkpoints) or ("(none)",)
-        self.ckpt = gui.add_dropdown("Checkpoint", opts, initial_value=checkpoint or opts[0])
+        opts = tuple(checkpoints) or (NO_CHECKPOINT,)
+        self.ckpt = gui.add_dropdown("Checkpoint", opts, initial_value=checkpoint or opts[0],
+                                     hint="the checkpoint the planner runs on; (none) for a planner without one")  # fmt: skip
         self.ckpt_path = gui.add_text("Checkpoint file", "",
                                       hint="a checkpoint under --data-root or --run; loaded, it joins the lists")  # fmt: skip
         self.btn_ckpt = gui.add_button("Load checkpoint file", icon=viser.Icon.UPLOAD)
         self._filling = False
-        self.ckpt.on_update(lambda _: None if self._filling else on_checkpoint(str(self.ckpt.value)))
+        self.ckpt.on_update(
+            lambda _: (
+                None
+                if self._filling or self.ckpt.value == NO_CHECKPOINT
+                else on_checkpoint(str(self.ckpt.value))
+            )
+        )
         self.btn_ckpt.on_click(lambda _: on_load_checkpoint(str(self.ckpt_path.value)))
         self.planner.on_update(lambda _: None if self._filling else on_planner(str(self.planner.value)))
 
-    def show(self, name: str, checkpoints: Sequence[Path], current: Path | None) -> None:
+    def show(
+        self, name: str, checkpoints: Sequence[Path], current: Path | None, *, needs_checkpoint: bool = True
+    ) -> None:
         """The planner in use (after a change that failed: the one still in use), the
-        checkpoints to pick from, ``current`` shown, without loading anything."""
-        opts = tuple(str(c) for c in checkpoints) or ("(none)",)
+        checkpoints to pick from, ``current`` shown (None: (none)), without loading anything;
+        the box is disabled for a planner that runs no checkpoint."""
+        opts = tuple(str(c) for c in checkpoints)
+        if current is None or not opts:
+            opts = (NO_CHECKPOINT, *opts)
+        shown = NO_CHECKPOINT if current is None else str(current)
         self._filling = True
         try:
             if tuple(self.ckpt.options) != opts:
                 self.ckpt.options = opts
-            if current is not None and self.ckpt.value != str(current):
-                self.ckpt.value = str(current)  # type: ignore[misc]  # viser's stubs: a read-only property
+            if self.ckpt.value != shown:
+                self.ckpt.value = shown  # type: ignore[misc]  # viser's stubs: a read-only property
+            self.ckpt.disabled = not needs_checkpoint
             if self.planner.value != name:
                 self.planner.value = name  # type: ignore[misc]  # viser's stubs: a read-only property
         finally:
@@ -322,10 +338,16 @@ class DetectionPanel:
             self.volume = VolumeControls(gui, on_change=on_change, on_slice_here=on_slice_here)
 
     def show_planner(
-        self, name: str, checkpoints: Sequence[Path], current: Path | None, *, volumes: bool
+        self,
+        name: str,
+        checkpoints: Sequence[Path],
+        current: Path | None,
+        *,
+        volumes: bool,
+        needs_checkpoint: bool = True,
     ) -> None:
         """The planner in use and its checkpoint, the lists to pick from, its settings enabled
         where it predicts volumes."""
-        self.picker.show(name, checkpoints, current)
+        self.picker.show(name, checkpoints, current, needs_checkpoint=needs_checkpoint)
         self.comparison.show_checkpoints(checkpoints)
         self.settings.enable(volumes)

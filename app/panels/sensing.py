@@ -45,9 +45,14 @@ class SensingPanel:
             self.depth_image = gui.add_image(np.zeros((48, 64, 3), np.uint8), label="depth", format="jpeg")
             self.depth_image.visible = False
         self.btn_scan.on_click(lambda _: on_scan(int(self.n_views.value), str(self.cameras.value)))
+        self.cameras.on_update(lambda _: self._protocol())
         for h in (self.show_cams, self.show_cloud, self.depth_view):
             h.on_update(lambda _: on_change())
         self.long_buttons = [self.btn_scan]
+
+    def _protocol(self) -> None:
+        """The side protocol is one view: the Views slider is off for it."""
+        self.n_views.disabled = self.cameras.value == "side"
 
     @property
     def cloud_shown(self) -> bool:

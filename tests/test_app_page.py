@@ -1,0 +1,55 @@
+"""The page's widgets as the server sets them (what every tab is sent), driven headless: the
+real viser server and :class:`app.gui.GraspApp`, no browser; a change of a widget's value
+fires its callback as a browser's would."""
+
+from __future__ import annotations
+
+import pytest
+
+
+@pytest.fixture(scope="module")
+def page_app(good_ckpt):
+    from app.main import start
+
+    server, session, app = start(
+        ["--port", "0", "--checkpoint", str(good_ckpt), "--n-objects", "4", "--seed", "10"]
+    )
+    session.set_params(threshold=0.5)
+    app.redraw()
+    yield server, session, app
+    server.stop()
+    session.close()
+
+
+def idle(app) -> None:
+    """The worker's jobs done, their redraws too."""
+    app.worker.pool.submit(lambda: None).result(timeout=120)
+
+
+def test_a_planner_without_a_checkpoint_shows_none_in_the_checkpoint_box(page_app):
+    """Issue 42: the box kept showing the vgn checkpoint for the antipodal planner."""
+    _, session, app = page_app
+    picker = app.panels.detection.picker
+    assert picker.ckpt.value == str(session.checkpoint) and not picker.ckpt.disabled
+    try:
+        app.panels.detection.picker.planner.value = "antipodal"
+        idle(app)
+        assert session.planner == "antipodal" and session.checkpoint is None
+        assert picker.ckpt.value == "(none)" and picker.ckpt.disabled
+    finally:
+        app.panels.detection.picker.planner.value = "vgn"
+        idle(app)
+    assert session.planner == "vgn" and picker.ckpt.value == str(session.checkpoint)
+    assert not picker.ckpt.disabled
+
+
+def test_the_views_slider_is_off_for_the_one_side_camera(page_app):
+    """Issue 42: the Views slider stayed enabled for the side protocol (one view)."""
+    _, _, app = page_app
+    sensing = app.panels.sensing
+    try:
+        sensing.cameras.value = "side"
+        assert sensing.n_views.disabled
+    finally:
+        sensing.cameras.value = "circle"
+    assert not sensing.n_views.disabled
