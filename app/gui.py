@@ -327,7 +327,9 @@ class GraspApp:
         labels = grasp_labels(det, s.detection.compare_detections if s.detection.compare_detector else None)
         p.grasps.show(labels, s.selected, grasp_text(s.selected, det, view))
         p.execute.show(outcome_text(s.last_result, s.explained, s.replayed),
-                       can_execute=not busy and s.can_execute and s.selected is not None, can_undo=not busy and s.can_undo)  # fmt: skip
+                       can_execute=not busy and s.can_execute and s.selected is not None, can_undo=not busy and s.can_undo,
+                       why_not=s.why_not_execute())  # fmt: skip
+        p.sensing.show_scan(busy=busy, why_not=s.why_not_scan())
         p.rounds.show(rounds_text(s.rounds_summary, s.rounds.stats, s.sim.num_objects if s.sim else 0),
                       can_step=not busy and s.can_execute, running=s.busy == "rounds")  # fmt: skip
         p.failures.show_runs(run_text(s.runs.run_dir, s.runs.summary, len(s.attempts)),

@@ -355,6 +355,28 @@ class Session:
         """Whether grasps can be executed now: a simulated scene and a planner that detects."""
         return self.source.can_execute and self.detection.detector is not None
 
+    def why_not_execute(self) -> str | None:
+        """Why Execute is off now, in words (None: it is on)."""
+        with self.lock:
+            if self.source is not self.simulated:
+                return "Execute needs a simulated scene: a recording has nothing to simulate (Scene tab: New scene)"
+            if self.sim is None:
+                return "Execute needs a simulated scene: there is none yet (Scene tab: New scene)"
+            if self.detection.detector is None:
+                return f"Execute needs a planner that detects: {self.checkpoint_error or 'detection is off'}"
+            if self.selected is None:
+                return "select a grasp first (click a gripper, or pick one in the Grasps tab)"
+            return None
+
+    def why_not_scan(self) -> str | None:
+        """Why Scan is off now, in words (None: it is on)."""
+        with self.lock:
+            if self.source is not self.simulated:
+                return "Scan needs a simulated scene: a recording is fused from its own depth images"
+            if self.sim is None:
+                return "Scan needs a simulated scene: there is none yet (Scene tab: New scene)"
+            return None
+
     def execute(self, index: int | None = None, *, record: bool = True) -> ExecutionResult:
         """Execute a grasp (default: the selected one) in the current scene; the scene goes
         on (the grasped object is gone) and is scanned again."""

@@ -53,3 +53,28 @@ def test_the_views_slider_is_off_for_the_one_side_camera(page_app):
     finally:
         sensing.cameras.value = "circle"
     assert not sensing.n_views.disabled
+
+
+def test_a_recording_disables_execute_and_scan_and_says_why(page_app, blocks_scene, tmp_path):
+    """Issue 43 §5: Execute off with no reason, Scan on until clicked, for a recording."""
+    from vgn.observation import Observation, save_observation
+
+    server, session, app = page_app
+    scene = session.export_scene()
+    sim, depth, views, _ = blocks_scene
+    p = tmp_path / "o.npz"
+    save_observation(p, Observation(depth, sim.intrinsic, views))
+    sensing, execute = app.panels.sensing, app.panels.execute
+    assert not sensing.btn_scan.disabled and sensing.why_not_scan.content == ""
+    try:
+        app.run_long("load observation", session.load_observation, p.read_bytes(), name="o.npz")
+        idle(app)
+        assert session.mode == "observation"
+        assert sensing.btn_scan.disabled and "simulated scene" in sensing.why_not_scan.content
+        assert execute.btn_exec.disabled and "simulated scene" in execute.why_not.content
+    finally:
+        app.run_long("load scene", session.load_scene, scene, name="back")
+        idle(app)
+        session.set_params(threshold=0.5)
+        app.redraw()
+    assert not sensing.btn_scan.disabled and sensing.why_not_scan.content == ""

@@ -522,3 +522,20 @@ def test_the_comparison_counts_in_words():
 
     text = checkpoints_text("a", "b", {"a": 1, "b": 2, "both": 1, "only_a": [], "only_b": [3]})
     assert "1 grasps" not in text and "1 grasp ·" in text and "2 grasps" in text
+
+
+def test_a_recording_says_why_execute_and_scan_are_off(make_session, blocks_scene, tmp_path):
+    """Issue 43 §5: for a recording Execute was disabled with no reason given, while Scan was
+    enabled and only then said it needs a simulated scene."""
+    session = make_session()
+    session.select(0)
+    assert session.why_not_execute() is None and session.why_not_scan() is None
+    session.select(None)
+    assert "select a grasp" in session.why_not_execute()
+    sim, depth, views, _ = blocks_scene
+    p = tmp_path / "o.npz"
+    save_observation(p, Observation(depth, sim.intrinsic, views))
+    session.load_observation(p.read_bytes(), name="o.npz")
+    session.select(0)
+    for why in (session.why_not_execute(), session.why_not_scan()):
+        assert why is not None and "recording" in why and "simulated scene" in why

@@ -35,6 +35,7 @@ class ExecutePanel:
     ) -> None:
         with tabs.add_tab("Execute", viser.Icon.PLAYER_PLAY):
             self.btn_exec = gui.add_button("Execute selected grasp", icon=viser.Icon.PLAYER_PLAY)
+            self.why_not = gui.add_markdown("")  # why Execute is off, when it is
             self.btn_reset = gui.add_button("Reset scene (undo last grasp)", icon=viser.Icon.ARROW_BACK)
             self.replay_speed = gui.add_slider("Replay speed", 0.25, 4.0, 0.25, 1.0)
             self.outcome = gui.add_markdown("No grasp executed yet.")
@@ -98,7 +99,9 @@ class ExecutePanel:
         now = f"**{PHASE_NAMES.get(phase, phase)}**" if phase else "before the pre-grasp pose"
         set_content(self.phase_info, f"Frame {f} of {self._frames - 1}: {now}  \nphases begin at: {marks}")
 
-    def show(self, text: str, *, can_execute: bool, can_undo: bool) -> None:
+    def show(self, text: str, *, can_execute: bool, can_undo: bool, why_not: str | None = None) -> None:
+        """The outcome ``text``; Execute on when ``can_execute``, else ``why_not`` says why."""
         set_content(self.outcome, text)
+        set_content(self.why_not, "" if can_execute or not why_not else f"*{why_not}*")
         self.btn_exec.disabled = not can_execute
         self.btn_reset.disabled = not can_undo

@@ -35,6 +35,7 @@ class SensingPanel:
             )  # fmt: skip
             self.n_views = gui.add_slider("Views", 1, 12, 1, n_views)
             self.btn_scan = gui.add_button("Scan", icon=viser.Icon.SCAN)
+            self.why_not_scan = gui.add_markdown("")  # why Scan is off, when it is
             self.show_cams = gui.add_checkbox("Show cameras", True)
             # off by default: its points would bury the objects (an observation has no object
             # meshes, so there it is drawn whatever the box says)
@@ -79,6 +80,11 @@ class SensingPanel:
         self.depth_image.image = picture
         self.depth_image.label = f"depth, {label} (near bright, far dark, missing black)"
         self.depth_image.visible = True
+
+    def show_scan(self, *, busy: bool, why_not: str | None) -> None:
+        """Scan on unless ``busy`` or ``why_not`` (which then says why)."""
+        self.btn_scan.disabled = busy or why_not is not None
+        set_content(self.why_not_scan, "" if why_not is None else f"*{why_not}*")
 
     def show_timings(self, text: str) -> None:
         set_content(self.timings, text)
