@@ -62,6 +62,9 @@ class DetectionState:
         self.compare_checkpoint: Path | None = None
         #: the scan's seed of the random strategy: the same scan gives the same order
         self.rng_seed = 0
+        #: the scene shown holds no object: the planner still runs (its volumes are drawn),
+        #: but no grasp is offered, nor one rejected (a round there is over: nothing to grasp)
+        self.no_objects = False
         self._scan: Scan | None = None
         self._loaded: dict[tuple[str, Path | None], GraspPlanner] = {}
 
@@ -177,7 +180,7 @@ class DetectionState:
         if detector is None or scan is None:
             return Detections()
         try:
-            return detector.detect_scan(scan, rng=self._rng(), params=self.params)
+            return self._offered(detector.detect_scan(scan, rng=self._rng(), params=self.params))
         except (AppError, VGNError):
             raise
         except Exception as exc:
@@ -228,6 +231,10 @@ class DetectionState:
         self.compare_detections = Detections()
         self.compare_detections = self._run(self.compare_detector, self._scan)
 
+    def _offered(self, det: Detections) -> Detections:
+        """``det``, without its grasps where the scene holds no object (:attr:`no_objects`)."""
+        return replace(det, grasps=[], rejected=[]) if self.no_objects else det
+
     def _rng(self) -> np.random.Generator:
         return np.random.default_rng(self.rng_seed)
 
@@ -252,7 +259,7 @@ class DetectionState:
         for d, compare in ((self.detector, False), (self.compare_detector, True)):
             if d is None or d.prediction is None or self._scan is None:  # (no scan shown: no grasps)
                 continue
-            det = d.redetect(params, rng=self._rng())
+            det = self._offered(d.redetect(params, rng=self._rng()))
             if compare:
                 self.compare_detections = det
             else:

@@ -258,8 +258,11 @@ class GraspApp:
                     if self.motion.active:  # another scene: the motion on screen is over
                         self.close_motion(redraw=False)
                     self.frame_view()
-                if self.cache.changed("contacts", (s.explained,)):
-                    self.contacts.draw(None if s.explained is None else s.explained.contacts)
+                # an attempt's contacts: on its scene (opened), or with its motion on screen; the
+                # scene it left (Back to the scene) no longer holds what it touched
+                explained = s.explained if self.motion.active or s.last_result is None else None
+                if self.cache.changed("contacts", (explained,)):
+                    self.contacts.draw(None if explained is None else explained.contacts)
                 if not self.motion.active:  # while a recorded motion is on screen, only the panels
                     if have_sim:
                         sim = s.sim if s.mode == "sim" else None

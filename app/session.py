@@ -287,6 +287,7 @@ class Session:
             self.view = recorded.view()
             self.recorded = recorded
             self._begin_scene(recorded)
+            self.detection.no_objects = False
             self.detection.detect(self.view.scan())  # (the selection is cleared)
             return f"{recorded.recording.source}: the workspace {recorded.how}"
 
@@ -313,6 +314,8 @@ class Session:
         with self.both():
             self.view = self.source.scan(n_views, protocol)
             self.detection.rng_seed += 1
+            sim = self.sim if self.source is self.simulated else None
+            self.detection.no_objects = sim is not None and sim.num_objects == 0
             self.detection.detect(self.view.scan())
 
     # detection ----------------------------------------------------------------------------------

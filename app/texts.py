@@ -66,7 +66,9 @@ def status_text(s: Session) -> str:
             lines.append(f"Observation: {s.view.source}")
         det = s.detections
         t = det.timings_ms
-        if t:
+        if s.detection.no_objects:
+            lines.append("No object left in the scene: nothing to grasp (Scene tab: New scene)")
+        elif t:
             lines.append(
                 f"{plural(len(det), 'grasp')} · integration {t.get('integration', 0):.0f} ms · "
                 f"network {t.get('network', 0):.0f} ms · post-processing {t.get('postprocess', 0):.1f} ms"

@@ -78,3 +78,24 @@ def test_a_recording_disables_execute_and_scan_and_says_why(page_app, blocks_sce
         session.set_params(threshold=0.5)
         app.redraw()
     assert not sensing.btn_scan.disabled and sensing.why_not_scan.content == ""
+
+
+def test_back_to_the_scene_takes_the_removed_objects_contacts_away(page_app):
+    """Issue 42: after "Back to the scene", the removed object's contacts and label stayed."""
+    _, session, app = page_app
+    scene = session.export_scene()
+    try:
+        best = max(range(len(session.detections)), key=lambda k: session.detections[k].quality)
+        session.select(best)
+        app.run_long("execute", app.execute_selected)
+        idle(app)
+        assert session.explained is not None and session.explained.contacts and app.motion.active
+        nodes = app.server.scene._handle_from_node_name
+        assert any(n.startswith("/contacts/") for n in nodes), "the contacts drawn with the motion"
+        app.close_motion()
+        assert not any(n.startswith("/contacts/") for n in nodes), "the contacts left on the scene after"
+    finally:
+        app.run_long("load scene", session.load_scene, scene, name="back")
+        idle(app)
+        session.set_params(threshold=0.5)
+        app.redraw()

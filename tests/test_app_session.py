@@ -539,3 +539,21 @@ def test_a_recording_says_why_execute_and_scan_are_off(make_session, blocks_scen
     session.select(0)
     for why in (session.why_not_execute(), session.why_not_scan()):
         assert why is not None and "recording" in why and "simulated scene" in why
+
+
+def test_an_empty_scene_offers_no_grasp(make_session):
+    """Issue 42: after rounds ended on an empty scene, the status read "0 objects · 0 grasps …
+    1 grasp rejected by the collision check (drawn faded)" with a faded gripper in the cube."""
+    session = make_session()
+    session.set_params(collision="reject", threshold=0.5)
+    for uid in list(session.sim.objects):
+        session.sim.remove_object(uid)
+    session.scan()
+    assert session.sim.num_objects == 0
+    assert len(session.detections) == 0 and session.detections.rejected == []
+    text = status_text(session)
+    assert "nothing to grasp" in text and "rejected" not in text
+    session.set_params(threshold=0.6)  # the sliders offer none either
+    assert len(session.detections) == 0 and session.detections.rejected == []
+    session.new_scene(seed=10)
+    assert len(session.detections) > 0 and "nothing to grasp" not in status_text(session)
