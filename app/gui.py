@@ -371,6 +371,10 @@ class GraspApp:
         if rec is None or not rec.gripper:
             return
         self.close_motion(redraw=False)
+        s = self.session
+        if self._framed_serial != s.scene_serial:  # a scene new with it (a replayed attempt's): framed
+            self._framed_serial = s.scene_serial  # now, so that the redraw after keeps the motion on screen
+            self.frame_view()
         self.objects.remove()
         # only the motion on screen: the detections belong to the scene before the grasp
         self.detected.take_down()

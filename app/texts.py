@@ -247,6 +247,13 @@ def outcome_text(
 ) -> str:
     """The Execute tab's text: the last execution's outcome and why; for a replay of a
     recorded attempt, first whether it reproduced the record."""
+    if result is None and explained is not None:  # an attempt opened as recorded: no motion of its own
+        colour = "green" if explained.success else "red"
+        return (
+            f"{explained.where}, as recorded: <span style='color:{colour}'>**{explained.reason}**</span>"
+            + "".join(f"  \n{line}" for line in explained.explain())
+            + "  \nIts motion: **Replay attempt** (Failures tab) simulates it again and plays it here."
+        )
     if result is None:
         return "No grasp executed on this scene yet."
     colour = "green" if result.success else "red"

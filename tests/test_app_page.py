@@ -99,3 +99,66 @@ def test_back_to_the_scene_takes_the_removed_objects_contacts_away(page_app):
         idle(app)
         session.set_params(threshold=0.5)
         app.redraw()
+
+
+def choose_attempt(app, i: int) -> None:
+    f = app.panels.failures
+    f.outcome.value = "all"
+    app.redraw()
+    f.attempt.value = next(o for o in f.attempt.options if o.startswith(f"#{i} "))
+
+
+def test_a_replay_from_the_failures_tab_stays_on_the_timeline(page_app):
+    """Issue 42: after a replay from the Failures tab the page said "The Execute tab shows the
+    replay", but the hand and its target were no longer drawn and Play, Pause and Back were off."""
+    _, session, app = page_app
+    scene = session.export_scene()
+    e = app.panels.execute
+    try:
+        session.select(0)
+        app.run_long("execute", app.execute_selected)
+        idle(app)
+        app.close_motion()
+        i = len(session.attempts) - 1
+        choose_attempt(app, i)
+        app.run_long("replay attempt", app.replay_attempt)
+        idle(app)
+        assert (
+            session.replayed is not None
+            and "Execute tab shows the replay" in app.panels.failures.attempt_info.content
+        )
+        assert app.motion.active, "the replay's motion on screen"
+        assert not (
+            e.btn_play.disabled or e.btn_pause.disabled or e.btn_close_motion.disabled or e.timeline.disabled
+        )
+        nodes = app.server.scene._handle_from_node_name
+        assert "/replay/hand" in nodes and "/replay/target/hand" in nodes
+    finally:
+        app.close_motion()
+        app.run_long("load scene", session.load_scene, scene, name="back")
+        idle(app)
+        session.set_params(threshold=0.5)
+        app.redraw()
+
+
+def test_an_opened_attempt_says_what_it_did_in_the_execute_tab(page_app):
+    """Issue 42: attempts opened (from a rounds run) said "No grasp executed on this scene yet"."""
+    _, session, app = page_app
+    scene = session.export_scene()
+    try:
+        session.select(0)
+        app.run_long("execute", app.execute_selected)
+        idle(app)
+        i = len(session.attempts) - 1
+        choose_attempt(app, i)
+        app.run_long("open attempt", app.open_attempt)
+        idle(app)
+        text = app.panels.execute.outcome.content
+        assert "No grasp executed" not in text
+        assert session.attempts[i].reason in text and "Replay" in text
+    finally:
+        app.close_motion()
+        app.run_long("load scene", session.load_scene, scene, name="back")
+        idle(app)
+        session.set_params(threshold=0.5)
+        app.redraw()
