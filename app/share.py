@@ -31,6 +31,7 @@ from vgn.files import write_atomic
 
 __all__ = [
     "caption_text",
+    "plain_caption",
     "record_view",
     "page_html",
     "write_shared_folder",
@@ -66,7 +67,12 @@ def caption_text(app: Shown) -> str:
         outcome = ""
         if a is not None:
             outcome = f"; {a.where}: {a.reason} ({a.verdict()})"
-        return f"{scene}; {who}; {settings}{outcome}"
+        return plain_caption(f"{scene}; {who}; {settings}{outcome}")
+
+
+def plain_caption(text: str) -> str:
+    """``text`` as the caption shows it: plain text, without the page's Markdown backticks."""
+    return text.replace("`", "")
 
 
 def record_view(app: Shown, *, caption: str | None = None, label: bool = True) -> bytes:
@@ -109,7 +115,8 @@ def page_html(recording: bytes, caption: str) -> str:
         "window.__VISER_EMBED_CONFIG__={darkMode:false};</script>"
     )
     banner = (
-        '<div id="vgn-caption" style="position:fixed;left:0;right:0;bottom:0;z-index:1000;padding:6px 10px;'
+        # at the top: viser's playback bar is at the bottom of the page
+        '<div id="vgn-caption" style="position:fixed;left:0;right:0;top:0;z-index:1000;padding:6px 10px;'
         'background:rgba(255,255,255,0.85);font:13px sans-serif;color:#222;pointer-events:none">'
         f"{html.escape(caption)}</div>"
     )

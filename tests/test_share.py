@@ -101,3 +101,18 @@ def test_an_attempt_and_an_observation_open_and_play_from_a_static_server(
 def test_export_view_needs_a_run_or_an_observation(tmp_path, capsys):
     assert app_main(["export-view", "--out", str(tmp_path / "x")]) == 2
     assert "give a run directory" in capsys.readouterr().err
+
+
+def test_the_shared_pages_caption_is_plain_and_clear_of_the_playback_bar():
+    """Issue 42: the exported page's caption covered its playback bar (at the page's bottom)
+    and showed raw backticks (`vgn_ours.pt`)."""
+    import re
+
+    from app.share import page_html, plain_caption
+
+    caption = plain_caption("recording x; Planner vgn, checkpoint `vgn_ours.pt` (sha256 ab…)")
+    assert "`" not in caption and "checkpoint vgn_ours.pt" in caption
+    banner = re.search(r'<div id="vgn-caption" style="([^"]*)"', page_html(b"", caption))
+    assert banner is not None
+    style = banner.group(1).replace(" ", "")
+    assert "top:0" in style and "bottom:0" not in style
