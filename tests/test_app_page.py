@@ -162,3 +162,23 @@ def test_an_opened_attempt_says_what_it_did_in_the_execute_tab(page_app):
         idle(app)
         session.set_params(threshold=0.5)
         app.redraw()
+
+
+def test_the_rank_labels_sit_on_their_grippers(page_app):
+    """Issue 42: the rank labels (#0, #3) floated far from their grippers when zoomed in: each
+    was 9 cm behind its TCP, 4.6 cm past the drawn hand's end."""
+    import numpy as np
+
+    from app.draw.hands import HAND_LENGTH
+
+    _, session, app = page_app
+    app.redraw()
+    nodes = app.server.scene._handle_from_node_name
+    assert len(session.detections) > 0
+    for i, g in enumerate(list(session.detections)[:3]):
+        label = nodes[f"/grasp_labels/{i}"]
+        at = np.asarray(label.position)
+        tcp, z = g.pose.translation, g.pose.rotation.as_matrix()[:, 2]
+        back = float(np.dot(tcp - at, z))
+        assert np.linalg.norm(tcp - back * z - at) < 1e-4  # on the approach axis, behind the TCP
+        assert 0 < back <= HAND_LENGTH + 1e-6, f"#{i} {1000 * back:.0f} mm behind its TCP"

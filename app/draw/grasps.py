@@ -15,7 +15,7 @@ import viser
 
 from app.draw.cache import LayerCache
 from app.draw.collision import CollisionLayer
-from app.draw.hands import BatchedHands
+from app.draw.hands import HAND_LENGTH, BatchedHands
 from app.draw.panda import PandaHand
 from app.views import COMPARE, HAND_OPACITY, HIGHLIGHT, REJECTED, GraspColoring, grasp_colors
 from vgn.attempts import Attempt
@@ -26,8 +26,6 @@ __all__ = ["GraspLayers", "GraspScene", "LABELLED"]
 
 #: how many grasps (the first, in the strategy's order) carry their index in the 3D view
 LABELLED = 10
-#: how far behind the TCP, along the approach, the index is drawn (m): behind the hand's back
-LABEL_BACK = 0.09
 
 
 @dataclass(frozen=True)
@@ -137,14 +135,15 @@ class GraspLayers:
         return det[g.selected].width
 
     def _label(self, det: Detections, shown: bool) -> None:
-        """ "#i" behind the hands of the first :data:`LABELLED` grasps, as the Grasps list names them."""
+        """ "#i" at the ends of the hands of the first :data:`LABELLED` grasps, as the Grasps list names them."""
         self.scene.remove_by_name("/grasp_labels")
         labelled = list(det)[:LABELLED] if shown else []
         if labelled:
             self.scene.add_frame("/grasp_labels", show_axes=False)
         for i, grasp in enumerate(labelled):
-            back = grasp.pose.translation - LABEL_BACK * grasp.pose.rotation.as_matrix()[:, 2]
-            self.scene.add_label(f"/grasp_labels/{i}", f"#{i}", position=tuple(back))
+            # at the hand's end (the stem's), its text centred above it: on the gripper at any zoom
+            back = grasp.pose.translation - HAND_LENGTH * grasp.pose.rotation.as_matrix()[:, 2]
+            self.scene.add_label(f"/grasp_labels/{i}", f"#{i}", position=tuple(back), anchor="bottom-center")
 
     def take_down(self) -> None:
         """Remove every grasp layer (a recorded motion takes the screen); they are made anew."""

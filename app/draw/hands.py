@@ -19,7 +19,10 @@ from vgn.geometry import Rotation, xyzw_to_wxyz
 from vgn.grasp import Grasp
 from vgn.sim.gripper import GRIPPER
 
-__all__ = ["BatchedHands", "schematic_specs"]
+__all__ = ["BatchedHands", "schematic_specs", "HAND_LENGTH"]
+
+#: how far the schematic hand reaches behind its TCP (the stem's end, m)
+HAND_LENGTH = 0.044
 
 
 @functools.lru_cache(maxsize=1)
@@ -28,7 +31,9 @@ def _schematic_hand() -> tuple[trimesh.Trimesh, trimesh.Trimesh, trimesh.Trimesh
     grasp (TCP) frame; built once."""
     fd = GRIPPER.finger_depth
     palm = trimesh.creation.box(extents=(0.008, 1.0, 0.004)).apply_translation((0, 0, -0.002))
-    stem = trimesh.creation.box(extents=(0.004, 0.004, 0.04)).apply_translation((0, 0, -0.024))
+    stem = trimesh.creation.box(extents=(0.004, 0.004, HAND_LENGTH - 0.004)).apply_translation(
+        (0, 0, -(HAND_LENGTH + 0.004) / 2)
+    )
     finger = trimesh.creation.box(extents=(0.008, 0.004, fd)).apply_translation((0, 0.002, fd / 2))
     return palm, stem, finger
 
