@@ -63,6 +63,9 @@ __all__ = ["GraspApp", "Panels"]
 
 log = logging.getLogger("vgn.app")
 
+#: the file names a typed checkpoint path loads at once (PyTorch's usual suffixes)
+CHECKPOINT_SUFFIXES = (".pt", ".pth", ".ckpt", ".tar")
+
 
 @dataclass(frozen=True)
 class Panels:
@@ -142,6 +145,8 @@ class GraspApp:
                            checkpoint=None if s.checkpoint is None else str(s.checkpoint),
                            on_checkpoint=lambda path: run("load checkpoint", s.set_checkpoint, path),
                            on_load_checkpoint=lambda path: run("load checkpoint", s.add_checkpoint, path),
+                           on_typed_checkpoint=self._typed_checkpoint,
+                           on_upload_checkpoint=lambda name, data: run("upload checkpoint", s.upload_checkpoint, name, data),
                            on_params=params,
                            on_planner=planner, on_compare=lambda name, path: run("compare", s.set_compare, name, path),
                            on_change=self.redraw, on_slice_here=self._slice_at_selection),
@@ -168,6 +173,18 @@ class GraspApp:
         return p
 
     # what the buttons do beyond the session ------------------------------------------------------
+    def _typed_checkpoint(self, path: str) -> None:
+        """The Checkpoint file box changed (at each key: viser sends no Enter): once it names a
+        checkpoint file the server may read, that file is loaded; until then nothing is said
+        (the Load button says why a path cannot be loaded)."""
+        s = self.session
+        try:
+            p = s.check_path(path) if path.strip() else None
+        except AppError:
+            return
+        if p is not None and p.is_file() and p.suffix in CHECKPOINT_SUFFIXES and p != s.checkpoint:
+            self.run_long("load checkpoint", s.add_checkpoint, p)
+
     def _slice_at_selection(self) -> None:
         """The quality volume around the selected grasp: the slice through its voxel."""
         s = self.session

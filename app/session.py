@@ -16,7 +16,10 @@ share. The attempts browsed are :class:`app.runs.RunBrowser`'s; the page's texts
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
+import shutil
+import tempfile
 import threading
 import time
 from collections import deque
@@ -105,12 +108,17 @@ class Session:
         self.recorded: RecordedSource | None = None
         #: what is on screen: the simulated scene or the recording
         self.source: SceneSource = self.simulated
+        #: where uploaded checkpoints are kept (made at the first; removed by :meth:`close`)
+        self._uploads: Path | None = None
         self.detection.start(planner, self.checkpoints)
 
     def close(self) -> None:
         """Close the simulator (the session cannot simulate afterwards)."""
         with self.both():
             self.simulated.close()
+            if self._uploads is not None:
+                shutil.rmtree(self._uploads, ignore_errors=True)
+                self._uploads = None
 
     # what is on screen -----------------------------------------------------------------------
     @property
@@ -198,6 +206,31 @@ class Session:
             self.set_checkpoint(p)
             if p not in self.checkpoints:
                 self.checkpoints.append(p)
+
+    def upload_checkpoint(self, name: str, data: bytes) -> Path:
+        """Load an uploaded checkpoint file (``data``, named ``name``) as :meth:`set_checkpoint`
+        does; kept in the server's upload folder, it joins :attr:`checkpoints`. A file that does
+        not load is named in the error, and nothing changes (nor is it kept)."""
+        if not data:
+            raise AppError(f"{name}: an empty file is not a checkpoint")
+        stem = "".join(c if c.isalnum() or c in "._-" else "_" for c in Path(name).name) or "checkpoint"
+        digest = hashlib.sha256(data).hexdigest()[:12]
+        with self.lock:
+            if self._uploads is None:
+                self._uploads = Path(tempfile.mkdtemp(prefix="vgn-app-checkpoints-"))
+            path = self._uploads / f"{digest}-{stem}"
+            new = not path.exists()
+            if new:
+                path.write_bytes(data)
+            try:
+                self.set_checkpoint(path)
+            except AppError as exc:
+                if new:
+                    path.unlink(missing_ok=True)
+                raise AppError(str(exc).replace(str(path), name)) from None
+            if path not in self.checkpoints:
+                self.checkpoints.append(path)
+            return path
 
     @property
     def checkpoint_sha256(self) -> str | None:

@@ -182,3 +182,51 @@ def test_the_rank_labels_sit_on_their_grippers(page_app):
         back = float(np.dot(tcp - at, z))
         assert np.linalg.norm(tcp - back * z - at) < 1e-4  # on the approach axis, behind the TCP
         assert 0 < back <= HAND_LENGTH + 1e-6, f"#{i} {1000 * back:.0f} mm behind its TCP"
+
+
+def test_a_checkpoint_path_typed_or_a_file_uploaded_loads_without_a_restart(good_ckpt, random_ckpt, tmp_path):
+    """Issue 43 §5: "Load checkpoint file" had an upload icon but read only a typed path, and a
+    typed path + Enter did nothing, silently. Now a typed path loads once it names a file under
+    the roots, an upload loads as any other file, and a bad upload is named in one line."""
+    import shutil
+    from types import SimpleNamespace
+
+    from app.main import start
+
+    mine = tmp_path / "mine.pt"
+    shutil.copy(random_ckpt, mine)
+    server, session, app = start(
+        ["--port", "0", "--checkpoint", str(good_ckpt), "--data-root", str(tmp_path), "--n-objects", "3",
+         "--seed", "2"]
+    )  # fmt: skip
+    said: list[tuple[str, str, bool]] = []
+    real = app.worker.notify
+    app.worker.notify = lambda t, b, *, error=False: (said.append((t, b, error)), real(t, b, error=error))[1]
+    try:
+        picker = app.panels.detection.picker
+        assert picker.up_ckpt is not None and "upload" not in str(picker.btn_ckpt.icon)
+        picker.ckpt_path.value = str(tmp_path / "mi")  # half typed: nothing happens
+        idle(app)
+        assert session.checkpoint == good_ckpt and not any(e for *_, e in said)
+        picker.ckpt_path.value = str(mine)  # the whole path: loaded, no button needed
+        idle(app)
+        assert session.checkpoint == mine.resolve() and picker.ckpt.value == str(mine.resolve())
+
+        # an upload: the callbacks viser runs with the file's name and bytes (viser's private state)
+        def upload(name: str, data: bytes) -> None:
+            ev = SimpleNamespace(target=SimpleNamespace(value=SimpleNamespace(name=name, content=data)))
+            for cb in picker.up_ckpt._impl.update_cb:
+                cb(ev)
+            idle(app)
+
+        upload("good.pt", good_ckpt.read_bytes())
+        assert session.checkpoint is not None and session.checkpoint.name.endswith("good.pt")
+        assert str(session.checkpoint) in picker.ckpt.options
+        now = session.checkpoint
+        upload("notes.pt", b"not a checkpoint")
+        errors = [b for _, b, e in said if e]
+        assert len(errors) == 1 and "notes.pt" in errors[0] and "\n" not in errors[0]
+        assert session.checkpoint == now
+    finally:
+        server.stop()
+        session.close()

@@ -557,3 +557,19 @@ def test_an_empty_scene_offers_no_grasp(make_session):
     assert len(session.detections) == 0 and session.detections.rejected == []
     session.new_scene(seed=10)
     assert len(session.detections) > 0 and "nothing to grasp" not in status_text(session)
+
+
+def test_a_checkpoint_uploads_and_a_bad_one_changes_nothing(make_session, good_ckpt, random_ckpt):
+    """Issue 43 §5: a checkpoint loadable from the page without a restart (no --data-root
+    needed for an upload); bad input named in one line, the state unchanged."""
+    session = make_session()
+    before = session.checkpoint
+    with pytest.raises(AppError) as exc:
+        session.upload_checkpoint("notes.pt", b"not a checkpoint")
+    assert "notes.pt" in str(exc.value) and "\n" not in str(exc.value)
+    assert session.checkpoint == before and session.checkpoints == [good_ckpt]
+    with pytest.raises(AppError, match="empty"):
+        session.upload_checkpoint("empty.pt", b"")
+    path = session.upload_checkpoint("random.pt", random_ckpt.read_bytes())
+    assert session.checkpoint == path and path in session.checkpoints and path.name.endswith("random.pt")
+    assert session.checkpoint_sha256 is not None

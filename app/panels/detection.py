@@ -78,6 +78,8 @@ class PlannerPicker:
         on_planner: Callable[[str], None],
         on_checkpoint: Callable[[str], None],
         on_load_checkpoint: Callable[[str], None],
+        on_typed_checkpoint: Callable[[str], None] | None = None,
+        on_upload_checkpoint: Callable[[str, bytes], None] | None = None,
     ) -> None:
         self.planner = gui.add_dropdown(
             "Planner", tuple(planners), initial_value=planner,
@@ -88,8 +90,13 @@ class PlannerPicker:
         self.ckpt = gui.add_dropdown("Checkpoint", opts, initial_value=checkpoint or opts[0],
                                      hint="the checkpoint the planner runs on; (none) for a planner without one")  # fmt: skip
         self.ckpt_path = gui.add_text("Checkpoint file", "",
-                                      hint="a checkpoint under --data-root or --run; loaded, it joins the lists")  # fmt: skip
-        self.btn_ckpt = gui.add_button("Load checkpoint file", icon=viser.Icon.UPLOAD)
+                                      hint="a checkpoint's path under --data-root or --run: loaded once it names "
+                                      "a checkpoint file (or with the button); loaded, it joins the lists")  # fmt: skip
+        self.btn_ckpt = gui.add_button("Load checkpoint file", icon=viser.Icon.FOLDER_OPEN,
+                                       hint="load the path typed above (the reason, if it cannot)")  # fmt: skip
+        self.up_ckpt = gui.add_upload_button("Upload a checkpoint", icon=viser.Icon.UPLOAD,
+                                             hint="a checkpoint file from this computer (any planner's: the current "
+                                             "planner runs on it, or vgn for a planner without one)")  # fmt: skip
         self._filling = False
         self.ckpt.on_update(
             lambda _: (
@@ -99,6 +106,12 @@ class PlannerPicker:
             )
         )
         self.btn_ckpt.on_click(lambda _: on_load_checkpoint(str(self.ckpt_path.value)))
+        if on_typed_checkpoint is not None:
+            self.ckpt_path.on_update(lambda _: on_typed_checkpoint(str(self.ckpt_path.value)))
+        if on_upload_checkpoint is not None:
+            self.up_ckpt.on_upload(
+                lambda ev: on_upload_checkpoint(ev.target.value.name, ev.target.value.content)
+            )
         self.planner.on_update(lambda _: None if self._filling else on_planner(str(self.planner.value)))
 
     def show(
@@ -321,6 +334,8 @@ class DetectionPanel:
         checkpoint: str | None,
         on_checkpoint: Callable[[str], None],
         on_load_checkpoint: Callable[[str], None],
+        on_typed_checkpoint: Callable[[str], None] | None = None,
+        on_upload_checkpoint: Callable[[str, bytes], None] | None = None,
         on_params: Callable[[dict[str, Any]], None],
         on_planner: Callable[[str], None],
         on_compare: Callable[[str | None, str | None], None],
@@ -330,7 +345,8 @@ class DetectionPanel:
         with tabs.add_tab("Detection", viser.Icon.TARGET):
             self.picker = PlannerPicker(gui, planner=planner, planners=planners, checkpoints=checkpoints,
                                         checkpoint=checkpoint, on_planner=on_planner, on_checkpoint=on_checkpoint,
-                                        on_load_checkpoint=on_load_checkpoint)  # fmt: skip
+                                        on_load_checkpoint=on_load_checkpoint, on_typed_checkpoint=on_typed_checkpoint,
+                                        on_upload_checkpoint=on_upload_checkpoint)  # fmt: skip
             self.settings = DetectionSettings(gui, params=params, on_params=on_params)
             self.comparison = Comparison(
                 gui, planners=planners, checkpoints=checkpoints, on_compare=on_compare, on_change=on_change
