@@ -230,3 +230,59 @@ def test_a_checkpoint_path_typed_or_a_file_uploaded_loads_without_a_restart(good
     finally:
         server.stop()
         session.close()
+
+
+def hand_faces_near(hand, points, radius: float) -> int:
+    """How many faces of the drawn Panda hand have a corner within ``radius`` of ``points``
+    (world frame), from the meshes as sent (their vertices, the parts' and the hand's poses)."""
+    import numpy as np
+
+    from vgn.geometry import Rotation, Transform, wxyz_to_xyzw
+
+    def pose(h) -> Transform:
+        return Transform(Rotation.from_quat(wxyz_to_xyzw(np.asarray(h.wxyz))), np.asarray(h.position))
+
+    T_frame, n = pose(hand.frame), 0
+    for m in hand._meshes:
+        v = (T_frame * pose(m)).apply(np.asarray(m.vertices, float))
+        near = np.zeros(len(v), bool)
+        for p in points:
+            near |= np.linalg.norm(v - p, axis=1) < radius
+        n += int(near[np.asarray(m.faces)].any(axis=1).sum())
+    return n
+
+
+def test_an_opened_attempts_hand_is_cut_away_around_its_contacts(page_app):
+    """Issue 42: in a failure picture the translucent Panda hand hid the red approach contact.
+    The hand of the attempt opened is cut away around its contacts; another grasp's is whole."""
+    from app.draw.panda import CUT_RADIUS
+
+    _, session, app = page_app
+    scene = session.export_scene()
+    try:
+        best = max(range(len(session.detections)), key=lambda k: session.detections[k].quality)
+        session.select(best)
+        app.run_long("execute", app.execute_selected)
+        idle(app)
+        app.close_motion()
+        i = len(session.attempts) - 1
+        contacts = [c["point"] for c in session.attempts[i].contacts or []]
+        assert contacts, "the best grasp on this scene touches something"
+        choose_attempt(app, i)
+        app.run_long("open attempt", app.open_attempt)
+        idle(app)
+        hand = app.grasps.hand
+        assert session.selected is not None and hand.frame is not None and hand.frame.visible
+        whole = sum(len(m.faces) for m in hand._meshes)
+        assert hand_faces_near(hand, contacts, CUT_RADIUS * 0.9) == 0, "the hand covers its contacts"
+        others = [k for k in range(len(session.detections)) if k != session.selected]
+        if others:  # another grasp selected: its hand whole again
+            session.select(others[0])
+            app.redraw()
+            assert sum(len(m.faces) for m in hand._meshes) > whole
+    finally:
+        app.close_motion()
+        app.run_long("load scene", session.load_scene, scene, name="back")
+        idle(app)
+        session.set_params(threshold=0.5)
+        app.redraw()

@@ -116,13 +116,22 @@ class GraspLayers:
             self.hand.hide()
         else:
             self.hand.set_opacity(None if g.hand_opacity >= 1.0 else g.hand_opacity)
-            self.hand.show(det[g.selected].pose, self._hand_width(g))
+            self.hand.show(det[g.selected].pose, self._hand_width(g), cut=self._contacts_on_hand(g))
         others = [*det.rejected, *(g.compare or [])]
         if g.selected is not None or not any(r is self.inspected for r in others):
             self.inspected = None  # a selection, or new detections, end the inspection
         checked = det[g.selected] if g.selected is not None else self.inspected
         p = g.params
         self.collision.draw(checked, margin=p.collision_margin, clearance=p.finger_clearance)
+
+    @staticmethod
+    def _contacts_on_hand(g: GraspScene) -> np.ndarray | None:
+        """The explained attempt's contact points (world frame, m) where the selected hand is
+        its executed grasp's: the hand is cut away around them (it would hide them), else None."""
+        a, det = g.explained, g.detections
+        if a is None or not a.contacts or g.selected is None or det.find(a.grasp) != g.selected:
+            return None
+        return np.array([c["point"] for c in a.contacts], float)
 
     @staticmethod
     def _hand_width(g: GraspScene) -> float:

@@ -13,7 +13,10 @@ import viser
 from vgn.geometry import Transform
 from vgn.sim.visual import gripper_parts
 
-__all__ = ["PandaHand"]
+__all__ = ["PandaHand", "CUT_RADIUS"]
+
+#: how far around each point the hand is cut away (m): the contacts inside or behind it show
+CUT_RADIUS = 0.012
 
 
 class PandaHand:
@@ -28,11 +31,22 @@ class PandaHand:
         self._meshes: list[viser.MeshHandle] = []
         #: the opening shown last (m)
         self.width = 0.0
+        #: what the meshes were cut for: (pose, width, points), or None (whole)
+        self._cut: tuple | None = None
 
-    def show(self, T_world_tcp: Transform, width: float) -> None:
-        """The hand at ``T_world_tcp``, its fingers ``width`` apart (m)."""
+    def show(self, T_world_tcp: Transform, width: float, *, cut: np.ndarray | None = None) -> None:
+        """The hand at ``T_world_tcp``, its fingers ``width`` apart (m); with ``cut`` ((K, 3)
+        points, world frame, m), the hand cut away :data:`CUT_RADIUS` around each point, so that
+        what lies there (an attempt's contacts) is not hidden behind it."""
+        key = None
+        if cut is not None and len(cut):
+            key = (tuple(np.round(T_world_tcp.as_matrix(), 6).ravel()), round(width, 6),
+                   tuple(np.round(np.asarray(cut, float), 6).ravel()))  # fmt: skip
+        if key != self._cut and self.frame is not None:
+            self.remove()  # other cuts: the meshes are made anew
         if self.frame is None:
-            self._make()
+            self._cut = key
+            self._make(None if key is None else self._local_cuts(T_world_tcp, width, np.asarray(cut, float)))
         assert self.frame is not None and self._fingers is not None
         left, right = self._fingers
         self.frame.position, self.frame.wxyz = tuple(T_world_tcp.translation), tuple(T_world_tcp.quat_wxyz)
@@ -60,19 +74,34 @@ class PandaHand:
 
     def forget(self) -> None:
         """The meshes were removed with their parent: make them anew on the next show."""
-        self.frame, self._fingers, self._meshes = None, None, []
+        self.frame, self._fingers, self._meshes, self._cut = None, None, [], None
 
-    def _make(self) -> None:
+    @staticmethod
+    def _local_cuts(T_world_tcp: Transform, width: float, points: np.ndarray) -> dict[str, np.ndarray]:
+        """``points`` (world frame) in each part's own frame: the hand's (the TCP's), the left
+        finger's (at +width/2 along y) and the right one's (at -width/2, turned half about z)."""
+        tcp = T_world_tcp.inverse().apply(points.reshape(-1, 3))
+        left = tcp - np.array([0.0, width / 2, 0.0])
+        right = (tcp + np.array([0.0, width / 2, 0.0])) * np.array([-1.0, -1.0, 1.0])
+        return {"hand": tcp, "finger_l": left, "finger_r": right}
+
+    def _make(self, cuts: dict[str, np.ndarray] | None = None) -> None:
         sc = self.scene
         parts = gripper_parts("visual")
         # no axes: drawn at the fingers they read as contact normals ("Show grasp frames" draws them)
         self.frame = sc.add_frame(self.name, show_axes=False)
 
         def mesh(part: str, sub: str, **kw) -> viser.MeshHandle:
+            vertices, faces = np.asarray(parts[part].vertices), np.asarray(parts[part].faces)
+            if cuts is not None:  # the faces with a corner near a point go
+                near = np.zeros(len(vertices), bool)
+                for p in cuts[sub]:
+                    near |= np.linalg.norm(vertices - p, axis=1) < CUT_RADIUS
+                faces = faces[~near[faces].any(axis=1)]
             h = sc.add_mesh_simple(
                 f"{self.name}/{sub}",
-                parts[part].vertices.astype(np.float32),
-                parts[part].faces.astype(np.uint32),
+                vertices.astype(np.float32),
+                faces.astype(np.uint32),
                 color=self.color,
                 opacity=self.opacity,
                 **kw,
