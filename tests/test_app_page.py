@@ -286,3 +286,11 @@ def test_an_opened_attempts_hand_is_cut_away_around_its_contacts(page_app):
         idle(app)
         session.set_params(threshold=0.5)
         app.redraw()
+
+
+def test_the_cubes_edges_keep_their_width_close_up(page_app):
+    """Issue 42: "Frame this attempt" could give a close view with a thick cube edge across it:
+    the edges were 1.5 mm thick in the world, a band across a close view; in pixels they stay thin."""
+    server, _, _ = page_app
+    edges = server.scene._handle_from_node_name["/world/workspace"]
+    assert edges.thickness_units == "screen" and edges.thickness <= 2.0

@@ -41,8 +41,13 @@ def draw_static(scene: viser.SceneApi) -> None:
     )
     side = 0.3
     c = np.array([[x, y, z] for x in (0, side) for y in (0, side) for z in (0.05, 0.05 + side)])
+    # in pixels: a close view (an attempt framed) keeps them thin, not a band across it
     scene.add_line_segments(
-        "/world/workspace", np.array([[c[a], c[b]] for a, b in _CUBE_EDGES]), (90, 90, 90), thickness=0.0015
+        "/world/workspace",
+        np.array([[c[a], c[b]] for a, b in _CUBE_EDGES]),
+        (90, 90, 90),
+        thickness=1.5,
+        thickness_units="screen",
     )
 
 

@@ -75,7 +75,8 @@ class WorkspaceLayer:
                 "/recording/cube_moving",
                 np.array([[c[a], c[b]] for a, b in _EDGES]),
                 (230, 140, 20),
-                thickness=0.003,
+                thickness=3.0,
+                thickness_units="screen",
                 position=centre,
             )
             self.gizmo.on_update(self._moved)
