@@ -67,7 +67,7 @@ def status_text(s: Session) -> str:
         det = s.detections
         t = det.timings_ms
         if s.detection.no_objects:
-            lines.append("No object left in the scene: nothing to grasp (Scene tab: New scene)")
+            lines.append("0 grasps · no object left in the scene: nothing to grasp (Scene tab: New scene)")
         elif t:
             lines.append(
                 f"{plural(len(det), 'grasp')} · integration {t.get('integration', 0):.0f} ms · "
