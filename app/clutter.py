@@ -16,6 +16,8 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any, Protocol
 
+import numpy as np
+
 from app.detecting import DetectionState
 from app.errors import AppError
 from app.rounds import RoundCounts
@@ -27,7 +29,7 @@ from vgn.benchmark import BenchmarkConfig, RoundRecord, run_round, summarize
 from vgn.detection import Detector
 from vgn.sim.execution import ExecutionResult
 
-__all__ = ["play_rounds", "RoundsHost"]
+__all__ = ["play_rounds", "RoundsHost", "compact"]
 
 
 class RoundsHost(Protocol):
@@ -52,6 +54,16 @@ class RoundsHost(Protocol):
     def forget_execution(self) -> None: ...
 
     def scan(self, n_views: int | None = None, protocol: str | None = None) -> None: ...
+
+
+def compact(a: Attempt) -> Attempt:
+    """``a`` with its payload's grid in float16, as the app's own executions keep it (and the
+    payload file stores it): the grid is nearly all of an attempt's memory (256 kB of 260 in
+    float32), and the store holds :data:`app.runs.MAX_ATTEMPTS` of them."""
+    p = a.payload
+    if p is None or np.asarray(p.grid).dtype == np.float16:
+        return a
+    return replace(a, payload=replace(p, grid=np.asarray(p.grid).astype(np.float16)))
 
 
 def play_rounds(
@@ -113,7 +125,7 @@ def play_rounds(
             rd = run_round(sim, planner, cfg, r, on_attempt=attempted)
         with s.lock:
             for a in rd.attempts:
-                s.runs.add(a)
+                s.runs.add(compact(a))
             s.rounds.played(rd)
             s.forget_execution()  # (the last attempt stays explained)
             records.append(replace(rd, attempts=[a.written(None) for a in rd.attempts]))  # no payloads

@@ -573,3 +573,18 @@ def test_a_checkpoint_uploads_and_a_bad_one_changes_nothing(make_session, good_c
     path = session.upload_checkpoint("random.pt", random_ckpt.read_bytes())
     assert session.checkpoint == path and path in session.checkpoints and path.name.endswith("random.pt")
     assert session.checkpoint_sha256 is not None
+
+
+def test_the_rounds_attempts_are_kept_small(make_session):
+    """Issue 42 (memory under load): the server's memory rose over 70 rounds until the attempt
+    store filled (measured: 733 -> 861 MB over 300 attempts, then level at 860-890). A round's
+    attempts are kept with their grid in float16, as the app's own executions are (half the
+    256 kB each held in float32)."""
+    session = make_session(None)
+    session.run_rounds(1)
+    assert len(session.attempts) > 0
+    for a in session.attempts:
+        assert a.payload is not None and a.payload.grid.dtype == np.float16
+    a = session.open_attempt(0)  # an attempt opens from the compact payload
+    assert session.selected is not None and session.detections[session.selected].pose is not None
+    assert a.payload is not None
