@@ -427,8 +427,10 @@ def test_rounds_leave_no_earlier_contacts_or_grippers(page, restored_server):
     _, session, app = restored_server
     best = max(range(len(session.detections)), key=lambda k: session.detections[k].quality)
     session.select(best)
-    app.run_long("execute", session.execute).result(timeout=120)
-    app.close_motion()
+    # (an execution's contacts are drawn with its motion: the scene after it no longer holds
+    # what the hand touched where it touched it, issue 42)
+    app.run_long("execute", app.execute_selected).result(timeout=120)
+    assert app.motion.active
     wait_for(lambda: has_node(page, "/contacts/points"), what="the step's contacts in the page")
     page.get_by_role("tab", name="Clutter removal").click()
     app.panels.rounds.n_rounds.value = 1
