@@ -201,7 +201,12 @@ def test_a_checkpoint_path_typed_or_a_file_uploaded_loads_without_a_restart(good
     )  # fmt: skip
     said: list[tuple[str, str, bool]] = []
     real = app.worker.notify
-    app.worker.notify = lambda t, b, *, error=False: (said.append((t, b, error)), real(t, b, error=error))[1]
+
+    def notify(title: str, body: str, *, error: bool = False) -> None:
+        said.append((title, body, error))
+        real(title, body, error=error)
+
+    app.worker.notify = notify
     try:
         picker = app.panels.detection.picker
         assert picker.up_ckpt is not None and "upload" not in str(picker.btn_ckpt.icon)
