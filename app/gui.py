@@ -55,13 +55,16 @@ from app.texts import (
 from app.views import depth_picture
 from app.worker import Worker
 from vgn.benchmark import ROUND_ENDS
-from vgn.planners import planner_names
+from vgn.planners import planner_names, planner_spec
 from vgn.sim.execution import ExecutionResult
 from vgn.sim.objects import REGISTRY
 
 __all__ = ["GraspApp", "Panels"]
 
 log = logging.getLogger("vgn.app")
+
+#: the file names a typed checkpoint path loads at once (PyTorch's usual suffixes)
+CHECKPOINT_SUFFIXES = (".pt", ".pth", ".ckpt", ".tar")
 
 
 @dataclass(frozen=True)
@@ -142,6 +145,8 @@ class GraspApp:
                            checkpoint=None if s.checkpoint is None else str(s.checkpoint),
                            on_checkpoint=lambda path: run("load checkpoint", s.set_checkpoint, path),
                            on_load_checkpoint=lambda path: run("load checkpoint", s.add_checkpoint, path),
+                           on_typed_checkpoint=self._typed_checkpoint,
+                           on_upload_checkpoint=lambda name, data: run("upload checkpoint", s.upload_checkpoint, name, data),
                            on_params=params,
                            on_planner=planner, on_compare=lambda name, path: run("compare", s.set_compare, name, path),
                            on_change=self.redraw, on_slice_here=self._slice_at_selection),
@@ -168,6 +173,18 @@ class GraspApp:
         return p
 
     # what the buttons do beyond the session ------------------------------------------------------
+    def _typed_checkpoint(self, path: str) -> None:
+        """The Checkpoint file box changed (at each key: viser sends no Enter): once it names a
+        checkpoint file the server may read, that file is loaded; until then nothing is said
+        (the Load button says why a path cannot be loaded)."""
+        s = self.session
+        try:
+            p = s.check_path(path) if path.strip() else None
+        except AppError:
+            return
+        if p is not None and p.is_file() and p.suffix in CHECKPOINT_SUFFIXES and p != s.checkpoint:
+            self.run_long("load checkpoint", s.add_checkpoint, p)
+
     def _slice_at_selection(self) -> None:
         """The quality volume around the selected grasp: the slice through its voxel."""
         s = self.session
@@ -258,8 +275,11 @@ class GraspApp:
                     if self.motion.active:  # another scene: the motion on screen is over
                         self.close_motion(redraw=False)
                     self.frame_view()
-                if self.cache.changed("contacts", (s.explained,)):
-                    self.contacts.draw(None if s.explained is None else s.explained.contacts)
+                # an attempt's contacts: on its scene (opened), or with its motion on screen; the
+                # scene it left (Back to the scene) no longer holds what it touched
+                explained = s.explained if self.motion.active or s.last_result is None else None
+                if self.cache.changed("contacts", (explained,)):
+                    self.contacts.draw(None if explained is None else explained.contacts)
                 if not self.motion.active:  # while a recorded motion is on screen, only the panels
                     if have_sim:
                         sim = s.sim if s.mode == "sim" else None
@@ -319,14 +339,17 @@ class GraspApp:
         )
         p.export.show(has_scene=s.mode == "sim")  # a recording has no scene document
         volumes = s.detection.detector is None or s.detection.has_volumes
-        p.detection.show_planner(s.planner, s.checkpoints, s.checkpoint, volumes=volumes)
+        p.detection.show_planner(s.planner, s.checkpoints, s.checkpoint, volumes=volumes,
+                                 needs_checkpoint=planner_spec(s.planner).needs_checkpoint)  # fmt: skip
         det, busy = s.detections, bool(s.busy)
         d = s.detection.detector
         view = None if d is None or s.selected is None else d.grasp_view(det[s.selected], det)
         labels = grasp_labels(det, s.detection.compare_detections if s.detection.compare_detector else None)
         p.grasps.show(labels, s.selected, grasp_text(s.selected, det, view))
         p.execute.show(outcome_text(s.last_result, s.explained, s.replayed),
-                       can_execute=not busy and s.can_execute and s.selected is not None, can_undo=not busy and s.can_undo)  # fmt: skip
+                       can_execute=not busy and s.can_execute and s.selected is not None, can_undo=not busy and s.can_undo,
+                       why_not=s.why_not_execute())  # fmt: skip
+        p.sensing.show_scan(busy=busy, why_not=s.why_not_scan())
         p.rounds.show(rounds_text(s.rounds_summary, s.rounds.stats, s.sim.num_objects if s.sim else 0),
                       can_step=not busy and s.can_execute, running=s.busy == "rounds")  # fmt: skip
         p.failures.show_runs(run_text(s.runs.run_dir, s.runs.summary, len(s.attempts)),
@@ -365,6 +388,10 @@ class GraspApp:
         if rec is None or not rec.gripper:
             return
         self.close_motion(redraw=False)
+        s = self.session
+        if self._framed_serial != s.scene_serial:  # a scene new with it (a replayed attempt's): framed
+            self._framed_serial = s.scene_serial  # now, so that the redraw after keeps the motion on screen
+            self.frame_view()
         self.objects.remove()
         # only the motion on screen: the detections belong to the scene before the grasp
         self.detected.take_down()

@@ -16,7 +16,10 @@ share. The attempts browsed are :class:`app.runs.RunBrowser`'s; the page's texts
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
+import shutil
+import tempfile
 import threading
 import time
 from collections import deque
@@ -43,6 +46,7 @@ from vgn.replay import Replay, execute_recorded
 from vgn.sim.execution import ExecutionResult
 from vgn.sim.scene import ClutterSim
 from vgn.sim.scene_file import SceneError, validate_scene
+from vgn.words import plural
 
 __all__ = ["Session", "AppError", "MAX_ATTEMPTS", "View", "Mode"]
 
@@ -105,12 +109,17 @@ class Session:
         self.recorded: RecordedSource | None = None
         #: what is on screen: the simulated scene or the recording
         self.source: SceneSource = self.simulated
+        #: where uploaded checkpoints are kept (made at the first; removed by :meth:`close`)
+        self._uploads: Path | None = None
         self.detection.start(planner, self.checkpoints)
 
     def close(self) -> None:
         """Close the simulator (the session cannot simulate afterwards)."""
         with self.both():
             self.simulated.close()
+            if self._uploads is not None:
+                shutil.rmtree(self._uploads, ignore_errors=True)
+                self._uploads = None
 
     # what is on screen -----------------------------------------------------------------------
     @property
@@ -199,6 +208,31 @@ class Session:
             if p not in self.checkpoints:
                 self.checkpoints.append(p)
 
+    def upload_checkpoint(self, name: str, data: bytes) -> Path:
+        """Load an uploaded checkpoint file (``data``, named ``name``) as :meth:`set_checkpoint`
+        does; kept in the server's upload folder, it joins :attr:`checkpoints`. A file that does
+        not load is named in the error, and nothing changes (nor is it kept)."""
+        if not data:
+            raise AppError(f"{name}: an empty file is not a checkpoint")
+        stem = "".join(c if c.isalnum() or c in "._-" else "_" for c in Path(name).name) or "checkpoint"
+        digest = hashlib.sha256(data).hexdigest()[:12]
+        with self.lock:
+            if self._uploads is None:
+                self._uploads = Path(tempfile.mkdtemp(prefix="vgn-app-checkpoints-"))
+            path = self._uploads / f"{digest}-{stem}"
+            new = not path.exists()
+            if new:
+                path.write_bytes(data)
+            try:
+                self.set_checkpoint(path)
+            except AppError as exc:
+                if new:
+                    path.unlink(missing_ok=True)
+                raise AppError(str(exc).replace(str(path), name)) from None
+            if path not in self.checkpoints:
+                self.checkpoints.append(path)
+            return path
+
     @property
     def checkpoint_sha256(self) -> str | None:
         return self.detection.identity.get("sha256")
@@ -259,7 +293,7 @@ class Session:
         opened, in words."""
         p = self.check_path(path)
         if p.is_dir() and (p / "attempts.jsonl").is_file():
-            return f"{self.load_run(p)} attempts from {p}"
+            return f"{plural(self.load_run(p), 'attempt')} from {p}"
         if p.suffix == ".json" and not is_transforms_json(p):
             self.load_scene(p)
             return f"the scene {p}"
@@ -287,6 +321,7 @@ class Session:
             self.view = recorded.view()
             self.recorded = recorded
             self._begin_scene(recorded)
+            self.detection.no_objects = False
             self.detection.detect(self.view.scan())  # (the selection is cleared)
             return f"{recorded.recording.source}: the workspace {recorded.how}"
 
@@ -313,6 +348,8 @@ class Session:
         with self.both():
             self.view = self.source.scan(n_views, protocol)
             self.detection.rng_seed += 1
+            sim = self.sim if self.source is self.simulated else None
+            self.detection.no_objects = sim is not None and sim.num_objects == 0
             self.detection.detect(self.view.scan())
 
     # detection ----------------------------------------------------------------------------------
@@ -354,6 +391,28 @@ class Session:
     def can_execute(self) -> bool:
         """Whether grasps can be executed now: a simulated scene and a planner that detects."""
         return self.source.can_execute and self.detection.detector is not None
+
+    def why_not_execute(self) -> str | None:
+        """Why Execute is off now, in words (None: it is on)."""
+        with self.lock:
+            if self.source is not self.simulated:
+                return "Execute needs a simulated scene: a recording has nothing to simulate (Scene tab: New scene)"
+            if self.sim is None:
+                return "Execute needs a simulated scene: there is none yet (Scene tab: New scene)"
+            if self.detection.detector is None:
+                return f"Execute needs a planner that detects: {self.checkpoint_error or 'detection is off'}"
+            if self.selected is None:
+                return "select a grasp first (click a gripper, or pick one in the Grasps tab)"
+            return None
+
+    def why_not_scan(self) -> str | None:
+        """Why Scan is off now, in words (None: it is on)."""
+        with self.lock:
+            if self.source is not self.simulated:
+                return "Scan needs a simulated scene: a recording is fused from its own depth images"
+            if self.sim is None:
+                return "Scan needs a simulated scene: there is none yet (Scene tab: New scene)"
+            return None
 
     def execute(self, index: int | None = None, *, record: bool = True) -> ExecutionResult:
         """Execute a grasp (default: the selected one) in the current scene; the scene goes

@@ -66,7 +66,9 @@ def status_text(s: Session) -> str:
             lines.append(f"Observation: {s.view.source}")
         det = s.detections
         t = det.timings_ms
-        if t:
+        if s.detection.no_objects:
+            lines.append("0 grasps · no object left in the scene: nothing to grasp (Scene tab: New scene)")
+        elif t:
             lines.append(
                 f"{plural(len(det), 'grasp')} · integration {t.get('integration', 0):.0f} ms · "
                 f"network {t.get('network', 0):.0f} ms · post-processing {t.get('postprocess', 0):.1f} ms"
@@ -116,7 +118,7 @@ def run_text(run_dir: Path | None, summary: dict | None, n_attempts: int) -> str
     """The Failures tab's line: whose attempts it browses, and the run's summary."""
     if run_dir is None:
         return f"Browsing this session's attempts ({n_attempts})."
-    line = f"Browsing the run `{run_dir}` ({n_attempts} attempts"
+    line = f"Browsing the run `{run_dir}` ({plural(n_attempts, 'attempt')}"
     if summary is None:
         return line + "; it has no summary.json)."
     c = summary.get("config") or {}
@@ -245,6 +247,13 @@ def outcome_text(
 ) -> str:
     """The Execute tab's text: the last execution's outcome and why; for a replay of a
     recorded attempt, first whether it reproduced the record."""
+    if result is None and explained is not None:  # an attempt opened as recorded: no motion of its own
+        colour = "green" if explained.success else "red"
+        return (
+            f"{explained.where}, as recorded: <span style='color:{colour}'>**{explained.reason}**</span>"
+            + "".join(f"  \n{line}" for line in explained.explain())
+            + "  \nIts motion: **Replay attempt** (Failures tab) simulates it again and plays it here."
+        )
     if result is None:
         return "No grasp executed on this scene yet."
     colour = "green" if result.success else "red"
@@ -308,8 +317,8 @@ def checkpoints_text(name_a: str, name_b: str, c: dict[str, Any]) -> str:
     """Two planners' grasps on one scan (:meth:`app.detecting.DetectionState.comparison`)."""
     only_a = ", ".join(f"#{i}" for i in c["only_a"][:12]) or "none"
     return (
-        f"**First** `{name_a}`: {c['a']} grasps · **second** `{name_b}` (orange): "
-        f"{c['b']} grasps  \nat the same spot (1.5 cm): {c['both']} · only the first: {len(c['only_a'])} "
+        f"**First** `{name_a}`: {plural(c['a'], 'grasp')} · **second** `{name_b}` (orange): "
+        f"{plural(c['b'], 'grasp')}  \nat the same spot (1.5 cm): {c['both']} · only the first: {len(c['only_a'])} "
         f"({only_a}) · only the second: {len(c['only_b'])}"
     )
 

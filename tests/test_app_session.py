@@ -514,3 +514,77 @@ def test_giga_beside_vgn_in_the_app(good_ckpt):
         assert s.checkpoint == good_ckpt and s.detections.planner["planner"] == "vgn"
     finally:
         s.close()
+
+
+def test_the_comparison_counts_in_words():
+    """Issue 42: "1 grasps" in the comparison."""
+    from app.texts import checkpoints_text
+
+    text = checkpoints_text("a", "b", {"a": 1, "b": 2, "both": 1, "only_a": [], "only_b": [3]})
+    assert "1 grasps" not in text and "1 grasp ·" in text and "2 grasps" in text
+
+
+def test_a_recording_says_why_execute_and_scan_are_off(make_session, blocks_scene, tmp_path):
+    """Issue 43 §5: for a recording Execute was disabled with no reason given, while Scan was
+    enabled and only then said it needs a simulated scene."""
+    session = make_session()
+    session.select(0)
+    assert session.why_not_execute() is None and session.why_not_scan() is None
+    session.select(None)
+    assert "select a grasp" in session.why_not_execute()
+    sim, depth, views, _ = blocks_scene
+    p = tmp_path / "o.npz"
+    save_observation(p, Observation(depth, sim.intrinsic, views))
+    session.load_observation(p.read_bytes(), name="o.npz")
+    session.select(0)
+    for why in (session.why_not_execute(), session.why_not_scan()):
+        assert why is not None and "recording" in why and "simulated scene" in why
+
+
+def test_an_empty_scene_offers_no_grasp(make_session):
+    """Issue 42: after rounds ended on an empty scene, the status read "0 objects · 0 grasps …
+    1 grasp rejected by the collision check (drawn faded)" with a faded gripper in the cube."""
+    session = make_session()
+    session.set_params(collision="reject", threshold=0.5)
+    for uid in list(session.sim.objects):
+        session.sim.remove_object(uid)
+    session.scan()
+    assert session.sim.num_objects == 0
+    assert len(session.detections) == 0 and session.detections.rejected == []
+    text = status_text(session)
+    assert "nothing to grasp" in text and "rejected" not in text
+    session.set_params(threshold=0.6)  # the sliders offer none either
+    assert len(session.detections) == 0 and session.detections.rejected == []
+    session.new_scene(seed=10)
+    assert len(session.detections) > 0 and "nothing to grasp" not in status_text(session)
+
+
+def test_a_checkpoint_uploads_and_a_bad_one_changes_nothing(make_session, good_ckpt, random_ckpt):
+    """Issue 43 §5: a checkpoint loadable from the page without a restart (no --data-root
+    needed for an upload); bad input named in one line, the state unchanged."""
+    session = make_session()
+    before = session.checkpoint
+    with pytest.raises(AppError) as exc:
+        session.upload_checkpoint("notes.pt", b"not a checkpoint")
+    assert "notes.pt" in str(exc.value) and "\n" not in str(exc.value)
+    assert session.checkpoint == before and session.checkpoints == [good_ckpt]
+    with pytest.raises(AppError, match="empty"):
+        session.upload_checkpoint("empty.pt", b"")
+    path = session.upload_checkpoint("random.pt", random_ckpt.read_bytes())
+    assert session.checkpoint == path and path in session.checkpoints and path.name.endswith("random.pt")
+    assert session.checkpoint_sha256 is not None
+
+
+def test_the_rounds_attempts_are_kept_small(make_session):
+    """Issue 42 (memory under load): the server's memory rose over 70 rounds until the attempt
+    store filled (measured: 733 -> 861 MB over 300 attempts, then level at 860-890). A round's
+    attempts are kept with their grid in float16, as the app's own executions are (half the
+    256 kB each held in float32)."""
+    session = make_session(None)
+    session.run_rounds(1)
+    assert len(session.attempts) > 0
+    for a in session.attempts:
+        assert a.payload is not None and a.payload.grid.dtype == np.float16
+    a = session.open_attempt(0)  # an attempt opens from the compact payload
+    assert session.selected is not None and session.detections[session.selected].pose is not None
+    assert a.payload is not None

@@ -32,6 +32,8 @@ __all__ = [
 ]
 
 NO_COMPARE = "(none)"
+#: the checkpoint box for a planner without one (or none loaded)
+NO_CHECKPOINT = "(none)"
 #: the compared planner's checkpoint: the one it last ran on, or its default
 ITS_DEFAULT = "(its own)"
 #: how a network's occupancy is drawn: its 0.5 surface, its outline in the quality's slice, or not
@@ -76,32 +78,59 @@ class PlannerPicker:
         on_planner: Callable[[str], None],
         on_checkpoint: Callable[[str], None],
         on_load_checkpoint: Callable[[str], None],
+        on_typed_checkpoint: Callable[[str], None] | None = None,
+        on_upload_checkpoint: Callable[[str, bytes], None] | None = None,
     ) -> None:
         self.planner = gui.add_dropdown(
             "Planner", tuple(planners), initial_value=planner,
             hint="who plans the grasps (vgn planners lists them): vgn and giga are networks with the "
             "settings below; antipodal is the geometric baseline; installed plugins add more",
         )  # fmt: skip
-        opts = tuple(checkpoints) or ("(none)",)
-        self.ckpt = gui.add_dropdown("Checkpoint", opts, initial_value=checkpoint or opts[0])
+        opts = tuple(checkpoints) or (NO_CHECKPOINT,)
+        self.ckpt = gui.add_dropdown("Checkpoint", opts, initial_value=checkpoint or opts[0],
+                                     hint="the checkpoint the planner runs on; (none) for a planner without one")  # fmt: skip
         self.ckpt_path = gui.add_text("Checkpoint file", "",
-                                      hint="a checkpoint under --data-root or --run; loaded, it joins the lists")  # fmt: skip
-        self.btn_ckpt = gui.add_button("Load checkpoint file", icon=viser.Icon.UPLOAD)
+                                      hint="a checkpoint's path under --data-root or --run: loaded once it names "
+                                      "a checkpoint file (or with the button); loaded, it joins the lists")  # fmt: skip
+        self.btn_ckpt = gui.add_button("Load checkpoint file", icon=viser.Icon.FOLDER_OPEN,
+                                       hint="load the path typed above (the reason, if it cannot)")  # fmt: skip
+        self.up_ckpt = gui.add_upload_button("Upload a checkpoint", icon=viser.Icon.UPLOAD,
+                                             hint="a checkpoint file from this computer (any planner's: the current "
+                                             "planner runs on it, or vgn for a planner without one)")  # fmt: skip
         self._filling = False
-        self.ckpt.on_update(lambda _: None if self._filling else on_checkpoint(str(self.ckpt.value)))
+        self.ckpt.on_update(
+            lambda _: (
+                None
+                if self._filling or self.ckpt.value == NO_CHECKPOINT
+                else on_checkpoint(str(self.ckpt.value))
+            )
+        )
         self.btn_ckpt.on_click(lambda _: on_load_checkpoint(str(self.ckpt_path.value)))
+        if on_typed_checkpoint is not None:
+            self.ckpt_path.on_update(lambda _: on_typed_checkpoint(str(self.ckpt_path.value)))
+        if on_upload_checkpoint is not None:
+            self.up_ckpt.on_upload(
+                lambda ev: on_upload_checkpoint(ev.target.value.name, ev.target.value.content)
+            )
         self.planner.on_update(lambda _: None if self._filling else on_planner(str(self.planner.value)))
 
-    def show(self, name: str, checkpoints: Sequence[Path], current: Path | None) -> None:
+    def show(
+        self, name: str, checkpoints: Sequence[Path], current: Path | None, *, needs_checkpoint: bool = True
+    ) -> None:
         """The planner in use (after a change that failed: the one still in use), the
-        checkpoints to pick from, ``current`` shown, without loading anything."""
-        opts = tuple(str(c) for c in checkpoints) or ("(none)",)
+        checkpoints to pick from, ``current`` shown (None: (none)), without loading anything;
+        the box is disabled for a planner that runs no checkpoint."""
+        opts = tuple(str(c) for c in checkpoints)
+        if current is None or not opts:
+            opts = (NO_CHECKPOINT, *opts)
+        shown = NO_CHECKPOINT if current is None else str(current)
         self._filling = True
         try:
             if tuple(self.ckpt.options) != opts:
                 self.ckpt.options = opts
-            if current is not None and self.ckpt.value != str(current):
-                self.ckpt.value = str(current)  # type: ignore[misc]  # viser's stubs: a read-only property
+            if self.ckpt.value != shown:
+                self.ckpt.value = shown  # type: ignore[misc]  # viser's stubs: a read-only property
+            self.ckpt.disabled = not needs_checkpoint
             if self.planner.value != name:
                 self.planner.value = name  # type: ignore[misc]  # viser's stubs: a read-only property
         finally:
@@ -305,6 +334,8 @@ class DetectionPanel:
         checkpoint: str | None,
         on_checkpoint: Callable[[str], None],
         on_load_checkpoint: Callable[[str], None],
+        on_typed_checkpoint: Callable[[str], None] | None = None,
+        on_upload_checkpoint: Callable[[str, bytes], None] | None = None,
         on_params: Callable[[dict[str, Any]], None],
         on_planner: Callable[[str], None],
         on_compare: Callable[[str | None, str | None], None],
@@ -314,7 +345,8 @@ class DetectionPanel:
         with tabs.add_tab("Detection", viser.Icon.TARGET):
             self.picker = PlannerPicker(gui, planner=planner, planners=planners, checkpoints=checkpoints,
                                         checkpoint=checkpoint, on_planner=on_planner, on_checkpoint=on_checkpoint,
-                                        on_load_checkpoint=on_load_checkpoint)  # fmt: skip
+                                        on_load_checkpoint=on_load_checkpoint, on_typed_checkpoint=on_typed_checkpoint,
+                                        on_upload_checkpoint=on_upload_checkpoint)  # fmt: skip
             self.settings = DetectionSettings(gui, params=params, on_params=on_params)
             self.comparison = Comparison(
                 gui, planners=planners, checkpoints=checkpoints, on_compare=on_compare, on_change=on_change
@@ -322,10 +354,16 @@ class DetectionPanel:
             self.volume = VolumeControls(gui, on_change=on_change, on_slice_here=on_slice_here)
 
     def show_planner(
-        self, name: str, checkpoints: Sequence[Path], current: Path | None, *, volumes: bool
+        self,
+        name: str,
+        checkpoints: Sequence[Path],
+        current: Path | None,
+        *,
+        volumes: bool,
+        needs_checkpoint: bool = True,
     ) -> None:
         """The planner in use and its checkpoint, the lists to pick from, its settings enabled
         where it predicts volumes."""
-        self.picker.show(name, checkpoints, current)
+        self.picker.show(name, checkpoints, current, needs_checkpoint=needs_checkpoint)
         self.comparison.show_checkpoints(checkpoints)
         self.settings.enable(volumes)
