@@ -9,7 +9,7 @@ planning and the post-processing are the library's (:class:`vgn.detection.Detect
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -23,7 +23,24 @@ from vgn.grasp import Detections, Grasp, match_grasps
 from vgn.params import DetectionParams
 from vgn.planners import GraspPlanner, Scan, identity_of, planner_names, planner_spec
 
-__all__ = ["DetectionState", "APP_OPTIONS", "planner_label"]
+__all__ = ["DetectionState", "APP_OPTIONS", "planner_label", "typed_checkpoint", "CHECKPOINT_SUFFIXES"]
+
+#: the file names a typed checkpoint path loads at once (PyTorch's usual suffixes)
+CHECKPOINT_SUFFIXES = (".pt", ".pth", ".ckpt", ".tar")
+
+
+def typed_checkpoint(text: str, check_path: Callable[[str], Path], current: Path | None) -> Path | None:
+    """The checkpoint file a typed path names, once it names one the server may read
+    (``check_path``: the readable roots; an :class:`AppError` there is a path not yet whole)
+    and it is not the one in use; None until then (the Load button says why a path fails)."""
+    try:
+        p = check_path(text) if text.strip() else None
+    except AppError:
+        return None
+    if p is not None and p.is_file() and p.suffix in CHECKPOINT_SUFFIXES and p != current:
+        return p
+    return None
+
 
 #: options the app gives a planner beyond the benchmark's: GIGA also predicts its occupancy,
 #: which the page draws

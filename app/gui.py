@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import logging
 import threading
-from dataclasses import dataclass
 from typing import Any
 
 import viser
 
+from app.detecting import typed_checkpoint
 from app.detection_view import DetectionLayers
 from app.draw.cache import LayerCache
 from app.draw.camera import Cameras
@@ -35,6 +35,7 @@ from app.panels.grasps import GraspsPanel
 from app.panels.rounds import RoundsPanel
 from app.panels.scene import ScenePanel, SceneRequest
 from app.panels.sensing import SensingPanel
+from app.panels.tabs import Panels
 from app.session import Session
 from app.share import record_view, shared_zip
 from app.texts import (
@@ -50,6 +51,8 @@ from app.texts import (
     run_text,
     status_text,
     timings_text,
+    why_not_execute,
+    why_not_scan,
     workspace_text,
 )  # fmt: skip
 from app.views import depth_picture
@@ -59,26 +62,9 @@ from vgn.planners import planner_names, planner_spec
 from vgn.sim.execution import ExecutionResult
 from vgn.sim.objects import REGISTRY
 
-__all__ = ["GraspApp", "Panels"]
+__all__ = ["GraspApp"]
 
 log = logging.getLogger("vgn.app")
-
-#: the file names a typed checkpoint path loads at once (PyTorch's usual suffixes)
-CHECKPOINT_SUFFIXES = (".pt", ".pth", ".ckpt", ".tar")
-
-
-@dataclass(frozen=True)
-class Panels:
-    """The page's tabs, in their order."""
-
-    scene: ScenePanel
-    sensing: SensingPanel
-    detection: DetectionPanel
-    grasps: GraspsPanel
-    execute: ExecutePanel
-    rounds: RoundsPanel
-    failures: FailuresPanel
-    export: ExportPanel
 
 
 class GraspApp:
@@ -174,16 +160,10 @@ class GraspApp:
 
     # what the buttons do beyond the session ------------------------------------------------------
     def _typed_checkpoint(self, path: str) -> None:
-        """The Checkpoint file box changed (at each key: viser sends no Enter): once it names a
-        checkpoint file the server may read, that file is loaded; until then nothing is said
-        (the Load button says why a path cannot be loaded)."""
-        s = self.session
-        try:
-            p = s.check_path(path) if path.strip() else None
-        except AppError:
-            return
-        if p is not None and p.is_file() and p.suffix in CHECKPOINT_SUFFIXES and p != s.checkpoint:
-            self.run_long("load checkpoint", s.add_checkpoint, p)
+        """The Checkpoint box changed (each key; viser sends no Enter): :func:`typed_checkpoint`."""
+        p = typed_checkpoint(path, self.session.check_path, self.session.checkpoint)
+        if p is not None:
+            self.run_long("load checkpoint", self.session.add_checkpoint, p)
 
     def _slice_at_selection(self) -> None:
         """The quality volume around the selected grasp: the slice through its voxel."""
@@ -348,8 +328,8 @@ class GraspApp:
         p.grasps.show(labels, s.selected, grasp_text(s.selected, det, view))
         p.execute.show(outcome_text(s.last_result, s.explained, s.replayed),
                        can_execute=not busy and s.can_execute and s.selected is not None, can_undo=not busy and s.can_undo,
-                       why_not=s.why_not_execute())  # fmt: skip
-        p.sensing.show_scan(busy=busy, why_not=s.why_not_scan())
+                       why_not=why_not_execute(s))  # fmt: skip
+        p.sensing.show_scan(busy=busy, why_not=why_not_scan(s))
         p.rounds.show(rounds_text(s.rounds_summary, s.rounds.stats, s.sim.num_objects if s.sim else 0),
                       can_step=not busy and s.can_execute, running=s.busy == "rounds")  # fmt: skip
         p.failures.show_runs(run_text(s.runs.run_dir, s.runs.summary, len(s.attempts)),

@@ -16,10 +16,7 @@ share. The attempts browsed are :class:`app.runs.RunBrowser`'s; the page's texts
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import json
-import shutil
-import tempfile
 import threading
 import time
 from collections import deque
@@ -36,6 +33,7 @@ from app.runs import MAX_ATTEMPTS, BrowsedComparison, RunBrowser
 from app.scenes import RECORDING_UPLOADS, View, is_transforms_json, objects_of
 from app.simulated import SimulatedSource, Undo
 from app.source import Mode, SceneSource
+from app.uploads import UploadFolder
 from vgn.attempts import Attempt, AttemptError
 from vgn.geometry import Transform
 from vgn.grasp import Detections, Grasp, detections_to_dict
@@ -109,17 +107,15 @@ class Session:
         self.recorded: RecordedSource | None = None
         #: what is on screen: the simulated scene or the recording
         self.source: SceneSource = self.simulated
-        #: where uploaded checkpoints are kept (made at the first; removed by :meth:`close`)
-        self._uploads: Path | None = None
+        #: uploaded checkpoints (a folder made at the first; removed by :meth:`close`)
+        self._uploads = UploadFolder("vgn-app-checkpoints-")
         self.detection.start(planner, self.checkpoints)
 
     def close(self) -> None:
         """Close the simulator (the session cannot simulate afterwards)."""
         with self.both():
             self.simulated.close()
-            if self._uploads is not None:
-                shutil.rmtree(self._uploads, ignore_errors=True)
-                self._uploads = None
+            self._uploads.close()
 
     # what is on screen -----------------------------------------------------------------------
     @property
@@ -212,23 +208,8 @@ class Session:
         """Load an uploaded checkpoint file (``data``, named ``name``) as :meth:`set_checkpoint`
         does; kept in the server's upload folder, it joins :attr:`checkpoints`. A file that does
         not load is named in the error, and nothing changes (nor is it kept)."""
-        if not data:
-            raise AppError(f"{name}: an empty file is not a checkpoint")
-        stem = "".join(c if c.isalnum() or c in "._-" else "_" for c in Path(name).name) or "checkpoint"
-        digest = hashlib.sha256(data).hexdigest()[:12]
         with self.lock:
-            if self._uploads is None:
-                self._uploads = Path(tempfile.mkdtemp(prefix="vgn-app-checkpoints-"))
-            path = self._uploads / f"{digest}-{stem}"
-            new = not path.exists()
-            if new:
-                path.write_bytes(data)
-            try:
-                self.set_checkpoint(path)
-            except AppError as exc:
-                if new:
-                    path.unlink(missing_ok=True)
-                raise AppError(str(exc).replace(str(path), name)) from None
+            path = self._uploads.load(name, data, self.set_checkpoint, what="checkpoint")
             if path not in self.checkpoints:
                 self.checkpoints.append(path)
             return path
@@ -391,28 +372,6 @@ class Session:
     def can_execute(self) -> bool:
         """Whether grasps can be executed now: a simulated scene and a planner that detects."""
         return self.source.can_execute and self.detection.detector is not None
-
-    def why_not_execute(self) -> str | None:
-        """Why Execute is off now, in words (None: it is on)."""
-        with self.lock:
-            if self.source is not self.simulated:
-                return "Execute needs a simulated scene: a recording has nothing to simulate (Scene tab: New scene)"
-            if self.sim is None:
-                return "Execute needs a simulated scene: there is none yet (Scene tab: New scene)"
-            if self.detection.detector is None:
-                return f"Execute needs a planner that detects: {self.checkpoint_error or 'detection is off'}"
-            if self.selected is None:
-                return "select a grasp first (click a gripper, or pick one in the Grasps tab)"
-            return None
-
-    def why_not_scan(self) -> str | None:
-        """Why Scan is off now, in words (None: it is on)."""
-        with self.lock:
-            if self.source is not self.simulated:
-                return "Scan needs a simulated scene: a recording is fused from its own depth images"
-            if self.sim is None:
-                return "Scan needs a simulated scene: there is none yet (Scene tab: New scene)"
-            return None
 
     def execute(self, index: int | None = None, *, record: bool = True) -> ExecutionResult:
         """Execute a grasp (default: the selected one) in the current scene; the scene goes

@@ -29,6 +29,8 @@ if TYPE_CHECKING:
     from vgn.replay import Replay
 
 __all__ = [
+    "why_not_execute",
+    "why_not_scan",
     "status_text",
     "rounds_text",
     "rounds_done_text",
@@ -353,3 +355,29 @@ def workspace_text(T_base_workspace: Transform | None, placement: str = "") -> s
         f"The cube {placement or 'as recorded'}. Its grid's corner (5 cm below the table top) in the "
         f"base frame: ({x:.3f}, {y:.3f}, {z:.3f}) m, turned {yaw:.1f}°, tilted {tilt:.1f}°"
     )
+
+
+def why_not_execute(s: Session) -> str | None:
+    """Why Execute is off now, in words (None: it is on)."""
+    with s.lock:
+        if s.source is not s.simulated:
+            return (
+                "Execute needs a simulated scene: a recording has nothing to simulate (Scene tab: New scene)"
+            )
+        if s.sim is None:
+            return "Execute needs a simulated scene: there is none yet (Scene tab: New scene)"
+        if s.detection.detector is None:
+            return f"Execute needs a planner that detects: {s.checkpoint_error or 'detection is off'}"
+        if s.selected is None:
+            return "select a grasp first (click a gripper, or pick one in the Grasps tab)"
+        return None
+
+
+def why_not_scan(s: Session) -> str | None:
+    """Why Scan is off now, in words (None: it is on)."""
+    with s.lock:
+        if s.source is not s.simulated:
+            return "Scan needs a simulated scene: a recording is fused from its own depth images"
+        if s.sim is None:
+            return "Scan needs a simulated scene: there is none yet (Scene tab: New scene)"
+        return None

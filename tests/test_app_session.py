@@ -8,7 +8,7 @@ import pytest
 from scipy import ndimage
 
 from app.session import MAX_ATTEMPTS, AppError, Session
-from app.texts import attempt_text, compare_text, outcome_text, status_text
+from app.texts import attempt_text, compare_text, outcome_text, status_text, why_not_execute, why_not_scan
 from vgn.benchmark import ROUND_ENDS
 from vgn.grasp import SCHEMA_PATH
 from vgn.observation import Observation, save_observation
@@ -529,15 +529,15 @@ def test_a_recording_says_why_execute_and_scan_are_off(make_session, blocks_scen
     enabled and only then said it needs a simulated scene."""
     session = make_session()
     session.select(0)
-    assert session.why_not_execute() is None and session.why_not_scan() is None
+    assert why_not_execute(session) is None and why_not_scan(session) is None
     session.select(None)
-    assert "select a grasp" in session.why_not_execute()
+    assert "select a grasp" in (why_not_execute(session) or "")
     sim, depth, views, _ = blocks_scene
     p = tmp_path / "o.npz"
     save_observation(p, Observation(depth, sim.intrinsic, views))
     session.load_observation(p.read_bytes(), name="o.npz")
     session.select(0)
-    for why in (session.why_not_execute(), session.why_not_scan()):
+    for why in (why_not_execute(session), why_not_scan(session)):
         assert why is not None and "recording" in why and "simulated scene" in why
 
 
