@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from conftest import REPO, unchecked
+from conftest import REPO, SHARED, unchecked
 
 from vgn.data.generate import DatasetError
 from vgn.errors import ConfigError
@@ -597,3 +597,29 @@ def test_held_out_split_is_the_committed_draw_and_partitions_the_sets(vgn_data):
         out = {u.stem for u in get_object_set(f"original/{kind}/heldout").urdfs}
         assert len(out) == n_held and len(fit) == n_all - n_held and not fit & out
         assert out <= held and not fit & held
+
+
+def test_train_c19_renders_the_shared_datasets_from_the_mix(tmp_path):
+    """Candidate c19's script (issue 40): what it hands to ``vgn train`` (a stub here): the four
+    shared datasets in its order, the camera mix, the noise share and the render cache."""
+    names = ["fit_pile_s111", "packed_train_s61", "packed_train_s62", "pile_train_s91"]
+    if not all((SHARED / "data" / n / "manifest.json").is_file() for n in names):
+        pytest.skip("../shared/data lacks c19's datasets")
+    stub = tmp_path / "vgn"
+    stub.write_text('#!/usr/bin/env bash\nprintf "%s\\n" "$@" > "$STUB_OUT"\n')
+    stub.chmod(0o755)
+    env = {**os.environ, "VGN": str(stub), "STUB_OUT": str(tmp_path / "args")}
+    r = subprocess.run(
+        [str(REPO / "checkpoints" / "train_c19.sh"), str(tmp_path / "c19.pt"), "2", str(tmp_path / "cache")],
+        env=env, capture_output=True, text=True,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    args = (tmp_path / "args").read_text().split("\n")
+    data = args[args.index("--data") + 1 : args.index("--out")]
+    assert [Path(d).name for d in data] == names
+    assert args[args.index("--views") + 1] == "random=0.35,side=0.4,sphere=0.25"
+    assert args[args.index("--noise-share") + 1] == "0.5" and args[args.index("--epochs") + 1] == "2"
+    assert args[args.index("--render-cache") + 1] == str(tmp_path / "cache")
+    TrainConfig(
+        data=data, out="x.pt", views="random=0.35,side=0.4,sphere=0.25", noise_share=0.5
+    )  # the mix parses
