@@ -26,6 +26,15 @@ def idle(app) -> None:
     app.worker.pool.submit(lambda: None).result(timeout=120)
 
 
+def back_to(app, session, scene) -> None:
+    """The page as the module's tests start it: off the timeline, on ``scene``, epsilon 0.5."""
+    app.close_motion()
+    app.run_long("load scene", session.load_scene, scene, name="back")
+    idle(app)
+    session.set_params(threshold=0.5)
+    app.redraw()
+
+
 def test_a_planner_without_a_checkpoint_shows_none_in_the_checkpoint_box(page_app):
     """Issue 42: the box kept showing the vgn checkpoint for the antipodal planner."""
     _, session, app = page_app
@@ -73,10 +82,7 @@ def test_a_recording_disables_execute_and_scan_and_says_why(page_app, blocks_sce
         assert sensing.btn_scan.disabled and "simulated scene" in sensing.why_not_scan.content
         assert execute.btn_exec.disabled and "simulated scene" in execute.why_not.content
     finally:
-        app.run_long("load scene", session.load_scene, scene, name="back")
-        idle(app)
-        session.set_params(threshold=0.5)
-        app.redraw()
+        back_to(app, session, scene)
     assert not sensing.btn_scan.disabled and sensing.why_not_scan.content == ""
 
 
@@ -95,10 +101,7 @@ def test_back_to_the_scene_takes_the_removed_objects_contacts_away(page_app):
         app.close_motion()
         assert not any(n.startswith("/contacts/") for n in nodes), "the contacts left on the scene after"
     finally:
-        app.run_long("load scene", session.load_scene, scene, name="back")
-        idle(app)
-        session.set_params(threshold=0.5)
-        app.redraw()
+        back_to(app, session, scene)
 
 
 def choose_attempt(app, i: int) -> None:
@@ -134,11 +137,7 @@ def test_a_replay_from_the_failures_tab_stays_on_the_timeline(page_app):
         nodes = app.server.scene._handle_from_node_name
         assert "/replay/hand" in nodes and "/replay/target/hand" in nodes
     finally:
-        app.close_motion()
-        app.run_long("load scene", session.load_scene, scene, name="back")
-        idle(app)
-        session.set_params(threshold=0.5)
-        app.redraw()
+        back_to(app, session, scene)
 
 
 def test_an_opened_attempt_says_what_it_did_in_the_execute_tab(page_app):
@@ -157,11 +156,7 @@ def test_an_opened_attempt_says_what_it_did_in_the_execute_tab(page_app):
         assert "No grasp executed" not in text
         assert session.attempts[i].reason in text and "Replay" in text
     finally:
-        app.close_motion()
-        app.run_long("load scene", session.load_scene, scene, name="back")
-        idle(app)
-        session.set_params(threshold=0.5)
-        app.redraw()
+        back_to(app, session, scene)
 
 
 def test_the_rank_labels_sit_on_their_grippers(page_app):
@@ -286,11 +281,7 @@ def test_an_opened_attempts_hand_is_cut_away_around_its_contacts(page_app):
             app.redraw()
             assert sum(len(m.faces) for m in hand._meshes) > whole
     finally:
-        app.close_motion()
-        app.run_long("load scene", session.load_scene, scene, name="back")
-        idle(app)
-        session.set_params(threshold=0.5)
-        app.redraw()
+        back_to(app, session, scene)
 
 
 def test_the_cubes_edges_keep_their_width_close_up(page_app):
