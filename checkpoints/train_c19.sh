@@ -6,7 +6,7 @@
 # view on the upper hemisphere; the Dex-Net noise on half the renders; 3 renders a scene).
 #   usage: checkpoints/train_c19.sh [OUT=runs/c19.pt] [EPOCHS=30] [CACHE=~/.cache/vgn/renders]
 # (a relative OUT is taken from the repository root; $VGN replaces .venv/bin/vgn). The renders
-# are kept in CACHE: a second run of the same mix reads them (6,322 renders; 29 minutes on two
+# are kept in CACHE (16 kB each): a second run of the same mix reads them (6,322 renders; 29 minutes on two
 # workers of a loaded 2-core machine on 2026-12-22). It trains on a view of the first shards of
 # each directory, as many as listed below (all they had on 2026-12-22), in this order.
 set -euo pipefail

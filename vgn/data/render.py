@@ -224,7 +224,7 @@ def _read_cached(path: Path) -> tuple[np.ndarray, str] | None:
 
 def _write_cached(path: Path, grid: np.ndarray, kind: str) -> None:
     buf = io.BytesIO()
-    np.savez(buf, grid=grid, kind=np.str_(kind))
+    np.savez_compressed(buf, grid=grid, kind=np.str_(kind))  # a grid is mostly zeros
     path.parent.mkdir(parents=True, exist_ok=True)
     write_atomic(path, buf.getvalue())
 
