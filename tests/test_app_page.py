@@ -26,6 +26,13 @@ def idle(app) -> None:
     app.worker.pool.submit(lambda: None).result(timeout=120)
 
 
+def execute_best(app, session) -> None:
+    """Select the best grasp of the scene shown and execute it (the worker done)."""
+    session.select(max(range(len(session.detections)), key=lambda k: session.detections[k].quality))
+    app.run_long("execute", app.execute_selected)
+    idle(app)
+
+
 def back_to(app, session, scene) -> None:
     """The page as the module's tests start it: off the timeline, on ``scene``, epsilon 0.5."""
     app.close_motion()
@@ -91,10 +98,7 @@ def test_back_to_the_scene_takes_the_removed_objects_contacts_away(page_app):
     _, session, app = page_app
     scene = session.export_scene()
     try:
-        best = max(range(len(session.detections)), key=lambda k: session.detections[k].quality)
-        session.select(best)
-        app.run_long("execute", app.execute_selected)
-        idle(app)
+        execute_best(app, session)
         assert session.explained is not None and session.explained.contacts and app.motion.active
         nodes = app.server.scene._handle_from_node_name
         assert any(n.startswith("/contacts/") for n in nodes), "the contacts drawn with the motion"
@@ -260,10 +264,7 @@ def test_an_opened_attempts_hand_is_cut_away_around_its_contacts(page_app):
     _, session, app = page_app
     scene = session.export_scene()
     try:
-        best = max(range(len(session.detections)), key=lambda k: session.detections[k].quality)
-        session.select(best)
-        app.run_long("execute", app.execute_selected)
-        idle(app)
+        execute_best(app, session)
         app.close_motion()
         i = len(session.attempts) - 1
         contacts = [c["point"] for c in session.attempts[i].contacts or []]
