@@ -162,3 +162,27 @@ def test_predict_gives_the_dense_networks_volumes(reference_ckpt, blocks_scene, 
     if n == 40:
         qr, *_ = reference_forward(sd, torch.from_numpy(grid[None]))
         np.testing.assert_allclose(q, qr[0, 0].numpy(), atol=1e-5, rtol=0)
+
+
+def test_the_folded_kernels_are_made_again_when_the_weights_change():
+    """predict keeps the folded kernels between calls; a changed weight (in place, as an
+    optimiser step or load_state_dict does) gives the new network's volumes, not stale ones."""
+    torch.manual_seed(5)
+    net = ConvNet().eval()
+    grid = np.random.default_rng(5).random((1, 40, 40, 40)).astype(np.float32)
+    q1, *_ = net.predict(grid, fast=False)
+    np.testing.assert_array_equal(net.predict(grid, fast=False)[0], q1)  # kept: the same numbers
+    with torch.no_grad():
+        net.conv_qual.weight.mul_(2.0)
+        net.decoder.conv3.bias.add_(0.1)
+    q2, *_ = net.predict(grid, fast=False)
+    with torch.no_grad():
+        qd, *_ = net(torch.from_numpy(grid[None]))
+    assert np.abs(q2 - q1).max() > 1e-3
+    np.testing.assert_allclose(q2, qd[0, 0].numpy(), atol=1e-5, rtol=0)
+    other = ConvNet().eval()
+    other.load_state_dict(net.state_dict())
+    net.load_state_dict(ConvNet().state_dict())  # new weights copied in place
+    with torch.no_grad():
+        qn, *_ = net(torch.from_numpy(grid[None]))
+    np.testing.assert_allclose(net.predict(grid, fast=False)[0], qn[0, 0].numpy(), atol=1e-5, rtol=0)

@@ -99,10 +99,11 @@ def _unfold_parity(x: torch.Tensor) -> torch.Tensor:
     return x.reshape(b, c, 2 * n, 2 * n, 2 * n)
 
 
-def _conv_upsampled(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
-    """``conv3d(interpolate(x, 2n), weight, bias, padding=k//2)`` computed on the coarse grid."""
-    w = fold_upsampled(weight).contiguous(memory_format=torch.channels_last_3d)
-    return _unfold_parity(F.conv3d(x, w, bias.repeat(8), padding=1))
+def _conv_folded(x: torch.Tensor, folded: tuple[torch.Tensor, torch.Tensor]) -> torch.Tensor:
+    """``conv3d(interpolate(x, 2n), weight, bias, padding=k//2)`` computed on the coarse grid,
+    from ``(fold_upsampled(weight), bias repeated 8 times)``."""
+    w, b = folded
+    return _unfold_parity(F.conv3d(x, w, b, padding=1))
 
 
 class Encoder(nn.Module):
@@ -144,6 +145,8 @@ class ConvNet(nn.Module):
         self.conv_qual = _conv(16, 1, 5)
         self.conv_rot = _conv(16, 4, 5)
         self.conv_width = _conv(16, 1, 5)
+        # (parameter state, the folded kernels): see _folded_layers
+        self._folded: tuple[tuple, list[tuple[torch.Tensor, torch.Tensor]]] | None = None
 
     # dense reference path ------------------------------------------------------------
     def features(self, x: torch.Tensor) -> torch.Tensor:
@@ -215,15 +218,42 @@ class ConvNet(nn.Module):
         e = self.encoder(x)
         heads = (self.conv_qual, self.conv_rot, self.conv_width)
         w = torch.cat([h.weight for h in heads], 0)
-        b = torch.cat([cast(torch.Tensor, h.bias) for h in heads], 0)
+        b = torch.cat([cast(torch.Tensor, h.bias) for h in heads], 0)  # (cheap; the folds are kept)
         if n % 8 or e.shape[-1] * 8 != n:
             f = self.decoder(e, n)
             return F.conv3d(f, w.contiguous(memory_format=torch.channels_last_3d), b, padding=2)
+        conv2, conv3, heads_folded = self._folded_layers(w, b)
+        y = F.relu(self.decoder.conv1(e))
+        y = F.relu(_conv_folded(y, conv2))
+        y = F.relu(_conv_folded(y, conv3))
+        return _conv_folded(y, heads_folded)
+
+    def _folded_layers(
+        self, heads_w: torch.Tensor, heads_b: torch.Tensor
+    ) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        """The folded kernels (channels_last_3d) and repeated biases of the decoder's conv2 and
+        conv3 and of the stacked heads. Folding costs about half a forward pass on a CPU, so
+        without autograd they are kept and made again only when a parameter changed (its
+        version: an optimiser step or ``load_state_dict`` bumps it), moved or was replaced."""
         d = self.decoder
-        y = F.relu(d.conv1(e))
-        y = F.relu(_conv_upsampled(y, d.conv2.weight, cast(torch.Tensor, d.conv2.bias)))
-        y = F.relu(_conv_upsampled(y, d.conv3.weight, cast(torch.Tensor, d.conv3.bias)))
-        return _conv_upsampled(y, w, b)
+        layers = [
+            (d.conv2.weight, cast(torch.Tensor, d.conv2.bias)),
+            (d.conv3.weight, cast(torch.Tensor, d.conv3.bias)),
+            (heads_w, heads_b),
+        ]
+        convs = (d.conv2, d.conv3, self.conv_qual, self.conv_rot, self.conv_width)
+        params = [t for c in convs for t in (c.weight, cast(torch.Tensor, c.bias))]
+        key = tuple((p.data_ptr(), p._version, p.dtype, p.device) for p in params)
+        keep = not torch.is_grad_enabled()
+        if keep and self._folded is not None and self._folded[0] == key:
+            return self._folded[1]
+        folded = [
+            (fold_upsampled(w).contiguous(memory_format=torch.channels_last_3d), b.repeat(8))
+            for w, b in layers
+        ]
+        if keep:
+            self._folded = (key, folded)
+        return folded
 
     def precision_for(self, fast: bool | None) -> Precision:
         """The arithmetic :meth:`predict` uses with ``fast``: bf16 only on a CPU device, where
