@@ -1,3 +1,5 @@
+from typing import cast
+
 import numpy as np
 import pytest
 import torch
@@ -174,7 +176,7 @@ def test_the_folded_kernels_are_made_again_when_the_weights_change():
     np.testing.assert_array_equal(net.predict(grid, fast=False)[0], q1)  # kept: the same numbers
     with torch.no_grad():
         net.conv_qual.weight.mul_(2.0)
-        net.decoder.conv3.bias.add_(0.1)
+        cast(torch.Tensor, net.decoder.conv3.bias).add_(0.1)
     q2, *_ = net.predict(grid, fast=False)
     with torch.no_grad():
         qd, *_ = net(torch.from_numpy(grid[None]))
